@@ -1,0 +1,18 @@
+"""robodyn — the dynamic model of robot manipulators, M(q) q̈ + c(q, q̇) + g(q) = u."""
+
+from robodyn.errors import (
+    DescriptionError,
+    KernelBuildError,
+    RobodynError,
+    ShapeError,
+    SolverError,
+)
+from robodyn.description.dh import DHLink
+from robodyn.model.robot import Body, Friction, Joint, Limits, Motors, Robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",
+    "DHLink", "Robot", "Joint", "Body", "Limits", "Motors", "Friction",
+]

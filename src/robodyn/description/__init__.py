@@ -1,0 +1,1 @@
+"""Input formats (DH tables, URDF, robodyn YAML) turned into :class:`robodyn.Robot`."""

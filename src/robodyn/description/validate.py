@@ -1,0 +1,96 @@
+"""Checks on robot data, with errors that name the robot, link or joint and the field."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from robodyn.errors import DescriptionError
+
+__all__ = ["validate_robot", "check_inertia", "check_finite", "check_rotation"]
+
+_TOL = 1e-9
+
+
+def check_finite(value: Any, where: str) -> None:
+    """Raise if ``value`` holds NaN or an infinite number."""
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise DescriptionError(f"{where}: contains NaN or an infinite number")
+
+
+def check_inertia(mass: float, inertia: np.ndarray, where: str, *, allow_massless: bool = False) -> None:
+    """Check a body's mass and inertia about its CoM: positive mass, symmetric, PSD, triangle inequality."""
+    if not math.isfinite(mass):
+        raise DescriptionError(f"{where}: mass is NaN or infinite")
+    if mass < 0.0 or (mass == 0.0 and not allow_massless):
+        raise DescriptionError(f"{where}: mass must be positive, got {mass:g} kg")
+    check_finite(inertia, f"{where}: inertia")
+    I = np.asarray(inertia, dtype=float)
+    scale = max(1.0, float(np.max(np.abs(I))))
+    if np.max(np.abs(I - I.T)) > _TOL * scale:
+        raise DescriptionError(f"{where}: inertia tensor is not symmetric")
+    eig = np.linalg.eigvalsh(0.5 * (I + I.T))
+    if eig[0] < -_TOL * scale:
+        raise DescriptionError(
+            f"{where}: inertia tensor is not positive semi-definite (smallest eigenvalue {eig[0]:.6g})"
+        )
+    a, b, c = eig
+    if a + b < c - _TOL * scale:
+        raise DescriptionError(
+            f"{where}: principal moments {a:.6g}, {b:.6g}, {c:.6g} violate the triangle inequality"
+        )
+
+
+def check_rotation(R: np.ndarray, where: str) -> None:
+    """Raise unless ``R`` is a proper rotation matrix."""
+    if np.max(np.abs(R @ R.T - np.eye(3))) > 1e-6 or np.linalg.det(R) < 0:
+        raise DescriptionError(f"{where}: not a rotation matrix")
+
+
+def validate_robot(robot: Any) -> None:
+    """Validate a :class:`robodyn.Robot` on construction."""
+    rname = robot.name
+    n = len(robot.joints)
+    if n == 0:
+        raise DescriptionError(f"robot {rname!r}: has no moving joint")
+    if len(robot.bodies) != n:
+        raise DescriptionError(f"robot {rname!r}: {n} joints but {len(robot.bodies)} bodies")
+    if len(robot.link_names) != n or len(robot.link_frames) != n:
+        raise DescriptionError(f"robot {rname!r}: need one link name and frame per joint")
+    seen: set[str] = set()
+    for j in robot.joints:
+        if j.name in seen:
+            raise DescriptionError(f"robot {rname!r}: duplicate joint name {j.name!r}")
+        seen.add(j.name)
+    seen = set()
+    for name in robot.link_names:
+        if name in seen:
+            raise DescriptionError(f"robot {rname!r}: duplicate link name {name!r}")
+        seen.add(name)
+    check_finite(robot.gravity, f"robot {rname!r}: gravity")
+    check_finite(robot.T_tip, f"robot {rname!r}: tip frame")
+    for i, (j, b) in enumerate(zip(robot.joints, robot.bodies)):
+        where = f"robot {rname!r}, joint {j.name!r}"
+        if j.type not in ("R", "P"):
+            raise DescriptionError(f"{where}: unknown joint type {j.type!r} (expected 'R' or 'P')")
+        check_finite(j.axis, f"{where}: axis")
+        check_finite(j.placement, f"{where}: placement")
+        check_rotation(j.placement[:3, :3], f"{where}: placement")
+        if abs(float(np.linalg.norm(j.axis)) - 1.0) > 1e-9:
+            raise DescriptionError(f"{where}: axis must be a unit vector, got {list(j.axis)}")
+        for f in ("q_min", "q_max", "qd_max", "tau_max"):
+            if math.isnan(getattr(j, f)):
+                raise DescriptionError(f"{where}: limit {f} is NaN")
+        if j.q_min > j.q_max:
+            raise DescriptionError(f"{where}: q_min {j.q_min:g} is greater than q_max {j.q_max:g}")
+        if j.qd_max <= 0 or j.tau_max <= 0:
+            raise DescriptionError(f"{where}: qd_max and tau_max must be positive")
+        lname = robot.link_names[i]
+        check_finite(b.com, f"robot {rname!r}, link {lname!r}: com")
+        check_inertia(b.mass, b.inertia, f"robot {rname!r}, link {lname!r}", allow_massless=True)
+    total = sum(b.mass for b in robot.bodies)
+    if total <= 0.0:
+        raise DescriptionError(f"robot {rname!r}: all links are massless")

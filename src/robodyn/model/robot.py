@@ -1,0 +1,368 @@
+"""The immutable :class:`Robot`: a serial chain of rigid bodies joined by 1-DoF joints.
+
+Internal representation (used by every algorithm; descriptions are converted to it once):
+
+* ``F_0`` is the base frame; ``F_i`` is the frame of body *i*, rigidly attached to the
+  moving side of joint *i*.
+* The pose of ``F_i`` in ``F_{i-1}`` is ``T_i(q_i) = placement_i @ motion(axis_i, q_i)``,
+  where ``placement_i`` (4x4) is constant and ``motion`` is a rotation by ``q_i`` about the
+  unit ``axis_i`` (revolute, ``"R"``) or a translation by ``q_i`` along it (prismatic, ``"P"``),
+  the axis given in ``F_i`` (equivalently in the placed joint frame).
+* Body *i* has mass ``m_i``, centre of mass ``com_i`` in ``F_i`` and inertia tensor ``inertia_i``
+  about the centre of mass, in the axes of ``F_i``.
+* ``link_frames[i]`` is the pose, in ``F_i``, of the frame the user knows as link *i* (the DH
+  frame *i* for a standard-DH robot; the identity for modified DH and URDF).
+* ``T_tip`` is the pose of the end effector in ``F_n``.
+
+Nothing in a :class:`Robot` changes after construction; ``with_*`` methods return new robots.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple, Sequence
+
+import numpy as np
+
+from robodyn.errors import DescriptionError
+
+__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "Robot"]
+
+_INF = math.inf
+
+
+def _frozen(a: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """Return a read-only float64 copy of ``a`` with the given shape (DescriptionError if not)."""
+    try:
+        arr = np.array(a, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise DescriptionError(f"{what}: not a number array ({exc})") from None
+    if arr.shape != shape:
+        raise DescriptionError(f"{what}: expected shape {shape}, got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+class Limits(NamedTuple):
+    """Joint limits, each ``(n,)``; ``inf`` (or ``-inf``) where unbounded."""
+
+    q_min: np.ndarray
+    q_max: np.ndarray
+    qd_max: np.ndarray
+    tau_max: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """Inertial data of one rigid body, in its body frame.
+
+    Parameters
+    ----------
+    mass : float
+        Mass in kg (> 0, or 0 for a massless body of a merged chain, see ``allow_massless``).
+    com : (3,) array
+        Centre of mass in the body frame, m.
+    inertia : (3, 3) array
+        Inertia tensor about the centre of mass, axes of the body frame, kg·m².
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", float(self.mass))
+        object.__setattr__(self, "com", _frozen(self.com, (3,), "com"))
+        object.__setattr__(self, "inertia", _frozen(self.inertia, (3, 3), "inertia"))
+
+    def transformed(self, T: np.ndarray) -> "Body":
+        """The same body expressed in a frame ``A`` where ``T`` is the pose of the old frame in ``A``."""
+        R, p = T[:3, :3], T[:3, 3]
+        return Body(self.mass, R @ self.com + p, R @ self.inertia @ R.T)
+
+    def combined(self, other: "Body") -> "Body":
+        """The rigid union of two bodies given in the same frame (parallel-axis theorem)."""
+        m = self.mass + other.mass
+        if m <= 0.0:
+            return Body(0.0, np.zeros(3), np.zeros((3, 3)))
+        c = (self.mass * self.com + other.mass * other.com) / m
+        inertia = np.zeros((3, 3))
+        for b in (self, other):
+            d = b.com - c
+            inertia += b.inertia + b.mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+        return Body(m, c, 0.5 * (inertia + inertia.T))
+
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """One 1-DoF joint and its placement.
+
+    Parameters
+    ----------
+    name : str
+        Name (data only; never enters generated code).
+    type : {"R", "P"}
+        Revolute or prismatic.
+    axis : (3,) array
+        Unit joint axis in the body frame.
+    placement : (4, 4) array
+        Pose of the joint frame (before motion) in the parent body frame.
+    q_min, q_max, qd_max, tau_max : float
+        Limits in rad or m, rad/s or m/s, N·m or N; ``inf`` where unbounded.
+    """
+
+    name: str
+    type: str
+    axis: np.ndarray
+    placement: np.ndarray
+    q_min: float = -_INF
+    q_max: float = _INF
+    qd_max: float = _INF
+    tau_max: float = _INF
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "axis", _frozen(self.axis, (3,), f"joint {self.name!r} axis"))
+        object.__setattr__(
+            self, "placement", _frozen(self.placement, (4, 4), f"joint {self.name!r} placement")
+        )
+        for f in ("q_min", "q_max", "qd_max", "tau_max"):
+            object.__setattr__(self, f, float(getattr(self, f)))
+
+
+@dataclass(frozen=True, eq=False)
+class Motors:
+    """Motors on the joints: rotor inertias ``I_m`` (kg·m²), reduction ratios ``n_r`` and the
+    transmission coupling matrix ``Γ`` (``θ_m = Γ q``; diagonal ``diag(n_r)`` when uncoupled)."""
+
+    inertia: np.ndarray
+    ratio: np.ndarray
+    coupling: np.ndarray
+
+    @property
+    def reflected_inertia(self) -> np.ndarray:
+        """``B_m = Γᵀ diag(I_m) Γ`` (n, n), the motor inertia seen at the joints."""
+        return self.coupling.T @ np.diag(self.inertia) @ self.coupling
+
+
+@dataclass(frozen=True, eq=False)
+class Friction:
+    """Joint friction coefficients, each ``(n,)`` (zero where absent).
+
+    ``viscous`` F_V (N·m·s/rad), ``coulomb`` F_C (N·m), Stribeck: ``static`` F_S (N·m) and
+    ``stribeck_velocity`` v_s (rad/s). The LuGre model adds ``sigma0``, ``sigma1``.
+    """
+
+    viscous: np.ndarray
+    coulomb: np.ndarray
+    static: np.ndarray
+    stribeck_velocity: np.ndarray
+    sigma0: np.ndarray
+    sigma1: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """An immutable serial manipulator (see the module docstring for the frame conventions).
+
+    Build one with :meth:`from_dh`, :meth:`from_urdf`, :func:`robodyn.load` or a built-in model;
+    the constructor only stores and checks.
+    """
+
+    name: str
+    joints: tuple[Joint, ...]
+    bodies: tuple[Body, ...]
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
+    link_names: tuple[str, ...] | None = None
+    link_frames: tuple[np.ndarray, ...] | None = None
+    T_tip: np.ndarray = field(default_factory=lambda: np.eye(4))
+    base_name: str = "base"
+    tip_name: str = "tool"
+    motors: Motors | None = None
+    friction: Friction | None = None
+    dh: tuple[Any, ...] | None = None
+    dh_convention: str | None = None
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        from robodyn.description.validate import validate_robot
+
+        object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "bodies", tuple(self.bodies))
+        n = len(self.joints)
+        if self.link_names is None:
+            object.__setattr__(self, "link_names", tuple(f"link{i + 1}" for i in range(n)))
+        else:
+            object.__setattr__(self, "link_names", tuple(str(s) for s in self.link_names))
+        if self.link_frames is None:
+            object.__setattr__(self, "link_frames", tuple(np.eye(4) for _ in range(n)))
+        object.__setattr__(
+            self,
+            "link_frames",
+            tuple(_frozen(T, (4, 4), f"link frame {i + 1}") for i, T in enumerate(self.link_frames)),
+        )
+        object.__setattr__(self, "gravity", _frozen(self.gravity, (3,), f"robot {self.name!r} gravity"))
+        object.__setattr__(self, "T_tip", _frozen(self.T_tip, (4, 4), f"robot {self.name!r} tip frame"))
+        if self.dh is not None:
+            object.__setattr__(self, "dh", tuple(self.dh))
+        validate_robot(self)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_dh(
+        cls,
+        links: Sequence[Any],
+        *,
+        convention: str = "standard",
+        gravity: Sequence[float] = (0.0, 0.0, -9.81),
+        name: str = "dh_robot",
+        T_tip: np.ndarray | None = None,
+    ) -> "Robot":
+        """A robot from a Denavit–Hartenberg table of :class:`robodyn.DHLink` rows.
+
+        Parameters
+        ----------
+        links : sequence of DHLink
+            One row per joint, base to tip.
+        convention : {"standard", "modified"}
+            ``standard``: ``A_i = Rz(θ) Tz(d) Tx(a) Rx(α)``; ``modified`` (Craig):
+            ``A_i = Rx(α) Tx(a) Rz(θ) Tz(d)``, row *i* holding ``a_{i-1}``, ``α_{i-1}``.
+        gravity : (3,) array
+            Gravity acceleration in the base frame, m/s² (any direction, zero allowed).
+        name : str
+            Robot name.
+        T_tip : (4, 4) array, optional
+            Tool frame in the last DH frame (identity by default).
+        """
+        from robodyn.description.dh import robot_from_dh
+
+        return robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=T_tip)
+
+    @classmethod
+    def from_urdf(cls, path_or_xml: Any, *, base: str | None = None, tip: str | None = None) -> "Robot":
+        """A robot from a URDF file path or XML string: the chain ``base`` → ``tip``, fixed joints merged."""
+        from robodyn.description.urdf import robot_from_urdf
+
+        return robot_from_urdf(path_or_xml, base=base, tip=tip)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def joint_types(self) -> tuple[str, ...]:
+        return tuple(j.type for j in self.joints)
+
+    @property
+    def masses(self) -> np.ndarray:
+        """Masses of the bodies, kg, ``(n,)``."""
+        return np.array([b.mass for b in self.bodies])
+
+    @property
+    def limits(self) -> Limits:
+        def col(f: str) -> np.ndarray:
+            a = np.array([getattr(j, f) for j in self.joints], dtype=float)
+            a.setflags(write=False)
+            return a
+
+        return Limits(col("q_min"), col("q_max"), col("qd_max"), col("tau_max"))
+
+    # ------------------------------------------------------------------ derived robots
+    def replace(self, **changes: Any) -> "Robot":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_payload(
+        self,
+        mass: float,
+        com: Sequence[float] = (0.0, 0.0, 0.0),
+        inertia: np.ndarray | None = None,
+    ) -> "Robot":
+        """A new robot with a payload rigidly added to the last link.
+
+        Parameters
+        ----------
+        mass : float
+            Payload mass, kg (> 0).
+        com : (3,) array
+            Payload centre of mass in the end-effector (tip) frame, m.
+        inertia : (3, 3) array, optional
+            Payload inertia about its centre of mass, tip-frame axes, kg·m² (zero: a point mass).
+        """
+        if not (math.isfinite(float(mass)) and float(mass) > 0.0):
+            raise DescriptionError(f"payload mass: must be a positive finite number, got {mass!r}")
+        inertia = np.zeros((3, 3)) if inertia is None else inertia
+        payload = Body(mass, com, inertia).transformed(np.asarray(self.T_tip))
+        bodies = list(self.bodies)
+        bodies[-1] = bodies[-1].combined(payload)
+        return self.replace(bodies=tuple(bodies), dh=None, dh_convention=None)
+
+    def with_gravity(self, gravity: Sequence[float]) -> "Robot":
+        """A new robot with another gravity vector (m/s², base frame)."""
+        return self.replace(gravity=np.asarray(gravity, dtype=float))
+
+    def with_motors(
+        self,
+        inertia: Sequence[float],
+        ratio: Sequence[float],
+        *,
+        coupling: np.ndarray | None = None,
+    ) -> "Robot":
+        """A new robot with motors: rotor inertias ``I_m`` (kg·m²), ratios ``n_r`` and optional
+        coupling matrix ``Γ`` (``θ_m = Γ q``, default ``diag(n_r)``)."""
+        n = self.n
+        I_m = _frozen(np.broadcast_to(np.asarray(inertia, float), (n,)), (n,), "motor inertia")
+        n_r = _frozen(np.broadcast_to(np.asarray(ratio, float), (n,)), (n,), "motor ratio")
+        G = np.diag(n_r) if coupling is None else coupling
+        G = _frozen(G, (n, n), "motor coupling")
+        return self.replace(motors=Motors(I_m, n_r, G))
+
+    def with_friction(
+        self,
+        *,
+        viscous: Sequence[float] | float | None = None,
+        coulomb: Sequence[float] | float | None = None,
+        static: Sequence[float] | float | None = None,
+        stribeck_velocity: Sequence[float] | float | None = None,
+        sigma0: Sequence[float] | float | None = None,
+        sigma1: Sequence[float] | float | None = None,
+    ) -> "Robot":
+        """A new robot with joint friction (coefficients per joint or one for all)."""
+        n = self.n
+
+        def vec(v: Any, what: str, default: float = 0.0) -> np.ndarray:
+            v = default if v is None else v
+            return _frozen(np.broadcast_to(np.asarray(v, float), (n,)), (n,), f"friction {what}")
+
+        fr = Friction(
+            vec(viscous, "viscous"),
+            vec(coulomb, "coulomb"),
+            vec(static, "static"),
+            vec(stribeck_velocity, "stribeck_velocity", 1.0),
+            vec(sigma0, "sigma0"),
+            vec(sigma1, "sigma1"),
+        )
+        return self.replace(friction=fr)
+
+    # ------------------------------------------------------------------ uses
+    def dynamics(self, **options: Any) -> Any:
+        """The compiled dynamics of this robot (same as :func:`robodyn.dynamics`)."""
+        from robodyn.kernels.dynamics import dynamics
+
+        return dynamics(self, **options)
+
+    def summary(self) -> str:
+        """A human-readable multi-line summary: joints, types, limits, masses."""
+        from robodyn.model.summary import summary
+
+        return summary(self)
+
+    def __repr__(self) -> str:
+        return f"Robot(name={self.name!r}, n={self.n}, joint_types={''.join(self.joint_types)!r})"
