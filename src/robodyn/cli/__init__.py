@@ -1,0 +1,1 @@
+"""The ``robodyn`` command line: a thin layer over the public API."""

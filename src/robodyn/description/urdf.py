@@ -1,0 +1,431 @@
+"""URDF → :class:`robodyn.Robot`: one serial chain ``base`` → ``tip`` out of a URDF tree.
+
+The document is parsed with :mod:`xml.etree.ElementTree`; documents that declare a DTD or an
+entity (``<!DOCTYPE``, ``<!ENTITY``) are refused, so no entity is ever expanded and nothing is
+fetched. Names read from the file are data only.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robodyn.description.validate import check_inertia
+from robodyn.errors import DescriptionError
+
+__all__ = ["robot_from_urdf", "rpy_to_matrix"]
+
+_MOVING = {"revolute": "R", "continuous": "R", "prismatic": "P"}
+_KNOWN_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+def rpy_to_matrix(rpy: Any) -> np.ndarray:
+    """Rotation matrix of URDF fixed-axis roll-pitch-yaw angles.
+
+    Parameters
+    ----------
+    rpy : (3,) array
+        Roll, pitch, yaw in rad.
+
+    Returns
+    -------
+    (3, 3) array
+        ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``; entries below 1e-15 in magnitude (round-off of
+        ``cos(pi/2)``) are set to exactly zero.
+    """
+    r, p, y = (float(v) for v in rpy)
+    cr, sr = math.cos(r), math.sin(r)
+    cp, sp = math.cos(p), math.sin(p)
+    cy, sy = math.cos(y), math.sin(y)
+    R = np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+    R[np.abs(R) < 1e-15] = 0.0
+    return R
+
+
+def _pose(xyz: Any, R: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = xyz
+    return T
+
+
+@dataclass
+class _Link:
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass
+class _Joint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray | None
+    limits: tuple[float, float, float, float]
+    mimic: bool
+
+
+class _Parser:
+    """Reads the elements of one URDF document; ``src`` prefixes every error message."""
+
+    def __init__(self, src: str) -> None:
+        self.src = src
+
+    def error(self, msg: str) -> DescriptionError:
+        return DescriptionError(f"{self.src}: {msg}")
+
+    def attr(self, el: ET.Element, key: str, where: str) -> str:
+        v = el.get(key)
+        if v is None:
+            raise self.error(f"{where}: <{el.tag}> is missing attribute {key!r}")
+        return v
+
+    def numbers(self, text: str, count: int, where: str) -> tuple[float, ...]:
+        parts = text.split()
+        if len(parts) != count:
+            raise self.error(f"{where}: expected {count} number{'s' if count > 1 else ''}, got {text!r}")
+        out = []
+        for s in parts:
+            try:
+                v = float(s)
+            except ValueError:
+                raise self.error(f"{where}: {s!r} is not a number") from None
+            if not math.isfinite(v):
+                raise self.error(f"{where}: {s!r} is NaN or infinite")
+            out.append(v)
+        return tuple(out)
+
+    def number(self, el: ET.Element, key: str, where: str, default: float | None = None) -> float:
+        v = el.get(key)
+        if v is None:
+            if default is None:
+                raise self.error(f"{where}: <{el.tag}> is missing attribute {key!r}")
+            return default
+        return self.numbers(v, 1, f"{where}: {el.tag} {key}")[0]
+
+    def origin(self, parent_el: ET.Element, where: str) -> tuple[tuple[float, ...], np.ndarray]:
+        el = parent_el.find("origin")
+        if el is None:
+            return (0.0, 0.0, 0.0), np.eye(3)
+        xyz = self.numbers(el.get("xyz", "0 0 0"), 3, f"{where}: origin xyz")
+        rpy = self.numbers(el.get("rpy", "0 0 0"), 3, f"{where}: origin rpy")
+        return xyz, rpy_to_matrix(rpy)
+
+    def link(self, el: ET.Element) -> _Link:
+        name = el.get("name")
+        if name is None:
+            raise self.error("<link> is missing attribute 'name'")
+        where = f"link {name!r}"
+        inertial = el.find("inertial")
+        if inertial is None:
+            return _Link(name, 0.0, np.zeros(3), np.zeros((3, 3)))
+        mass_el = inertial.find("mass")
+        if mass_el is None:
+            raise self.error(f"{where}: <inertial> has no <mass>")
+        mass = self.number(mass_el, "value", f"{where}: inertial")
+        in_el = inertial.find("inertia")
+        if in_el is None:
+            raise self.error(f"{where}: <inertial> has no <inertia>")
+        ixx, ixy, ixz, iyy, iyz, izz = (
+            self.number(in_el, k, f"{where}: inertial") for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        )
+        I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        check_inertia(mass, I, f"{self.src}: {where}", allow_massless=True)
+        if mass == 0.0 and np.any(I != 0.0):
+            raise self.error(f"{where}: zero mass with a non-zero inertia tensor")
+        xyz, R = self.origin(inertial, f"{where}: inertial")
+        I_link = R @ I @ R.T
+        return _Link(name, mass, np.array(xyz), 0.5 * (I_link + I_link.T))
+
+    def joint(self, el: ET.Element) -> _Joint:
+        name = el.get("name")
+        if name is None:
+            raise self.error("<joint> is missing attribute 'name'")
+        where = f"joint {name!r}"
+        jtype = self.attr(el, "type", where)
+        if jtype not in _KNOWN_TYPES:
+            raise self.error(
+                f"{where}: unknown joint type {jtype!r} (expected one of {', '.join(_KNOWN_TYPES)})"
+            )
+        ends = []
+        for tag in ("parent", "child"):
+            e = el.find(tag)
+            if e is None:
+                raise self.error(f"{where}: missing <{tag}>")
+            ends.append(self.attr(e, "link", where))
+        xyz, R = self.origin(el, where)
+        axis = None
+        limits = (-math.inf, math.inf, math.inf, math.inf)
+        if jtype in _MOVING:
+            ax_el = el.find("axis")
+            ax = np.array((1.0, 0.0, 0.0)) if ax_el is None else np.array(
+                self.numbers(self.attr(ax_el, "xyz", where), 3, f"{where}: axis xyz")
+            )
+            norm = float(np.linalg.norm(ax))
+            if norm == 0.0:
+                raise self.error(f"{where}: axis xyz is the zero vector")
+            axis = ax if norm == 1.0 else ax / norm
+            limits = self.limits(el, jtype, where)
+        return _Joint(name, jtype, ends[0], ends[1], _pose(xyz, R), axis, limits, el.find("mimic") is not None)
+
+    def limits(self, el: ET.Element, jtype: str, where: str) -> tuple[float, float, float, float]:
+        lim = el.find("limit")
+        if lim is None:
+            return (-math.inf, math.inf, math.inf, math.inf)
+        if jtype == "continuous":
+            lo, hi = -math.inf, math.inf
+        else:
+            lo = self.number(lim, "lower", f"{where}: limit", -math.inf)
+            hi = self.number(lim, "upper", f"{where}: limit", math.inf)
+            if lo > hi:
+                raise self.error(f"{where}: limit lower {lo:g} is greater than upper {hi:g}")
+        vel = self.number(lim, "velocity", f"{where}: limit", 0.0)
+        eff = self.number(lim, "effort", f"{where}: limit", 0.0)
+        for key, v in (("velocity", vel), ("effort", eff)):
+            if v < 0.0:
+                raise self.error(f"{where}: limit {key} must not be negative, got {v:g}")
+        return (lo, hi, vel if vel > 0.0 else math.inf, eff if eff > 0.0 else math.inf)
+
+
+def _read_source(path_or_xml: Any) -> tuple[str | bytes, str]:
+    """Return the document text and the name used in error messages."""
+    if isinstance(path_or_xml, (bytes, bytearray)):
+        return bytes(path_or_xml), "URDF"
+    if isinstance(path_or_xml, str) and path_or_xml.lstrip().startswith("<"):
+        return path_or_xml, "URDF"
+    if not isinstance(path_or_xml, (str, os.PathLike)):
+        raise DescriptionError(
+            f"URDF: expected a file path or an XML string, got {type(path_or_xml).__name__}"
+        )
+    p = Path(path_or_xml)
+    if not p.is_file():
+        raise DescriptionError(f"file not found: {str(p)!r}")
+    return p.read_bytes(), str(p)
+
+
+def _parse_document(text: str | bytes, src: str) -> ET.Element:
+    raw = text.encode("utf-8", "replace") if isinstance(text, str) else text
+    for token in (b"<!DOCTYPE", b"<!ENTITY"):
+        if token in raw.upper():
+            raise DescriptionError(
+                f"{src}: document type declarations and entities are not allowed "
+                f"(found {token.decode()!r})"
+            )
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        line, col = getattr(exc, "position", (0, 0))
+        raise DescriptionError(f"{src}: malformed XML at line {line}, column {col}: {exc}") from None
+    if root.tag != "robot":
+        raise DescriptionError(f"{src}: root element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | None = None) -> Any:
+    """A :class:`robodyn.Robot` from one chain of a URDF robot.
+
+    Parameters
+    ----------
+    path_or_xml : str or os.PathLike or bytes
+        A path to a ``.urdf`` file, or the XML text itself (a string starting with ``<``).
+    base : str, optional
+        Name of the base link (its frame is ``F_0``). Default: the root link of the tree.
+    tip : str, optional
+        Name of the tip link (its frame is the end effector). Default: the unique leaf of the
+        tree below ``base`` once every branch without a moving joint has been pruned; when
+        several leaves remain, a :class:`robodyn.DescriptionError` lists them.
+
+    Returns
+    -------
+    Robot
+        One joint per moving (revolute, continuous, prismatic) joint on the path base → tip, in
+        order; ``source="urdf"``, gravity ``(0, 0, -9.81)``.
+
+    Raises
+    ------
+    DescriptionError
+        On malformed XML, a DTD or entity declaration, a missing or non-numeric attribute, NaN or
+        infinite numbers, an unknown joint type, a joint naming a missing link, duplicate names,
+        a link with two parents, a missing base or tip, a tip not below the base, physically
+        impossible inertial data, mimic/floating/planar joints on the chain, or no moving joint.
+        The message names the file (when a path was given), the link or joint and the field.
+
+    Notes
+    -----
+    * Body frame ``F_i`` is the child link frame of moving joint *i*; its placement is the pose
+      of the joint frame in ``F_{i-1}``, i.e. the product of the origins of any fixed joints in
+      between with the moving joint's own origin. Joint axes are normalised; the default axis is
+      ``(1, 0, 0)``. URDF ``rpy`` is fixed-axis: ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+    * Inertial data: the ``<inertial>`` origin places the centre of mass and rotates the
+      inertia tensor into the link frame (``I_link = R I Rᵀ``). Links without ``<inertial>`` are
+      massless.
+    * Fixed joints are merged, as Pinocchio does: every link rigidly attached (through fixed
+      joints only) to a chain body — on the chain, in a side branch, or below the tip — adds its
+      mass to that body. Links before the first moving joint belong to the fixed base and are
+      ignored. When the tip is reached through fixed joints after the last moving joint, ``T_tip``
+      is the tip link's pose in the last body frame.
+    * Movable side branches off the chain (e.g. the Panda fingers when ``tip="panda_hand"``)
+      are *dropped* together with everything below them; their mass is not part of the robot.
+      (Pinocchio's ``buildReducedModel`` instead locks such joints and keeps their mass.)
+    * Limits: ``lower``/``upper`` → ``q_min``/``q_max`` (missing: unbounded; continuous joints:
+      ``±inf``), ``velocity`` → ``qd_max``, ``effort`` → ``tau_max`` (missing or 0: ``inf``).
+    """
+    from robodyn.model.robot import Body, Joint, Robot
+
+    text, src = _read_source(path_or_xml)
+    root = _parse_document(text, src)
+    P = _Parser(src)
+    rname = P.attr(root, "name", "robot")
+
+    links: dict[str, _Link] = {}
+    for el in root.findall("link"):
+        L = P.link(el)
+        if L.name in links:
+            raise P.error(f"duplicate link name {L.name!r}")
+        links[L.name] = L
+    joints: dict[str, _Joint] = {}
+    parent_joint: dict[str, _Joint] = {}
+    children: dict[str, list[_Joint]] = {name: [] for name in links}
+    for el in root.findall("joint"):
+        J = P.joint(el)
+        if J.name in joints:
+            raise P.error(f"duplicate joint name {J.name!r}")
+        for role, lname in (("parent", J.parent), ("child", J.child)):
+            if lname not in links:
+                raise P.error(f"joint {J.name!r}: {role} link {lname!r} does not exist")
+        if J.child in parent_joint:
+            raise P.error(
+                f"link {J.child!r} has two parents (joints {parent_joint[J.child].name!r} and {J.name!r})"
+            )
+        joints[J.name] = J
+        parent_joint[J.child] = J
+        children[J.parent].append(J)
+    if not links:
+        raise P.error("no <link> elements")
+
+    # every link must reach a root (no cycles)
+    for name in links:
+        seen = {name}
+        cur = name
+        while cur in parent_joint:
+            cur = parent_joint[cur].parent
+            if cur in seen:
+                raise P.error(f"the joints form a cycle through link {cur!r}")
+            seen.add(cur)
+
+    if base is None:
+        roots = [name for name in links if name not in parent_joint]
+        if len(roots) != 1:
+            raise P.error(f"several root links ({', '.join(map(repr, roots))}); pass base=")
+        base = roots[0]
+    elif base not in links:
+        raise P.error(f"base link {base!r} not found")
+    if tip is None:
+        tip = _default_tip(P, base, children)
+    elif tip not in links:
+        raise P.error(f"tip link {tip!r} not found")
+
+    # the chain, tip up to base
+    chain: list[_Joint] = []
+    cur = tip
+    while cur != base:
+        if cur not in parent_joint:
+            raise P.error(f"no chain connects base {base!r} to tip {tip!r}")
+        chain.append(parent_joint[cur])
+        cur = parent_joint[cur].parent
+    chain.reverse()
+    on_chain = {J.name for J in chain}
+
+    for J in chain:
+        if J.type in ("floating", "planar"):
+            raise P.error(f"joint {J.name!r}: {J.type} joints are not supported")
+        if J.mimic and J.type != "fixed":
+            raise P.error(f"joint {J.name!r}: mimic joints are not supported")
+    if not any(J.type in _MOVING for J in chain):
+        raise P.error(f"no moving joint between base {base!r} and tip {tip!r}")
+
+    rj: list[Any] = []
+    bodies: list[Any] = []
+    link_names: list[str] = []
+    zero = Body(0.0, np.zeros(3), np.zeros((3, 3)))
+
+    def attach(body: Any, lname: str, T: np.ndarray) -> Any:
+        """Add link ``lname`` (pose ``T`` in the body frame) and its fixed-only subtrees."""
+        L = links[lname]
+        if L.mass > 0.0:
+            body = body.combined(Body(L.mass, L.com, L.inertia).transformed(T))
+        for J in children[lname]:
+            if J.name in on_chain or J.type != "fixed":
+                continue  # chain joints are handled by the walk; movable side branches are dropped
+            body = attach(body, J.child, T @ J.origin)
+        return body
+
+    T_cur = np.eye(4)  # pose of the current chain link in the current body frame (F_0 at first)
+    for J in chain:
+        if J.type == "fixed":
+            T_cur = T_cur @ J.origin
+            if bodies:
+                bodies[-1] = attach(bodies[-1], J.child, T_cur)
+            continue
+        q_min, q_max, qd_max, tau_max = J.limits
+        rj.append(Joint(J.name, _MOVING[J.type], J.axis, T_cur @ J.origin, q_min, q_max, qd_max, tau_max))
+        T_cur = np.eye(4)
+        bodies.append(attach(zero, J.child, T_cur))
+        link_names.append(J.child)
+
+    return Robot(
+        name=rname,
+        joints=tuple(rj),
+        bodies=tuple(bodies),
+        gravity=np.array([0.0, 0.0, -9.81]),
+        link_names=tuple(link_names),
+        link_frames=tuple(np.eye(4) for _ in rj),
+        T_tip=T_cur,
+        base_name=base,
+        tip_name=tip,
+        source="urdf",
+    )
+
+
+def _default_tip(P: _Parser, base: str, children: dict[str, list[_Joint]]) -> str:
+    """The unique leaf below ``base`` after pruning branches without a moving joint."""
+    memo: dict[str, bool] = {}
+
+    def movable_below(lname: str) -> bool:
+        if lname not in memo:
+            memo[lname] = any(J.type != "fixed" or movable_below(J.child) for J in children[lname])
+        return memo[lname]
+
+    def kept(lname: str) -> list[str]:
+        return [J.child for J in children[lname] if J.type != "fixed" or movable_below(J.child)]
+
+    leaves: list[str] = []
+    stack = [base]
+    while stack:
+        lname = stack.pop()
+        nxt = kept(lname)
+        if not nxt:
+            leaves.append(lname)
+        stack.extend(reversed(nxt))
+    if len(leaves) > 1:
+        raise P.error(
+            f"the tree below base {base!r} has several tip candidates "
+            f"({', '.join(map(repr, leaves))}); pass tip="
+        )
+    return leaves[0]

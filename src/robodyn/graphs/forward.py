@@ -1,0 +1,66 @@
+"""Forward dynamics by the articulated-body algorithm (ABA) as an SX graph."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from robodyn.graphs.kinematics import joint_transforms
+from robodyn.graphs.spatial import SX, SpatialInertia, const, cross_force, cross_motion
+
+__all__ = ["aba"]
+
+
+def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = None) -> SX:
+    """Joint accelerations ``q̈ = M⁻¹ (τ − c − g)`` by the ABA, O(n).
+
+    Parameters
+    ----------
+    armature : (n,) array, optional
+        Diagonal joint-space inertia added to ``M`` (reflected rotor inertia of uncoupled motors).
+
+    Notes
+    -----
+    Featherstone 2008, Table 7.1: velocity pass, articulated inertias ``I^A`` and bias forces
+    ``p^A`` from the tip (``U = I^A S``, ``D = Sᵀ U``, ``u = τ − Sᵀ p^A``), then accelerations
+    from the base with ``a_0 = (0, −g)``.
+    """
+    n = robot.n
+    Ts = joint_transforms(robot, q)
+    X6 = [T.matrix6() for T in Ts]
+    S = [ca.vertcat(const(j.axis), SX(3, 1)) if j.type == "R" else ca.vertcat(SX(3, 1), const(j.axis))
+         for j in robot.joints]
+    IA, pA, cb = [], [], []
+    w, v = SX(3, 1), SX(3, 1)
+    for i, (T, body) in enumerate(zip(Ts, robot.bodies)):
+        w, v = T.motion_to_child(w, v)
+        sw, sv = S[i][:3] * qd[i], S[i][3:] * qd[i]
+        w, v = w + sw, v + sv
+        cw, cv = cross_motion(w, v, sw, sv)
+        cb.append(ca.vertcat(cw, cv))
+        I = SpatialInertia(body.mass, body.com, body.inertia)
+        hn, hf = I.apply(w, v)
+        bn, bf = cross_force(w, v, hn, hf)
+        IA.append(I.matrix6())
+        pA.append(ca.vertcat(bn, bf))
+    U, D, u = [None] * n, [None] * n, [None] * n
+    for i in range(n - 1, -1, -1):
+        U[i] = IA[i] @ S[i]
+        D[i] = (S[i].T @ U[i])[0, 0]
+        if armature is not None and armature[i] != 0.0:
+            D[i] = D[i] + float(armature[i])
+        u[i] = tau[i] - (S[i].T @ pA[i])[0, 0]
+        if i > 0:
+            Ia = IA[i] - (U[i] @ U[i].T) / D[i]
+            pa = pA[i] + Ia @ cb[i] + U[i] * (u[i] / D[i])
+            IA[i - 1] = IA[i - 1] + X6[i].T @ Ia @ X6[i]
+            pA[i - 1] = pA[i - 1] + X6[i].T @ pa
+    a = ca.vertcat(SX(3, 1), const(-np.asarray(robot.gravity, float)))
+    qdd = [None] * n
+    for i in range(n):
+        a = X6[i] @ a + cb[i]
+        qdd[i] = (u[i] - (U[i].T @ a)[0, 0]) / D[i]
+        a = a + S[i] * qdd[i]
+    return ca.vertcat(*qdd)

@@ -1,0 +1,1 @@
+"""Graphs → C code → compiled, cached batch kernels; the NumPy boundary."""

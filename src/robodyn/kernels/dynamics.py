@@ -1,0 +1,218 @@
+"""``rd.dynamics(robot)`` and ``rd.kinematics(robot)``: the robot's kernels, built on demand.
+
+Kernels are generated from :mod:`robodyn.graphs.functions`, compiled on first use and kept
+per robot. Set ``backend="casadi"`` (or ``ROBODYN_BACKEND=casadi``) to skip the compiler.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import time
+import warnings
+import weakref
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from robodyn.errors import KernelBuildError
+from robodyn.graphs.functions import KERNELS, build_function
+from robodyn.kernels import build as _build
+from robodyn.kernels.evaluate import Kernel
+
+__all__ = ["Dynamics", "Kinematics", "dynamics", "kinematics", "resolve_backend"]
+
+log = logging.getLogger(__name__)
+
+_warned_no_compiler = False
+_lock = threading.Lock()
+
+SLOWDOWN_NOTE = (
+    "CasADi's in-process evaluator is used instead: the same results, but typically 20-100x "
+    "slower per sample for batches and ~30x slower per single call. Install a C compiler "
+    "(e.g. gcc) or set CC to one to enable compiled kernels."
+)
+
+
+def resolve_backend(backend: str | None) -> str:
+    """``"compiled"`` or ``"casadi"`` from an option, ``$ROBODYN_BACKEND`` and the compiler's presence."""
+    global _warned_no_compiler
+    choice = (backend or os.environ.get("ROBODYN_BACKEND") or "auto").lower()
+    if choice not in ("auto", "compiled", "casadi"):
+        raise ValueError(f"backend must be 'auto', 'compiled' or 'casadi', got {choice!r}")
+    if choice == "casadi":
+        return "casadi"
+    if _build.compiler() is None:
+        if choice == "compiled":
+            raise KernelBuildError("backend='compiled' was asked for but no C compiler was found (set CC)")
+        with _lock:
+            if not _warned_no_compiler:
+                _warned_no_compiler = True
+                warnings.warn(f"robodyn: no C compiler found. {SLOWDOWN_NOTE}", RuntimeWarning, stacklevel=3)
+        return "casadi"
+    return "compiled"
+
+
+class _KernelSet:
+    """Lazily built kernels of one robot."""
+
+    _names: tuple[str, ...] = ()
+
+    def __init__(self, robot: Any, *, backend: str | None = None, threads: int | None = None) -> None:
+        self.robot = robot
+        self.n = robot.n
+        self.backend = resolve_backend(backend)
+        self.threads = threads
+        self._kernels: dict[str, Kernel] = {}
+        self._functions: dict[str, ca.Function] = {}
+        self._klock = threading.Lock()
+
+    def function(self, name: str) -> ca.Function:
+        """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation)."""
+        fn = self._functions.get(name)
+        if fn is None:
+            fn = build_function(self.robot, name)
+            self._functions[name] = fn
+        return fn
+
+    def kernel(self, name: str) -> Kernel:
+        k = self._kernels.get(name)
+        if k is not None:
+            return k
+        with self._klock:
+            k = self._kernels.get(name)
+            if k is None:
+                t0 = time.perf_counter()
+                fn = self.function(name)
+                shape = KERNELS[name].shape(self.n)
+                if self.backend == "compiled":
+                    lib = _build.compile_library(fn)
+                    k = Kernel(fn, shape, backend="compiled", lib=lib, threads=self.threads)
+                else:
+                    k = Kernel(fn, shape, backend="casadi", threads=self.threads)
+                log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
+                self._kernels[name] = k
+        return k
+
+    def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":
+        """Build (compile or load from the cache) the named kernels, all by default, in parallel."""
+        names = self._names if names is None else tuple(names)
+        for nm in names:  # graph construction is Python-bound: do it first, serially
+            self.function(nm)
+        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
+            list(ex.map(self.kernel, names))
+        return self
+
+
+class Kinematics(_KernelSet):
+    """Forward kinematics and the geometric Jacobian of a robot (see ``rd.kinematics``)."""
+
+    _names = ("fk", "link_poses", "jacobian")
+
+    def fk(self, q: Any) -> np.ndarray:
+        """End-effector pose ``T_base_tip`` ``(..., 4, 4)`` for ``q`` ``(..., n)``."""
+        return self.kernel("fk")(q)
+
+    def link_poses(self, q: Any) -> np.ndarray:
+        """Pose of every link frame in the base frame, ``(..., n, 4, 4)``."""
+        return self.kernel("link_poses")(q)
+
+    def jacobian(self, q: Any) -> np.ndarray:
+        """Geometric Jacobian of the end effector ``(..., 6, n)``: linear rows first, base frame."""
+        return self.kernel("jacobian")(q)
+
+
+class Dynamics(Kinematics):
+    """The numeric dynamic model ``M(q) q̈ + c(q, q̇) + g(q) = τ`` of a robot.
+
+    Every method takes batch-first arrays: ``q``, ``qd``, ``qdd``, ``tau`` of shape ``(n,)`` or
+    ``(..., n)``; batch axes broadcast (a single ``q`` against many ``qd``). Unbatched input
+    gives unbatched output. Terms from motors (``B_m``) and friction are included when the
+    robot has them (``coriolis``, ``gravity``, ``coriolis_matrix`` are the rigid-body terms).
+    """
+
+    _names = (
+        "inverse_dynamics", "mass_matrix", "coriolis", "gravity", "coriolis_matrix",
+        "forward_dynamics", "kinetic_energy", "potential_energy", "fk", "link_poses", "jacobian",
+    )
+
+    def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> np.ndarray:
+        """Joint torques ``τ = (M + B_m) q̈ + c + g + τ_friction`` (RNEA), ``(..., n)``."""
+        return self.kernel("inverse_dynamics")(q, qd, qdd)
+
+    def mass_matrix(self, q: Any) -> np.ndarray:
+        """Mass matrix ``M(q) (+ B_m)`` (CRBA), ``(..., n, n)``."""
+        return self.kernel("mass_matrix")(q)
+
+    def coriolis(self, q: Any, qd: Any) -> np.ndarray:
+        """Coriolis and centrifugal vector ``c(q, q̇)``, ``(..., n)``."""
+        return self.kernel("coriolis")(q, qd)
+
+    def coriolis_matrix(self, q: Any, qd: Any) -> np.ndarray:
+        """Christoffel factorization ``S(q, q̇)`` with ``c = S q̇``, ``(..., n, n)``."""
+        return self.kernel("coriolis_matrix")(q, qd)
+
+    def gravity(self, q: Any) -> np.ndarray:
+        """Gravity vector ``g(q) = (∂U/∂q)ᵀ``, ``(..., n)``."""
+        return self.kernel("gravity")(q)
+
+    def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> np.ndarray:
+        """Joint accelerations ``q̈`` (ABA), ``(..., n)``."""
+        return self.kernel("forward_dynamics")(q, qd, tau)
+
+    def kinetic_energy(self, q: Any, qd: Any) -> np.ndarray:
+        """Kinetic energy ``T = ½ q̇ᵀ M q̇``, ``(...)``."""
+        return self.kernel("kinetic_energy")(q, qd)
+
+    def potential_energy(self, q: Any) -> np.ndarray:
+        """Gravitational potential energy ``U(q)`` (zero at the base origin), ``(...)``."""
+        return self.kernel("potential_energy")(q)
+
+    def __repr__(self) -> str:
+        return f"Dynamics({self.robot!r}, backend={self.backend!r})"
+
+
+_cache: "weakref.WeakKeyDictionary[Any, dict[tuple, _KernelSet]]" = weakref.WeakKeyDictionary()
+
+
+def _cached(cls: type, robot: Any, backend: str | None, threads: int | None) -> Any:
+    from robodyn.model.robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise TypeError(f"expected a robodyn.Robot, got {type(robot).__name__}")
+    per_robot = _cache.setdefault(robot, {})
+    key = (cls, resolve_backend(backend), threads)
+    obj = per_robot.get(key)
+    if obj is None:
+        obj = cls(robot, backend=key[1], threads=threads)
+        per_robot[key] = obj
+    return obj
+
+
+def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = None) -> Dynamics:
+    """The numeric dynamics of ``robot`` (cached per robot).
+
+    Parameters
+    ----------
+    robot : Robot
+    backend : {"auto", "compiled", "casadi"}, optional
+        ``auto`` (default) compiles with the system C compiler when there is one.
+    threads : int, optional
+        Threads used for large batches (default ``$ROBODYN_THREADS`` or the CPU count).
+
+    Examples
+    --------
+    >>> import robodyn as rd
+    >>> dyn = rd.dynamics(rd.models.planar_2r())
+    >>> dyn.mass_matrix([0.0, 0.0]).shape
+    (2, 2)
+    """
+    return _cached(Dynamics, robot, backend, threads)
+
+
+def kinematics(robot: Any, *, backend: str | None = None, threads: int | None = None) -> Kinematics:
+    """Forward kinematics and Jacobian kernels of ``robot`` (cached per robot)."""
+    return _cached(Kinematics, robot, backend, threads)

@@ -1,0 +1,180 @@
+"""The only NumPy ↔ CasADi boundary: evaluate one kernel on batch-first arrays.
+
+A :class:`Kernel` wraps one ``casadi.Function`` (inputs ``(n,)`` vectors, one dense output)
+and evaluates it either through the compiled shared library (``backend="compiled"``) or in
+CasADi's in-process evaluator (``backend="casadi"``, batched with ``Function.map``). Both
+give the same numbers.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+from typing import Sequence
+
+import casadi as ca
+import numpy as np
+
+from robodyn.errors import ShapeError
+
+__all__ = ["Kernel", "default_threads"]
+
+log = logging.getLogger(__name__)
+
+_PARALLEL_MIN = 2048  # batches smaller than this run on one thread
+
+
+def default_threads() -> int:
+    """Thread count for large batches: ``$ROBODYN_THREADS``, else the number of CPUs."""
+    env = os.environ.get("ROBODYN_THREADS")
+    if env:
+        try:
+            return max(1, int(env))
+        except ValueError:
+            pass
+    return os.cpu_count() or 1
+
+
+class Kernel:
+    """One kernel evaluated on NumPy arrays.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Inputs are ``(n, 1)`` column vectors named after signals; one dense output.
+    out_shape : tuple of int
+        Per-sample output shape, e.g. ``(n, n)`` (the output is row-major).
+    backend : {"compiled", "casadi"}
+    lib : ctypes.CDLL, optional
+        The compiled library (required for ``"compiled"``).
+    threads : int, optional
+        Threads for large batches (default :func:`default_threads`).
+    """
+
+    def __init__(
+        self,
+        fn: ca.Function,
+        out_shape: tuple[int, ...],
+        *,
+        backend: str,
+        lib: ctypes.CDLL | None = None,
+        threads: int | None = None,
+    ) -> None:
+        self.fn = fn
+        self.name = fn.name()
+        self.n_in = fn.n_in()
+        self.in_names = tuple(fn.name_in())
+        self.in_size = tuple(int(fn.size1_in(k)) for k in range(self.n_in))
+        self.out_shape = tuple(out_shape)
+        self.out_size = int(np.prod(out_shape)) if out_shape else 1
+        self.backend = backend
+        self.threads = default_threads() if threads is None else max(1, int(threads))
+        self._mapped: dict[int, ca.Function] = {}
+        if backend == "compiled":
+            assert lib is not None
+            self._lib = lib
+            single = lib.rd_single
+            single.argtypes = [ctypes.c_void_p] * 4
+            single.restype = ctypes.c_int
+            batch = lib.rd_batch
+            batch.argtypes = [
+                ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong,
+                ctypes.c_void_p, ctypes.c_int,
+            ]
+            batch.restype = ctypes.c_int
+            self._single = single
+            self._batch = batch
+        elif backend != "casadi":
+            raise ValueError(f"unknown backend {backend!r}")
+
+    # ------------------------------------------------------------------ checks
+    def _as_input(self, a: object, k: int) -> np.ndarray:
+        arr = np.asarray(a, dtype=np.float64)
+        size = self.in_size[k]
+        if arr.ndim == 0 or arr.shape[-1] != size:
+            raise ShapeError(
+                f"{self.name[3:]}: argument {self.in_names[k]!r} must have shape ({size},) or (..., {size}), "
+                f"got {arr.shape}"
+            )
+        return arr
+
+    # ------------------------------------------------------------------ evaluation
+    def __call__(self, *args: object, out: np.ndarray | None = None) -> np.ndarray:
+        """Evaluate on arrays of shape ``(n_k,)`` or ``(..., n_k)``; batch axes broadcast."""
+        if len(args) != self.n_in:
+            raise TypeError(f"{self.name[3:]}() takes {self.n_in} arrays ({', '.join(self.in_names)})")
+        arrays = [self._as_input(a, k) for k, a in enumerate(args)]
+        if all(a.ndim == 1 for a in arrays):
+            return self._eval_single(arrays, out)
+        try:
+            batch_shape = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+        except ValueError:
+            shapes = ", ".join(f"{nm}{a.shape}" for nm, a in zip(self.in_names, arrays))
+            raise ShapeError(f"{self.name[3:]}: batch axes do not broadcast: {shapes}") from None
+        return self._eval_batch(arrays, batch_shape, out)
+
+    def _check_out(self, out: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
+        if out is None:
+            return np.empty(shape)
+        if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous:
+            raise ShapeError(f"{self.name[3:]}: out must be a C-contiguous float64 array of shape {shape}")
+        return out
+
+    def _eval_single(self, arrays: list[np.ndarray], out: np.ndarray | None) -> np.ndarray:
+        res = self._check_out(out, self.out_shape)
+        if self.backend == "compiled":
+            ptrs = [np.ascontiguousarray(a) for a in arrays]
+            p = [a.ctypes.data for a in ptrs] + [None] * (3 - len(ptrs))
+            self._single(p[0], p[1], p[2], res.ctypes.data)
+        else:
+            val = self.fn.call([ca.DM(a) for a in arrays])[0]
+            res[...] = np.asarray(val).reshape(self.out_shape)
+        return res
+
+    def _eval_batch(
+        self, arrays: list[np.ndarray], batch_shape: tuple[int, ...], out: np.ndarray | None
+    ) -> np.ndarray:
+        n_samples = int(np.prod(batch_shape)) if batch_shape else 1
+        res = self._check_out(out, tuple(batch_shape) + self.out_shape)
+        if n_samples == 0:
+            return res
+        flat = []
+        strides = []
+        for a, size in zip(arrays, self.in_size):
+            if a.ndim == 1:
+                flat.append(np.ascontiguousarray(a))
+                strides.append(0)  # broadcast one sample to every sample
+            else:
+                b = np.broadcast_to(a, tuple(batch_shape) + (size,)).reshape(n_samples, size)
+                flat.append(np.ascontiguousarray(b))
+                strides.append(size)
+        if self.backend == "compiled":
+            ptr_arr = (ctypes.c_void_p * max(1, len(flat)))(*[f.ctypes.data for f in flat])
+            stride_arr = (ctypes.c_longlong * max(1, len(flat)))(*strides)
+            threads = self.threads if n_samples >= _PARALLEL_MIN else 1
+            status = self._batch(n_samples, ptr_arr, stride_arr, self.out_size, res.ctypes.data, threads)
+            if status:
+                log.warning("kernel %s reported status %d", self.name, status)
+        else:
+            mapped = self._mapped.get(n_samples)
+            if mapped is None:
+                mapped = self.fn.map(n_samples, "serial")
+                if len(self._mapped) < 8:
+                    self._mapped[n_samples] = mapped
+            ins = [
+                ca.DM(np.broadcast_to(f, (n_samples, f.shape[-1])).T) if s == 0 else ca.DM(f.T)
+                for f, s in zip(flat, strides)
+            ]
+            val = np.asarray(mapped.call(ins)[0])  # (out_size, n_samples)
+            res.reshape(n_samples, self.out_size)[...] = val.T
+        return res
+
+    def loop(self, *args: Sequence[float]) -> np.ndarray:  # pragma: no cover - debugging aid
+        """Evaluate sample by sample in Python (reference for tests)."""
+        arrays = [self._as_input(a, k) for k, a in enumerate(args)]
+        batch_shape = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+        res = np.empty(tuple(batch_shape) + self.out_shape)
+        for idx in np.ndindex(*batch_shape):
+            res[idx] = self._eval_single([np.broadcast_to(a, tuple(batch_shape) + a.shape[-1:])[idx] for a in arrays], None)
+        return res
