@@ -9,10 +9,11 @@ from robodyn.errors import (
 )
 from robodyn.description.dh import DHLink
 from robodyn.model.robot import Body, Friction, Joint, Limits, Motors, Robot
+from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
 
 __version__ = "0.1.0"
 
 __all__ = [
     "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",
-    "DHLink", "Robot", "Joint", "Body", "Limits", "Motors", "Friction",
+    "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "Joint", "Body", "Limits", "Motors", "Friction",
 ]

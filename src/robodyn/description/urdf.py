@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -191,12 +192,12 @@ class _Parser:
         if jtype == "continuous":
             lo, hi = -math.inf, math.inf
         else:
-            lo = self.number(lim, "lower", f"{where}: limit", -math.inf)
-            hi = self.number(lim, "upper", f"{where}: limit", math.inf)
+            lo = self.number(lim, "lower", where, -math.inf)
+            hi = self.number(lim, "upper", where, math.inf)
             if lo > hi:
                 raise self.error(f"{where}: limit lower {lo:g} is greater than upper {hi:g}")
-        vel = self.number(lim, "velocity", f"{where}: limit", 0.0)
-        eff = self.number(lim, "effort", f"{where}: limit", 0.0)
+        vel = self.number(lim, "velocity", where, 0.0)
+        eff = self.number(lim, "effort", where, 0.0)
         for key, v in (("velocity", vel), ("effort", eff)):
             if v < 0.0:
                 raise self.error(f"{where}: limit {key} must not be negative, got {v:g}")
@@ -227,11 +228,14 @@ def _parse_document(text: str | bytes, src: str) -> ET.Element:
                 f"{src}: document type declarations and entities are not allowed "
                 f"(found {token.decode()!r})"
             )
+    if isinstance(text, str):
+        text = text.lstrip()
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         line, col = getattr(exc, "position", (0, 0))
-        raise DescriptionError(f"{src}: malformed XML at line {line}, column {col}: {exc}") from None
+        reason = re.sub(r": line \d+, column \d+$", "", str(exc))
+        raise DescriptionError(f"{src}: malformed XML at line {line}, column {col}: {reason}") from None
     if root.tag != "robot":
         raise DescriptionError(f"{src}: root element is <{root.tag}>, expected <robot>")
     return root
@@ -369,7 +373,8 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
         """Add link ``lname`` (pose ``T`` in the body frame) and its fixed-only subtrees."""
         L = links[lname]
         if L.mass > 0.0:
-            body = body.combined(Body(L.mass, L.com, L.inertia).transformed(T))
+            part = Body(L.mass, L.com, L.inertia).transformed(T)
+            body = part if body.mass == 0.0 else body.combined(part)
         for J in children[lname]:
             if J.name in on_chain or J.type != "fixed":
                 continue  # chain joints are handled by the walk; movable side branches are dropped

@@ -1,0 +1,101 @@
+"""``robodyn.load``: a robot from a YAML or URDF file, or from a built-in model name."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from robodyn.errors import DescriptionError
+
+__all__ = ["load"]
+
+_YAML_SUFFIXES = (".yaml", ".yml")
+_URDF_SUFFIXES = (".urdf",)
+
+
+def _no_options(kwargs: dict[str, Any], what: str) -> None:
+    if kwargs:
+        raise DescriptionError(f"{what}: unexpected options {', '.join(sorted(kwargs))}")
+
+
+def _from_file(p: Path, kind: str, kwargs: dict[str, Any]) -> Any:
+    if kind == "urdf":
+        from robodyn.description.urdf import robot_from_urdf
+
+        unknown = {k: v for k, v in kwargs.items() if k not in ("base", "tip")}
+        _no_options(unknown, f"{p} (URDF accepts base= and tip=)")
+        return robot_from_urdf(p, **kwargs)
+    from robodyn.description.yamlfile import robot_from_yaml
+
+    _no_options(kwargs, f"{p} (YAML takes no options)")
+    return robot_from_yaml(p)
+
+
+def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
+    """A :class:`robodyn.Robot` from a file or a built-in model name.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        * a path ending in ``.yaml``/``.yml`` (robodyn YAML, see ``docs/yaml-format.md``) or
+          ``.urdf``;
+        * a path to another existing file, whose content decides (``<`` first: URDF, else YAML);
+        * a URDF document as a string (starting with ``<``);
+        * otherwise the name of a built-in model (:func:`robodyn.models.available`).
+    **kwargs
+        URDF: ``base=``, ``tip=`` (see :func:`robodyn.Robot.from_urdf`); built-in model: its
+        parameters. YAML files take none.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    DescriptionError
+        ``"file not found: ..."`` for a missing ``.yaml``/``.yml``/``.urdf`` path (or any
+        ``Path``), an unknown model name (the message lists the available ones), options that the
+        source does not take, or any error of the file itself.
+
+    Examples
+    --------
+    >>> from robodyn.description.load import load
+    >>> load("no_such_robot.urdf")
+    Traceback (most recent call last):
+    ...
+    robodyn.errors.DescriptionError: file not found: 'no_such_robot.urdf'
+    """
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        from robodyn.description.urdf import robot_from_urdf
+
+        return robot_from_urdf(source, **kwargs)
+    if not isinstance(source, (str, os.PathLike)):
+        raise DescriptionError(f"load: expected a path or a model name, got {type(source).__name__}")
+    p = Path(source)
+    suffix = p.suffix.lower()
+    if isinstance(source, os.PathLike) or suffix in _YAML_SUFFIXES + _URDF_SUFFIXES:
+        if not p.is_file():
+            raise DescriptionError(f"file not found: {str(source)!r}")
+        if suffix in _URDF_SUFFIXES:
+            return _from_file(p, "urdf", kwargs)
+        if suffix in _YAML_SUFFIXES:
+            return _from_file(p, "yaml", kwargs)
+    if p.is_file():
+        with open(p, "rb") as fh:
+            head = fh.read(4096).lstrip()
+        if head.startswith(b"\xef\xbb\xbf"):
+            head = head[3:].lstrip()
+        return _from_file(p, "urdf" if head.startswith(b"<") else "yaml", kwargs)
+    if isinstance(source, os.PathLike) or os.sep in source or "/" in source:
+        raise DescriptionError(f"file not found: {str(source)!r}")
+
+    from robodyn import models
+
+    names = list(models.available())
+    if source not in names:
+        raise DescriptionError(
+            f"unknown robot {source!r}: not a file and not a built-in model "
+            f"(available: {', '.join(names)})"
+        )
+    return models.get(source, **kwargs)

@@ -1,0 +1,441 @@
+"""robodyn's own YAML robot format (see ``docs/yaml-format.md``): reader and writer.
+
+Two forms: a Denavit–Hartenberg table (``dh:``) or a list of joints with explicit placements
+(``joints:``). Degrees and millimetres are allowed in the file and converted to SI at load time.
+:func:`robot_to_yaml` writes a file that reads back to a bit-identical robot.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from robodyn.description.validate import check_finite, check_inertia, check_rotation
+from robodyn.errors import DescriptionError
+
+__all__ = ["robot_from_yaml", "robot_to_yaml", "save_yaml"]
+
+_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip")
+_DH_KEYS = ("convention", "links", "tool")
+_DH_LINK_KEYS = (
+    "a", "alpha", "d", "theta", "joint", "offset", "mass", "com", "inertia",
+    "q_min", "q_max", "qd_max", "tau_max", "name",
+)
+_JOINT_KEYS = ("name", "type", "parent_pose", "axis", "link", "limits")
+_LINK_KEYS = ("name", "mass", "com", "inertia", "frame")
+_LIMIT_KEYS = ("q_min", "q_max", "qd_max", "tau_max")
+_POSE_KEYS = ("xyz", "rpy", "rotation")
+_INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+_ANGLE = {"rad": 1.0, "deg": math.pi / 180.0}
+_LENGTH = {"m": 1.0, "mm": 1e-3}
+
+
+class _Reader:
+    """Typed access to the plain data of one document; ``src`` prefixes every error message."""
+
+    def __init__(self, src: str) -> None:
+        self.src = src
+        self.angle = 1.0
+        self.length = 1.0
+
+    def error(self, where: str, msg: str) -> DescriptionError:
+        return DescriptionError(f"{self.src}: {where}: {msg}" if where else f"{self.src}: {msg}")
+
+    def mapping(self, v: Any, where: str, allowed: tuple[str, ...]) -> Mapping[str, Any]:
+        if not isinstance(v, Mapping):
+            raise self.error(where, f"expected a mapping, got {type(v).__name__}")
+        for k in v:
+            if k not in allowed:
+                raise self.error(where, f"unknown field {k!r}")
+        return v
+
+    def number(self, v: Any, where: str, field: str, *, finite: bool = True) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+            raise self.error(where, f"field {field!r} must be a number, got {v!r}")
+        try:
+            x = float(v)
+        except ValueError:
+            raise self.error(where, f"field {field!r} must be a number, got {v!r}") from None
+        if math.isnan(x) or (finite and math.isinf(x)):
+            raise self.error(where, f"field {field!r} is NaN or infinite")
+        return x
+
+    def vector(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
+        if not isinstance(v, (list, tuple)) or len(v) != n:
+            raise self.error(where, f"field {field!r} must be a list of {n} numbers, got {v!r}")
+        return np.array([self.number(x, where, field) for x in v])
+
+    def matrix(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
+        if not isinstance(v, (list, tuple)) or len(v) != n:
+            raise self.error(where, f"field {field!r} must be a {n}x{n} matrix (list of rows)")
+        return np.array([self.vector(row, n, where, field) for row in v])
+
+    def string(self, v: Any, where: str, field: str) -> str:
+        if not isinstance(v, str):
+            raise self.error(where, f"field {field!r} must be a string, got {v!r}")
+        return v
+
+    def pose(self, v: Any, where: str) -> np.ndarray:
+        """``{xyz, rpy}`` or ``{xyz, rotation}`` (lengths and angles in file units) → 4x4."""
+        from robodyn.description.urdf import rpy_to_matrix
+
+        m = self.mapping(v, where, _POSE_KEYS)
+        if "rpy" in m and "rotation" in m:
+            raise self.error(where, "give either 'rpy' or 'rotation', not both")
+        T = np.eye(4)
+        if "xyz" in m:
+            T[:3, 3] = self.vector(m["xyz"], 3, where, "xyz") * self.length
+        if "rpy" in m:
+            T[:3, :3] = rpy_to_matrix(self.vector(m["rpy"], 3, where, "rpy") * self.angle)
+        elif "rotation" in m:
+            R = self.matrix(m["rotation"], 3, where, "rotation")
+            check_rotation(R, f"{self.src}: {where}: rotation")
+            T[:3, :3] = R
+        return T
+
+    def inertia(self, v: Any, where: str) -> np.ndarray:
+        if isinstance(v, Mapping):
+            m = self.mapping(v, f"{where}: inertia", _INERTIA_KEYS)
+            g = {k: self.number(m.get(k, 0.0), where, f"inertia.{k}") for k in _INERTIA_KEYS}
+            return np.array(
+                [
+                    [g["ixx"], g["ixy"], g["ixz"]],
+                    [g["ixy"], g["iyy"], g["iyz"]],
+                    [g["ixz"], g["iyz"], g["izz"]],
+                ]
+            )
+        if isinstance(v, (list, tuple)) and len(v) == 3 and not isinstance(v[0], (list, tuple)):
+            return np.diag(self.vector(v, 3, where, "inertia"))
+        if isinstance(v, (list, tuple)) and len(v) == 3:
+            return self.matrix(v, 3, where, "inertia")
+        raise self.error(
+            where, "field 'inertia' must be a 3x3 matrix, 3 diagonal values or a mapping ixx..iyz"
+        )
+
+    def limit(self, v: Any, where: str, field: str, jtype: str) -> float:
+        x = self.number(v, where, field, finite=False)
+        if field == "tau_max":
+            return x
+        return x * (self.angle if jtype == "R" else self.length)
+
+
+def _load_text(path_or_text: Any) -> tuple[str, str]:
+    if isinstance(path_or_text, os.PathLike) or (
+        isinstance(path_or_text, str)
+        and "\n" not in path_or_text
+        and (path_or_text.lower().endswith((".yaml", ".yml")) or os.path.isfile(path_or_text))
+    ):
+        p = Path(path_or_text)
+        if not p.is_file():
+            raise DescriptionError(f"file not found: {str(p)!r}")
+        return p.read_text(encoding="utf-8"), str(p)
+    if isinstance(path_or_text, str):
+        return path_or_text, "YAML"
+    raise DescriptionError(f"YAML: expected a file path or YAML text, got {type(path_or_text).__name__}")
+
+
+def robot_from_yaml(path_or_text: Any) -> Any:
+    """A :class:`robodyn.Robot` from a robodyn YAML file or YAML text.
+
+    Parameters
+    ----------
+    path_or_text : str or os.PathLike
+        A path (a ``Path``, or a one-line string naming an existing file or ending in
+        ``.yaml``/``.yml``), or the YAML text itself.
+
+    Returns
+    -------
+    Robot
+        ``source="yaml"``; a ``dh:`` document gives a DH robot (``robot.dh`` set).
+
+    Raises
+    ------
+    DescriptionError
+        Missing file, invalid YAML (with line), unknown fields (named with where they are, e.g.
+        ``"robot.yaml: links[2]: unknown field 'mas'"``), wrong units, non-numeric or non-finite
+        numbers, impossible inertial data, or any error of the robot model itself.
+
+    Notes
+    -----
+    The schema is documented in ``docs/yaml-format.md``. Angles (``units.angle: deg``) and
+    geometric lengths (``units.length: mm``) are converted to rad and m when read; mass is always
+    kg and inertia always kg·m².
+    """
+    text, src = _load_text(path_or_text)
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise DescriptionError(f"{src}: invalid YAML{at}: {problem}") from None
+    rd = _Reader(src)
+    top = rd.mapping(doc, "", _TOP_KEYS) if doc is not None else {}
+    if not top:
+        raise rd.error("", "empty document")
+    if ("dh" in top) == ("joints" in top):
+        raise rd.error("", "give exactly one of 'dh' (a DH table) or 'joints' (explicit joints)")
+    name = rd.string(top.get("name", "robot"), "", "name")
+    gravity = rd.vector(top.get("gravity", [0.0, 0.0, -9.81]), 3, "", "gravity")
+    units = rd.mapping(top.get("units", {}), "units", ("angle", "length"))
+    angle = units.get("angle", "rad")
+    length = units.get("length", "m")
+    if angle not in _ANGLE:
+        raise rd.error("units", f"unknown angle unit {angle!r} (expected 'rad' or 'deg')")
+    if length not in _LENGTH:
+        raise rd.error("units", f"unknown length unit {length!r} (expected 'm' or 'mm')")
+    rd.angle, rd.length = _ANGLE[angle], _LENGTH[length]
+
+    try:
+        if "dh" in top:
+            if "tip" in top or "base" in top:
+                raise rd.error("", "'base' and 'tip' belong to the joints form; use dh.tool")
+            return _dh_robot(rd, top["dh"], name, gravity)
+        return _joints_robot(rd, top, name, gravity)
+    except DescriptionError as exc:
+        msg = str(exc)
+        if not msg.startswith(f"{src}: "):
+            raise DescriptionError(f"{src}: {msg}") from None
+        raise
+
+
+def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
+    from robodyn.description.dh import DHLink, robot_from_dh
+
+    dh = rd.mapping(v, "dh", _DH_KEYS)
+    convention = dh.get("convention", "standard")
+    if convention not in ("standard", "modified"):
+        raise rd.error("dh", f"unknown convention {convention!r} (expected 'standard' or 'modified')")
+    rows = dh.get("links")
+    if not isinstance(rows, list) or not rows:
+        raise rd.error("dh", "field 'links' must be a non-empty list")
+    links = []
+    for i, row in enumerate(rows):
+        where = f"links[{i}]"
+        m = rd.mapping(row, where, _DH_LINK_KEYS)
+        for req in ("a", "alpha", "mass"):
+            if req not in m:
+                raise rd.error(where, f"missing field {req!r}")
+        jtype = m.get("joint", "R")
+        if jtype not in ("R", "P"):
+            raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
+        kw: dict[str, Any] = {
+            "a": rd.number(m["a"], where, "a") * rd.length,
+            "alpha": rd.number(m["alpha"], where, "alpha") * rd.angle,
+            "d": rd.number(m.get("d", 0.0), where, "d") * rd.length,
+            "theta": rd.number(m.get("theta", 0.0), where, "theta") * rd.angle,
+            "joint": jtype,
+            "offset": rd.number(m.get("offset", 0.0), where, "offset")
+            * (rd.angle if jtype == "R" else rd.length),
+            "mass": rd.number(m["mass"], where, "mass"),
+            "com": rd.vector(m.get("com", [0.0, 0.0, 0.0]), 3, where, "com") * rd.length,
+            "inertia": rd.inertia(m.get("inertia", [0.0, 0.0, 0.0]), where),
+        }
+        for f in _LIMIT_KEYS:
+            if f in m:
+                kw[f] = rd.limit(m[f], where, f, jtype)
+        if m.get("name") is not None:
+            kw["name"] = rd.string(m["name"], where, "name")
+        try:
+            links.append(DHLink(**kw))
+        except DescriptionError as exc:
+            raise rd.error(where, str(exc)) from None
+    tool = None
+    if dh.get("tool") is not None:
+        t = dh["tool"]
+        if isinstance(t, list):
+            tool = rd.matrix(t, 4, "dh.tool", "tool")
+            if not np.array_equal(tool[3], [0.0, 0.0, 0.0, 1.0]):
+                raise rd.error("dh.tool", "last row of a 4x4 pose must be [0, 0, 0, 1]")
+            check_rotation(tool[:3, :3], f"{rd.src}: dh.tool")
+            tool[:3, 3] *= rd.length
+        else:
+            tool = rd.pose(t, "dh.tool")
+    robot = robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool)
+    return robot.replace(source="yaml")
+
+
+def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.ndarray) -> Any:
+    from robodyn.model.robot import Body, Joint, Robot
+
+    rows = top["joints"]
+    if not isinstance(rows, list) or not rows:
+        raise rd.error("", "field 'joints' must be a non-empty list")
+    joints, bodies, link_names, frames = [], [], [], []
+    for i, row in enumerate(rows):
+        where = f"joints[{i}]"
+        m = rd.mapping(row, where, _JOINT_KEYS)
+        jname = rd.string(m.get("name", f"joint{i + 1}"), where, "name")
+        if "type" not in m:
+            raise rd.error(where, "missing field 'type'")
+        jtype = m["type"]
+        if jtype not in ("R", "P"):
+            raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
+        placement = rd.pose(m["parent_pose"], f"{where}.parent_pose") if "parent_pose" in m else np.eye(4)
+        axis = rd.vector(m.get("axis", [0.0, 0.0, 1.0]), 3, where, "axis")
+        norm = float(np.linalg.norm(axis))
+        if norm == 0.0:
+            raise rd.error(where, "field 'axis' is the zero vector")
+        if abs(norm - 1.0) > 1e-12:
+            axis = axis / norm
+        lw = f"{where}.link"
+        if "link" not in m:
+            raise rd.error(where, "missing field 'link'")
+        link = rd.mapping(m["link"], lw, _LINK_KEYS)
+        if "mass" not in link:
+            raise rd.error(lw, "missing field 'mass'")
+        mass = rd.number(link["mass"], lw, "mass")
+        com = rd.vector(link.get("com", [0.0, 0.0, 0.0]), 3, lw, "com") * rd.length
+        inertia = rd.inertia(link.get("inertia", [0.0, 0.0, 0.0]), lw)
+        check_inertia(mass, inertia, f"{rd.src}: {lw}", allow_massless=True)
+        if mass == 0.0 and np.any(inertia != 0.0):
+            raise rd.error(lw, "zero mass with a non-zero inertia tensor")
+        lname = rd.string(link.get("name", f"link{i + 1}"), lw, "name")
+        frames.append(rd.pose(link["frame"], f"{lw}.frame") if "frame" in link else np.eye(4))
+        lim = rd.mapping(m.get("limits", {}), f"{where}.limits", _LIMIT_KEYS)
+        lims = {f: rd.limit(lim[f], f"{where}.limits", f, jtype) for f in _LIMIT_KEYS if f in lim}
+        joints.append(Joint(jname, jtype, axis, placement, **lims))
+        bodies.append(Body(mass, com, inertia))
+        link_names.append(lname)
+    tip_name, T_tip = "tool", np.eye(4)
+    if top.get("tip") is not None:
+        tip = rd.mapping(top["tip"], "tip", ("name",) + _POSE_KEYS)
+        if "name" in tip:
+            tip_name = rd.string(tip["name"], "tip", "name")
+        T_tip = rd.pose({k: v for k, v in tip.items() if k != "name"}, "tip")
+    base_name = rd.string(top.get("base", "base"), "", "base")
+    return Robot(
+        name=name,
+        joints=tuple(joints),
+        bodies=tuple(bodies),
+        gravity=gravity,
+        link_names=tuple(link_names),
+        link_frames=tuple(frames),
+        T_tip=T_tip,
+        base_name=base_name,
+        tip_name=tip_name,
+        source="yaml",
+    )
+
+
+# ---------------------------------------------------------------------------- writer
+def _fl(a: Any) -> Any:
+    """Plain Python floats (nested lists) for PyYAML."""
+    arr = np.asarray(a, dtype=float)
+    return float(arr) if arr.ndim == 0 else [_fl(x) for x in arr]
+
+
+def _pose_dict(T: np.ndarray) -> dict[str, Any]:
+    return {"xyz": _fl(T[:3, 3]), "rotation": _fl(T[:3, :3])}
+
+
+def _same(r1: Any, r2: Any) -> bool:
+    """Whether two robots hold bit-identical kinematic and inertial data."""
+    if r1.n != r2.n or r1.joint_names != r2.joint_names or r1.joint_types != r2.joint_types:
+        return False
+    eq = np.array_equal
+    if not (eq(r1.T_tip, r2.T_tip) and eq(r1.gravity, r2.gravity)):
+        return False
+    for j1, j2, b1, b2, f1, f2 in zip(r1.joints, r2.joints, r1.bodies, r2.bodies, r1.link_frames, r2.link_frames):
+        if not (eq(j1.axis, j2.axis) and eq(j1.placement, j2.placement) and eq(f1, f2)):
+            return False
+        if not (b1.mass == b2.mass and eq(b1.com, b2.com) and eq(b1.inertia, b2.inertia)):
+            return False
+        if tuple(getattr(j1, f) for f in _LIMIT_KEYS) != tuple(getattr(j2, f) for f in _LIMIT_KEYS):
+            return False
+    return True
+
+
+def _dh_doc(robot: Any) -> dict[str, Any] | None:
+    """The ``dh:`` block of a DH robot, or None when it would not reproduce the robot exactly."""
+    from robodyn.description.dh import robot_from_dh
+
+    rows = []
+    for L in robot.dh:
+        d = L.as_dict()
+        if d.get("name") is None:
+            d.pop("name", None)
+        rows.append(d)
+    block: dict[str, Any] = {"convention": robot.dh_convention, "links": rows}
+    last = np.asarray(robot.link_frames[-1]) if robot.dh_convention == "standard" else np.eye(4)
+    for tool in (None, _rigid_inverse(last) @ np.asarray(robot.T_tip)):
+        try:
+            rebuilt = robot_from_dh(
+                robot.dh, convention=robot.dh_convention, gravity=robot.gravity,
+                name=robot.name, T_tip=tool,
+            )
+        except DescriptionError:
+            return None
+        if _same(rebuilt, robot) and rebuilt.link_names == robot.link_names:
+            if tool is not None:
+                block["tool"] = _fl(tool)
+            return block
+    return None
+
+
+def _rigid_inverse(T: np.ndarray) -> np.ndarray:
+    Ti = np.eye(4)
+    Ti[:3, :3] = T[:3, :3].T
+    Ti[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return Ti
+
+
+def robot_to_yaml(robot: Any) -> str:
+    """The robodyn YAML text of a robot (SI units), read back by :func:`robot_from_yaml` exactly.
+
+    Parameters
+    ----------
+    robot : Robot
+        Any robot. A DH robot is written as its DH table (``dh:``) when that reproduces every
+        array bit for bit (it does for robots built by :meth:`Robot.from_dh`); every other robot
+        is written in the ``joints:`` form with rotation matrices.
+
+    Returns
+    -------
+    str
+        YAML text. Floats are written with ``repr`` (shortest exact form), infinite limits as
+        ``.inf``. Motors and friction are not part of the format yet and are not written.
+    """
+    doc: dict[str, Any] = {
+        "name": robot.name,
+        "gravity": _fl(robot.gravity),
+        "units": {"angle": "rad", "length": "m"},
+    }
+    dh = _dh_doc(robot) if robot.dh is not None else None
+    if dh is not None:
+        doc["dh"] = dh
+    else:
+        doc["base"] = robot.base_name
+        rows = []
+        for j, b, lname, F in zip(robot.joints, robot.bodies, robot.link_names, robot.link_frames):
+            link: dict[str, Any] = {
+                "name": lname,
+                "mass": float(b.mass),
+                "com": _fl(b.com),
+                "inertia": _fl(b.inertia),
+            }
+            if not np.array_equal(F, np.eye(4)):
+                link["frame"] = _pose_dict(F)
+            rows.append(
+                {
+                    "name": j.name,
+                    "type": j.type,
+                    "parent_pose": _pose_dict(j.placement),
+                    "axis": _fl(j.axis),
+                    "link": link,
+                    "limits": {f: float(getattr(j, f)) for f in _LIMIT_KEYS},
+                }
+            )
+        doc["joints"] = rows
+        doc["tip"] = {"name": robot.tip_name, **_pose_dict(robot.T_tip)}
+    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
+
+
+def save_yaml(robot: Any, path: str | os.PathLike[str]) -> None:
+    """Write :func:`robot_to_yaml` of ``robot`` to ``path`` (UTF-8)."""
+    Path(path).write_text(robot_to_yaml(robot), encoding="utf-8")

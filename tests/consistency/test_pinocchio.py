@@ -1,0 +1,88 @@
+"""robodyn's kernels against Pinocchio on example-robot-data URDFs and random DH chains.
+
+Tolerance: 1e-9 relative per entry (absolute floor 1e-9 times the array's largest entry).
+The Pinocchio models are read by Pinocchio's own URDF parser and converted joint by joint
+(tests/_peers.py), so these tests check robodyn's algorithms independently of its parser;
+tests/description checks the parser against the same models.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robodyn as rd
+from tests._peers import pin_from_robot, pin_model, pin_terms, robot_from_pin
+
+ROBOTS = {
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
+    "panda": ("panda_description/urdf/panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
+    "z1": ("z1_description/urdf/z1.urdf", ()),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", ()),
+}
+
+
+def close(a, b, tol=1e-9):
+    b = np.asarray(b)
+    np.testing.assert_allclose(a, b, rtol=tol, atol=tol * max(1.0, float(np.abs(b).max())))
+
+
+def random_state(rng, n, k=4):
+    return [rng.uniform(-2.0, 2.0, size=n) for _ in range(k)]
+
+
+def compare(robot, model, rng, backend, n_states=3):
+    dyn = rd.dynamics(robot, backend=backend)
+    for _ in range(n_states):
+        q, qd, qdd, tau = random_state(rng, robot.n)
+        ref = pin_terms(model, q, qd, qdd, tau)
+        close(dyn.inverse_dynamics(q, qd, qdd), ref["tau"])
+        close(dyn.mass_matrix(q), ref["M"])
+        close(dyn.gravity(q), ref["g"])
+        close(dyn.coriolis(q, qd), ref["c"])
+        close(dyn.forward_dynamics(q, qd, tau), ref["qdd"], 1e-8)
+        close(dyn.coriolis_matrix(q, qd), ref["S"])
+        T_tip = ref["fk"] @ np.asarray(robot.T_tip)
+        close(dyn.fk(q), T_tip)
+        close(dyn.link_poses(q), ref["links"] @ np.asarray(robot.link_frames))
+        # Pinocchio's Jacobian is at the last joint's origin: move it to the tip point
+        r = T_tip[:3, 3] - ref["fk"][:3, 3]
+        J = ref["J"].copy()
+        J[:3] -= np.cross(r, J[3:].T).T
+        close(dyn.jacobian(q), J)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_urdf_robot_matches_pinocchio(name, rng, backend):
+    rel, lock = ROBOTS[name]
+    model = pin_model(rel, lock=lock)
+    compare(robot_from_pin(model, name), model, rng, backend)
+
+
+def random_dh_chain(rng, n):
+    links = []
+    for i in range(n):
+        joint = "P" if rng.random() < 0.35 else "R"
+        # a physical inertia tensor: a cloud of point masses about the CoM
+        pts = rng.normal(size=(4, 3)) * 0.2
+        inertia = sum(0.25 * (p @ p * np.eye(3) - np.outer(p, p)) for p in pts)
+        links.append(
+            rd.DHLink(
+                a=rng.uniform(-0.5, 0.5), alpha=rng.uniform(-np.pi, np.pi),
+                d=0.0 if joint == "P" else rng.uniform(-0.3, 0.3),
+                theta=rng.uniform(-np.pi, np.pi) if joint == "P" else 0.0,
+                offset=rng.uniform(-0.5, 0.5), joint=joint, mass=rng.uniform(0.2, 3.0),
+                com=rng.uniform(-0.2, 0.2, size=3), inertia=inertia,
+            )
+        )
+    return links
+
+
+@pytest.mark.parametrize("convention", ["standard", "modified"])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_random_dh_chain_matches_pinocchio(convention, seed, backend):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 7))
+    g = rng.normal(size=3) * 5.0
+    robot = rd.Robot.from_dh(random_dh_chain(rng, n), convention=convention, gravity=g)
+    compare(robot, pin_from_robot(robot), rng, backend, n_states=2)
