@@ -10,10 +10,12 @@ from robodyn.errors import (
 from robodyn.description.dh import DHLink
 from robodyn.model.robot import Body, Friction, Joint, Limits, Motors, Robot
 from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
+from robodyn.description.load import load
+from robodyn import models
 
 __version__ = "0.1.0"
 
 __all__ = [
     "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",
-    "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "Joint", "Body", "Limits", "Motors", "Friction",
+    "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models", "Joint", "Body", "Limits", "Motors", "Friction",
 ]

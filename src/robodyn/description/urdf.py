@@ -228,12 +228,17 @@ def _parse_document(text: str | bytes, src: str) -> ET.Element:
                 f"{src}: document type declarations and entities are not allowed "
                 f"(found {token.decode()!r})"
             )
-    if isinstance(text, str):
-        text = text.lstrip()
+    # leading whitespace before an XML declaration is tolerated; error positions stay true
+    body = text.lstrip()
+    prefix = text[: len(text) - len(body)]
+    nl = "\n" if isinstance(text, str) else b"\n"
     try:
-        root = ET.fromstring(text)
+        root = ET.fromstring(body)
     except ET.ParseError as exc:
-        line, col = getattr(exc, "position", (0, 0))
+        line, col = getattr(exc, "position", (1, 0))
+        if line == 1:
+            col += len(prefix) - (prefix.rfind(nl) + 1)
+        line += prefix.count(nl)
         reason = re.sub(r": line \d+, column \d+$", "", str(exc))
         raise DescriptionError(f"{src}: malformed XML at line {line}, column {col}: {reason}") from None
     if root.tag != "robot":

@@ -21,7 +21,7 @@ from robodyn.errors import DescriptionError
 __all__ = ["robot_from_yaml", "robot_to_yaml", "save_yaml"]
 
 _TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip")
-_DH_KEYS = ("convention", "links", "tool")
+_DH_KEYS = ("convention", "links", "tool", "tip_pose")
 _DH_LINK_KEYS = (
     "a", "alpha", "d", "theta", "joint", "offset", "mass", "com", "inertia",
     "q_min", "q_max", "qd_max", "tau_max", "name",
@@ -257,6 +257,10 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
         else:
             tool = rd.pose(t, "dh.tool")
     robot = robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool)
+    if dh.get("tip_pose") is not None:
+        if tool is not None:
+            raise rd.error("dh", "give either 'tool' or 'tip_pose', not both")
+        return robot.replace(T_tip=rd.pose(dh["tip_pose"], "dh.tip_pose"), source="yaml")
     return robot.replace(source="yaml")
 
 
@@ -353,7 +357,7 @@ def _same(r1: Any, r2: Any) -> bool:
 
 def _dh_doc(robot: Any) -> dict[str, Any] | None:
     """The ``dh:`` block of a DH robot, or None when it would not reproduce the robot exactly."""
-    from robodyn.description.dh import robot_from_dh
+    from robodyn.description.dh import _exact_trig_zero, robot_from_dh
 
     rows = []
     for L in robot.dh:
@@ -362,20 +366,29 @@ def _dh_doc(robot: Any) -> dict[str, Any] | None:
             d.pop("name", None)
         rows.append(d)
     block: dict[str, Any] = {"convention": robot.dh_convention, "links": rows}
+    try:
+        rebuilt = robot_from_dh(
+            robot.dh, convention=robot.dh_convention, gravity=robot.gravity, name=robot.name
+        )
+    except DescriptionError:
+        return None
+    if not _same(rebuilt.replace(T_tip=robot.T_tip), robot) or rebuilt.link_names != robot.link_names:
+        return None
+    T_tip = np.asarray(robot.T_tip)
+    if np.array_equal(rebuilt.T_tip, T_tip):
+        return block
+    # the tool in the last DH frame: T_tip = last @ tool; a few ulp corrections often make it exact
     last = np.asarray(robot.link_frames[-1]) if robot.dh_convention == "standard" else np.eye(4)
-    for tool in (None, _rigid_inverse(last) @ np.asarray(robot.T_tip)):
-        try:
-            rebuilt = robot_from_dh(
-                robot.dh, convention=robot.dh_convention, gravity=robot.gravity,
-                name=robot.name, T_tip=tool,
-            )
-        except DescriptionError:
-            return None
-        if _same(rebuilt, robot) and rebuilt.link_names == robot.link_names:
-            if tool is not None:
-                block["tool"] = _fl(tool)
+    inv = _rigid_inverse(last)
+    tool = inv @ T_tip
+    for _ in range(4):
+        err = T_tip - _exact_trig_zero(last @ tool)
+        if not err.any():
+            block["tool"] = _fl(tool)
             return block
-    return None
+        tool = tool + inv @ err
+    block["tip_pose"] = _pose_dict(T_tip)
+    return block
 
 
 def _rigid_inverse(T: np.ndarray) -> np.ndarray:

@@ -18,15 +18,17 @@ import platform
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 from functools import lru_cache
+from typing import Callable
 from pathlib import Path
 
 import casadi as ca
 
 from robodyn.errors import KernelBuildError
 
-__all__ = ["compiler", "cache_dir", "c_source", "compile_library", "CFLAGS"]
+__all__ = ["compiler", "cache_dir", "c_source", "compile_library", "load_library", "library_path", "CFLAGS"]
 
 log = logging.getLogger(__name__)
 
@@ -46,6 +48,41 @@ static int rd_eval(const double** in, double* out, casadi_int* iw, casadi_real* 
   res[0] = out;
   return {fn}(arg, res, iw, w, 0);
 }}
+
+#ifdef RD_WITH_PYTHON
+/* Single call straight from Python objects (buffer protocol): no pointer extraction in Python.
+   Returns 0 on success, -1 when an argument is not a C-contiguous float64 buffer of the right
+   size (the caller then takes the general path). Called with the GIL held (ctypes.PyDLL). */
+static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {{
+  if (PyObject_GetBuffer(o, b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (out ? PyBUF_WRITABLE : 0))) {{
+    PyErr_Clear(); return -1;
+  }}
+  if ((!out && b->ndim != 1) || b->len != n * (Py_ssize_t)sizeof(double) || !b->format
+      || b->format[0] != 'd' || b->format[1] != 0) {{ PyBuffer_Release(b); return -1; }}
+  return 0;
+}}
+
+CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out);
+
+CASADI_SYMBOL_EXPORT int rd_single_py(PyObject* a0, PyObject* a1, PyObject* a2, PyObject* o) {{
+  static const Py_ssize_t size[3] = {{{sizes}}};
+  PyObject* objs[3];
+  Py_buffer b[4];
+  const double* p[3] = {{0, 0, 0}};
+  int k, got = 0, status = -1;
+  objs[0] = a0; objs[1] = a1; objs[2] = a2;
+  for (k = 0; k < RD_NIN; ++k) {{
+    if (rd_buf(objs[k], &b[k], size[k], 0)) goto done;
+    p[k] = (const double*)b[k].buf; got = k + 1;
+  }}
+  if (rd_buf(o, &b[3], {out_size}, 1)) goto done;
+  status = rd_single(p[0], p[1], p[2], (double*)b[3].buf);
+  PyBuffer_Release(&b[3]);
+done:
+  for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
+  return status;
+}}
+#endif
 
 CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out) {{
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
@@ -153,46 +190,101 @@ def c_source(fn: ca.Function) -> str:
         {"with_header": False, "casadi_real": "double", "casadi_int": "long long int", "verbose": False},
     )
     cg.add(fn)
-    return cg.dump() + _DRIVER.format(fn=fn.name(), n_in=fn.n_in())
+    sizes = [fn.size1_in(k) for k in range(fn.n_in())] + [0] * (3 - fn.n_in())
+    driver = _DRIVER.format(
+        fn=fn.name(), n_in=fn.n_in(), sizes=", ".join(str(s) for s in sizes), out_size=fn.nnz_out(0)
+    )
+    header = "#ifdef RD_WITH_PYTHON\n#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#endif\n"
+    return header + cg.dump() + driver
+
+
+@lru_cache(maxsize=None)
+def python_include() -> str | None:
+    """The folder holding ``Python.h`` (enables the fast single-call entry), or ``None``."""
+    inc = sysconfig.get_paths().get("include")
+    return inc if inc and (Path(inc) / "Python.h").exists() else None
 
 
 def _machine_tag() -> str:
     return f"{sys.platform}-{platform.machine()}"
 
 
-def compile_library(fn: ca.Function) -> ctypes.CDLL:
-    """Compile (or fetch from the cache) the shared library of ``fn`` and load it."""
+@lru_cache(maxsize=None)
+def code_version() -> str:
+    """Hash of the robodyn sources that shape generated code (graphs and this driver)."""
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256()
+    for path in sorted((root / "graphs").glob("*.py")) + [Path(__file__).resolve()]:
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+_LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
+
+
+def _flags(source_size: int = 0) -> list[str]:
+    flags = list(CFLAGS)
+    if source_size > _LARGE_SOURCE:
+        flags[flags.index("-O2")] = "-O1"
+    py_inc = python_include()
+    if py_inc is not None:
+        flags += ["-DRD_WITH_PYTHON", "-I" + py_inc]
+    return flags
+
+
+def library_path(name: str, fingerprint: str) -> Path:
+    """Cache path of kernel ``name`` for a robot with the given content fingerprint."""
+    cc = compiler()
+    cc_id = cc[1] if cc else "none"
+    key = hashlib.sha256(
+        "\0".join(
+            [name, fingerprint, code_version(), cc_id, " ".join(_flags()), _machine_tag(), sys.version,
+             ca.__version__]
+        ).encode()
+    ).hexdigest()[:32]
+    return cache_dir() / f"{name}_{key}.so"
+
+
+def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.Function]) -> Path:
+    """Path of the compiled library of kernel ``name``: from the cache, or generated and compiled.
+
+    ``make_function`` builds the ``casadi.Function`` only when the cache misses.
+    """
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    cc_path, cc_id = cc
+    cc_path = cc[0]
+    lib_path = library_path(name, fingerprint)
+    if lib_path.exists():
+        return lib_path
+    fn = make_function()
     src = c_source(fn)
-    key = hashlib.sha256(
-        "\0".join([src, cc_id, " ".join(CFLAGS), _machine_tag(), ca.__version__]).encode()
-    ).hexdigest()[:32]
-    folder = cache_dir()
-    lib_path = folder / f"{fn.name()}_{key}.so"
-    if not lib_path.exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(prefix="build_", dir=folder) as tmp:
-            c_file = Path(tmp) / "kernel.c"
-            c_file.write_text(src)
-            tmp_lib = Path(tmp) / "kernel.so"
-            cmd = [cc_path, *CFLAGS, "-o", str(tmp_lib), str(c_file), "-lm"]
-            log.info("compiling kernel %s", fn.name())
-            try:
-                proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
-            except (OSError, subprocess.SubprocessError) as exc:
-                raise KernelBuildError(f"kernel {fn.name()}: compiler could not run: {exc}") from None
-            if proc.returncode != 0:
-                raise KernelBuildError(
-                    f"kernel {fn.name()}: compilation failed ({cc_path}): {proc.stderr.strip()[:2000]}"
-                )
-            fd, staged = tempfile.mkstemp(prefix=".staged_", suffix=".so", dir=folder)
-            os.close(fd)
-            shutil.copyfile(tmp_lib, staged)
-            os.replace(staged, lib_path)  # atomic on POSIX: readers see all or nothing
+    folder = lib_path.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="build_", dir=folder) as tmp:
+        c_file = Path(tmp) / "kernel.c"
+        c_file.write_text(src)
+        tmp_lib = Path(tmp) / "kernel.so"
+        cmd = [cc_path, *_flags(len(src)), "-o", str(tmp_lib), str(c_file), "-lm"]
+        log.info("compiling kernel %s", fn.name())
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise KernelBuildError(f"kernel {fn.name()}: compiler could not run: {exc}") from None
+        if proc.returncode != 0:
+            raise KernelBuildError(
+                f"kernel {fn.name()}: compilation failed ({cc_path}): {proc.stderr.strip()[:2000]}"
+            )
+        fd, staged = tempfile.mkstemp(prefix=".staged_", suffix=".so", dir=folder)
+        os.close(fd)
+        shutil.copyfile(tmp_lib, staged)
+        os.replace(staged, lib_path)  # atomic on POSIX: readers see all or nothing
+    return lib_path
+
+
+def load_library(path: Path) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+    """Load a kernel library twice: without the GIL (batches) and with it (Python-object entry)."""
     try:
-        return ctypes.CDLL(str(lib_path))
+        return ctypes.CDLL(str(path)), ctypes.PyDLL(str(path))
     except OSError as exc:
-        raise KernelBuildError(f"kernel {fn.name()}: cannot load {lib_path}: {exc}") from None
+        raise KernelBuildError(f"cannot load kernel library {path}: {exc}") from None

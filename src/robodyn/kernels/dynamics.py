@@ -69,6 +69,7 @@ class _KernelSet:
         self._kernels: dict[str, Kernel] = {}
         self._functions: dict[str, ca.Function] = {}
         self._klock = threading.Lock()
+        self.fingerprint = robot.fingerprint()
 
     def function(self, name: str) -> ca.Function:
         """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation)."""
@@ -86,13 +87,16 @@ class _KernelSet:
             k = self._kernels.get(name)
             if k is None:
                 t0 = time.perf_counter()
-                fn = self.function(name)
-                shape = KERNELS[name].shape(self.n)
+                spec = KERNELS[name]
+                shape = spec.shape(self.n)
+                args = (name, spec.inputs, (self.n,) * len(spec.inputs), shape)
                 if self.backend == "compiled":
-                    lib = _build.compile_library(fn)
-                    k = Kernel(fn, shape, backend="compiled", lib=lib, threads=self.threads)
+                    path = _build.compile_library(
+                        f"rd_{name}", self.fingerprint, lambda: self.function(name)
+                    )
+                    k = Kernel(*args, backend="compiled", libs=_build.load_library(path), threads=self.threads)
                 else:
-                    k = Kernel(fn, shape, backend="casadi", threads=self.threads)
+                    k = Kernel(*args, backend="casadi", fn=self.function(name), threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
         return k
@@ -100,7 +104,11 @@ class _KernelSet:
     def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":
         """Build (compile or load from the cache) the named kernels, all by default, in parallel."""
         names = self._names if names is None else tuple(names)
-        for nm in names:  # graph construction is Python-bound: do it first, serially
+        if self.backend == "compiled":
+            missing = [nm for nm in names if not _build.library_path(f"rd_{nm}", self.fingerprint).exists()]
+        else:
+            missing = list(names)
+        for nm in missing:  # graph construction is Python-bound: do it first, serially
             self.function(nm)
         with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
             list(ex.map(self.kernel, names))

@@ -54,26 +54,31 @@ class Kernel:
 
     def __init__(
         self,
-        fn: ca.Function,
+        name: str,
+        in_names: Sequence[str],
+        in_sizes: Sequence[int],
         out_shape: tuple[int, ...],
         *,
         backend: str,
-        lib: ctypes.CDLL | None = None,
+        fn: ca.Function | None = None,
+        libs: tuple[ctypes.CDLL, ctypes.PyDLL] | None = None,
         threads: int | None = None,
     ) -> None:
         self.fn = fn
-        self.name = fn.name()
-        self.n_in = fn.n_in()
-        self.in_names = tuple(fn.name_in())
-        self.in_size = tuple(int(fn.size1_in(k)) for k in range(self.n_in))
+        self.name = name
+        self.n_in = len(in_names)
+        self.in_names = tuple(in_names)
+        self.in_size = tuple(int(s) for s in in_sizes)
         self.out_shape = tuple(out_shape)
         self.out_size = int(np.prod(out_shape)) if out_shape else 1
         self.backend = backend
         self.threads = default_threads() if threads is None else max(1, int(threads))
         self._mapped: dict[int, ca.Function] = {}
+        self._fast = None
         if backend == "compiled":
-            assert lib is not None
-            self._lib = lib
+            assert libs is not None
+            lib, pylib = libs
+            self._libs = libs
             single = lib.rd_single
             single.argtypes = [ctypes.c_void_p] * 4
             single.restype = ctypes.c_int
@@ -85,8 +90,17 @@ class Kernel:
             batch.restype = ctypes.c_int
             self._single = single
             self._batch = batch
-        elif backend != "casadi":
+            if hasattr(pylib, "rd_single_py"):
+                fast = pylib.rd_single_py
+                fast.argtypes = [ctypes.py_object] * 4
+                fast.restype = ctypes.c_int
+                self._fast = fast
+        elif backend == "casadi":
+            if fn is None:
+                raise ValueError("the casadi backend needs the function")
+        else:
             raise ValueError(f"unknown backend {backend!r}")
+        self._pad = (None,) * (3 - self.n_in)
 
     # ------------------------------------------------------------------ checks
     def _as_input(self, a: object, k: int) -> np.ndarray:
@@ -94,7 +108,7 @@ class Kernel:
         size = self.in_size[k]
         if arr.ndim == 0 or arr.shape[-1] != size:
             raise ShapeError(
-                f"{self.name[3:]}: argument {self.in_names[k]!r} must have shape ({size},) or (..., {size}), "
+                f"{self.name}: argument {self.in_names[k]!r} must have shape ({size},) or (..., {size}), "
                 f"got {arr.shape}"
             )
         return arr
@@ -102,8 +116,14 @@ class Kernel:
     # ------------------------------------------------------------------ evaluation
     def __call__(self, *args: object, out: np.ndarray | None = None) -> np.ndarray:
         """Evaluate on arrays of shape ``(n_k,)`` or ``(..., n_k)``; batch axes broadcast."""
+        fast = self._fast
+        if fast is not None and out is None and len(args) == self.n_in:
+            # single sample of float64 C-contiguous vectors: straight to C (no checks in Python)
+            res = np.empty(self.out_shape)
+            if fast(*args, *self._pad, res) == 0:
+                return res
         if len(args) != self.n_in:
-            raise TypeError(f"{self.name[3:]}() takes {self.n_in} arrays ({', '.join(self.in_names)})")
+            raise TypeError(f"{self.name}() takes {self.n_in} arrays ({', '.join(self.in_names)})")
         arrays = [self._as_input(a, k) for k, a in enumerate(args)]
         if all(a.ndim == 1 for a in arrays):
             return self._eval_single(arrays, out)
@@ -111,14 +131,14 @@ class Kernel:
             batch_shape = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
         except ValueError:
             shapes = ", ".join(f"{nm}{a.shape}" for nm, a in zip(self.in_names, arrays))
-            raise ShapeError(f"{self.name[3:]}: batch axes do not broadcast: {shapes}") from None
+            raise ShapeError(f"{self.name}: batch axes do not broadcast: {shapes}") from None
         return self._eval_batch(arrays, batch_shape, out)
 
     def _check_out(self, out: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
         if out is None:
             return np.empty(shape)
         if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous:
-            raise ShapeError(f"{self.name[3:]}: out must be a C-contiguous float64 array of shape {shape}")
+            raise ShapeError(f"{self.name}: out must be a C-contiguous float64 array of shape {shape}")
         return out
 
     def _eval_single(self, arrays: list[np.ndarray], out: np.ndarray | None) -> np.ndarray:

@@ -351,6 +351,29 @@ class Robot:
         )
         return self.replace(friction=fr)
 
+    def fingerprint(self) -> str:
+        """SHA-256 of everything that enters the dynamics (not names): the kernel cache key."""
+        import hashlib
+
+        h = hashlib.sha256()
+
+        def add(*arrays: Any) -> None:
+            for a in arrays:
+                h.update(np.ascontiguousarray(np.asarray(a, dtype=np.float64)).tobytes())
+
+        for j, b in zip(self.joints, self.bodies):
+            h.update(j.type.encode())
+            add(j.axis, j.placement, [b.mass], b.com, b.inertia)
+        add(self.gravity, self.T_tip, *self.link_frames)
+        if self.motors is not None:
+            h.update(b"motors")
+            add(self.motors.inertia, self.motors.ratio, self.motors.coupling)
+        if self.friction is not None:
+            h.update(b"friction")
+            fr = self.friction
+            add(fr.viscous, fr.coulomb, fr.static, fr.stribeck_velocity, fr.sigma0, fr.sigma1)
+        return h.hexdigest()
+
     # ------------------------------------------------------------------ uses
     def dynamics(self, **options: Any) -> Any:
         """The compiled dynamics of this robot (same as :func:`robodyn.dynamics`)."""

@@ -112,13 +112,14 @@ def _lookup(name: str) -> Callable[..., Robot]:
         ) from None
 
 
-def get(name: str, **params: Any) -> Robot:
+def get(name: str, /, **params: Any) -> Robot:
     """The built-in model ``name`` built with ``params`` (the same as ``models.NAME(**params)``).
 
     Parameters
     ----------
     name : str
-        One of :func:`available`.
+        One of :func:`available` (positional: a ``name=`` keyword is the model's own parameter,
+        the robot name).
     **params
         Keyword parameters of that model (see its docstring).
 

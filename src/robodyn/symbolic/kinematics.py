@@ -112,6 +112,7 @@ class SymChain:
     extra_M: sp.Matrix | None = None  # constant additions (motors)
     joint_types: tuple[str, ...] | None = None
     serial: bool = False
+    extra_U: sp.Expr = sp.S.Zero  # additional potential energy (springs, ...)
 
 
 class _Params:

@@ -353,6 +353,7 @@ def compact(
     out = sp.expand(out)
     if groups and out.is_Add:
         out = sp.collect(out, list(groups), func=lambda c: tidy(c))
+        out = sp.factor_terms(out)
     else:
         out = tidy(out)
     return out, legend

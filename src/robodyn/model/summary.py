@@ -1,0 +1,41 @@
+"""Plain-text summary of a robot (used by ``robodyn show`` and ``robodyn tour``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["summary"]
+
+
+def _num(x: float, unit: str = "") -> str:
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    s = f"{x:.4g}"
+    return f"{s} {unit}".rstrip() if unit else s
+
+
+def summary(robot: Any) -> str:
+    """Name, joints with types and limits, link masses, gravity."""
+    lines = [f"{robot.name}: {robot.n} joints ({''.join(robot.joint_types)}), source {robot.source or 'python'}"]
+    g = np.asarray(robot.gravity)
+    lines.append(f"  gravity [{', '.join(f'{v:.4g}' for v in g)}] m/s^2, total mass {robot.masses.sum():.4g} kg")
+    header = f"  {'#':>2}  {'joint':<16} {'type':<4} {'q_min':>9} {'q_max':>9} {'qd_max':>9} {'tau_max':>9}  {'link':<16} {'mass kg':>8}"
+    lines.append(header)
+    for i, (j, b, ln) in enumerate(zip(robot.joints, robot.bodies, robot.link_names)):
+        if j.type == "R":
+            qmin, qmax = _num(j.q_min), _num(j.q_max)
+        else:
+            qmin, qmax = _num(j.q_min), _num(j.q_max)
+        lines.append(
+            f"  {i + 1:>2}  {j.name[:16]:<16} {j.type:<4} {qmin:>9} {qmax:>9} {_num(j.qd_max):>9} "
+            f"{_num(j.tau_max):>9}  {ln[:16]:<16} {b.mass:>8.4g}"
+        )
+    lines.append("  units: R joints rad, rad/s, N·m; P joints m, m/s, N")
+    if robot.motors is not None:
+        lines.append(f"  motors: rotor inertia {list(np.round(robot.motors.inertia, 6))}, ratios {list(robot.motors.ratio)}")
+    if robot.friction is not None:
+        lines.append(f"  friction: viscous {list(robot.friction.viscous)}, coulomb {list(robot.friction.coulomb)}")
+    return "\n".join(lines)

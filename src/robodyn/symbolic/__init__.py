@@ -1,0 +1,29 @@
+"""Symbolic dynamic models (SymPy) and their analysis.
+
+* :func:`symbolic` — Euler–Lagrange closed form of a :class:`robodyn.Robot` or of a
+  :class:`LagrangianSystem`: M, c, g, S, Christoffel symbols, energies.
+* :meth:`SymbolicModel.structure` — which entries are zero, constant, or depend on which q_i.
+* :func:`structural_conditions` — parameter relations that make M diagonal/constant, g vanish...
+* :func:`bounds` — the constants k0 ... k7 of the bounds on ‖M‖, ‖S‖, ‖g‖.
+* :meth:`SymbolicModel.check_properties` — symmetry, positive definiteness, skew-symmetry of
+  Ṁ − 2S, linearity in the dynamic parameters.
+* :func:`newton_euler` — an independent symbolic Newton–Euler derivation (a check).
+* :func:`numeric_model` — CasADi functions of a symbolic model.
+"""
+
+from robodyn.symbolic.lagrange import SymbolicModel, derive, symbolic
+from robodyn.symbolic.system import LagrangianSystem, SystemBody
+__all__ = [
+    "symbolic", "SymbolicModel", "derive", "LagrangianSystem", "SystemBody",
+]
+_unused = [
+    "symbolic", "SymbolicModel", "derive",
+    "LagrangianSystem", "SystemBody",
+    "structure", "Structure", "EntryInfo",
+    "structural_conditions", "ConditionResult",
+    "check_properties", "PropertiesReport",
+    "regressor", "Regressor", "base_parameters",
+    "newton_euler", "NewtonEulerModel",
+    "numeric_model", "NumericModel", "to_casadi",
+    "bounds", "Bounds",
+]

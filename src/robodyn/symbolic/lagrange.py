@@ -1,0 +1,389 @@
+"""The symbolic dynamic model ``M(q) q̈ + c(q, q̇) + g(q) = u`` by Euler–Lagrange, in SymPy.
+
+:func:`symbolic` turns a :class:`robodyn.Robot` or a :class:`robodyn.LagrangianSystem` into a
+:class:`SymbolicModel`.
+
+Notes
+-----
+Kinetic energy of body *i* with CoM velocity ``v_ci = J_vi(q) q̇`` and angular velocity
+``ω_i = J_ωi(q) q̇``: ``T_i = ½ m_i v_ciᵀ v_ci + ½ ω_iᵀ I_i ω_i`` (``I_i`` about the CoM, in the
+axes ω is expressed in), so ``T = ½ q̇ᵀ M(q) q̇`` with the Hessian of T in q̇
+
+.. math:: M(q) = \\sum_i m_i J_{vi}^T J_{vi} + J_{ωi}^T R_i I_i R_i^T J_{ωi}.
+
+Christoffel symbols of the first kind ``c_ijk = ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)``
+give ``c_i = Σ_jk c_ijk q̇_j q̇_k`` and the factorization ``S_ij = Σ_k c_ijk q̇_k`` (c = S q̇,
+Ṁ − 2S skew-symmetric). ``U = −Σ m_i γᵀ p_ci`` (γ the gravity acceleration) and
+``g = (∂U/∂q)ᵀ``.
+
+Every entry is brought to the canonical trigonometric form of :mod:`robodyn.symbolic.trig`
+(sums of angles, coefficients collected by the masses) when ``simplify`` is on; for large
+robots (PUMA) the raw expressions are kept and :meth:`SymbolicModel.cse` gives a compact
+common-subexpression form.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import time
+from typing import Any, Mapping
+
+import sympy as sp
+
+from robodyn.symbolic import trig
+from robodyn.symbolic.kinematics import SymChain, chain_from_robot
+
+__all__ = ["SymbolicModel", "symbolic", "derive"]
+
+log = logging.getLogger(__name__)
+
+#: robots with at most this many joints are simplified by default (``simplify="auto"``)
+AUTO_SIMPLIFY_MAX_DOF = 4
+
+
+class SymbolicModel:
+    """The closed-form dynamic model ``M(q) q̈ + c(q, q̇) + g(q) = u`` in SymPy.
+
+    Build it with :func:`robodyn.symbolic`. All attributes are SymPy objects; the derived
+    ones (``christoffel``, ``c``, ``S``, ``T``) are computed on first access and cached.
+
+    Attributes
+    ----------
+    name : str
+    q, qd, qdd : sympy.Matrix (n, 1)
+        Joint variables ``q1..qn``, velocities ``qd1..qdn``, accelerations ``qdd1..qddn``.
+    M : sympy.Matrix (n, n)
+        Inertia matrix M(q).
+    c : sympy.Matrix (n, 1)
+        Centrifugal and Coriolis terms c(q, q̇).
+    g : sympy.Matrix (n, 1)
+        Gravity terms g(q) = (∂U/∂q)ᵀ.
+    S : sympy.Matrix (n, n)
+        Christoffel factorization, c = S q̇.
+    christoffel : sympy.Array (n, n, n)
+        ``christoffel[i, j, k] = c_ijk`` (first kind).
+    T, U : sympy.Expr
+        Kinetic and potential energy.
+    params : tuple of sympy.Symbol
+        The dynamic parameters that appear in the model (empty for ``params="numeric"``).
+    values : dict
+        Each parameter symbol → its number (the robot's, or the system's ``values``).
+    masses : tuple of sympy.Symbol
+        The mass symbols (used to collect terms).
+    simplified : bool
+        Whether entries are in canonical (simplified) form.
+    """
+
+    def __init__(
+        self,
+        *,
+        name: str,
+        q: tuple[sp.Symbol, ...],
+        qd: tuple[sp.Symbol, ...],
+        M: sp.Matrix,
+        U: sp.Expr,
+        values: Mapping[sp.Symbol, float],
+        masses: tuple[sp.Symbol, ...] = (),
+        latex_names: Mapping[sp.Symbol, str] | None = None,
+        nonzero: frozenset = frozenset(),
+        simplified: bool = True,
+        chain: SymChain | None = None,
+        source: Any = None,
+    ) -> None:
+        n = len(q)
+        self.name = name
+        self.n = n
+        self.q = sp.Matrix(q)
+        self.qd = sp.Matrix(qd)
+        self.qdd = sp.Matrix(sp.symbols(f"qdd1:{n + 1}", real=True)) if all(
+            str(s).startswith("q") for s in q) else sp.Matrix([sp.Symbol(f"{s}_dd", real=True) for s in q])
+        self.simplified = bool(simplified)
+        self.masses = tuple(masses)
+        self.chain = chain
+        self.source = source
+        self.M = sp.ImmutableMatrix(M)
+        self.U = U
+        syms = set(self.M.free_symbols) | set(sp.sympify(U).free_symbols)
+        self.params = tuple(sorted((s for s in syms if s not in set(q) | set(qd)), key=_param_order))
+        self.values = {s: values[s] for s in self.params if s in values}
+        self.latex_names = dict(latex_names or {})
+        self.nonzero = frozenset(nonzero)
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def coordinates(self) -> tuple[sp.Symbol, ...]:
+        return tuple(self.q)
+
+    @property
+    def velocities(self) -> tuple[sp.Symbol, ...]:
+        return tuple(self.qd)
+
+    def simp(self, expr: sp.Expr) -> sp.Expr:
+        """Canonical trigonometric form of ``expr`` (identity when the model is not simplified)."""
+        if not self.simplified:
+            return expr
+        return trig.canonical(expr, self.coordinates, self.masses)
+
+    def is_zero(self, expr: sp.Expr) -> bool:
+        """Exact test ``expr ≡ 0`` (canonical trigonometric form)."""
+        return trig.is_zero(expr, self.coordinates)
+
+    # ------------------------------------------------------------------ derived terms
+    @functools.cached_property
+    def g(self) -> sp.ImmutableMatrix:
+        return sp.ImmutableMatrix([self.simp(sp.diff(self.U, qi)) for qi in self.q])
+
+    @functools.cached_property
+    def _dM(self) -> list[sp.Matrix]:
+        return [self.M.diff(qk) for qk in self.q]
+
+    @functools.cached_property
+    def christoffel(self) -> sp.ImmutableDenseNDimArray:
+        t0 = time.perf_counter()
+        n, dM = self.n, self._dM
+        C = [[[sp.S.Zero] * n for _ in range(n)] for _ in range(n)]
+        for i in range(n):
+            for j in range(n):
+                for k in range(j, n):
+                    e = sp.Rational(1, 2) * (dM[k][i, j] + dM[j][i, k] - dM[i][j, k])
+                    e = self.simp(e)
+                    C[i][j][k] = C[i][k][j] = e
+            log.info("%s: Christoffel symbols, row %d/%d (%.2f s)", self.name, i + 1, n,
+                     time.perf_counter() - t0)
+        return sp.ImmutableDenseNDimArray(C, (n, n, n))
+
+    @functools.cached_property
+    def c(self) -> sp.ImmutableMatrix:
+        C, qd, n = self.christoffel, self.qd, self.n
+        out = []
+        for i in range(n):
+            e = sp.Add(*[C[i, j, k] * qd[j] * qd[k] for j in range(n) for k in range(n)])
+            out.append(self.simp(e))
+        return sp.ImmutableMatrix(out)
+
+    @functools.cached_property
+    def S(self) -> sp.ImmutableMatrix:
+        C, qd, n = self.christoffel, self.qd, self.n
+        return sp.ImmutableMatrix(
+            n, n, lambda i, j: self.simp(sp.Add(*[C[i, j, k] * qd[k] for k in range(n)]))
+        )
+
+    @functools.cached_property
+    def T(self) -> sp.Expr:
+        return self.simp((self.qd.T * self.M * self.qd)[0, 0] / 2)
+
+    @functools.cached_property
+    def Mdot(self) -> sp.ImmutableMatrix:
+        """Ṁ(q, q̇) = Σ_k ∂M/∂q_k q̇_k."""
+        n, dM = self.n, self._dM
+        return sp.ImmutableMatrix(n, n, lambda i, j: self.simp(sp.Add(*[dM[k][i, j] * self.qd[k] for k in range(n)])))
+
+    @functools.cached_property
+    def tau(self) -> sp.ImmutableMatrix:
+        """τ = M q̈ + c + g (the inverse dynamics), (n, 1)."""
+        return sp.ImmutableMatrix(self.M * self.qdd + self.c + self.g)
+
+    # ------------------------------------------------------------------ operations
+    def substitute(self, values: Mapping[Any, Any], *, simplify: bool | None = None) -> "SymbolicModel":
+        """A new model with some parameters replaced (symbols or numbers), re-simplified."""
+        subs = {_as_symbol(k, self.params): sp.sympify(v) for k, v in values.items()}
+        simplify = self.simplified if simplify is None else simplify
+        M = self.M.xreplace(subs)
+        U = sp.sympify(self.U).xreplace(subs)
+        if simplify:
+            M = M.applyfunc(lambda e: trig.canonical(e, self.coordinates, self.masses))
+            U = trig.canonical(U, self.coordinates, self.masses)
+        vals = {k: v for k, v in self.values.items() if k not in subs}
+        masses = tuple(m for m in self.masses if m not in subs)
+        return SymbolicModel(
+            name=self.name, q=self.coordinates, qd=self.velocities, M=M, U=U, values=vals,
+            masses=masses, latex_names=self.latex_names, nonzero=self.nonzero, simplified=simplify,
+            chain=None, source=self.source,
+        )
+
+    def numeric_values(self, values: Mapping[Any, float] | None = None) -> dict[sp.Symbol, float]:
+        """The parameter values (defaults from :attr:`values`, overridden by ``values``)."""
+        out = dict(self.values)
+        for k, v in (values or {}).items():
+            out[_as_symbol(k, self.params)] = float(v)
+        return out
+
+    def numeric(self, values: Mapping[Any, float] | None = None) -> Any:
+        """Numeric CasADi functions of this model (see :func:`robodyn.symbolic.numeric.numeric_model`)."""
+        from robodyn.symbolic.numeric import numeric_model
+
+        return numeric_model(self, values)
+
+    def structure(self) -> Any:
+        """Per-entry dependency report of M, c, g (see :mod:`robodyn.symbolic.structure`)."""
+        from robodyn.symbolic.structure import structure
+
+        return structure(self)
+
+    def check_properties(self, **kwargs: Any) -> Any:
+        """Check the properties of the model (see :mod:`robodyn.symbolic.properties`)."""
+        from robodyn.symbolic.properties import check_properties
+
+        return check_properties(self, **kwargs)
+
+    def regressor(self) -> Any:
+        """Linear parametrization τ = Y π in the dynamic coefficients (:mod:`robodyn.symbolic.regressor`)."""
+        from robodyn.symbolic.regressor import regressor
+
+        return regressor(self)
+
+    def cse(self, *, terms: tuple[str, ...] = ("M", "c", "g")) -> tuple[list, list[sp.Matrix]]:
+        """Common-subexpression form ``(replacements, [M, c, g])`` of the chosen terms."""
+        t0 = time.perf_counter()
+        mats = [getattr(self, t) for t in terms]
+        repl, red = sp.cse([sp.Matrix(m) for m in mats], optimizations=None, order="none")
+        log.info("%s: CSE of %s: %d subexpressions (%.2f s)", self.name, "/".join(terms), len(repl),
+                 time.perf_counter() - t0)
+        return repl, red
+
+    # ------------------------------------------------------------------ output
+    def compact(self, expr: sp.Expr, *, latex: bool = False) -> tuple[sp.Expr, dict]:
+        """``expr`` with abbreviations ``c12 = cos(q1 + q2)`` ... (and their legend)."""
+        idx = [str(s)[1:] if str(s).startswith("q") else str(s) for s in self.q]
+        return trig.compact(expr, self.coordinates, self.masses, indices=idx, latex=latex)
+
+    def text(self, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
+        """Plain-text listing of the chosen terms, with abbreviations (``c12``, ``s2``, ...)."""
+        from robodyn.symbolic.printing import model_text
+
+        return model_text(self, terms=terms, numeric=numeric)
+
+    def latex(self, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
+        """LaTeX of the chosen terms (``align*``-ready lines), with ``c_{12}`` abbreviations."""
+        from robodyn.symbolic.printing import model_latex
+
+        return model_latex(self, terms=terms, numeric=numeric)
+
+    def _repr_latex_(self) -> str:
+        return "$$" + self.latex().replace("\n", " ") + "$$" if self.n <= 4 else None  # type: ignore[return-value]
+
+    def __str__(self) -> str:
+        return self.text()
+
+    def __repr__(self) -> str:
+        return f"SymbolicModel(name={self.name!r}, n={self.n}, params={len(self.params)}, simplified={self.simplified})"
+
+
+_KIND_ORDER = {"m": 0, "l": 1, "d": 2, "c": 3, "I": 4, "B": 5, "g": 6}
+
+
+def _param_order(s: sp.Symbol) -> tuple:
+    name = str(s)
+    import re
+
+    num = re.findall(r"\d+", name)
+    return (_KIND_ORDER.get(name[0], 7), int(num[0]) if num else 0, name)
+
+
+def _as_symbol(k: Any, params: tuple[sp.Symbol, ...]) -> sp.Symbol:
+    if isinstance(k, sp.Basic):
+        return k
+    for s in params:
+        if str(s) == str(k):
+            return s
+    return sp.Symbol(str(k), real=True)
+
+
+# ---------------------------------------------------------------------- derivation
+def derive(chain: SymChain, *, simplify: bool = True, source: Any = None) -> SymbolicModel:
+    """Euler–Lagrange derivation of M and U from symbolic bodies (see the module docstring)."""
+    t0 = time.perf_counter()
+    q = chain.q
+    n = len(q)
+    masses = tuple(chain.masses)
+    simp = (lambda e: trig.canonical(e, q, masses)) if simplify else (lambda e: e)
+    M = sp.zeros(n, n)
+    U = sp.S.Zero
+    for bi, b in enumerate(chain.bodies):
+        Jv = b.com.jacobian(sp.Matrix(q))
+        M += b.mass * (Jv.T * Jv)
+        if any(e != 0 for e in b.omega_J) and any(e != 0 for e in b.inertia):
+            Jw = b.R.T * b.omega_J if b.R is not None else b.omega_J
+            M += Jw.T * b.inertia * Jw
+        U -= b.mass * (chain.gravity.T * b.com)[0, 0]
+        log.info("%s: body %d/%d kinetic and potential energy (%.2f s)", chain.name, bi + 1,
+                 len(chain.bodies), time.perf_counter() - t0)
+    if chain.extra_M is not None:
+        M += chain.extra_M
+    U += chain.extra_U
+    if simplify:
+        Ms = sp.zeros(n, n)
+        for i in range(n):
+            for j in range(i, n):
+                Ms[i, j] = Ms[j, i] = simp(M[i, j])
+        M = Ms
+        U = simp(U)
+        log.info("%s: M and U simplified (%.2f s)", chain.name, time.perf_counter() - t0)
+    else:
+        for i in range(n):
+            for j in range(i + 1, n):
+                M[j, i] = M[i, j]
+    return SymbolicModel(
+        name=chain.name, q=q, qd=chain.qd, M=M, U=U, values=chain.params, masses=masses,
+        latex_names=chain.latex_names, nonzero=frozenset(chain.nonzero), simplified=simplify,
+        chain=chain, source=source,
+    )
+
+
+def symbolic(
+    robot_or_system: Any,
+    *,
+    params: str = "symbolic",
+    simplify: bool | str = "auto",
+) -> SymbolicModel:
+    """The symbolic dynamic model of a robot or Lagrangian system, by Euler–Lagrange.
+
+    Parameters
+    ----------
+    robot_or_system : Robot or LagrangianSystem or SymbolicModel
+        A serial :class:`robodyn.Robot`, or a :class:`robodyn.LagrangianSystem` (closed chains in
+        minimal coordinates, e.g. ``robodyn.models.parallelogram()``).
+    params : {"symbolic", "numeric"}
+        ``"symbolic"``: dynamic parameters as symbols (``m1``, ``l1``, ``lc1``, ``I1``, ``g0``,
+        ...; see :mod:`robodyn.symbolic.kinematics` for the naming), their numbers in
+        ``values``; ``"numeric"``: the numbers folded in, as exact rationals.
+    simplify : bool or "auto"
+        Bring every entry to the canonical trigonometric form (``"auto"``: for robots with at
+        most 4 joints). Without it the raw expressions are kept (use :meth:`SymbolicModel.cse`).
+
+    Returns
+    -------
+    SymbolicModel
+
+    Examples
+    --------
+    >>> import robodyn as rd
+    >>> from robodyn.models import planar_2r
+    >>> sym = rd.symbolic(planar_2r())
+    >>> sym.M[1, 1]
+    I2 + lc2**2*m2
+    """
+    from robodyn.symbolic.system import LagrangianSystem
+
+    if isinstance(robot_or_system, SymbolicModel):
+        if params == "numeric" and robot_or_system.values:
+            return robot_or_system.substitute({k: trig_exact(v) for k, v in robot_or_system.values.items()})
+        return robot_or_system
+    if isinstance(robot_or_system, LagrangianSystem):
+        chain = robot_or_system.chain(params=params)
+    elif hasattr(robot_or_system, "joints") and hasattr(robot_or_system, "bodies"):
+        chain = chain_from_robot(robot_or_system, params=params)
+    else:
+        raise TypeError(f"expected a Robot or LagrangianSystem, got {type(robot_or_system).__name__}")
+    if simplify == "auto":
+        simplify = len(chain.q) <= AUTO_SIMPLIFY_MAX_DOF
+    log.info("%s: deriving the symbolic model (n=%d, params=%s, simplify=%s)", chain.name,
+             len(chain.q), params, simplify)
+    return derive(chain, simplify=bool(simplify), source=robot_or_system)
+
+
+def trig_exact(v: float) -> sp.Expr:
+    from robodyn.symbolic.kinematics import exact
+
+    return exact(v)

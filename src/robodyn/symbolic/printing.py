@@ -1,0 +1,130 @@
+"""Plain-text and LaTeX output of a :class:`robodyn.symbolic.SymbolicModel`.
+
+Angle sums are abbreviated as in the textbooks: ``c2 = cos(q2)``, ``s12 = sin(q1 + q2)``,
+``c2-1 = cos(q2 − q1)`` (LaTeX ``c_{12}``, ``c_{2-1}``); coefficients are collected by the masses.
+Models that are not simplified (large robots) are printed in common-subexpression form.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sympy as sp
+
+__all__ = ["model_text", "model_latex", "entries"]
+
+_TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
+
+
+def entries(sym: Any, term: str) -> list[tuple[str, str, sp.Expr]]:
+    """``(text name, latex name, expression)`` of the entries of one term."""
+    n = sym.n
+    if term == "M":
+        return [(f"m{i + 1}{j + 1}", f"m_{{{i + 1}{j + 1}}}", sym.M[i, j]) for i in range(n) for j in range(i, n)]
+    if term == "S":
+        return [(f"S{i + 1}{j + 1}", f"S_{{{i + 1}{j + 1}}}", sym.S[i, j]) for i in range(n) for j in range(n)]
+    if term in ("c", "g"):
+        mat = getattr(sym, term)
+        return [(f"{term}{i + 1}", f"{term}_{{{i + 1}}}", mat[i]) for i in range(n)]
+    if term == "christoffel":
+        C = sym.christoffel
+        return [(f"c{i + 1}{j + 1}{k + 1}", f"c_{{{i + 1}{j + 1}{k + 1}}}", C[i, j, k])
+                for i in range(n) for j in range(n) for k in range(j, n) if C[i, j, k] != 0]
+    if term in ("T", "U"):
+        return [(term, term, getattr(sym, term))]
+    raise ValueError(f"unknown term {term!r} (expected one of {', '.join(_TERMS)})")
+
+
+def _numeric(sym: Any, e: sp.Expr) -> sp.Expr:
+    vals = {k: sp.Float(v, 6) for k, v in sym.values.items()}
+    return sp.N(sp.sympify(e).xreplace(vals), 6)
+
+
+def _latex_names(sym: Any) -> dict:
+    names = dict(sym.latex_names)
+    for i, (qd, qdd) in enumerate(zip(sym.qd, sym.qdd)):
+        names[qd] = rf"\dot{{q}}_{{{i + 1}}}"
+        names[qdd] = rf"\ddot{{q}}_{{{i + 1}}}"
+        names[sym.q[i]] = f"q_{{{i + 1}}}"
+    return names
+
+
+def model_text(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
+    """The model as plain text (one line per entry, a legend of abbreviations at the end)."""
+    head = f"{sym.name}: M(q) qdd + c(q, qd) + g(q) = u   (n = {sym.n})"
+    lines = [head]
+    if sym.params and not numeric:
+        lines.append("parameters: " + ", ".join(str(p) for p in sym.params))
+    if not sym.simplified:
+        return "\n".join(lines + [_cse_text(sym, terms, numeric)])
+    legend: dict[sp.Symbol, sp.Expr] = {}
+    titles = {"M": "M(q) (symmetric; upper triangle)", "c": "c(q, qd)", "g": "g(q)", "S": "S(q, qd)",
+              "christoffel": "Christoffel symbols c_ijk (nonzero, j <= k)", "T": "kinetic energy", "U": "potential energy"}
+    for term in terms:
+        lines.append(titles.get(term, term) + ":")
+        for name, _, e in entries(sym, term):
+            if numeric:
+                e = sym.simp(sp.nsimplify(e.xreplace({k: sp.Rational(repr(v)) for k, v in sym.values.items()})))
+            ce, leg = sym.compact(e)
+            legend.update(leg)
+            if numeric:
+                ce = sp.N(ce, 6)
+            lines.append(f"  {name} = {sp.sstr(ce)}")
+    if legend:
+        items = sorted(legend.items(), key=lambda kv: (len(str(kv[0])), str(kv[0])))
+        lines.append("where " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in items))
+    return "\n".join(lines)
+
+
+def _cse_text(sym: Any, terms: tuple[str, ...], numeric: bool) -> str:
+    terms = tuple(t for t in terms if t in ("M", "c", "g")) or ("M", "c", "g")
+    repl, red = sym.cse(terms=terms)
+    out = [f"(common-subexpression form, {len(repl)} subexpressions)"]
+    for s, e in repl:
+        out.append(f"  {s} = {sp.sstr(_numeric(sym, e) if numeric else e)}")
+    for term, mat in zip(terms, red):
+        out.append(f"{term}:")
+        for idx in range(mat.rows):
+            for jdx in range(mat.cols):
+                if term == "M" and jdx < idx:
+                    continue
+                name = f"m{idx + 1}{jdx + 1}" if term == "M" else f"{term}{idx + 1}"
+                e = mat[idx, jdx]
+                out.append(f"  {name} = {sp.sstr(_numeric(sym, e) if numeric else e)}")
+    return "\n".join(out)
+
+
+def model_latex(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
+    """The model as LaTeX: ``M = \\begin{pmatrix}...`` lines, and the abbreviations used."""
+    names = _latex_names(sym)
+    lines = []
+    legend: dict[sp.Symbol, sp.Expr] = {}
+
+    def conv(e: sp.Expr) -> sp.Expr:
+        if numeric:
+            e = sym.simp(e.xreplace({k: sp.Rational(repr(v)) for k, v in sym.values.items()}))
+        if not sym.simplified:
+            return sp.N(e, 6) if numeric else e
+        ce, leg = sym.compact(e, latex=True)
+        legend.update(leg)
+        return sp.N(ce, 6) if numeric else ce
+
+    for term in terms:
+        if term == "M":
+            mat = sp.Matrix(sym.n, sym.n, lambda i, j: conv(sym.M[i, j]) if j >= i else sp.Symbol(r"\mathrm{sym}"))
+            lines.append("M(q) = " + sp.latex(mat, symbol_names=names))
+        elif term in ("c", "g"):
+            mat = sp.Matrix([conv(e) for e in getattr(sym, term)])
+            lhs = "c(q, \\dot{q})" if term == "c" else "g(q)"
+            lines.append(f"{lhs} = " + sp.latex(mat, symbol_names=names))
+        elif term == "S":
+            mat = sp.Matrix(sym.n, sym.n, lambda i, j: conv(sym.S[i, j]))
+            lines.append("S(q, \\dot{q}) = " + sp.latex(mat, symbol_names=names))
+        else:
+            for _, lname, e in entries(sym, term):
+                lines.append(f"{lname} = " + sp.latex(conv(e), symbol_names=names))
+    if legend:
+        items = sorted(legend.items(), key=lambda kv: (len(str(kv[0])), str(kv[0])))
+        lines.append(r"\text{where } " + ",\\; ".join(
+            f"{k} = {sp.latex(v, symbol_names=names)}" for k, v in items))
+    return " \\\\\n".join(lines)

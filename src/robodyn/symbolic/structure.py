@@ -1,0 +1,182 @@
+"""Structure of the dynamic model: which entries of M, c, g are zero, constant, or depend on
+which joint variables (the "analysis of inertial couplings" and of the gravity term).
+
+For a simplified model the answer is exact (entries are in canonical trigonometric form, so
+an entry depends on ``q_j`` iff ``q_j`` appears in it). For a model kept in raw form (large
+robots), dependence is decided numerically: the entry is evaluated at random configurations
+and random positive parameter values, changing one variable at a time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["EntryInfo", "Structure", "structure"]
+
+
+@dataclass(frozen=True)
+class EntryInfo:
+    """One entry: ``kind`` is ``"zero"``, ``"constant"`` or ``"variable"``; ``depends_on`` the
+    joint variables (names) it depends on, ``velocities`` the joint velocities (c only)."""
+
+    name: str
+    kind: str
+    depends_on: tuple[str, ...] = ()
+    velocities: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        """Textbook notation: ``m11(q2)``, ``m22``, ``0``."""
+        if self.kind == "zero":
+            return "0"
+        args = self.depends_on + self.velocities
+        return f"{self.name}({', '.join(args)})" if args else self.name
+
+
+@dataclass(frozen=True)
+class Structure:
+    """Dependency report of M(q), c(q, q̇), g(q).
+
+    Attributes
+    ----------
+    M : tuple of tuple of EntryInfo (n, n)
+    c, g : tuple of EntryInfo (n,)
+    M_diagonal, M_constant, c_zero, g_zero, g_decoupled : bool
+        M has zero off-diagonal entries; M does not depend on q; c ≡ 0; g ≡ 0; each g_i depends
+        on q_i at most.
+    exact : bool
+        True when decided symbolically, False when decided numerically (raw models).
+    """
+
+    name: str
+    n: int
+    M: tuple[tuple[EntryInfo, ...], ...]
+    c: tuple[EntryInfo, ...]
+    g: tuple[EntryInfo, ...]
+    M_diagonal: bool
+    M_constant: bool
+    c_zero: bool
+    g_zero: bool
+    g_decoupled: bool
+    exact: bool = True
+
+    def entry(self, name: str) -> EntryInfo:
+        """The entry called ``name`` (``"m12"``, ``"c1"``, ``"g2"``)."""
+        for e in self.entries():
+            if e.name == name:
+                return e
+        raise KeyError(name)
+
+    def entries(self) -> list[EntryInfo]:
+        out = [self.M[i][j] for i in range(self.n) for j in range(i, self.n)]
+        return out + list(self.c) + list(self.g)
+
+    def matrix_labels(self) -> list[list[str]]:
+        """M as a grid of labels (``m11(q2)``, ``0``, ``m22``)."""
+        return [[self.M[i][j].label if j >= i else self.M[j][i].label for j in range(self.n)]
+                for i in range(self.n)]
+
+    def summary(self) -> str:
+        yes = {True: "yes", False: "no"}
+        return (f"M diagonal: {yes[self.M_diagonal]}; M constant: {yes[self.M_constant]}; "
+                f"c = 0: {yes[self.c_zero]}; g = 0: {yes[self.g_zero]}; "
+                f"g decoupled (g_i = g_i(q_i)): {yes[self.g_decoupled]}")
+
+    def __str__(self) -> str:
+        labels = self.matrix_labels()
+        width = max(len(s) for row in labels for s in row)
+        lines = [f"{self.name}: structure of M(q), c(q, qd), g(q)" + ("" if self.exact else " (numeric test)")]
+        lines.append("M =")
+        for row in labels:
+            lines.append("  [ " + "  ".join(s.ljust(width) for s in row) + " ]")
+        lines.append(f"{'entry':<8}{'kind':<10}depends on")
+        for e in self.entries():
+            dep = ", ".join(e.depends_on) or "-"
+            if e.velocities:
+                dep += "; " + ", ".join(e.velocities)
+            lines.append(f"{e.name:<8}{e.kind:<10}{dep}")
+        lines.append(self.summary())
+        return "\n".join(lines)
+
+
+def _exact_info(sym: Any, name: str, e: sp.Expr) -> EntryInfo:
+    if e == 0 or sym.is_zero(e):
+        return EntryInfo(name, "zero")
+    fs = e.free_symbols
+    deps = tuple(str(s) for s in sym.q if s in fs)
+    vel = tuple(str(s) for s in sym.qd if s in fs)
+    return EntryInfo(name, "variable" if deps else "constant", deps, vel)
+
+
+class _Probe:
+    """Numeric dependence test for raw (unsimplified) expressions."""
+
+    def __init__(self, sym: Any, seed: int = 0, n_points: int = 3):
+        rng = np.random.default_rng(seed)
+        self.sym = sym
+        self.vars = list(sym.q) + list(sym.qd)
+        self.params = list(sym.params)
+        vals = []
+        for p in self.params:
+            v = abs(sym.values.get(p, 1.0)) or 1.0
+            vals.append(v * rng.uniform(0.5, 1.5))
+        self.pvals = np.array(vals)
+        n = sym.n
+        self.points = [rng.uniform(-np.pi, np.pi, 2 * n) for _ in range(n_points)]
+        self.delta = [rng.uniform(0.3, 1.0, 2 * n) for _ in range(n_points)]
+
+    def info(self, name: str, e: sp.Expr) -> EntryInfo:
+        if e == 0:
+            return EntryInfo(name, "zero")
+        f = sp.lambdify(self.vars + self.params, e, "numpy")
+        n = self.sym.n
+        scale = 1.0
+        base = [float(f(*x, *self.pvals)) for x in self.points]
+        scale = max(1.0, max(abs(b) for b in base))
+        if all(abs(b) < 1e-10 * scale for b in base):
+            # maybe zero: check at perturbed points too
+            if all(abs(float(f(*(x + d), *self.pvals))) < 1e-10 for x, d in zip(self.points, self.delta)):
+                return EntryInfo(name, "zero")
+        deps = []
+        for j, v in enumerate(self.vars):
+            changed = False
+            for x, d, b in zip(self.points, self.delta, base):
+                y = x.copy()
+                y[j] += d[j]
+                if abs(float(f(*y, *self.pvals)) - b) > 1e-9 * scale:
+                    changed = True
+                    break
+            if changed:
+                deps.append(j)
+        qdeps = tuple(str(self.vars[j]) for j in deps if j < n)
+        vdeps = tuple(str(self.vars[j]) for j in deps if j >= n)
+        return EntryInfo(name, "variable" if qdeps else "constant", qdeps, vdeps)
+
+
+def structure(sym: Any) -> Structure:
+    """The dependency report of a :class:`robodyn.symbolic.SymbolicModel` (see :class:`Structure`)."""
+    n = sym.n
+    if sym.simplified:
+        info = lambda name, e: _exact_info(sym, name, e)  # noqa: E731
+    else:
+        info = _Probe(sym).info
+    M = [[None] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(i, n):
+            M[i][j] = M[j][i] = info(f"m{i + 1}{j + 1}", sym.M[i, j])
+    c = tuple(info(f"c{i + 1}", sym.c[i]) for i in range(n))
+    g = tuple(info(f"g{i + 1}", sym.g[i]) for i in range(n))
+    qn = [str(s) for s in sym.q]
+    return Structure(
+        name=sym.name, n=n, M=tuple(tuple(r) for r in M), c=c, g=g,
+        M_diagonal=all(M[i][j].kind == "zero" for i in range(n) for j in range(i + 1, n)),
+        M_constant=all(M[i][j].kind != "variable" for i in range(n) for j in range(n)),
+        c_zero=all(e.kind == "zero" for e in c),
+        g_zero=all(e.kind == "zero" for e in g),
+        g_decoupled=all(set(e.depends_on) <= {qn[i]} for i, e in enumerate(g)),
+        exact=bool(sym.simplified),
+    )

@@ -1,0 +1,116 @@
+"""``load``: dispatch on suffix, content sniffing, built-in names, errors."""
+
+from __future__ import annotations
+
+import re
+import sys
+import types
+
+import pytest
+
+import robodyn
+from robodyn.description.load import load
+from robodyn.description.yamlfile import robot_to_yaml
+from robodyn.errors import DescriptionError
+from robodyn.model.robot import Robot
+from tests.description.test_urdf import two_link
+
+YAML = "name: one\njoints:\n  - {name: q1, type: R, link: {mass: 1}}\n"
+
+
+@pytest.fixture
+def fake_models(monkeypatch):
+    """A stand-in ``robodyn.models`` with one model, so these tests do not depend on the zoo."""
+    calls = []
+
+    def get(name, **params):
+        calls.append((name, params))
+        return Robot.from_urdf(two_link()).replace(name=name)
+
+    mod = types.ModuleType("robodyn.models")
+    mod.available = lambda: ("planar_2r", "puma560")
+    mod.get = get
+    monkeypatch.setitem(sys.modules, "robodyn.models", mod)
+    monkeypatch.setattr(robodyn, "models", mod, raising=False)
+    return calls
+
+
+@pytest.mark.parametrize("suffix", [".yaml", ".yml", ".YAML"])
+def test_yaml_suffixes(tmp_path, suffix):
+    p = tmp_path / f"robot{suffix}"
+    p.write_text(YAML)
+    for src in (p, str(p)):
+        r = load(src)
+        assert r.name == "one" and r.joint_names == ("q1",) and r.source == "yaml"
+
+
+def test_urdf_suffix_and_options(tmp_path):
+    p = tmp_path / "arm.urdf"
+    p.write_text(two_link())
+    assert load(p).joint_names == ("j1", "j2")
+    r = load(str(p), tip="l1")
+    assert r.joint_names == ("j1",) and r.tip_name == "l1" and r.source == "urdf"
+    assert load(p, base="l1").joint_names == ("j2",)
+    with pytest.raises(DescriptionError, match=r"^" + re.escape(str(p)) + r" \(URDF accepts base= and tip=\): "
+                       r"unexpected options colour$"):
+        load(p, colour="red")
+
+
+def test_sniffed_files(tmp_path):
+    u = tmp_path / "arm.xml"
+    u.write_text("\n  " + two_link())
+    assert load(u).source == "urdf"
+    y = tmp_path / "arm.txt"
+    y.write_text(YAML)
+    assert load(y).source == "yaml"
+
+
+def test_xml_string():
+    assert load(two_link(), tip="l1").n == 1
+
+
+def test_yaml_takes_no_options(tmp_path):
+    p = tmp_path / "robot.yaml"
+    p.write_text(YAML)
+    with pytest.raises(DescriptionError, match=r"^" + re.escape(str(p)) + r" \(YAML takes no options\): "
+                       r"unexpected options tip$"):
+        load(p, tip="x")
+
+
+def test_saved_yaml_loads_back(tmp_path):
+    r = Robot.from_urdf(two_link())
+    p = tmp_path / "saved.yml"
+    p.write_text(robot_to_yaml(r))
+    assert load(p).joint_names == r.joint_names
+
+
+@pytest.mark.parametrize("missing", ["nope.yaml", "nope.yml", "nope.urdf", "dir/robot", "./robot"])
+def test_missing_file(tmp_path, monkeypatch, missing):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DescriptionError, match="^file not found: " + re.escape(repr(missing)) + "$"):
+        load(missing)
+
+
+def test_missing_path_object(tmp_path):
+    p = tmp_path / "robot"
+    with pytest.raises(DescriptionError, match="^file not found: " + re.escape(repr(str(p))) + "$"):
+        load(p)
+
+
+def test_builtin_name(fake_models, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = load("puma560", payload=2.0)
+    assert r.name == "puma560"
+    assert fake_models == [("puma560", {"payload": 2.0})]
+
+
+def test_unknown_name_lists_models(fake_models, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DescriptionError, match=r"^unknown robot 'puma': not a file and not a built-in model "
+                       r"\(available: planar_2r, puma560\)$"):
+        load("puma")
+
+
+def test_bad_source_type():
+    with pytest.raises(DescriptionError, match=r"^load: expected a path or a model name, got int$"):
+        load(42)
