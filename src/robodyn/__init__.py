@@ -11,11 +11,12 @@ from robodyn.description.dh import DHLink
 from robodyn.model.robot import Body, Friction, Joint, Limits, Motors, Robot
 from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
 from robodyn.description.load import load
+from robodyn.description.yamlfile import robot_from_yaml, robot_to_yaml, save_yaml
 from robodyn import models
 
 __version__ = "0.1.0"
 
 __all__ = [
     "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",
-    "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models", "Joint", "Body", "Limits", "Motors", "Friction",
+    "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction",
 ]

@@ -114,3 +114,9 @@ def test_unknown_name_lists_models(fake_models, tmp_path, monkeypatch):
 def test_bad_source_type():
     with pytest.raises(DescriptionError, match=r"^load: expected a path or a model name, got int$"):
         load(42)
+
+
+def test_real_builtin_model(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = load("planar_2r")
+    assert r.n == 2 and r.joint_types == ("R", "R")

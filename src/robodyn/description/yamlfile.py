@@ -15,7 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from robodyn.description.validate import check_finite, check_inertia, check_rotation
+from robodyn.description.validate import check_inertia, check_rotation
 from robodyn.errors import DescriptionError
 
 __all__ = ["robot_from_yaml", "robot_to_yaml", "save_yaml"]
