@@ -86,3 +86,36 @@ def test_random_dh_chain_matches_pinocchio(convention, seed, backend):
     g = rng.normal(size=3) * 5.0
     robot = rd.Robot.from_dh(random_dh_chain(rng, n), convention=convention, gravity=g)
     compare(robot, pin_from_robot(robot), rng, backend, n_states=2)
+
+
+# robodyn's own URDF reader, end to end: kinematics and dynamics against Pinocchio
+URDF_CHAINS = {
+    # name: (file, tip for robodyn, joints Pinocchio locks, compare the dynamics too)
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", None, (), True),
+    "z1": ("z1_description/urdf/z1.urdf", None, (), True),
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", None, (), True),
+    # robodyn drops the movable fingers, Pinocchio's reduced model keeps their mass: kinematics only
+    "panda": ("panda_description/urdf/panda.urdf", "panda_link8", ("panda_finger_joint1", "panda_finger_joint2"), False),
+}
+
+
+@pytest.mark.parametrize("name", sorted(URDF_CHAINS))
+def test_from_urdf_matches_pinocchio(name, rng):
+    from tests._peers import erd
+
+    rel, tip, lock, dynamics_too = URDF_CHAINS[name]
+    robot = rd.Robot.from_urdf(erd(rel), tip=tip)
+    model = pin_model(rel, lock=lock)
+    assert robot.n == model.nv
+    dyn = rd.dynamics(robot)
+    for _ in range(3):
+        q, qd, qdd, tau = random_state(rng, robot.n)
+        ref = pin_terms(model, q, qd, qdd, tau)
+        close(dyn.link_poses(q), ref["links"], 1e-10)
+        if dynamics_too:
+            close(dyn.fk(q), ref["fk"], 1e-10)
+            close(dyn.jacobian(q), ref["J"], 1e-10)
+            close(dyn.inverse_dynamics(q, qd, qdd), ref["tau"])
+            close(dyn.mass_matrix(q), ref["M"])
+            close(dyn.forward_dynamics(q, qd, tau), ref["qdd"], 1e-8)
+            close(dyn.coriolis_matrix(q, qd), ref["S"])
