@@ -99,6 +99,11 @@ class _KernelSet:
                     k = Kernel(*args, backend="casadi", fn=self.function(name), threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
+                method = getattr(type(self), name, None)
+                if method is not None:
+                    # later calls of dyn.<name>(...) go straight to the kernel (one Python frame less)
+                    k.__doc__ = method.__doc__
+                    self.__dict__[name] = k
         return k
 
     def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":

@@ -19,7 +19,7 @@ def _num(x: float, unit: str = "") -> str:
 
 def summary(robot: Any) -> str:
     """Name, joints with types and limits, link masses, gravity."""
-    lines = [f"{robot.name}: {robot.n} joints ({''.join(robot.joint_types)}), source {robot.source or 'python'}"]
+    lines = [f"{robot.name}: {robot.n} joint{'s' if robot.n != 1 else ''} ({''.join(robot.joint_types)}), source {robot.source or 'python'}"]
     g = np.asarray(robot.gravity)
     lines.append(f"  gravity [{', '.join(f'{v:.4g}' for v in g)}] m/s^2, total mass {robot.masses.sum():.4g} kg")
     header = f"  {'#':>2}  {'joint':<16} {'type':<4} {'q_min':>9} {'q_max':>9} {'qd_max':>9} {'tau_max':>9}  {'link':<16} {'mass kg':>8}"
