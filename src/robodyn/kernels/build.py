@@ -64,13 +64,11 @@ static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {{
 
 CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out);
 
-CASADI_SYMBOL_EXPORT int rd_single_py(PyObject* a0, PyObject* a1, PyObject* a2, PyObject* o) {{
+static int rd_single_objects(PyObject* const* objs, PyObject* o) {{
   static const Py_ssize_t size[3] = {{{sizes}}};
-  PyObject* objs[3];
   Py_buffer b[4];
   const double* p[3] = {{0, 0, 0}};
   int k, got = 0, status = -1;
-  objs[0] = a0; objs[1] = a1; objs[2] = a2;
   for (k = 0; k < RD_NIN; ++k) {{
     if (rd_buf(objs[k], &b[k], size[k], 0)) goto done;
     p[k] = (const double*)b[k].buf; got = k + 1;
@@ -82,6 +80,20 @@ done:
   for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
   return status;
 }}
+
+/* kernel(a0, ..., out) -> True when evaluated, False when the arguments need the general path */
+static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
+  (void)self;
+  if (nargs != RD_NIN + 1) {{ Py_RETURN_FALSE; }}
+  if (rd_single_objects(args, args[RD_NIN]) == 0) {{ Py_RETURN_TRUE; }}
+  Py_RETURN_FALSE;
+}}
+
+static PyMethodDef rd_py_def = {{"rd_call", (PyCFunction)(void (*)(void))rd_py_call, METH_FASTCALL,
+                                 "robodyn kernel single call"}};
+
+/* A Python callable for the single-call path (obtained once through ctypes.PyDLL). */
+CASADI_SYMBOL_EXPORT PyObject* rd_py_function(void) {{ return PyCFunction_New(&rd_py_def, NULL); }}
 #endif
 
 CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out) {{

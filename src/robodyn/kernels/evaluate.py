@@ -90,17 +90,16 @@ class Kernel:
             batch.restype = ctypes.c_int
             self._single = single
             self._batch = batch
-            if hasattr(pylib, "rd_single_py"):
-                fast = pylib.rd_single_py
-                fast.argtypes = [ctypes.py_object] * 4
-                fast.restype = ctypes.c_int
-                self._fast = fast
+            if hasattr(pylib, "rd_py_function"):
+                make = pylib.rd_py_function
+                make.argtypes = []
+                make.restype = ctypes.py_object
+                self._fast = make()  # a builtin (METH_FASTCALL) taking (*inputs, out) -> bool
         elif backend == "casadi":
             if fn is None:
                 raise ValueError("the casadi backend needs the function")
         else:
             raise ValueError(f"unknown backend {backend!r}")
-        self._pad = (None,) * (3 - self.n_in)
 
     # ------------------------------------------------------------------ checks
     def _as_input(self, a: object, k: int) -> np.ndarray:
@@ -117,10 +116,10 @@ class Kernel:
     def __call__(self, *args: object, out: np.ndarray | None = None) -> np.ndarray:
         """Evaluate on arrays of shape ``(n_k,)`` or ``(..., n_k)``; batch axes broadcast."""
         fast = self._fast
-        if fast is not None and out is None and len(args) == self.n_in:
-            # single sample of float64 C-contiguous vectors: straight to C (no checks in Python)
+        if fast is not None and out is None:
+            # single sample of float64 C-contiguous vectors: straight to C (checked there)
             res = np.empty(self.out_shape)
-            if fast(*args, *self._pad, res) == 0:
+            if fast(*args, res):
                 return res
         if len(args) != self.n_in:
             raise TypeError(f"{self.name}() takes {self.n_in} arrays ({', '.join(self.in_names)})")

@@ -94,6 +94,7 @@ class SymBody:
     axis: sp.Matrix | None = None
     joint_type: str | None = None
     name: str = ""
+    frame_origin: sp.Matrix | None = None  # origin of the body axes (link frame), base frame
 
 
 @dataclass
@@ -260,7 +261,8 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
             axes.append(axis)
             R = T_new[:3, :3]
             com = T_new[:3, :3] * com_local + T_new[:3, 3]
-            bodies.append(SymBody(masses[i], com, sp.zeros(3, n), inertia, R, origin, axis, L.joint, f"link{k}"))
+            bodies.append(SymBody(masses[i], com, sp.zeros(3, n), inertia, R, origin, axis, L.joint, f"link{k}",
+                                  T_new[:3, 3]))
             T = T_new
     else:
         for i, (jt, body) in enumerate(zip(robot.joints, robot.bodies)):
@@ -282,7 +284,8 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
             axes.append(axis)
             R = T_new[:3, :3]
             com = R * com_local + T_new[:3, 3]
-            bodies.append(SymBody(masses[i], com, sp.zeros(3, n), inertia, R, origin, axis, jt.type, f"link{k}"))
+            bodies.append(SymBody(masses[i], com, sp.zeros(3, n), inertia, R, origin, axis, jt.type, f"link{k}",
+                                  T_new[:3, 3]))
             T = T_new
     # angular-velocity Jacobians
     for i, b in enumerate(bodies):

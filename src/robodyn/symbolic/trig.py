@@ -344,7 +344,7 @@ def compact(
     def make(kind: str) -> Callable[[Key], sp.Expr]:
         def f(k: Key) -> sp.Expr:
             s = sp.Symbol(abbreviation(k, indices, kind, latex=latex), real=True)
-            legend[s] = (sp.cos if kind == "c" else sp.sin)(tp.argument(k))
+            legend[s] = (sp.cos if kind == "c" else sp.sin)(tp.argument(k), evaluate=False)
             return s
 
         return f
