@@ -133,3 +133,19 @@ def test_planar_2r_closed_form(rng):
         g1 = (p["m1"] * p["lc1"] + p["m2"] * p["l1"]) * g0 * np.cos(q[0]) + p["m2"] * p["lc2"] * g0 * np.cos(q.sum())
         g2 = p["m2"] * p["lc2"] * g0 * np.cos(q.sum())
         np.testing.assert_allclose(dyn.gravity(q), [g1, g2], atol=1e-12)
+
+
+def test_aba_graph_agrees_with_ldlt_kernel(robot, rng):
+    """The two forward-dynamics algorithms (ABA, CRBA + LDLᵀ) give the same q̈."""
+    import casadi as ca
+
+    from robodyn.graphs.functions import forward_dynamics_expr
+
+    n = robot.n
+    q, qd, tau = (ca.SX.sym(s, n) for s in ("q", "qd", "tau"))
+    f = ca.Function("f", [q, qd, tau], [forward_dynamics_expr(robot, q, qd, tau, algorithm="aba")])
+    dyn = rd.dynamics(robot)
+    Q, V, T = states(rng, n, k=3)
+    for k in range(3):
+        ref = dyn.forward_dynamics(Q[k], V[k], T[k])
+        np.testing.assert_allclose(np.asarray(f(Q[k], V[k], T[k])).ravel(), ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())

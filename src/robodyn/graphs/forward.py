@@ -64,3 +64,37 @@ def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = Non
         qdd[i] = (u[i] - (U[i].T @ a)[0, 0]) / D[i]
         a = a + S[i] * qdd[i]
     return ca.vertcat(*qdd)
+
+
+def ldlt_solve(M: SX, b: SX) -> SX:
+    """``M⁻¹ b`` for a symmetric positive definite ``M`` by an unrolled LDLᵀ factorization.
+
+    No pivoting is needed (M is SPD). Structural zeros of ``M`` (e.g. a block-diagonal mass
+    matrix) are kept out of the graph.
+    """
+    n = M.shape[0]
+    L = [[SX(1, 1)] * n for _ in range(n)]
+    D = [SX(1, 1)] * n
+    for j in range(n):
+        d = M[j, j]
+        for k in range(j):
+            d = d - L[j][k] * L[j][k] * D[k]
+        D[j] = d
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k] * D[k]
+            L[i][j] = s / d
+    y = [SX(1, 1)] * n
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s
+    x = [SX(1, 1)] * n
+    for i in range(n - 1, -1, -1):
+        s = y[i] / D[i]
+        for k in range(i + 1, n):
+            s = s - L[k][i] * x[k]
+        x[i] = s
+    return ca.vertcat(*x)

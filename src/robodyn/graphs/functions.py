@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from robodyn.graphs.crba import crba
-from robodyn.graphs.forward import aba
+from robodyn.graphs.forward import aba, ldlt_solve
 from robodyn.graphs.kinematics import body_poses, link_poses, pose_matrix, tip_jacobian, tip_pose
 from robodyn.graphs.newton_euler import body_velocities, rnea
 from robodyn.graphs.spatial import SX, SpatialInertia, const
@@ -74,17 +74,24 @@ def inverse_dynamics_expr(robot: Any, q: SX, qd: SX, qdd: SX) -> SX:
     return tau if fr is None else tau + fr
 
 
-def forward_dynamics_expr(robot: Any, q: SX, qd: SX, tau: SX) -> SX:
-    """``q̈`` from ``τ`` (ABA; with coupled motors a Cholesky solve of ``M + B_m``)."""
+def forward_dynamics_expr(robot: Any, q: SX, qd: SX, tau: SX, *, algorithm: str = "ldlt") -> SX:
+    """``q̈ = (M + B_m)⁻¹ (τ − τ_friction − c − g)``.
+
+    ``algorithm="ldlt"`` (default): CRBA mass matrix, Newton–Euler bias and an unrolled LDLᵀ
+    solve; measured 15–20 % faster than the ABA on the Panda (benchmarks/, 2026-12-14), and it
+    handles coupled motors (non-diagonal ``B_m``). ``"aba"``: the articulated-body algorithm
+    (diagonal motor inertia only), kept as an independent check.
+    """
     fr = friction_torque(robot, qd)
     tau_eff = tau if fr is None else tau - fr
     Bm = motor_inertia(robot)
-    if Bm is None or np.count_nonzero(Bm - np.diag(np.diag(Bm))) == 0:
-        arm = None if Bm is None else np.diag(Bm)
-        return aba(robot, q, qd, tau_eff, armature=arm)
-    M = mass_matrix_expr(robot, q)
-    bias = rnea(robot, q, qd, None)
-    return ca.solve(M, tau_eff - bias, "symbolicqr")
+    if algorithm == "aba":
+        if Bm is not None and np.count_nonzero(Bm - np.diag(np.diag(Bm))):
+            raise ValueError("the ABA takes only uncoupled (diagonal) motor inertia")
+        return aba(robot, q, qd, tau_eff, armature=None if Bm is None else np.diag(Bm))
+    if algorithm != "ldlt":
+        raise ValueError(f"unknown forward-dynamics algorithm {algorithm!r}")
+    return ldlt_solve(mass_matrix_expr(robot, q), tau_eff - rnea(robot, q, qd, None))
 
 
 def coriolis_matrix_expr(robot: Any, q: SX, qd: SX) -> SX:
