@@ -148,8 +148,6 @@ class _Parser:
         )
         I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         check_inertia(mass, I, f"{self.src}: {where}", allow_massless=True)
-        if mass == 0.0 and np.any(I != 0.0):
-            raise self.error(f"{where}: zero mass with a non-zero inertia tensor")
         xyz, R = self.origin(inertial, f"{where}: inertial")
         I_link = R @ I @ R.T
         return _Link(name, mass, np.array(xyz), 0.5 * (I_link + I_link.T))

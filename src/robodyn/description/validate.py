@@ -29,6 +29,8 @@ def check_inertia(mass: float, inertia: np.ndarray, where: str, *, allow_massles
         raise DescriptionError(f"{where}: mass must be positive, got {mass:g} kg")
     check_finite(inertia, f"{where}: inertia")
     I = np.asarray(inertia, dtype=float)
+    if mass == 0.0 and np.any(I != 0.0):
+        raise DescriptionError(f"{where}: zero mass with a non-zero inertia tensor")
     scale = max(1.0, float(np.max(np.abs(I))))
     if np.max(np.abs(I - I.T)) > _TOL * scale:
         raise DescriptionError(f"{where}: inertia tensor is not symmetric")

@@ -297,8 +297,6 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
         com = rd.vector(link.get("com", [0.0, 0.0, 0.0]), 3, lw, "com") * rd.length
         inertia = rd.inertia(link.get("inertia", [0.0, 0.0, 0.0]), lw)
         check_inertia(mass, inertia, f"{rd.src}: {lw}", allow_massless=True)
-        if mass == 0.0 and np.any(inertia != 0.0):
-            raise rd.error(lw, "zero mass with a non-zero inertia tensor")
         lname = rd.string(link.get("name", f"link{i + 1}"), lw, "name")
         frames.append(rd.pose(link["frame"], f"{lw}.frame") if "frame" in link else np.eye(4))
         lim = rd.mapping(m.get("limits", {}), f"{where}.limits", _LIMIT_KEYS)
