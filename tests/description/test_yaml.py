@@ -9,6 +9,8 @@ import textwrap
 import numpy as np
 import pytest
 
+import robodyn as rd
+
 from robodyn.description.dh import DHLink, rot_x, rot_z, trans
 from robodyn.description.urdf import robot_from_urdf, rpy_to_matrix
 from robodyn.description.yamlfile import robot_from_yaml, robot_to_yaml, save_yaml
@@ -306,6 +308,8 @@ def test_builtin_models_round_trip():
 
     for name in models.available():
         r = models.get(name)
+        if not isinstance(r, rd.Robot):
+            continue  # the parallelogram is a LagrangianSystem, not a serial chain
         assert_exact(r, robot_from_yaml(robot_to_yaml(r)))
 
 

@@ -22,10 +22,7 @@ def run(args: argparse.Namespace) -> int:
 
     print("robodyn tour — the built-in robots\n")
     for name in rd.models.available():
-        robot = rd.models.get(name)
-        if not isinstance(robot, rd.Robot):
-            continue
-        print(robot.summary())
+        print(rd.models.get(name).summary())
         print()
 
     robot = rd.models.planar_2r()
@@ -46,4 +43,15 @@ def run(args: argparse.Namespace) -> int:
     print("  S(q, q̇) (Christoffel, c = S q̇) =\n    " + _fmt(S).replace("\n", "\n    "))
     print(f"  M symmetric positive definite: eigenvalues {_fmt(np.linalg.eigvalsh(M))}")
     print(f"  kernels: {dyn.backend}")
+
+    print("\nThe same model in closed form (SymPy, Euler–Lagrange):")
+    sym = rd.symbolic(robot)
+    print("  " + sym.text().replace("\n", "\n  "))
+    print("\n" + str(sym.structure()))
+
+    print("\nThe parallelogram arm (closed chain, minimal coordinates):")
+    par = rd.models.parallelogram()
+    psym = rd.symbolic(par)
+    print("  m12 = " + str(psym.M[0, 1]))
+    print(rd.structural_conditions(psym, "M_diagonal"))
     return 0

@@ -25,6 +25,7 @@ from robodyn.models import stanford as _stanford
 from robodyn.models import textbook as _textbook
 from robodyn.models.puma560 import PUMA560_GEAR_RATIO, PUMA560_MOTOR_INERTIA
 from robodyn.models.stanford import STANFORD_GEAR_RATIO, STANFORD_MOTOR_INERTIA
+from robodyn.models.parallelogram import parallelogram
 
 __all__ = [
     "available",
@@ -39,6 +40,7 @@ __all__ = [
     "pendulum",
     "puma560",
     "stanford_arm",
+    "parallelogram",
     "PUMA560_MOTOR_INERTIA",
     "PUMA560_GEAR_RATIO",
     "STANFORD_MOTOR_INERTIA",
@@ -73,11 +75,12 @@ pendulum = _checked(_textbook.pendulum)
 puma560 = _checked(_puma560.puma560)
 stanford_arm = _checked(_stanford.stanford_arm)
 
-_MODELS: dict[str, Callable[..., Robot]] = {
+_MODELS: dict[str, Callable[..., Any]] = {
     f.__name__: f
     for f in (
         cartesian_2p, skew_cartesian_2p, pr, planar_2r, planar_3r, spatial_3r, pendulum,
         puma560, stanford_arm,
+        parallelogram,  # a closed chain in minimal coordinates: returns a LagrangianSystem
     )
 }
 

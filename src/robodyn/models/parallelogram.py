@@ -65,11 +65,11 @@ def parallelogram(**params: Any) -> LagrangianSystem:
 
     Examples
     --------
-    >>> import robodyn as rd
+    >>> from robodyn.symbolic import symbolic
     >>> from robodyn.models.parallelogram import parallelogram
-    >>> sym = rd.symbolic(parallelogram())
+    >>> sym = symbolic(parallelogram())
     >>> sym.M[0, 1]
-    (l2*lc3*m3 - l1*lc4*m4)*cos(q1 - q2)
+    (-l1*lc4*m4 + l2*lc3*m3)*cos(q1 - q2)
     """
     for k in params:
         if k not in PARALLELOGRAM_DEFAULTS:

@@ -13,16 +13,21 @@
 
 from robodyn.symbolic.lagrange import SymbolicModel, derive, symbolic
 from robodyn.symbolic.system import LagrangianSystem, SystemBody
+from robodyn.symbolic.structure import EntryInfo, Structure, structure
+from robodyn.symbolic.conditions import ConditionResult, structural_conditions
+from robodyn.symbolic.properties import PropertiesReport, check_properties
+from robodyn.symbolic.regressor import Regressor, base_parameters, regressor, standard_regressor
+from robodyn.symbolic.newton_euler import newton_euler, NewtonEulerModel
+from robodyn.symbolic.numeric import NumericModel, numeric_model, to_casadi
+from robodyn.symbolic.bounds import Bounds, bounds
+
 __all__ = [
-    "symbolic", "SymbolicModel", "derive", "LagrangianSystem", "SystemBody",
-]
-_unused = [
     "symbolic", "SymbolicModel", "derive",
     "LagrangianSystem", "SystemBody",
     "structure", "Structure", "EntryInfo",
     "structural_conditions", "ConditionResult",
     "check_properties", "PropertiesReport",
-    "regressor", "Regressor", "base_parameters",
+    "regressor", "Regressor", "base_parameters", "standard_regressor",
     "newton_euler", "NewtonEulerModel",
     "numeric_model", "NumericModel", "to_casadi",
     "bounds", "Bounds",

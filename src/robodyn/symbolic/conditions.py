@@ -91,6 +91,14 @@ class ConditionResult:
         lines = [head + ":"] + ["  " + sp.sstr(r.lhs) + " = " + sp.sstr(r.rhs) for r in self.relations]
         for s in self.solutions[:3]:
             lines.append("  solved: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in s.items()))
+        if self.solutions:
+            st = self.apply().structure()
+            yn = {True: "yes", False: "no"}
+            lines.append(
+                f"  with it (checked by substitution: {yn[self.check()]}): M diagonal {yn[st.M_diagonal]}, "
+                f"M constant {yn[st.M_constant]}, c = 0 {yn[st.c_zero]}, g = 0 {yn[st.g_zero]}, "
+                f"g decoupled {yn[st.g_decoupled]}"
+            )
         return "\n".join(lines)
 
 
@@ -218,11 +226,11 @@ def structural_conditions(
 
     Examples
     --------
-    >>> import robodyn as rd
+    >>> from robodyn.symbolic import structural_conditions, symbolic
     >>> from robodyn.models.parallelogram import parallelogram
-    >>> res = rd.structural_conditions(rd.symbolic(parallelogram()), "M_diagonal")
+    >>> res = structural_conditions(symbolic(parallelogram()), "M_diagonal")
     >>> print(res.relations[0].lhs - res.relations[0].rhs)
-l1*lc4*m4 - l2*lc3*m3
+    l1*lc4*m4 - l2*lc3*m3
     >>> res.check()
     True
     """

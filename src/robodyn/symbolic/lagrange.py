@@ -358,9 +358,9 @@ def symbolic(
 
     Examples
     --------
-    >>> import robodyn as rd
+    >>> from robodyn.symbolic import symbolic
     >>> from robodyn.models import planar_2r
-    >>> sym = rd.symbolic(planar_2r())
+    >>> sym = symbolic(planar_2r())
     >>> sym.M[1, 1]
     I2 + lc2**2*m2
     """

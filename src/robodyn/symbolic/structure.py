@@ -113,47 +113,43 @@ def _exact_info(sym: Any, name: str, e: sp.Expr) -> EntryInfo:
 
 
 class _Probe:
-    """Numeric dependence test for raw (unsimplified) expressions."""
+    """Numeric dependence test for raw (unsimplified) expressions: all entries in one CasADi
+    function, evaluated at random points, changing one variable at a time."""
 
-    def __init__(self, sym: Any, seed: int = 0, n_points: int = 3):
+    def __init__(self, sym: Any, exprs: list, seed: int = 0, n_points: int = 3):
+        import casadi as ca
+
+        from robodyn.symbolic.numeric import to_casadi
+
         rng = np.random.default_rng(seed)
-        self.sym = sym
-        self.vars = list(sym.q) + list(sym.qd)
-        self.params = list(sym.params)
-        vals = []
-        for p in self.params:
-            v = abs(sym.values.get(p, 1.0)) or 1.0
-            vals.append(v * rng.uniform(0.5, 1.5))
-        self.pvals = np.array(vals)
         n = sym.n
-        self.points = [rng.uniform(-np.pi, np.pi, 2 * n) for _ in range(n_points)]
-        self.delta = [rng.uniform(0.3, 1.0, 2 * n) for _ in range(n_points)]
-
-    def info(self, name: str, e: sp.Expr) -> EntryInfo:
-        if e == 0:
-            return EntryInfo(name, "zero")
-        f = sp.lambdify(self.vars + self.params, e, "numpy")
-        n = self.sym.n
-        scale = 1.0
-        base = [float(f(*x, *self.pvals)) for x in self.points]
-        scale = max(1.0, max(abs(b) for b in base))
-        if all(abs(b) < 1e-10 * scale for b in base):
-            # maybe zero: check at perturbed points too
-            if all(abs(float(f(*(x + d), *self.pvals))) < 1e-10 for x, d in zip(self.points, self.delta)):
-                return EntryInfo(name, "zero")
-        deps = []
-        for j, v in enumerate(self.vars):
-            changed = False
-            for x, d, b in zip(self.points, self.delta, base):
-                y = x.copy()
+        self.vars = list(sym.q) + list(sym.qd)
+        x = ca.SX.sym("x", 2 * n)
+        table = {v: x[i] for i, v in enumerate(self.vars)}
+        for p in sym.params:
+            table[p] = (abs(sym.values.get(p, 1.0)) or 1.0) * rng.uniform(0.5, 1.5)
+        out = [ca.SX(e) for e in to_casadi(exprs, table)]
+        f = ca.Function("probe", [x], [ca.vertcat(*out)])
+        pts = [rng.uniform(-np.pi, np.pi, 2 * n) for _ in range(n_points)]
+        deltas = [rng.uniform(0.3, 1.0, 2 * n) for _ in range(n_points)]
+        self.base = np.stack([np.asarray(f(p), float).ravel() for p in pts])  # (P, E)
+        self.moved = np.empty((2 * n,) + self.base.shape)
+        for j in range(2 * n):
+            for k, (p, d) in enumerate(zip(pts, deltas)):
+                y = p.copy()
                 y[j] += d[j]
-                if abs(float(f(*y, *self.pvals)) - b) > 1e-9 * scale:
-                    changed = True
-                    break
-            if changed:
-                deps.append(j)
-        qdeps = tuple(str(self.vars[j]) for j in deps if j < n)
-        vdeps = tuple(str(self.vars[j]) for j in deps if j >= n)
+                self.moved[j, k] = np.asarray(f(y), float).ravel()
+        self.n = n
+
+    def info(self, idx: int, name: str) -> EntryInfo:
+        b = self.base[:, idx]
+        scale = max(1.0, float(np.max(np.abs(b))))
+        if np.all(np.abs(b) < 1e-10) and np.all(np.abs(self.moved[:, :, idx]) < 1e-10):
+            return EntryInfo(name, "zero")
+        changed = [j for j in range(2 * self.n)
+                   if np.any(np.abs(self.moved[j, :, idx] - b) > 1e-9 * scale)]
+        qdeps = tuple(str(self.vars[j]) for j in changed if j < self.n)
+        vdeps = tuple(str(self.vars[j]) for j in changed if j >= self.n)
         return EntryInfo(name, "variable" if qdeps else "constant", qdeps, vdeps)
 
 
@@ -163,7 +159,16 @@ def structure(sym: Any) -> Structure:
     if sym.simplified:
         info = lambda name, e: _exact_info(sym, name, e)  # noqa: E731
     else:
-        info = _Probe(sym).info
+        names, exprs = [], []
+        for i in range(n):
+            for j in range(i, n):
+                names.append(f"m{i + 1}{j + 1}")
+                exprs.append(sym.M[i, j])
+        names += [f"c{i + 1}" for i in range(n)] + [f"g{i + 1}" for i in range(n)]
+        exprs += list(sym.c) + list(sym.g)
+        probe = _Probe(sym, exprs)
+        index = {nm: k for k, nm in enumerate(names)}
+        info = lambda name, e: probe.info(index[name], name)  # noqa: E731
     M = [[None] * n for _ in range(n)]
     for i in range(n):
         for j in range(i, n):

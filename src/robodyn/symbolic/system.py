@@ -95,12 +95,13 @@ class LagrangianSystem:
 
     Examples
     --------
-    >>> import sympy as sp, robodyn as rd
+    >>> import sympy as sp
+    >>> from robodyn.symbolic import LagrangianSystem, symbolic
     >>> q1 = sp.Symbol("q1", real=True)
     >>> m, l, g0 = sp.symbols("m l g0", positive=True)
-    >>> pend = rd.LagrangianSystem([q1], [dict(mass=m, com=(l * sp.cos(q1), l * sp.sin(q1)),
-    ...                              angle=q1)], gravity=(0, -g0))
-    >>> rd.symbolic(pend).g[0]
+    >>> pend = LagrangianSystem([q1], [dict(mass=m, com=(l * sp.cos(q1), l * sp.sin(q1)),
+    ...                         angle=q1)], gravity=(0, -g0))
+    >>> symbolic(pend).g[0]
     g0*l*m*cos(q1)
     """
 
@@ -141,6 +142,22 @@ class LagrangianSystem:
     @property
     def n(self) -> int:
         return len(self.q)
+
+    def summary(self) -> str:
+        """A human-readable summary: coordinates, bodies (masses with their values), gravity."""
+        coords = ", ".join(str(s) for s in self.q)
+        lines = [f"{self.name}: {self.n} generalized coordinates ({coords}), {len(self.bodies)} bodies, "
+                 "Lagrangian system (minimal coordinates)"]
+        if self.gravity is not None:
+            lines.append(f"  gravity ({', '.join(sp.sstr(g) for g in self.gravity)})")
+        lines.append(f"  {'#':>2}  {'body':<10} {'mass':<10} {'value kg':>9}  CoM position")
+        for i, b in enumerate(self.bodies):
+            m = sp.sympify(b.mass)
+            val = m.subs(self.values) if self.values else m
+            vs = f"{float(val):.4g}" if val.is_number else "-"
+            com = ", ".join(sp.sstr(c) for c in b.com)
+            lines.append(f"  {i + 1:>2}  {(b.name or f'body{i + 1}')[:10]:<10} {sp.sstr(m):<10} {vs:>9}  ({com})")
+        return "\n".join(lines)
 
     def _sym(self, k: Any) -> sp.Symbol:
         if isinstance(k, sp.Basic):

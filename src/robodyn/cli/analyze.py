@@ -1,0 +1,48 @@
+"""``robodyn analyze MODEL``: structure of M, c, g, the model's properties, and the bounds."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from robodyn.cli._common import add_model_argument
+from robodyn.cli.derive import load_symbolic_source
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("analyze", help="structure table, properties check and bounds k0..k7")
+    add_model_argument(p)
+    p.add_argument("--samples", type=int, default=2000, help="global samples for the bounds (default 2000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--no-bounds", action="store_true", help="skip the bounds")
+    p.add_argument("--no-properties", action="store_true", help="skip the properties check")
+    p.add_argument("--conditions", action="store_true",
+                   help="also print the structural conditions (M diagonal/constant, g = 0, g decoupled)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from robodyn.symbolic import bounds, structural_conditions, symbolic
+
+    source = load_symbolic_source(args)
+    t0 = time.perf_counter()
+    sym = symbolic(source)
+    print(sym.structure())
+    print(f"(structure in {time.perf_counter() - t0:.2f} s)")
+    if args.conditions:
+        if not sym.simplified:
+            print("\nstructural conditions: skipped (model too large to simplify)")
+        else:
+            for goal in ("M_diagonal", "M_constant", "gravity_free", "gravity_decoupled"):
+                print()
+                print(structural_conditions(sym, goal))
+    if not args.no_properties:
+        print()
+        t1 = time.perf_counter()
+        small = sym.simplified
+        print(sym.check_properties(regressor=small, base=small))
+        print(f"(properties in {time.perf_counter() - t1:.2f} s)")
+    if not args.no_bounds:
+        print()
+        print(bounds(source, n_samples=args.samples, seed=args.seed))
+    return 0

@@ -1,0 +1,157 @@
+"""Properties of the dynamic model, checked symbolically (and numerically where needed).
+
+* M symmetric; positive definite: leading principal minors (symbolic, for n ≤ 3) and the
+  smallest eigenvalue over random configurations at the model's parameter values.
+* Ṁ − 2S skew-symmetric for the Christoffel factorization S (exactly zero symmetric part).
+* Another valid factorization c = S' q̇ for which Ṁ − 2S' is *not* skew:
+  ``S' = Ṁ − ½ (∂(M q̇)/∂q)ᵀ`` (from ``c = Ṁ q̇ − ½ (∂(q̇ᵀ M q̇)/∂q)ᵀ``); when it happens to
+  be skew (e.g. M constant) ``S' = S + X`` with ``X q̇ = 0`` and X not skew.
+* Linearity in the dynamic parameters: τ = Y π reproduces τ, with the base parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["PropertiesReport", "check_properties", "alternative_factorization"]
+
+
+@dataclass
+class PropertiesReport:
+    """Outcome of :func:`check_properties` (``ok`` when every check passed)."""
+
+    name: str
+    symmetric: bool
+    leading_minors: list
+    positive_definite_numeric: bool
+    min_eigenvalue: float
+    skew_symmetric: bool
+    alternative_S: sp.Matrix | None
+    alternative_valid: bool
+    alternative_skew: bool
+    regressor_exact: bool | None
+    base_parameters: list = field(default_factory=list)
+    rank: int | None = None
+    n_samples: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return (self.symmetric and self.positive_definite_numeric and self.skew_symmetric
+                and (self.regressor_exact is not False))
+
+    def __str__(self) -> str:
+        yes = {True: "yes", False: "NO", None: "not checked"}
+        lines = [f"{self.name}: properties of the dynamic model",
+                 f"  M symmetric: {yes[self.symmetric]}",
+                 f"  M positive definite: {yes[self.positive_definite_numeric]} "
+                 f"(min eigenvalue {self.min_eigenvalue:.4g} over {self.n_samples} samples)"]
+        if self.leading_minors:
+            lines.append("  leading minors of M: " + "; ".join(sp.sstr(m) for m in self.leading_minors[:2])
+                         + ("; ..." if len(self.leading_minors) > 2 else ""))
+        lines.append(f"  Mdot - 2S skew-symmetric (Christoffel S): {yes[self.skew_symmetric]}")
+        if self.alternative_S is not None or not self.leading_minors:
+            lines.append(f"  another factorization S' (c = S' qd: {yes[self.alternative_valid]}): "
+                         f"Mdot - 2S' skew-symmetric: {yes[self.alternative_skew]}")
+        lines.append(f"  linear in the dynamic parameters (tau = Y pi): {yes[self.regressor_exact]}")
+        if self.rank is not None:
+            lines.append(f"  base parameters ({self.rank}): " + ", ".join(sp.sstr(b) for b in self.base_parameters))
+        return "\n".join(lines)
+
+
+def alternative_factorization(sym: Any) -> sp.Matrix:
+    """A factorization c = S' q̇ other than the Christoffel one (see the module docstring)."""
+    n = sym.n
+    Mqd = sym.M * sym.qd
+    Sp = sp.Matrix(sym.Mdot) - sp.Rational(1, 2) * Mqd.jacobian(sym.q).T
+    Sp = Sp.applyfunc(sym.simp)
+    W = sp.Matrix(sym.Mdot) - 2 * Sp
+    if n >= 2 and all(sym.is_zero(W[i, j] + W[j, i]) for i in range(n) for j in range(i, n)):
+        X = sp.zeros(n, n)
+        X[0, 0], X[0, 1] = sym.qd[1], -sym.qd[0]
+        Sp = Sp + X
+    return Sp
+
+
+def _numeric_properties(sym: Any, n_samples: int, seed: int) -> PropertiesReport:
+    """The same checks on CasADi functions of a raw (unsimplified, large) model."""
+    import casadi as ca
+
+    from robodyn.symbolic.numeric import to_casadi
+
+    n = sym.n
+    q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+    table = {p: float(v) for p, v in sym.numeric_values().items()}
+    table.update({s: q[i] for i, s in enumerate(sym.q)})
+    table.update({s: qd[i] for i, s in enumerate(sym.qd)})
+    M = ca.reshape(ca.vertcat(*[ca.SX(x) for x in to_casadi(list(sym.M), table)]), n, n).T
+    S = ca.reshape(ca.vertcat(*[ca.SX(x) for x in to_casadi(list(sym.S), table)]), n, n).T
+    c = ca.vertcat(*[ca.SX(x) for x in to_casadi(list(sym.c), table)])
+    Mdot = ca.reshape(ca.jtimes(ca.vec(M), q, qd), n, n)
+    Sp = Mdot - 0.5 * ca.jacobian(ca.mtimes(M, qd), q).T
+    f = ca.Function("props", [q, qd], [M, Mdot - 2 * S, Mdot - 2 * Sp, ca.mtimes(S, qd) - c, ca.mtimes(Sp, qd) - c])
+    rng = np.random.default_rng(seed)
+    sym_err = skew_err = alt_skew = valid = alt_valid = 0.0
+    mins = []
+    for _ in range(n_samples):
+        A, W, W2, r1, r2 = (np.asarray(x, float) for x in f(rng.uniform(-np.pi, np.pi, n), rng.normal(size=n)))
+        sym_err = max(sym_err, float(np.abs(A - A.T).max()))
+        mins.append(np.linalg.eigvalsh(0.5 * (A + A.T))[0])
+        skew_err = max(skew_err, float(np.abs(W + W.T).max()))
+        alt_skew = max(alt_skew, float(np.abs(W2 + W2.T).max()))
+        valid = max(valid, float(np.abs(r1).max()))
+        alt_valid = max(alt_valid, float(np.abs(r2).max()))
+    tol = 1e-8
+    return PropertiesReport(sym.name, sym_err < tol, [], min(mins) > 0, float(min(mins)), skew_err < tol,
+                            None, alt_valid < tol, alt_skew < tol, None, [], None, n_samples)
+
+
+def check_properties(sym: Any, *, n_samples: int = 200, seed: int = 0, regressor: bool = True,
+                     base: bool = True) -> PropertiesReport:
+    """Check the properties of a :class:`robodyn.symbolic.SymbolicModel` (see the module doc).
+
+    Simplified models are checked symbolically (exact zero tests); raw ones (large robots)
+    numerically on CasADi functions at ``n_samples`` random (q, q̇).
+    """
+    n = sym.n
+    if not sym.simplified:
+        return _numeric_properties(sym, min(n_samples, 50), seed)
+    M = sp.Matrix(sym.M)
+    symmetric = all(sym.is_zero(M[i, j] - M[j, i]) for i in range(n) for j in range(i + 1, n))
+    minors = []
+    if n <= 3 and sym.simplified:
+        minors = [sym.simp(M[:k, :k].det(method="berkowitz")) for k in range(1, n + 1)]
+    # numeric positive definiteness
+    rng = np.random.default_rng(seed)
+    vals = sym.numeric_values()
+    f = sp.lambdify(list(sym.q) + list(vals), M, "numpy")
+    mins = []
+    for _ in range(n_samples):
+        x = rng.uniform(-np.pi, np.pi, n)
+        A = np.asarray(f(*x, *vals.values()), dtype=float)
+        mins.append(np.linalg.eigvalsh(0.5 * (A + A.T))[0])
+    min_eig = float(min(mins)) if mins else float("nan")
+    W = sp.Matrix(sym.Mdot) - 2 * sp.Matrix(sym.S)
+    skew = all(sym.is_zero(W[i, j] + W[j, i]) for i in range(n) for j in range(i, n))
+    alt = alt_valid = alt_skew = None
+    if n >= 2:
+        alt = alternative_factorization(sym)
+        r = alt * sym.qd - sp.Matrix(sym.c)
+        alt_valid = all(sym.is_zero(e) for e in r)
+        W2 = sp.Matrix(sym.Mdot) - 2 * alt
+        alt_skew = all(sym.is_zero(W2[i, j] + W2[j, i]) for i in range(n) for j in range(i, n))
+    reg_ok, beta, rank = None, [], None
+    if regressor and sym.params:
+        from robodyn.symbolic.regressor import base_parameters, regressor as make_regressor
+
+        reg = make_regressor(sym)
+        diff = reg.tau - sp.Matrix(sym.tau)
+        reg_ok = all(sym.is_zero(e) for e in diff)
+        if base:
+            beta, rank = base_parameters(reg, seed=seed)
+    return PropertiesReport(sym.name, symmetric, minors, min_eig > 0, min_eig, skew, alt,
+                            bool(alt_valid) if alt is not None else False,
+                            bool(alt_skew) if alt is not None else False, reg_ok, beta, rank, n_samples)

@@ -1,0 +1,194 @@
+"""Closed forms of the textbook robots against hand-written expressions (De Luca, Robotics 2)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import sympy as sp
+
+from robodyn import models
+from robodyn.models.parallelogram import parallelogram
+from tests.symbolic._helpers import rs, same, same_matrix, syms
+
+cos, sin = sp.cos, sp.sin
+
+
+def test_planar_2r_textbook():
+    sym = rs.symbolic(models.planar_2r())
+    s = syms(sym)
+    m1, m2, l1, lc1, lc2, I1, I2, g0 = (s[k] for k in "m1 m2 l1 lc1 lc2 I1 I2 g0".split())
+    q1, q2, qd1, qd2 = s["q1"], s["q2"], s["qd1"], s["qd2"]
+    M = sp.Matrix([
+        [I1 + I2 + m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * cos(q2)), I2 + m2 * (lc2**2 + l1 * lc2 * cos(q2))],
+        [I2 + m2 * (lc2**2 + l1 * lc2 * cos(q2)), I2 + m2 * lc2**2],
+    ])
+    c = sp.Matrix([-m2 * l1 * lc2 * sin(q2) * (2 * qd1 * qd2 + qd2**2), m2 * l1 * lc2 * sin(q2) * qd1**2])
+    g = sp.Matrix([g0 * (m1 * lc1 + m2 * l1) * cos(q1) + g0 * m2 * lc2 * cos(q1 + q2), g0 * m2 * lc2 * cos(q1 + q2)])
+    assert same_matrix(sym.M, M, sym.q)
+    assert same_matrix(sym.c, c, sym.q)
+    assert same_matrix(sym.g, g, sym.q)
+    # the sympy.simplify opinion on the same differences
+    assert sp.simplify(sym.M[0, 0] - M[0, 0]) == 0
+    assert set(sym.params) == {m1, m2, l1, lc1, lc2, I1, I2, g0}
+    assert sym.values[lc2] == pytest.approx(0.4)
+    # kinetic energy and Christoffel factorization
+    assert same(sym.T, (sym.qd.T * M * sym.qd)[0] / 2, sym.q)
+    assert same_matrix(sym.S * sym.qd, c, sym.q)
+    assert same(sym.christoffel[0, 0, 1], -m2 * l1 * lc2 * sin(q2), sym.q)
+
+
+def test_planar_2r_compact_text_uses_textbook_abbreviations():
+    sym = rs.symbolic(models.planar_2r())
+    text = sym.text()
+    assert "m22 = I2 + lc2**2*m2" in text
+    assert "c12 = cos(q1 + q2)" in text
+    assert "m2*(2*c2*l1*lc2 + l1**2 + lc2**2)" in text
+    tex = sym.latex()
+    assert "c_{12}" in tex and "l_{c2}" in tex and r"\dot{q}_{2}" in tex
+    assert sym._repr_latex_().startswith("$$")
+
+
+def test_planar_2r_numeric_params_are_exact():
+    sym = rs.symbolic(models.planar_2r(), params="numeric")
+    assert sym.params == ()
+    q2 = sym.q[1]
+    # m22 = I2 + m2 lc2^2 = 0.08 + 1.5 * 0.16
+    assert sym.M[1, 1] == sp.Rational(8, 100) + sp.Rational(3, 2) * sp.Rational(16, 100)
+    assert same(sym.M[0, 1], sp.Rational(32, 100) + sp.Rational(6, 10) * cos(q2), sym.q)
+
+
+def test_planar_3r_textbook():
+    sym = rs.symbolic(models.planar_3r())
+    s = syms(sym)
+    m1, m2, m3, l1, l2, lc1, lc2, lc3, I1, I2, I3, g0 = (
+        s[k] for k in "m1 m2 m3 l1 l2 lc1 lc2 lc3 I1 I2 I3 g0".split())
+    q1, q2, q3 = s["q1"], s["q2"], s["q3"]
+    c2, c3, c23 = cos(q2), cos(q3), cos(q2 + q3)
+    c1, c12, c123 = cos(q1), cos(q1 + q2), cos(q1 + q2 + q3)
+    m11 = (I1 + I2 + I3 + m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2)
+           + m3 * (l1**2 + l2**2 + lc3**2 + 2 * l1 * l2 * c2 + 2 * l1 * lc3 * c23 + 2 * l2 * lc3 * c3))
+    m12 = (I2 + I3 + m2 * (lc2**2 + l1 * lc2 * c2)
+           + m3 * (l2**2 + lc3**2 + l1 * l2 * c2 + l1 * lc3 * c23 + 2 * l2 * lc3 * c3))
+    m13 = I3 + m3 * (lc3**2 + l1 * lc3 * c23 + l2 * lc3 * c3)
+    m22 = I2 + I3 + m2 * lc2**2 + m3 * (l2**2 + lc3**2 + 2 * l2 * lc3 * c3)
+    m23 = I3 + m3 * (lc3**2 + l2 * lc3 * c3)
+    m33 = I3 + m3 * lc3**2
+    M = sp.Matrix([[m11, m12, m13], [m12, m22, m23], [m13, m23, m33]])
+    g = sp.Matrix([
+        g0 * ((m1 * lc1 + (m2 + m3) * l1) * c1 + (m2 * lc2 + m3 * l2) * c12 + m3 * lc3 * c123),
+        g0 * ((m2 * lc2 + m3 * l2) * c12 + m3 * lc3 * c123),
+        g0 * m3 * lc3 * c123,
+    ])
+    assert same_matrix(sym.M, M, sym.q)
+    assert same_matrix(sym.g, g, sym.q)
+    # c from the Christoffel symbols of the hand-written M
+    n, q, qd = 3, sym.q, sym.qd
+    c = sp.Matrix([sum(sp.Rational(1, 2) * (M[i, j].diff(q[k]) + M[i, k].diff(q[j]) - M[j, k].diff(q[i]))
+                       * qd[j] * qd[k] for j in range(n) for k in range(n)) for i in range(n)])
+    assert same_matrix(sym.c, c, sym.q)
+
+
+def test_pr_textbook():
+    sym = rs.symbolic(models.pr())
+    s = syms(sym)
+    m1, m2, lc2, I2, g0, q2, qd2 = (s[k] for k in "m1 m2 lc2 I2zz g0 q2 qd2".split())
+    M = sp.Matrix([[m1 + m2, m2 * lc2 * cos(q2)], [m2 * lc2 * cos(q2), I2 + m2 * lc2**2]])
+    assert same_matrix(sym.M, M, sym.q)
+    assert same_matrix(sym.c, [-m2 * lc2 * sin(q2) * qd2**2, 0], sym.q)
+    assert same_matrix(sym.g, [g0 * (m1 + m2), g0 * m2 * lc2 * cos(q2)], sym.q)
+
+
+def test_cartesian_textbook():
+    sym = rs.symbolic(models.cartesian_2p())
+    s = syms(sym)
+    m1, m2, g0 = s["m1"], s["m2"], s["g0"]
+    assert sym.M == sp.ImmutableMatrix([[m1 + m2, 0], [0, m2]])
+    assert sym.c == sp.ImmutableMatrix([0, 0])
+    assert same_matrix(sym.g, [g0 * (m1 + m2), 0], sym.q)
+
+
+@pytest.mark.parametrize("angle, cosine", [(math.pi / 4, sp.sqrt(2) / 2), (math.pi / 3, sp.Rational(1, 2))])
+def test_skew_cartesian_textbook(angle, cosine):
+    sym = rs.symbolic(models.skew_cartesian_2p(angle=angle))
+    s = syms(sym)
+    m1, m2, g0 = s["m1"], s["m2"], s["g0"]
+    assert same_matrix(sym.M, [[m1 + m2, m2 * cosine], [m2 * cosine, m2]], sym.q)
+    assert same_matrix(sym.c, [0, 0], sym.q)
+    assert same_matrix(sym.g, [g0 * (m1 + m2), g0 * m2 * cosine], sym.q)
+
+
+def test_parallelogram_textbook():
+    sym = rs.symbolic(parallelogram())
+    s = syms(sym)
+    m1, m2, m3, m4, l1, l2, g0 = (s[k] for k in "m1 m2 m3 m4 l1 l2 g0".split())
+    lc1, lc2, lc3, lc4 = (s[f"lc{i}"] for i in range(1, 5))
+    I1, I2, I3, I4 = (s[f"I{i}"] for i in range(1, 5))
+    q1, q2 = s["q1"], s["q2"]
+    c21 = cos(q2 - q1)
+    M = sp.Matrix([
+        [I1 + m1 * lc1**2 + I3 + m3 * lc3**2 + m4 * l1**2, (m3 * l2 * lc3 - m4 * l1 * lc4) * c21],
+        [(m3 * l2 * lc3 - m4 * l1 * lc4) * c21, I2 + m2 * lc2**2 + I4 + m4 * lc4**2 + m3 * l2**2],
+    ])
+    g = sp.Matrix([g0 * (m1 * lc1 + m3 * lc3 + m4 * l1) * cos(q1), g0 * (m2 * lc2 + m3 * l2 - m4 * lc4) * cos(q2)])
+    assert same_matrix(sym.M, M, sym.q)
+    assert same_matrix(sym.g, g, sym.q)
+    T3 = m3 * (l2**2 * s["qd2"]**2 + lc3**2 * s["qd1"]**2 + 2 * l2 * lc3 * c21 * s["qd1"] * s["qd2"]) / 2 + I3 * s["qd1"]**2 / 2
+    assert sp.expand(T3).has(I3)
+    assert "c2-1" in sym.text()
+
+
+def test_parallelogram_numeric_keywords_fold_numbers():
+    sys_ = parallelogram(m3=1.0, l2=0.5)
+    sym = rs.symbolic(sys_)
+    names = {str(p) for p in sym.params}
+    assert "m3" not in names and "l2" not in names and "m4" in names
+    num = rs.symbolic(parallelogram(), params="numeric")
+    assert num.params == ()
+
+
+def test_lagrangian_system_pendulum_spatial_and_planar_agree():
+    q1 = sp.Symbol("q1", real=True)
+    m, l, g0, I = sp.symbols("m l g0 I", positive=True)
+    planar = rs.LagrangianSystem([q1], [dict(mass=m, com=(l * cos(q1), l * sin(q1)), angle=q1, inertia=I)],
+                                 gravity=(0, -g0))
+    R = sp.Matrix([[cos(q1), -sin(q1), 0], [sin(q1), cos(q1), 0], [0, 0, 1]])
+    spatial = rs.LagrangianSystem([q1], [dict(mass=m, com=(l * cos(q1), l * sin(q1), 0), rotation=R,
+                                              inertia=sp.diag(0, 0, I))], gravity=(0, -g0, 0))
+    a, b = rs.symbolic(planar), rs.symbolic(spatial)
+    assert same(a.M[0, 0], I + m * l**2, a.q)
+    assert same(b.M[0, 0], I + m * l**2, a.q)
+    assert same(a.g[0], m * g0 * l * cos(q1), a.q)
+    assert same(b.g[0], a.g[0], a.q)
+
+
+def test_lagrangian_system_rejects_nonlinear_omega():
+    q1 = sp.Symbol("q1", real=True)
+    qd1 = sp.Symbol("qd1", real=True)
+    from robodyn.errors import DescriptionError
+
+    bad = rs.LagrangianSystem([q1], [dict(mass=1, com=(cos(q1), sin(q1)), omega=qd1**2)])
+    with pytest.raises(DescriptionError, match="linear in the velocities"):
+        rs.symbolic(bad)
+
+
+def test_planar_3r_simplified_under_10_s():
+    import time
+
+    t0 = time.perf_counter()
+    sym = rs.symbolic(models.planar_3r())
+    sym.M, sym.c, sym.g, sym.S
+    assert time.perf_counter() - t0 < 10.0
+    assert sym.simplified
+
+
+@pytest.mark.slow
+def test_puma560_with_cse_under_60_s():
+    import time
+
+    t0 = time.perf_counter()
+    sym = rs.symbolic(models.puma560())
+    assert not sym.simplified
+    repl, (M, c, g) = sym.cse()
+    assert time.perf_counter() - t0 < 60.0
+    assert M.shape == (6, 6) and c.shape == (6, 1) and g.shape == (6, 1)
