@@ -127,7 +127,13 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
                 f1(*[a[k] for a in loop_args])
 
         rows.append((algo, "robodyn single call (Python loop)", per(median_time(rd_loop, repeats), n_loop), ""))
-        del single
+
+        def rd_same():
+            for _ in range(n_loop):
+                f1(*single)
+
+        rows.append((algo, "robodyn single call, one state (overhead + work)",
+                     per(median_time(rd_same, repeats), n_loop), ""))
 
         def pin_loop():
             for k in range(n_loop):
