@@ -13,24 +13,30 @@ from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
 from robodyn.description.load import load
 from robodyn.description.yamlfile import robot_from_yaml, robot_to_yaml, save_yaml
 from robodyn import models
-from robodyn.symbolic import (
-    Bounds,
-    ConditionResult,
-    LagrangianSystem,
-    Structure,
-    SymbolicModel,
-    SystemBody,
-    base_parameters,
-    bounds,
-    newton_euler,
-    numeric_model,
-    regressor,
-    standard_regressor,
-    structural_conditions,
-    symbolic,
-)
 
 __version__ = "0.1.0"
+
+# The symbolic layer (SymPy) is imported on first use: `import robodyn` stays light.
+_SYMBOLIC = (
+    "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
+    "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
+    "standard_regressor", "base_parameters", "numeric_model",
+)
+
+
+def __getattr__(name: str):
+    if name in _SYMBOLIC:
+        import importlib
+
+        module = importlib.import_module("robodyn.symbolic")
+        value = module if name == "symbolic" else getattr(module, name)  # the package is callable
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'robodyn' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_SYMBOLIC))
 
 __all__ = [
     "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",

@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 
 from robodyn import models
-from robodyn.models.parallelogram import parallelogram
+from robodyn.models.closed_chains import parallelogram
 from tests.symbolic._helpers import rs, same, syms
 
 

@@ -9,7 +9,7 @@ import pytest
 import sympy as sp
 
 from robodyn import models
-from robodyn.models.parallelogram import parallelogram
+from robodyn.models.closed_chains import parallelogram
 from tests.symbolic._helpers import rs
 
 
@@ -34,7 +34,7 @@ def test_numeric_functions_agree_with_kernels(name, rng):
 
 def test_parallelogram_numeric_against_finite_difference_lagrangian(rng):
     """M from the CoM positions by central finite differences (step 1e-6, tol 1e-7)."""
-    from robodyn.models.parallelogram import PARALLELOGRAM_DEFAULTS as v
+    from robodyn.models.closed_chains import PARALLELOGRAM_DEFAULTS as v
 
     num = rs.symbolic(parallelogram()).numeric()
 

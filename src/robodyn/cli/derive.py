@@ -14,7 +14,7 @@ _TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
 def load_symbolic_source(args: argparse.Namespace) -> Any:
     """The Robot or LagrangianSystem named by MODEL (``parallelogram`` is a LagrangianSystem)."""
     if args.model == "parallelogram":
-        from robodyn.models.parallelogram import parallelogram
+        from robodyn.models.closed_chains import parallelogram
 
         return parallelogram()
     return load_model(args)

@@ -25,7 +25,14 @@ from robodyn.models import stanford as _stanford
 from robodyn.models import textbook as _textbook
 from robodyn.models.puma560 import PUMA560_GEAR_RATIO, PUMA560_MOTOR_INERTIA
 from robodyn.models.stanford import STANFORD_GEAR_RATIO, STANFORD_MOTOR_INERTIA
-from robodyn.models.parallelogram import parallelogram
+
+
+def parallelogram(**params: Any) -> Any:
+    """The planar parallelogram arm, a :class:`robodyn.LagrangianSystem` (closed chain in minimal
+    coordinates); see :func:`robodyn.models.closed_chains.parallelogram` for the parameters."""
+    from robodyn.models.closed_chains import parallelogram as build  # SymPy, imported on use
+
+    return build(**params)
 
 __all__ = [
     "available",

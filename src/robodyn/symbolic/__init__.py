@@ -32,3 +32,18 @@ __all__ = [
     "numeric_model", "NumericModel", "to_casadi",
     "bounds", "Bounds",
 ]
+
+
+class _CallableModule(__import__("types").ModuleType):
+    """``robodyn.symbolic`` is both this package and the function ``rd.symbolic(robot)``.
+
+    Importing a subpackage binds it as an attribute of its parent, which would hide the function
+    of the same name; making the package callable keeps ``rd.symbolic(robot, ...)`` working
+    however it was imported.
+    """
+
+    def __call__(self, robot_or_system, *args, **kwargs):  # noqa: D102 - see symbolic()
+        return symbolic(robot_or_system, *args, **kwargs)
+
+
+__import__("sys").modules[__name__].__class__ = _CallableModule

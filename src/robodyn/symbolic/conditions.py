@@ -227,7 +227,7 @@ def structural_conditions(
     Examples
     --------
     >>> from robodyn.symbolic import structural_conditions, symbolic
-    >>> from robodyn.models.parallelogram import parallelogram
+    >>> from robodyn.models.closed_chains import parallelogram
     >>> res = structural_conditions(symbolic(parallelogram()), "M_diagonal")
     >>> print(res.relations[0].lhs - res.relations[0].rhs)
     l1*lc4*m4 - l2*lc3*m3

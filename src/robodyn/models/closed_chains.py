@@ -66,7 +66,7 @@ def parallelogram(**params: Any) -> LagrangianSystem:
     Examples
     --------
     >>> from robodyn.symbolic import symbolic
-    >>> from robodyn.models.parallelogram import parallelogram
+    >>> from robodyn.models.closed_chains import parallelogram
     >>> sym = symbolic(parallelogram())
     >>> sym.M[0, 1]
     (-l1*lc4*m4 + l2*lc3*m3)*cos(q1 - q2)
