@@ -112,6 +112,7 @@ def test_cache_folder_is_used_and_reloaded(tmp_path, monkeypatch):
 
     if build.compiler() is None:
         pytest.skip("no C compiler")
+    tmp_path = tmp_path / "odd name; $(touch pwned) 'q'"  # a path never reaches a shell or the compiler
     monkeypatch.setenv("ROBODYN_CACHE_DIR", str(tmp_path))
     robot = rd.models.pendulum()
     rd.Dynamics(robot).gravity([0.1])
@@ -121,6 +122,7 @@ def test_cache_folder_is_used_and_reloaded(tmp_path, monkeypatch):
     rd.Dynamics(robot).gravity([0.1])  # a new kernel set loads the cached library
     assert libs[0].stat().st_mtime_ns == mtime
     assert not list((tmp_path / "kernels").glob(".staged_*"))
+    assert not list(tmp_path.parent.rglob("pwned"))
 
 
 def test_user_names_never_enter_generated_code():

@@ -277,10 +277,11 @@ def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.
         c_file = Path(tmp) / "kernel.c"
         c_file.write_text(src)
         tmp_lib = Path(tmp) / "kernel.so"
-        cmd = [cc_path, *_flags(len(src)), "-o", str(tmp_lib), str(c_file), "-lm"]
+        # fixed relative file names, run inside the build folder: no path reaches the command line
+        cmd = [cc_path, *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
         log.info("compiling kernel %s", fn.name())
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=False)
+            proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=600, check=False)
         except (OSError, subprocess.SubprocessError) as exc:
             raise KernelBuildError(f"kernel {fn.name()}: compiler could not run: {exc}") from None
         if proc.returncode != 0:
