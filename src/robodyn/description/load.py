@@ -14,6 +14,43 @@ _YAML_SUFFIXES = (".yaml", ".yml")
 _URDF_SUFFIXES = (".urdf",)
 
 
+def check_file(source: str | os.PathLike[str], what: str) -> Path:
+    """``source`` as a :class:`Path` naming an existing regular file, else a DescriptionError.
+
+    ``what`` names the expected content in the messages (e.g. ``"URDF"``).
+    """
+    if isinstance(source, str) and source == "":
+        raise DescriptionError(f"{what}: empty path")
+    p = Path(source)
+    if p.is_dir():
+        raise DescriptionError(f"{p}: is a directory (a {what} file expected)")
+    if not p.exists():
+        raise DescriptionError(f"file not found: {str(source)!r}")
+    if not p.is_file():
+        raise DescriptionError(f"{p}: not a regular file (a {what} file expected)")
+    return p
+
+
+def read_file(source: str | os.PathLike[str], what: str) -> bytes:
+    """The bytes of file ``source`` (see :func:`check_file`); OS errors become DescriptionErrors."""
+    p = check_file(source, what)
+    try:
+        return p.read_bytes()
+    except OSError as exc:
+        raise DescriptionError(f"{p}: cannot read the file ({exc.strerror or exc})") from None
+
+
+def _looks_binary(head: bytes) -> bool:
+    """Whether the first bytes of a file are not UTF-8 text (a cut multi-byte tail is fine)."""
+    if b"\x00" in head:
+        return True
+    try:
+        head.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return not (exc.reason == "unexpected end of data" and exc.start >= len(head) - 3)
+    return False
+
+
 def _no_options(kwargs: dict[str, Any], what: str) -> None:
     if kwargs:
         raise DescriptionError(f"{what}: unexpected options {', '.join(sorted(kwargs))}")
@@ -55,7 +92,8 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
     ------
     DescriptionError
         ``"file not found: ..."`` for a missing ``.yaml``/``.yml``/``.urdf`` path (or any
-        ``Path``), an unknown model name (the message lists the available ones), options that the
+        ``Path``, or a string with a ``/``), ``"...: is a directory ..."``, ``"...: not a text
+        file ..."`` for a binary file, ``"empty path or model name"``, an unknown model name (the message lists the available ones), options that the
         source does not take, or any error of the file itself.
 
     Examples
@@ -72,23 +110,29 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
         return robot_from_urdf(source, **kwargs)
     if not isinstance(source, (str, os.PathLike)):
         raise DescriptionError(f"load: expected a path or a model name, got {type(source).__name__}")
+    if isinstance(source, str) and not source.strip():
+        raise DescriptionError("load: empty path or model name")
     p = Path(source)
     suffix = p.suffix.lower()
     if isinstance(source, os.PathLike) or suffix in _YAML_SUFFIXES + _URDF_SUFFIXES:
-        if not p.is_file():
-            raise DescriptionError(f"file not found: {str(source)!r}")
+        check_file(source, "URDF or YAML")
         if suffix in _URDF_SUFFIXES:
             return _from_file(p, "urdf", kwargs)
         if suffix in _YAML_SUFFIXES:
             return _from_file(p, "yaml", kwargs)
-    if p.is_file():
-        with open(p, "rb") as fh:
-            head = fh.read(4096).lstrip()
+    if p.exists() or isinstance(source, os.PathLike) or os.sep in source or "/" in source:
+        check_file(source, "URDF or YAML")
+        try:
+            with open(p, "rb") as fh:
+                head = fh.read(4096)
+        except OSError as exc:
+            raise DescriptionError(f"{p}: cannot read the file ({exc.strerror or exc})") from None
+        if _looks_binary(head):
+            raise DescriptionError(f"{p}: not a text file (URDF or YAML expected)")
+        head = head.lstrip()
         if head.startswith(b"\xef\xbb\xbf"):
             head = head[3:].lstrip()
         return _from_file(p, "urdf" if head.startswith(b"<") else "yaml", kwargs)
-    if isinstance(source, os.PathLike) or os.sep in source or "/" in source:
-        raise DescriptionError(f"file not found: {str(source)!r}")
 
     from robodyn import models
 

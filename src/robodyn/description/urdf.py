@@ -24,6 +24,11 @@ __all__ = ["robot_from_urdf", "rpy_to_matrix"]
 
 _MOVING = {"revolute": "R", "continuous": "R", "prismatic": "P"}
 _KNOWN_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+#: largest accepted magnitude of an origin coordinate, m (larger values are a units error or
+#: garbage, and would overflow when composed)
+MAX_LENGTH = 1e6
+#: smallest accepted norm of a joint axis before it is normalised
+_MIN_AXIS_NORM = 1e-9
 
 
 def rpy_to_matrix(rpy: Any) -> np.ndarray:
@@ -67,7 +72,8 @@ class _Link:
     name: str
     mass: float
     com: np.ndarray
-    inertia: np.ndarray
+    inertia: np.ndarray  # about the CoM, link-frame axes
+    raw_inertia: np.ndarray  # as written (inertial-frame axes), for check_inertia
 
 
 @dataclass
@@ -125,6 +131,12 @@ class _Parser:
         if el is None:
             return (0.0, 0.0, 0.0), np.eye(3)
         xyz = self.numbers(el.get("xyz", "0 0 0"), 3, f"{where}: origin xyz")
+        for s, v in zip(el.get("xyz", "0 0 0").split(), xyz):
+            if abs(v) > MAX_LENGTH:
+                raise self.error(
+                    f"{where}: origin xyz: {s!r} is out of range (|x| > {MAX_LENGTH:g} m; "
+                    "URDF lengths are in metres)"
+                )
         rpy = self.numbers(el.get("rpy", "0 0 0"), 3, f"{where}: origin rpy")
         return xyz, rpy_to_matrix(rpy)
 
@@ -135,7 +147,7 @@ class _Parser:
         where = f"link {name!r}"
         inertial = el.find("inertial")
         if inertial is None:
-            return _Link(name, 0.0, np.zeros(3), np.zeros((3, 3)))
+            return _Link(name, 0.0, np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3)))
         mass_el = inertial.find("mass")
         if mass_el is None:
             raise self.error(f"{where}: <inertial> has no <mass>")
@@ -147,10 +159,14 @@ class _Parser:
             self.number(in_el, k, f"{where}: inertial") for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
         )
         I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-        check_inertia(mass, I, f"{self.src}: {where}", allow_massless=True)
+        # the physical checks (check_inertia) run later, only on the links that enter the model
         xyz, R = self.origin(inertial, f"{where}: inertial")
         I_link = R @ I @ R.T
-        return _Link(name, mass, np.array(xyz), 0.5 * (I_link + I_link.T))
+        return _Link(name, mass, np.array(xyz), 0.5 * (I_link + I_link.T), I)
+
+    def check_link(self, L: _Link) -> None:
+        """Physical checks of a link that becomes part of a chain body."""
+        check_inertia(L.mass, L.raw_inertia, f"{self.src}: link {L.name!r}", allow_massless=True)
 
     def joint(self, el: ET.Element) -> _Joint:
         name = el.get("name")
@@ -176,9 +192,12 @@ class _Parser:
             ax = np.array((1.0, 0.0, 0.0)) if ax_el is None else np.array(
                 self.numbers(self.attr(ax_el, "xyz", where), 3, f"{where}: axis xyz")
             )
-            norm = float(np.linalg.norm(ax))
-            if norm == 0.0:
+            if not ax.any():
                 raise self.error(f"{where}: axis xyz is the zero vector")
+            big = float(np.max(np.abs(ax)))
+            norm = big * float(np.linalg.norm(ax / big))  # no underflow for tiny components
+            if norm < _MIN_AXIS_NORM:
+                raise self.error(f"{where}: axis xyz is too small to normalise (norm {norm:.3g})")
             axis = ax if norm == 1.0 else ax / norm
             limits = self.limits(el, jtype, where)
         return _Joint(name, jtype, ends[0], ends[1], _pose(xyz, R), axis, limits, el.find("mimic") is not None)
@@ -212,10 +231,9 @@ def _read_source(path_or_xml: Any) -> tuple[str | bytes, str]:
         raise DescriptionError(
             f"URDF: expected a file path or an XML string, got {type(path_or_xml).__name__}"
         )
-    p = Path(path_or_xml)
-    if not p.is_file():
-        raise DescriptionError(f"file not found: {str(p)!r}")
-    return p.read_bytes(), str(p)
+    from robodyn.description.load import read_file
+
+    return read_file(path_or_xml, "URDF"), str(Path(path_or_xml))
 
 
 def _parse_document(text: str | bytes, src: str) -> ET.Element:
@@ -298,7 +316,9 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
     text, src = _read_source(path_or_xml)
     root = _parse_document(text, src)
     P = _Parser(src)
-    rname = P.attr(root, "name", "robot")
+    rname = root.get("name")
+    if rname is None:  # Pinocchio accepts a nameless <robot>; so do we
+        rname = Path(src).stem if src != "URDF" else "robot"
 
     links: dict[str, _Link] = {}
     for el in root.findall("link"):
@@ -375,6 +395,7 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
     def attach(body: Any, lname: str, T: np.ndarray) -> Any:
         """Add link ``lname`` (pose ``T`` in the body frame) and its fixed-only subtrees."""
         L = links[lname]
+        P.check_link(L)
         if L.mass > 0.0:
             part = Body(L.mass, L.com, L.inertia).transformed(T)
             body = part if body.mass == 0.0 else body.combined(part)

@@ -94,6 +94,51 @@ static PyMethodDef rd_py_def = {{"rd_call", (PyCFunction)(void (*)(void))rd_py_c
 
 /* A Python callable for the single-call path (obtained once through ctypes.PyDLL). */
 CASADI_SYMBOL_EXPORT PyObject* rd_py_function(void) {{ return PyCFunction_New(&rd_py_def, NULL); }}
+
+CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
+                                  long long out_size, double* out, int n_threads);
+
+/* batch(a0, ..., out, n, threads) -> True when evaluated, False otherwise. Each input is a
+   C-contiguous float64 buffer of one sample (broadcast) or of n samples; the GIL is released
+   while the samples are evaluated. */
+static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
+  static const Py_ssize_t size[3] = {{{sizes}}};
+  Py_buffer b[4];
+  const double* p[3] = {{0, 0, 0}};
+  long long stride[3] = {{0, 0, 0}};
+  long long n;
+  int k, got = 0, ok = 0, threads, status = 0;
+  (void)self;
+  if (nargs != RD_NIN + 3) {{ Py_RETURN_FALSE; }}
+  n = PyLong_AsLongLong(args[RD_NIN + 1]);
+  threads = (int)PyLong_AsLong(args[RD_NIN + 2]);
+  if (PyErr_Occurred()) {{ PyErr_Clear(); Py_RETURN_FALSE; }}
+  for (k = 0; k < RD_NIN; ++k) {{
+    if (PyObject_GetBuffer(args[k], &b[k], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT)) {{ PyErr_Clear(); goto done; }}
+    got = k + 1;
+    if (!b[k].format || b[k].format[0] != 'd' || b[k].format[1] != 0) goto done;
+    if (b[k].len == size[k] * (Py_ssize_t)sizeof(double)) stride[k] = 0;
+    else if (b[k].len == n * size[k] * (Py_ssize_t)sizeof(double)) stride[k] = size[k];
+    else goto done;
+    p[k] = (const double*)b[k].buf;
+  }}
+  if (rd_buf(args[RD_NIN], &b[3], n * {out_size}, 1)) goto done;
+  Py_BEGIN_ALLOW_THREADS
+  status = rd_batch(n, p, stride, {out_size}, (double*)b[3].buf, threads);
+  Py_END_ALLOW_THREADS
+  PyBuffer_Release(&b[3]);
+  ok = 1;
+done:
+  for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
+  if (!ok) {{ Py_RETURN_FALSE; }}
+  if (status) {{ PyErr_SetString(PyExc_RuntimeError, "robodyn kernel failed"); return NULL; }}
+  Py_RETURN_TRUE;
+}}
+
+static PyMethodDef rd_py_batch_def = {{"rd_batch", (PyCFunction)(void (*)(void))rd_py_batch, METH_FASTCALL,
+                                       "robodyn kernel batch call"}};
+
+CASADI_SYMBOL_EXPORT PyObject* rd_py_batch_function(void) {{ return PyCFunction_New(&rd_py_batch_def, NULL); }}
 #endif
 
 CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out) {{

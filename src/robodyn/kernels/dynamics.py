@@ -18,12 +18,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from robodyn.errors import KernelBuildError
+from robodyn.errors import KernelBuildError, RobodynError
 from robodyn.graphs.functions import KERNELS, build_function
 from robodyn.kernels import build as _build
 from robodyn.kernels.evaluate import Kernel
 
-__all__ = ["Dynamics", "Kinematics", "dynamics", "kinematics", "resolve_backend"]
+__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend"]
 
 log = logging.getLogger(__name__)
 
@@ -57,29 +57,54 @@ def resolve_backend(backend: str | None) -> str:
 
 
 class _KernelSet:
-    """Lazily built kernels of one robot."""
+    """Lazily built kernels of one model.
+
+    The model is a :class:`robodyn.Robot` (graphs from :mod:`robodyn.graphs.functions`) or any
+    object with ``numeric_kernels() -> (n, fingerprint, {name: factory})`` — a
+    :class:`robodyn.LagrangianSystem` or :class:`robodyn.SymbolicModel` — whose factories build
+    ``casadi.Function`` objects of the same form.
+    """
 
     _names: tuple[str, ...] = ()
 
-    def __init__(self, robot: Any, *, backend: str | None = None, threads: int | None = None) -> None:
-        self.robot = robot
-        self.n = robot.n
+    def __init__(self, model: Any, *, backend: str | None = None, threads: int | None = None) -> None:
+        from robodyn.model.robot import Robot
+
+        self.model = model
         self.backend = resolve_backend(backend)
+        if threads is not None:
+            try:
+                threads = int(threads)
+            except (TypeError, ValueError):
+                raise ValueError(f"threads must be a positive integer, got {threads!r}") from None
+            if threads < 1:
+                raise ValueError(f"threads must be a positive integer, got {threads!r}")
         self.threads = threads
         self._kernels: dict[str, Kernel] = {}
         self._functions: dict[str, ca.Function] = {}
         self._klock = threading.Lock()
-        self.fingerprint = robot.fingerprint()
+        if isinstance(model, Robot):
+            self.robot = model
+            self.n = model.n
+            self.fingerprint = model.fingerprint()
+            self._factories = {name: (lambda name=name: build_function(model, name)) for name in KERNELS}
+        else:
+            self.robot = None
+            self.n, self.fingerprint, self._factories = model.numeric_kernels()
 
     def function(self, name: str) -> ca.Function:
         """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation)."""
         fn = self._functions.get(name)
         if fn is None:
-            fn = build_function(self.robot, name)
+            make = self._factories.get(name)
+            if make is None:
+                raise RobodynError(f"{type(self.model).__name__} {getattr(self.model, 'name', '')!r} has no {name!r} kernel")
+            fn = make()
             self._functions[name] = fn
         return fn
 
     def kernel(self, name: str) -> Kernel:
+        """The evaluator of kernel ``name``, built (compiled or loaded from the cache) on first use."""
         k = self._kernels.get(name)
         if k is not None:
             return k
@@ -99,11 +124,6 @@ class _KernelSet:
                     k = Kernel(*args, backend="casadi", fn=self.function(name), threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
-                method = getattr(type(self), name, None)
-                if method is not None:
-                    # later calls of dyn.<name>(...) go straight to the kernel (one Python frame less)
-                    k.__doc__ = method.__doc__
-                    self.__dict__[name] = k
         return k
 
     def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":
@@ -120,31 +140,70 @@ class _KernelSet:
         return self
 
 
+class _DynamicsMethods:
+    """The dynamic-model methods shared by robots and Lagrangian systems."""
+
+    kernel: Any
+
+    def inverse_dynamics(self, q: Any, qd: Any, qdd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Joint torques ``τ = (M + B_m) q̈ + c + g + τ_friction`` (Newton–Euler), ``(..., n)``."""
+        return self.kernel("inverse_dynamics")(q, qd, qdd, out=out)
+
+    def mass_matrix(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Mass matrix ``M(q) (+ B_m)`` (composite rigid body), ``(..., n, n)``."""
+        return self.kernel("mass_matrix")(q, out=out)
+
+    def coriolis(self, q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Coriolis and centrifugal vector ``c(q, q̇)``, ``(..., n)``."""
+        return self.kernel("coriolis")(q, qd, out=out)
+
+    def coriolis_matrix(self, q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Christoffel factorization ``S(q, q̇)`` with ``c = S q̇``, ``(..., n, n)``."""
+        return self.kernel("coriolis_matrix")(q, qd, out=out)
+
+    def gravity(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Gravity vector ``g(q) = (∂U/∂q)ᵀ``, ``(..., n)``."""
+        return self.kernel("gravity")(q, out=out)
+
+    def forward_dynamics(self, q: Any, qd: Any, tau: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Joint accelerations ``q̈ = (M + B_m)⁻¹ (τ − τ_friction − c − g)`` (CRBA + LDLᵀ), ``(..., n)``."""
+        return self.kernel("forward_dynamics")(q, qd, tau, out=out)
+
+    def kinetic_energy(self, q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Kinetic energy ``T = ½ q̇ᵀ M q̇``, ``(...)``."""
+        return self.kernel("kinetic_energy")(q, qd, out=out)
+
+    def potential_energy(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Gravitational potential energy ``U(q)`` (zero at the base origin), ``(...)``."""
+        return self.kernel("potential_energy")(q, out=out)
+
+
 class Kinematics(_KernelSet):
     """Forward kinematics and the geometric Jacobian of a robot (see ``rd.kinematics``)."""
 
     _names = ("fk", "link_poses", "jacobian")
 
-    def fk(self, q: Any) -> np.ndarray:
+    def fk(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
         """End-effector pose ``T_base_tip`` ``(..., 4, 4)`` for ``q`` ``(..., n)``."""
-        return self.kernel("fk")(q)
+        return self.kernel("fk")(q, out=out)
 
-    def link_poses(self, q: Any) -> np.ndarray:
+    def link_poses(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
         """Pose of every link frame in the base frame, ``(..., n, 4, 4)``."""
-        return self.kernel("link_poses")(q)
+        return self.kernel("link_poses")(q, out=out)
 
-    def jacobian(self, q: Any) -> np.ndarray:
+    def jacobian(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
         """Geometric Jacobian of the end effector ``(..., 6, n)``: linear rows first, base frame."""
-        return self.kernel("jacobian")(q)
+        return self.kernel("jacobian")(q, out=out)
 
 
-class Dynamics(Kinematics):
+class Dynamics(Kinematics, _DynamicsMethods):
     """The numeric dynamic model ``M(q) q̈ + c(q, q̇) + g(q) = τ`` of a robot.
 
     Every method takes batch-first arrays: ``q``, ``qd``, ``qdd``, ``tau`` of shape ``(n,)`` or
     ``(..., n)``; batch axes broadcast (a single ``q`` against many ``qd``). Unbatched input
-    gives unbatched output. Terms from motors (``B_m``) and friction are included when the
-    robot has them (``coriolis``, ``gravity``, ``coriolis_matrix`` are the rigid-body terms).
+    gives unbatched output; ``out=`` takes a preallocated C-contiguous float64 result. Terms
+    from motors (``B_m``) and friction are included when the robot has them (``coriolis``,
+    ``gravity``, ``coriolis_matrix`` are the rigid-body terms).
     """
 
     _names = (
@@ -152,40 +211,21 @@ class Dynamics(Kinematics):
         "forward_dynamics", "kinetic_energy", "potential_energy", "fk", "link_poses", "jacobian",
     )
 
-    def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> np.ndarray:
-        """Joint torques ``τ = (M + B_m) q̈ + c + g + τ_friction`` (RNEA), ``(..., n)``."""
-        return self.kernel("inverse_dynamics")(q, qd, qdd)
+    def __repr__(self) -> str:
+        return f"Dynamics({self.model!r}, backend={self.backend!r})"
 
-    def mass_matrix(self, q: Any) -> np.ndarray:
-        """Mass matrix ``M(q) (+ B_m)`` (CRBA), ``(..., n, n)``."""
-        return self.kernel("mass_matrix")(q)
 
-    def coriolis(self, q: Any, qd: Any) -> np.ndarray:
-        """Coriolis and centrifugal vector ``c(q, q̇)``, ``(..., n)``."""
-        return self.kernel("coriolis")(q, qd)
+class SystemDynamics(_KernelSet, _DynamicsMethods):
+    """Numeric kernels of a Lagrangian system or symbolic model: the methods of
+    :class:`Dynamics` without the kinematics (the model has no end effector)."""
 
-    def coriolis_matrix(self, q: Any, qd: Any) -> np.ndarray:
-        """Christoffel factorization ``S(q, q̇)`` with ``c = S q̇``, ``(..., n, n)``."""
-        return self.kernel("coriolis_matrix")(q, qd)
-
-    def gravity(self, q: Any) -> np.ndarray:
-        """Gravity vector ``g(q) = (∂U/∂q)ᵀ``, ``(..., n)``."""
-        return self.kernel("gravity")(q)
-
-    def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> np.ndarray:
-        """Joint accelerations ``q̈`` (ABA), ``(..., n)``."""
-        return self.kernel("forward_dynamics")(q, qd, tau)
-
-    def kinetic_energy(self, q: Any, qd: Any) -> np.ndarray:
-        """Kinetic energy ``T = ½ q̇ᵀ M q̇``, ``(...)``."""
-        return self.kernel("kinetic_energy")(q, qd)
-
-    def potential_energy(self, q: Any) -> np.ndarray:
-        """Gravitational potential energy ``U(q)`` (zero at the base origin), ``(...)``."""
-        return self.kernel("potential_energy")(q)
+    _names = (
+        "inverse_dynamics", "mass_matrix", "coriolis", "gravity", "coriolis_matrix",
+        "forward_dynamics", "kinetic_energy", "potential_energy",
+    )
 
     def __repr__(self) -> str:
-        return f"Dynamics({self.robot!r}, backend={self.backend!r})"
+        return f"SystemDynamics({self.model!r}, backend={self.backend!r})"
 
 
 _cache: "weakref.WeakKeyDictionary[Any, dict[tuple, _KernelSet]]" = weakref.WeakKeyDictionary()
@@ -195,7 +235,11 @@ def _cached(cls: type, robot: Any, backend: str | None, threads: int | None) -> 
     from robodyn.model.robot import Robot
 
     if not isinstance(robot, Robot):
-        raise TypeError(f"expected a robodyn.Robot, got {type(robot).__name__}")
+        if cls is Dynamics and hasattr(robot, "numeric_kernels"):
+            cls = SystemDynamics
+        else:
+            what = "a robodyn.Robot" if cls is Kinematics else "a robodyn.Robot or LagrangianSystem"
+            raise TypeError(f"expected {what}, got {type(robot).__name__}")
     per_robot = _cache.setdefault(robot, {})
     key = (cls, resolve_backend(backend), threads)
     obj = per_robot.get(key)
@@ -210,7 +254,9 @@ def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = No
 
     Parameters
     ----------
-    robot : Robot
+    robot : Robot, LagrangianSystem or SymbolicModel
+        A Lagrangian system (e.g. the parallelogram) or symbolic model gets the same kernels
+        from its closed form (:class:`SystemDynamics`: no kinematics).
     backend : {"auto", "compiled", "casadi"}, optional
         ``auto`` (default) compiles with the system C compiler when there is one.
     threads : int, optional

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import logging
+import math
 import os
 from typing import Sequence
 
@@ -75,6 +76,7 @@ class Kernel:
         self.threads = default_threads() if threads is None else max(1, int(threads))
         self._mapped: dict[int, ca.Function] = {}
         self._fast = None
+        self._fast_batch = None
         if backend == "compiled":
             assert libs is not None
             lib, pylib = libs
@@ -95,6 +97,10 @@ class Kernel:
                 make.argtypes = []
                 make.restype = ctypes.py_object
                 self._fast = make()  # a builtin (METH_FASTCALL) taking (*inputs, out) -> bool
+                make_batch = pylib.rd_py_batch_function
+                make_batch.argtypes = []
+                make_batch.restype = ctypes.py_object
+                self._fast_batch = make_batch()  # (*inputs, out, n, threads) -> bool
         elif backend == "casadi":
             if fn is None:
                 raise ValueError("the casadi backend needs the function")
@@ -103,7 +109,12 @@ class Kernel:
 
     # ------------------------------------------------------------------ checks
     def _as_input(self, a: object, k: int) -> np.ndarray:
-        arr = np.asarray(a, dtype=np.float64)
+        arr = np.asarray(a)
+        if arr.dtype.kind not in "fiu":
+            raise ShapeError(
+                f"{self.name}: argument {self.in_names[k]!r} must hold real numbers, got dtype {arr.dtype}"
+            )
+        arr = arr.astype(np.float64, copy=False)
         size = self.in_size[k]
         if arr.ndim == 0 or arr.shape[-1] != size:
             raise ShapeError(
@@ -136,14 +147,19 @@ class Kernel:
     def _check_out(self, out: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
         if out is None:
             return np.empty(shape)
-        if out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous:
-            raise ShapeError(f"{self.name}: out must be a C-contiguous float64 array of shape {shape}")
+        if (
+            not isinstance(out, np.ndarray) or out.shape != shape or out.dtype != np.float64
+            or not out.flags.c_contiguous or not out.flags.writeable
+        ):
+            raise ShapeError(f"{self.name}: out must be a writeable C-contiguous float64 array of shape {shape}")
         return out
 
     def _eval_single(self, arrays: list[np.ndarray], out: np.ndarray | None) -> np.ndarray:
         res = self._check_out(out, self.out_shape)
         if self.backend == "compiled":
             ptrs = [np.ascontiguousarray(a) for a in arrays]
+            if self._fast is not None and self._fast(*ptrs, res):
+                return res
             p = [a.ctypes.data for a in ptrs] + [None] * (3 - len(ptrs))
             self._single(p[0], p[1], p[2], res.ctypes.data)
         else:
@@ -154,8 +170,9 @@ class Kernel:
     def _eval_batch(
         self, arrays: list[np.ndarray], batch_shape: tuple[int, ...], out: np.ndarray | None
     ) -> np.ndarray:
-        n_samples = int(np.prod(batch_shape)) if batch_shape else 1
-        res = self._check_out(out, tuple(batch_shape) + self.out_shape)
+        batch_shape = tuple(batch_shape)
+        n_samples = math.prod(batch_shape)
+        res = self._check_out(out, batch_shape + self.out_shape)
         if n_samples == 0:
             return res
         flat = []
@@ -164,14 +181,19 @@ class Kernel:
             if a.ndim == 1:
                 flat.append(np.ascontiguousarray(a))
                 strides.append(0)  # broadcast one sample to every sample
+            elif a.shape[:-1] == batch_shape:
+                flat.append(np.ascontiguousarray(a).reshape(n_samples, size))  # a view when contiguous
+                strides.append(size)
             else:
-                b = np.broadcast_to(a, tuple(batch_shape) + (size,)).reshape(n_samples, size)
+                b = np.broadcast_to(a, batch_shape + (size,)).reshape(n_samples, size)
                 flat.append(np.ascontiguousarray(b))
                 strides.append(size)
         if self.backend == "compiled":
+            threads = self.threads if n_samples >= _PARALLEL_MIN else 1
+            if self._fast_batch is not None and self._fast_batch(*flat, res, n_samples, threads):
+                return res
             ptr_arr = (ctypes.c_void_p * max(1, len(flat)))(*[f.ctypes.data for f in flat])
             stride_arr = (ctypes.c_longlong * max(1, len(flat)))(*strides)
-            threads = self.threads if n_samples >= _PARALLEL_MIN else 1
             status = self._batch(n_samples, ptr_arr, stride_arr, self.out_size, res.ctypes.data, threads)
             if status:
                 log.warning("kernel %s reported status %d", self.name, status)
