@@ -16,7 +16,7 @@ from robodyn import models
 
 __version__ = "0.1.0"
 
-# The symbolic layer (SymPy) is imported on first use: `import robodyn` stays light.
+# The closed-form layer (SymPy, robodyn.closed_form) is imported on first use: `import robodyn` stays light.
 _SYMBOLIC = (
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
@@ -28,8 +28,7 @@ def __getattr__(name: str):
     if name in _SYMBOLIC:
         import importlib
 
-        module = importlib.import_module("robodyn.symbolic")
-        value = module if name == "symbolic" else getattr(module, name)  # the package is callable
+        value = getattr(importlib.import_module("robodyn.closed_form"), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'robodyn' has no attribute {name!r}")

@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from robodyn.symbolic import bounds, structural_conditions, symbolic
+    from robodyn.closed_form import bounds, structural_conditions, symbolic
 
     source = load_symbolic_source(args)
     t0 = time.perf_counter()

@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from robodyn.symbolic import symbolic
+    from robodyn.closed_form import symbolic
 
     terms = tuple(t.strip() for t in args.terms.split(",") if t.strip())
     bad = [t for t in terms if t not in _TERMS]

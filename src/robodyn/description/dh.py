@@ -8,7 +8,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from robodyn.description.validate import check_finite, check_inertia
+from robodyn.description.validate import check_finite, check_inertia, check_transform
 from robodyn.errors import DescriptionError
 
 __all__ = ["DHLink", "robot_from_dh", "rot_x", "rot_z", "trans"]
@@ -108,7 +108,7 @@ class DHLink:
         for k, v in vals.items():
             try:
                 fv = float(v)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise DescriptionError(f"{where}: field {k!r} must be a number, got {v!r}") from None
             if not math.isfinite(fv):
                 raise DescriptionError(f"{where}: field {k!r} is NaN or infinite")
@@ -126,7 +126,7 @@ class DHLink:
             if I.shape == (3,):
                 I = np.diag(I)
             I = I.reshape(3, 3)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise DescriptionError(f"{where}: com must have 3 numbers and inertia 3x3 (or 3 diagonal)") from None
         check_finite(c, f"{where}: com")
         check_inertia(self.mass, I, where)
@@ -137,7 +137,7 @@ class DHLink:
         for k, v in dict(q_min=q_min, q_max=q_max, qd_max=qd_max, tau_max=tau_max).items():
             try:
                 object.__setattr__(self, k, float(v))
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise DescriptionError(f"{where}: limit {k!r} must be a number, got {v!r}") from None
         object.__setattr__(self, "name", name)
 
@@ -174,9 +174,18 @@ def robot_from_dh(
     for i, L in enumerate(links):
         if not isinstance(L, DHLink):
             raise DescriptionError(f"robot {name!r}: DH row {i + 1} is not a DHLink")
+    T_tool = np.eye(4) if T_tip is None else check_transform(T_tip, f"robot {name!r}: T_tip")
+    g = gravity
+    if isinstance(g, (str, bytes)):
+        raise DescriptionError(f"robot {name!r}: gravity must be 3 numbers, got {g!r}")
+    try:
+        g = np.array(g, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise DescriptionError(f"robot {name!r}: gravity must be 3 numbers, got {gravity!r}") from None
+    if g.shape != (3,):
+        raise DescriptionError(f"robot {name!r}: gravity must be 3 numbers, got {gravity!r}")
     z = np.array([0.0, 0.0, 1.0])
     joints, bodies, frames = [], [], []
-    T_tool = np.eye(4) if T_tip is None else np.asarray(T_tip, dtype=float)
     carry = np.eye(4)  # transform from the previous body frame to the next joint's frame
     for i, L in enumerate(links):
         jname = L.name or f"joint{i + 1}"
@@ -206,7 +215,7 @@ def robot_from_dh(
         name=name,
         joints=tuple(joints),
         bodies=tuple(bodies),
-        gravity=np.asarray(gravity, dtype=float),
+        gravity=g,
         link_names=tuple(f"link{i + 1}" for i in range(len(links))),
         link_frames=tuple(frames),
         T_tip=_exact_trig_zero(carry @ T_tool),

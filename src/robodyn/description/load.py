@@ -40,10 +40,8 @@ def read_file(source: str | os.PathLike[str], what: str) -> bytes:
         raise DescriptionError(f"{p}: cannot read the file ({exc.strerror or exc})") from None
 
 
-def _looks_binary(head: bytes) -> bool:
+def _not_utf8(head: bytes) -> bool:
     """Whether the first bytes of a file are not UTF-8 text (a cut multi-byte tail is fine)."""
-    if b"\x00" in head:
-        return True
     try:
         head.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -115,24 +113,28 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
     p = Path(source)
     suffix = p.suffix.lower()
     if isinstance(source, os.PathLike) or suffix in _YAML_SUFFIXES + _URDF_SUFFIXES:
-        check_file(source, "URDF or YAML")
+        check_file(
+            source,
+            "URDF" if suffix in _URDF_SUFFIXES else "YAML" if suffix in _YAML_SUFFIXES else "URDF or YAML",
+        )
         if suffix in _URDF_SUFFIXES:
             return _from_file(p, "urdf", kwargs)
         if suffix in _YAML_SUFFIXES:
             return _from_file(p, "yaml", kwargs)
-    if p.exists() or isinstance(source, os.PathLike) or os.sep in source or "/" in source:
+    if p.is_file() or isinstance(source, os.PathLike) or os.sep in source or "/" in source:
         check_file(source, "URDF or YAML")
         try:
             with open(p, "rb") as fh:
                 head = fh.read(4096)
         except OSError as exc:
             raise DescriptionError(f"{p}: cannot read the file ({exc.strerror or exc})") from None
-        if _looks_binary(head):
+        text = head.lstrip()
+        if text.startswith(b"\xef\xbb\xbf"):
+            text = text[3:].lstrip()
+        # XML declares its own encoding; anything else must be UTF-8 text
+        if b"\x00" in head or (not text.startswith(b"<") and _not_utf8(head)):
             raise DescriptionError(f"{p}: not a text file (URDF or YAML expected)")
-        head = head.lstrip()
-        if head.startswith(b"\xef\xbb\xbf"):
-            head = head[3:].lstrip()
-        return _from_file(p, "urdf" if head.startswith(b"<") else "yaml", kwargs)
+        return _from_file(p, "urdf" if text.startswith(b"<") else "yaml", kwargs)
 
     from robodyn import models
 

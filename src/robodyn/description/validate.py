@@ -9,9 +9,11 @@ import numpy as np
 
 from robodyn.errors import DescriptionError
 
-__all__ = ["validate_robot", "check_inertia", "check_finite", "check_rotation"]
+__all__ = ["validate_robot", "check_inertia", "check_finite", "check_rotation", "check_transform"]
 
 _TOL = 1e-9
+#: largest accepted magnitude of a translation or centre-of-mass coordinate, m
+MAX_LENGTH = 1e6
 
 
 def check_finite(value: Any, where: str) -> None:
@@ -52,6 +54,41 @@ def check_rotation(R: np.ndarray, where: str) -> None:
         raise DescriptionError(f"{where}: not a rotation matrix")
 
 
+def _fmt_row(row: np.ndarray) -> str:
+    return "[" + ", ".join(f"{float(x):g}" for x in row) + "]"
+
+
+def check_transform(T: Any, what: str) -> np.ndarray:
+    """``T`` as a float (4, 4) proper homogeneous transform, else a DescriptionError.
+
+    Every message starts with ``"<what> must be a 4x4 homogeneous transform"`` and says what is
+    wrong: the shape, NaN/inf, the last row (must be ``[0, 0, 0, 1]``) or the rotation part.
+    """
+    head = f"{what} must be a 4x4 homogeneous transform"
+    try:
+        A = np.array(T, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise DescriptionError(f"{head}, got {T!r}") from None
+    if A.shape != (4, 4):
+        raise DescriptionError(f"{head}, got an array of shape {A.shape}")
+    if not np.all(np.isfinite(A)):
+        raise DescriptionError(f"{head}: it contains NaN or an infinite number")
+    if np.max(np.abs(A[3] - (0.0, 0.0, 0.0, 1.0))) > _TOL:
+        raise DescriptionError(f"{head}: last row is {_fmt_row(A[3])}, not [0, 0, 0, 1]")
+    R = A[:3, :3]
+    if np.max(np.abs(R @ R.T - np.eye(3))) > 1e-6 or np.linalg.det(R) < 0:
+        raise DescriptionError(f"{head}: its rotation part (top-left 3x3) is not a rotation matrix")
+    return A
+
+
+def _check_length(v: Any, what: str) -> None:
+    big = float(np.max(np.abs(np.asarray(v, dtype=float))))
+    if big > MAX_LENGTH:
+        raise DescriptionError(
+            f"{what}: {big:g} m is out of range (|x| > {MAX_LENGTH:g} m; wrong units?)"
+        )
+
+
 def validate_robot(robot: Any) -> None:
     """Validate a :class:`robodyn.Robot` on construction."""
     rname = robot.name
@@ -73,7 +110,11 @@ def validate_robot(robot: Any) -> None:
             raise DescriptionError(f"robot {rname!r}: duplicate link name {name!r}")
         seen.add(name)
     check_finite(robot.gravity, f"robot {rname!r}: gravity")
-    check_finite(robot.T_tip, f"robot {rname!r}: tip frame")
+    check_transform(robot.T_tip, f"robot {rname!r}: the tip frame T_tip")
+    _check_length(robot.T_tip[:3, 3], f"robot {rname!r}: tip frame T_tip translation")
+    for lname, F in zip(robot.link_names, robot.link_frames):
+        check_transform(F, f"robot {rname!r}, link {lname!r}: the link frame")
+        _check_length(F[:3, 3], f"robot {rname!r}, link {lname!r}: link frame translation")
     for i, (j, b) in enumerate(zip(robot.joints, robot.bodies)):
         where = f"robot {rname!r}, joint {j.name!r}"
         if j.type not in ("R", "P"):
@@ -81,6 +122,8 @@ def validate_robot(robot: Any) -> None:
         check_finite(j.axis, f"{where}: axis")
         check_finite(j.placement, f"{where}: placement")
         check_rotation(j.placement[:3, :3], f"{where}: placement")
+        check_transform(j.placement, f"{where}: the placement")
+        _check_length(j.placement[:3, 3], f"{where}: placement translation")
         if abs(float(np.linalg.norm(j.axis)) - 1.0) > 1e-9:
             raise DescriptionError(f"{where}: axis must be a unit vector, got {list(j.axis)}")
         for f in ("q_min", "q_max", "qd_max", "tau_max"):
@@ -92,6 +135,7 @@ def validate_robot(robot: Any) -> None:
             raise DescriptionError(f"{where}: qd_max and tau_max must be positive")
         lname = robot.link_names[i]
         check_finite(b.com, f"robot {rname!r}, link {lname!r}: com")
+        _check_length(b.com, f"robot {rname!r}, link {lname!r}: com")
         check_inertia(b.mass, b.inertia, f"robot {rname!r}, link {lname!r}", allow_massless=True)
     total = sum(b.mass for b in robot.bodies)
     if total <= 0.0:

@@ -33,6 +33,37 @@ _POSE_KEYS = ("xyz", "rpy", "rotation")
 _INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 _ANGLE = {"rad": 1.0, "deg": math.pi / 180.0}
 _LENGTH = {"m": 1.0, "mm": 1e-3}
+_MIN_AXIS_NORM = 1e-9
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses duplicate keys in a mapping (PyYAML keeps the last one)."""
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # '<<' merges may be overridden, as YAML says
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    dup = key in seen
+                except TypeError:
+                    continue  # unhashable: the base class reports it
+                if dup:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found duplicate key {key!r}", key_node.start_mark,
+                    )
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _type_name(v: Any) -> str:
+    """The YAML-ish name of the type of a parsed value, for messages."""
+    if v is None:
+        return "null"
+    return {dict: "mapping", list: "list", str: "string", bool: "boolean"}.get(type(v), type(v).__name__)
 
 
 class _Reader:
@@ -48,7 +79,7 @@ class _Reader:
 
     def mapping(self, v: Any, where: str, allowed: tuple[str, ...]) -> Mapping[str, Any]:
         if not isinstance(v, Mapping):
-            raise self.error(where, f"expected a mapping, got {type(v).__name__}")
+            raise self.error(where, f"expected a mapping, got {_type_name(v)}")
         for k in v:
             if k not in allowed:
                 raise self.error(where, f"unknown field {k!r}")
@@ -59,7 +90,7 @@ class _Reader:
             raise self.error(where, f"field {field!r} must be a number, got {v!r}")
         try:
             x = float(v)
-        except ValueError:
+        except (ValueError, OverflowError):
             raise self.error(where, f"field {field!r} must be a number, got {v!r}") from None
         if math.isnan(x) or (finite and math.isinf(x)):
             raise self.error(where, f"field {field!r} is NaN or infinite")
@@ -125,15 +156,28 @@ class _Reader:
 
 
 def _load_text(path_or_text: Any) -> tuple[str, str]:
+    from robodyn.description.load import read_file
+
     if isinstance(path_or_text, os.PathLike) or (
         isinstance(path_or_text, str)
         and "\n" not in path_or_text
-        and (path_or_text.lower().endswith((".yaml", ".yml")) or os.path.isfile(path_or_text))
+        and (
+            path_or_text.lower().endswith((".yaml", ".yml"))
+            or os.path.isfile(path_or_text)
+            or os.path.isdir(path_or_text)
+        )
     ):
-        p = Path(path_or_text)
-        if not p.is_file():
-            raise DescriptionError(f"file not found: {str(p)!r}")
-        return p.read_text(encoding="utf-8"), str(p)
+        raw = read_file(path_or_text, "YAML")
+        src = str(Path(path_or_text))
+        if b"\x00" in raw:
+            raise DescriptionError(f"{src}: not a text file (YAML expected)")
+        try:
+            return raw.decode("utf-8-sig"), src
+        except UnicodeDecodeError as exc:
+            raise DescriptionError(
+                f"{src}: not a UTF-8 text file (byte 0x{raw[exc.start]:02x} at offset {exc.start}; "
+                "YAML files must be UTF-8)"
+            ) from None
     if isinstance(path_or_text, str):
         return path_or_text, "YAML"
     raise DescriptionError(f"YAML: expected a file path or YAML text, got {type(path_or_text).__name__}")
@@ -168,12 +212,14 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     """
     text, src = _load_text(path_or_text)
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=_StrictLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise DescriptionError(f"{src}: invalid YAML{at}: {problem}") from None
+    except RecursionError:
+        raise DescriptionError(f"{src}: invalid YAML: nested too deeply") from None
     rd = _Reader(src)
     top = rd.mapping(doc, "", _TOP_KEYS) if doc is not None else {}
     if not top:
@@ -185,9 +231,9 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     units = rd.mapping(top.get("units", {}), "units", ("angle", "length"))
     angle = units.get("angle", "rad")
     length = units.get("length", "m")
-    if angle not in _ANGLE:
+    if not isinstance(angle, str) or angle not in _ANGLE:
         raise rd.error("units", f"unknown angle unit {angle!r} (expected 'rad' or 'deg')")
-    if length not in _LENGTH:
+    if not isinstance(length, str) or length not in _LENGTH:
         raise rd.error("units", f"unknown length unit {length!r} (expected 'm' or 'mm')")
     rd.angle, rd.length = _ANGLE[angle], _LENGTH[length]
 
@@ -282,9 +328,12 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
             raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
         placement = rd.pose(m["parent_pose"], f"{where}.parent_pose") if "parent_pose" in m else np.eye(4)
         axis = rd.vector(m.get("axis", [0.0, 0.0, 1.0]), 3, where, "axis")
-        norm = float(np.linalg.norm(axis))
-        if norm == 0.0:
+        if not axis.any():
             raise rd.error(where, "field 'axis' is the zero vector")
+        big = float(np.max(np.abs(axis)))
+        norm = big * float(np.linalg.norm(axis / big))  # no underflow for tiny components
+        if norm < _MIN_AXIS_NORM:
+            raise rd.error(where, f"field 'axis' is too small to normalise (norm {norm:.3g})")
         if abs(norm - 1.0) > 1e-12:
             axis = axis / norm
         lw = f"{where}.link"

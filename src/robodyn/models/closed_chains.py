@@ -12,7 +12,7 @@ from typing import Any
 import sympy as sp
 
 from robodyn.errors import DescriptionError
-from robodyn.symbolic.system import LagrangianSystem
+from robodyn.closed_form.system import LagrangianSystem
 
 __all__ = ["parallelogram", "PARALLELOGRAM_DEFAULTS"]
 
@@ -65,7 +65,7 @@ def parallelogram(**params: Any) -> LagrangianSystem:
 
     Examples
     --------
-    >>> from robodyn.symbolic import symbolic
+    >>> from robodyn.closed_form import symbolic
     >>> from robodyn.models.closed_chains import parallelogram
     >>> sym = symbolic(parallelogram())
     >>> sym.M[0, 1]

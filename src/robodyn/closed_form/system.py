@@ -3,7 +3,7 @@
 This is how closed chains in minimal coordinates (the parallelogram arm, five-bar linkages)
 enter robodyn: the user writes, for each body, its CoM position and its orientation (planar
 angle, spatial rotation matrix, or angular velocity) as SymPy expressions in the coordinates;
-:func:`robodyn.symbolic` then applies Euler–Lagrange exactly as for a serial robot.
+:func:`robodyn.closed_form` then applies Euler–Lagrange exactly as for a serial robot.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 import sympy as sp
 
 from robodyn.errors import DescriptionError
-from robodyn.symbolic.kinematics import SymBody, SymChain, exact
+from robodyn.closed_form.kinematics import SymBody, SymChain, exact
 
 __all__ = ["SystemBody", "LagrangianSystem", "auto_latex"]
 
@@ -96,7 +96,7 @@ class LagrangianSystem:
     Examples
     --------
     >>> import sympy as sp
-    >>> from robodyn.symbolic import LagrangianSystem, symbolic
+    >>> from robodyn.closed_form import LagrangianSystem, symbolic
     >>> q1 = sp.Symbol("q1", real=True)
     >>> m, l, g0 = sp.symbols("m l g0", positive=True)
     >>> pend = LagrangianSystem([q1], [dict(mass=m, com=(l * sp.cos(q1), l * sp.sin(q1)),

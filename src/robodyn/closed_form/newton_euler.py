@@ -1,6 +1,6 @@
 """Symbolic recursive Newton–Euler (RNEA) for serial robots: an independent derivation.
 
-The same symbolic kinematics as the Lagrange derivation (:mod:`robodyn.symbolic.kinematics`),
+The same symbolic kinematics as the Lagrange derivation (:mod:`robodyn.closed_form.kinematics`),
 but the dynamics come from the balance of forces and moments of each link instead of the
 energies. ``M = ∂τ/∂q̈``, ``g = τ(q, 0, 0)``, ``c = τ(q, q̇, 0) − g``; for the built-in models
 both derivations give identical canonical forms (tested).
@@ -15,7 +15,7 @@ r_i)`` (+ ``2 ω_{i−1} × z_i q̇_i + z_i q̈_i`` for a prismatic joint), ``ω
 and inertia ``J`` about ``p_i``: ``F = m a_p + ω̇ × h + ω × (ω × h)``, ``N = J ω̇ + ω × J ω + h ×
 a_p``. Backward: ``f_i = F_i + f_{i+1}``, ``n_i = N_i + (p_i − o_i) × F_i + n_{i+1} + (o_{i+1} −
 o_i) × f_{i+1}``, ``τ_i = z_iᵀ n_i`` (revolute) or ``z_iᵀ f_i`` (prismatic). The equations are
-linear in ``(m, h, J)``, which gives the regressor (:mod:`robodyn.symbolic.regressor`).
+linear in ``(m, h, J)``, which gives the regressor (:mod:`robodyn.closed_form.regressor`).
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from typing import Any
 
 import sympy as sp
 
-from robodyn.symbolic import trig
-from robodyn.symbolic.kinematics import SymChain, chain_from_robot, joint_symbols
+from robodyn.closed_form import trig
+from robodyn.closed_form.kinematics import SymChain, chain_from_robot, joint_symbols
 
 __all__ = ["NewtonEulerModel", "newton_euler", "rnea", "barycentric_inertials", "standard_inertials"]
 
@@ -134,7 +134,7 @@ def newton_euler(robot: Any, *, params: str = "symbolic", simplify: bool = True)
     ----------
     robot : Robot
     params : {"symbolic", "numeric"}
-        As for :func:`robodyn.symbolic` (same symbol names).
+        As for :func:`robodyn.closed_form` (same symbol names).
     simplify : bool
         Canonical trigonometric form of every entry.
 

@@ -111,10 +111,10 @@ def _evaluator(model: Any, dynamics: Any) -> tuple[Any, str, Any]:
 
             return kernels(model), "kernels", model.limits
         except ImportError:  # pragma: no cover - kernels are part of robodyn
-            from robodyn.symbolic.lagrange import symbolic
+            from robodyn.closed_form.lagrange import symbolic
 
             return symbolic(model, params="numeric").numeric(), "symbolic", model.limits
-    from robodyn.symbolic.lagrange import SymbolicModel, symbolic
+    from robodyn.closed_form.lagrange import SymbolicModel, symbolic
 
     sym = model if isinstance(model, SymbolicModel) else symbolic(model)
     return sym.numeric(), "symbolic", None

@@ -9,7 +9,7 @@ import sympy as sp
 
 from robodyn import models
 from robodyn.models.closed_chains import parallelogram
-from tests.symbolic._helpers import rs, same, same_matrix, syms
+from tests.closed_form._helpers import rs, same, same_matrix, syms
 
 cos, sin = sp.cos, sp.sin
 

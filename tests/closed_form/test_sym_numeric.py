@@ -10,7 +10,7 @@ import sympy as sp
 
 from robodyn import models
 from robodyn.models.closed_chains import parallelogram
-from tests.symbolic._helpers import rs
+from tests.closed_form._helpers import rs
 
 
 @pytest.mark.parametrize("name", ["planar_2r", "pr", "planar_3r", "spatial_3r"])

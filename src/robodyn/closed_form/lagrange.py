@@ -16,7 +16,7 @@ give ``c_i = Σ_jk c_ijk q̇_j q̇_k`` and the factorization ``S_ij = Σ_k c_ijk
 Ṁ − 2S skew-symmetric). ``U = −Σ m_i γᵀ p_ci`` (γ the gravity acceleration) and
 ``g = (∂U/∂q)ᵀ``.
 
-Every entry is brought to the canonical trigonometric form of :mod:`robodyn.symbolic.trig`
+Every entry is brought to the canonical trigonometric form of :mod:`robodyn.closed_form.trig`
 (sums of angles, coefficients collected by the masses) when ``simplify`` is on; for large
 robots (PUMA) the raw expressions are kept and :meth:`SymbolicModel.cse` gives a compact
 common-subexpression form.
@@ -31,8 +31,8 @@ from typing import Any, Mapping
 
 import sympy as sp
 
-from robodyn.symbolic import trig
-from robodyn.symbolic.kinematics import SymChain, chain_from_robot
+from robodyn.closed_form import trig
+from robodyn.closed_form.kinematics import SymChain, chain_from_robot
 
 __all__ = ["SymbolicModel", "symbolic", "derive"]
 
@@ -45,7 +45,7 @@ AUTO_SIMPLIFY_MAX_DOF = 4
 class SymbolicModel:
     """The closed-form dynamic model ``M(q) q̈ + c(q, q̇) + g(q) = u`` in SymPy.
 
-    Build it with :func:`robodyn.symbolic`. All attributes are SymPy objects; the derived
+    Build it with :func:`robodyn.closed_form`. All attributes are SymPy objects; the derived
     ones (``christoffel``, ``c``, ``S``, ``T``) are computed on first access and cached.
 
     Attributes
@@ -210,26 +210,26 @@ class SymbolicModel:
         return out
 
     def numeric(self, values: Mapping[Any, float] | None = None) -> Any:
-        """Numeric CasADi functions of this model (see :func:`robodyn.symbolic.numeric.numeric_model`)."""
-        from robodyn.symbolic.numeric import numeric_model
+        """Numeric CasADi functions of this model (see :func:`robodyn.closed_form.numeric.numeric_model`)."""
+        from robodyn.closed_form.numeric import numeric_model
 
         return numeric_model(self, values)
 
     def structure(self) -> Any:
-        """Per-entry dependency report of M, c, g (see :mod:`robodyn.symbolic.structure`)."""
-        from robodyn.symbolic.structure import structure
+        """Per-entry dependency report of M, c, g (see :mod:`robodyn.closed_form.structure`)."""
+        from robodyn.closed_form.structure import structure
 
         return structure(self)
 
     def check_properties(self, **kwargs: Any) -> Any:
-        """Check the properties of the model (see :mod:`robodyn.symbolic.properties`)."""
-        from robodyn.symbolic.properties import check_properties
+        """Check the properties of the model (see :mod:`robodyn.closed_form.properties`)."""
+        from robodyn.closed_form.properties import check_properties
 
         return check_properties(self, **kwargs)
 
     def regressor(self) -> Any:
-        """Linear parametrization τ = Y π in the dynamic coefficients (:mod:`robodyn.symbolic.regressor`)."""
-        from robodyn.symbolic.regressor import regressor
+        """Linear parametrization τ = Y π in the dynamic coefficients (:mod:`robodyn.closed_form.regressor`)."""
+        from robodyn.closed_form.regressor import regressor
 
         return regressor(self)
 
@@ -250,13 +250,13 @@ class SymbolicModel:
 
     def text(self, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
         """Plain-text listing of the chosen terms, with abbreviations (``c12``, ``s2``, ...)."""
-        from robodyn.symbolic.printing import model_text
+        from robodyn.closed_form.printing import model_text
 
         return model_text(self, terms=terms, numeric=numeric)
 
     def latex(self, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
         """LaTeX of the chosen terms (``align*``-ready lines), with ``c_{12}`` abbreviations."""
-        from robodyn.symbolic.printing import model_latex
+        from robodyn.closed_form.printing import model_latex
 
         return model_latex(self, terms=terms, numeric=numeric)
 
@@ -346,7 +346,7 @@ def symbolic(
         minimal coordinates, e.g. ``robodyn.models.parallelogram()``).
     params : {"symbolic", "numeric"}
         ``"symbolic"``: dynamic parameters as symbols (``m1``, ``l1``, ``lc1``, ``I1``, ``g0``,
-        ...; see :mod:`robodyn.symbolic.kinematics` for the naming), their numbers in
+        ...; see :mod:`robodyn.closed_form.kinematics` for the naming), their numbers in
         ``values``; ``"numeric"``: the numbers folded in, as exact rationals.
     simplify : bool or "auto"
         Bring every entry to the canonical trigonometric form (``"auto"``: for robots with at
@@ -358,13 +358,13 @@ def symbolic(
 
     Examples
     --------
-    >>> from robodyn.symbolic import symbolic
+    >>> from robodyn.closed_form import symbolic
     >>> from robodyn.models import planar_2r
     >>> sym = symbolic(planar_2r())
     >>> sym.M[1, 1]
     I2 + lc2**2*m2
     """
-    from robodyn.symbolic.system import LagrangianSystem
+    from robodyn.closed_form.system import LagrangianSystem
 
     if isinstance(robot_or_system, SymbolicModel):
         if params == "numeric" and robot_or_system.values:
@@ -384,6 +384,6 @@ def symbolic(
 
 
 def trig_exact(v: float) -> sp.Expr:
-    from robodyn.symbolic.kinematics import exact
+    from robodyn.closed_form.kinematics import exact
 
     return exact(v)

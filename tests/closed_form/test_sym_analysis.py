@@ -8,7 +8,7 @@ import sympy as sp
 
 from robodyn import models
 from robodyn.models.closed_chains import parallelogram
-from tests.symbolic._helpers import rs, same, syms
+from tests.closed_form._helpers import rs, same, syms
 
 
 def _labels(name, **kw):
@@ -109,7 +109,7 @@ def test_mdot_minus_2s_skew_and_alternative_not_skew_2r():
     sym = rs.symbolic(models.planar_2r())
     W = sp.Matrix(sym.Mdot) - 2 * sp.Matrix(sym.S)
     assert all(same(W[i, j] + W[j, i], 0, sym.q) for i in range(2) for j in range(2))
-    from robodyn.symbolic.properties import alternative_factorization
+    from robodyn.closed_form.properties import alternative_factorization
 
     Sp = alternative_factorization(sym)
     assert all(same(e, 0, sym.q) for e in (Sp * sym.qd - sp.Matrix(sym.c)))

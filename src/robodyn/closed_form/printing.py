@@ -1,4 +1,4 @@
-"""Plain-text and LaTeX output of a :class:`robodyn.symbolic.SymbolicModel`.
+"""Plain-text and LaTeX output of a :class:`robodyn.closed_form.SymbolicModel`.
 
 Angle sums are abbreviated as in the textbooks: ``c2 = cos(q2)``, ``s12 = sin(q1 + q2)``,
 ``c2-1 = cos(q2 − q1)`` (LaTeX ``c_{12}``, ``c_{2-1}``); coefficients are collected by the masses.

@@ -6,11 +6,11 @@ import importlib
 
 import sympy as sp
 
-from robodyn.symbolic import trig
+from robodyn.closed_form import trig
 
-#: the ``robodyn.symbolic`` package itself (``robodyn.symbolic`` as an attribute may be the
+#: the ``robodyn.closed_form`` package itself (``robodyn.closed_form`` as an attribute may be the
 #: function ``rd.symbolic`` once it is exported from ``robodyn``)
-rs = importlib.import_module("robodyn.symbolic")
+rs = importlib.import_module("robodyn.closed_form")
 
 
 def syms(sym):

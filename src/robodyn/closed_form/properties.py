@@ -80,7 +80,7 @@ def _numeric_properties(sym: Any, n_samples: int, seed: int) -> PropertiesReport
     """The same checks on CasADi functions of a raw (unsimplified, large) model."""
     import casadi as ca
 
-    from robodyn.symbolic.numeric import to_casadi
+    from robodyn.closed_form.numeric import to_casadi
 
     n = sym.n
     q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
@@ -111,7 +111,7 @@ def _numeric_properties(sym: Any, n_samples: int, seed: int) -> PropertiesReport
 
 def check_properties(sym: Any, *, n_samples: int = 200, seed: int = 0, regressor: bool = True,
                      base: bool = True) -> PropertiesReport:
-    """Check the properties of a :class:`robodyn.symbolic.SymbolicModel` (see the module doc).
+    """Check the properties of a :class:`robodyn.closed_form.SymbolicModel` (see the module doc).
 
     Simplified models are checked symbolically (exact zero tests); raw ones (large robots)
     numerically on CasADi functions at ``n_samples`` random (q, q̇).
@@ -145,7 +145,7 @@ def check_properties(sym: Any, *, n_samples: int = 200, seed: int = 0, regressor
         alt_skew = all(sym.is_zero(W2[i, j] + W2[j, i]) for i in range(n) for j in range(i, n))
     reg_ok, beta, rank = None, [], None
     if regressor and sym.params:
-        from robodyn.symbolic.regressor import base_parameters, regressor as make_regressor
+        from robodyn.closed_form.regressor import base_parameters, regressor as make_regressor
 
         reg = make_regressor(sym)
         diff = reg.tau - sp.Matrix(sym.tau)

@@ -119,7 +119,7 @@ class _Probe:
     def __init__(self, sym: Any, exprs: list, seed: int = 0, n_points: int = 3):
         import casadi as ca
 
-        from robodyn.symbolic.numeric import to_casadi
+        from robodyn.closed_form.numeric import to_casadi
 
         rng = np.random.default_rng(seed)
         n = sym.n
@@ -154,7 +154,7 @@ class _Probe:
 
 
 def structure(sym: Any) -> Structure:
-    """The dependency report of a :class:`robodyn.symbolic.SymbolicModel` (see :class:`Structure`)."""
+    """The dependency report of a :class:`robodyn.closed_form.SymbolicModel` (see :class:`Structure`)."""
     n = sym.n
     if sym.simplified:
         info = lambda name, e: _exact_info(sym, name, e)  # noqa: E731

@@ -19,7 +19,7 @@ from typing import Any, Sequence
 import sympy as sp
 
 from robodyn.errors import RobodynError
-from robodyn.symbolic import trig
+from robodyn.closed_form import trig
 
 __all__ = ["GOALS", "ConditionResult", "structural_conditions"]
 
@@ -226,7 +226,7 @@ def structural_conditions(
 
     Examples
     --------
-    >>> from robodyn.symbolic import structural_conditions, symbolic
+    >>> from robodyn.closed_form import structural_conditions, symbolic
     >>> from robodyn.models.closed_chains import parallelogram
     >>> res = structural_conditions(symbolic(parallelogram()), "M_diagonal")
     >>> print(res.relations[0].lhs - res.relations[0].rhs)

@@ -8,7 +8,7 @@ Two parametrizations:
   the textbook coefficients (``a1 = I1 + I2 + m1 lc1² + m2 (l1² + lc2²)``, ...).
 * :func:`standard_regressor` (serial robots): π_i = (m_i, m_i c_i (3), J_i (6: xx, xy, xz, yy,
   yz, zz, about the link frame origin, link axes)) per link, from the Newton–Euler equations
-  that are linear in these (:mod:`robodyn.symbolic.newton_euler`).
+  that are linear in these (:mod:`robodyn.closed_form.newton_euler`).
 
 Base (identifiable) parameters: Y is evaluated at random (q, q̇, q̈), stacked, and a QR
 decomposition with column pivoting gives its rank r, r independent columns π_B, and the
@@ -76,9 +76,9 @@ def regressor(sym: Any) -> Regressor:
 
 def standard_regressor(robot: Any, *, simplify: bool = True) -> Regressor:
     """Regressor of a serial robot in the standard parameters (10 per link, see the module doc)."""
-    from robodyn.symbolic import trig
-    from robodyn.symbolic.kinematics import chain_from_robot, joint_symbols
-    from robodyn.symbolic.newton_euler import barycentric_inertials, rnea
+    from robodyn.closed_form import trig
+    from robodyn.closed_form.kinematics import chain_from_robot, joint_symbols
+    from robodyn.closed_form.newton_euler import barycentric_inertials, rnea
 
     chain = chain_from_robot(robot, params="symbolic")
     inert, pi = barycentric_inertials(chain)

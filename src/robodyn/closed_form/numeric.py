@@ -152,7 +152,7 @@ class NumericModel:
 
 
 def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> NumericModel:
-    """CasADi functions of a :class:`robodyn.symbolic.SymbolicModel`.
+    """CasADi functions of a :class:`robodyn.closed_form.SymbolicModel`.
 
     Parameters
     ----------
