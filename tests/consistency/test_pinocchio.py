@@ -99,6 +99,19 @@ URDF_CHAINS = {
 }
 
 
+def pin_frame(model, frame, q):
+    """Pinocchio's pose and LOCAL_WORLD_ALIGNED Jacobian of a frame."""
+    from tests._peers import pinocchio
+
+    pin = pinocchio()
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    return data.oMf[fid].homogeneous.copy(), J
+
+
 @pytest.mark.parametrize("name", sorted(URDF_CHAINS))
 def test_from_urdf_matches_pinocchio(name, rng):
     from tests._peers import erd
@@ -112,6 +125,11 @@ def test_from_urdf_matches_pinocchio(name, rng):
         q, qd, qdd, tau = random_state(rng, robot.n)
         ref = pin_terms(model, q, qd, qdd, tau)
         close(dyn.link_poses(q), ref["links"], 1e-10)
+        if not dynamics_too:
+            # the tip frame (panda_link8, fixed below joint 7): pose and frame Jacobian
+            fk_ref, J_ref = pin_frame(model, tip, q)
+            close(dyn.fk(q), fk_ref, 1e-10)
+            close(dyn.jacobian(q), J_ref, 1e-10)
         if dynamics_too:
             close(dyn.fk(q), ref["fk"], 1e-10)
             close(dyn.jacobian(q), ref["J"], 1e-10)

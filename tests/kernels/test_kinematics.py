@@ -47,14 +47,25 @@ def test_planar_3r_fk(rng):
     np.testing.assert_allclose(np.arctan2(T[:, 1, 0], T[:, 0, 0]), np.angle(np.exp(1j * cum[:, -1])), atol=1e-12)
 
 
-def test_jacobian_matches_finite_differences_of_fk(rng):
-    """Linear rows by central differences of the tip position (h = 1e-6, tol 1e-8)."""
-    robot = rd.models.puma560()
+@pytest.mark.parametrize("name", ["puma560", "stanford_arm", "skew_cartesian_2p"])
+def test_jacobian_matches_finite_differences_of_fk(name, rng):
+    """Linear rows: central differences of the tip position; angular rows: of the rotation,
+    ω = vee(Ṙ Rᵀ) (h = 1e-6, tolerance 1e-8)."""
+    robot = rd.models.get(name)
     kin = rd.kinematics(robot)
-    q = rng.uniform(-2, 2, size=6)
+    n = robot.n
+    q = rng.uniform(-1, 1, size=n)
     h = 1e-6
-    cols = [(kin.fk(q + h * e)[:3, 3] - kin.fk(q - h * e)[:3, 3]) / (2 * h) for e in np.eye(6)]
-    np.testing.assert_allclose(kin.jacobian(q)[:3], np.array(cols).T, atol=1e-8)
+    T0 = kin.fk(q)
+    lin, ang = [], []
+    for e in np.eye(n):
+        Tp, Tm = kin.fk(q + h * e), kin.fk(q - h * e)
+        lin.append((Tp[:3, 3] - Tm[:3, 3]) / (2 * h))
+        W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * h) @ T0[:3, :3].T
+        ang.append([W[2, 1], W[0, 2], W[1, 0]])
+    J = kin.jacobian(q)
+    np.testing.assert_allclose(J[:3], np.array(lin).T, atol=1e-8)
+    np.testing.assert_allclose(J[3:], np.array(ang).T, atol=1e-8)
 
 
 link = st.fixed_dictionaries(

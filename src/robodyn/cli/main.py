@@ -50,14 +50,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except RobodynError as exc:
-        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
-    except (OSError, ValueError) as exc:  # e.g. a file that cannot be read
-        print(f"{type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
     except KeyboardInterrupt:
         return 130
+    except Exception as exc:  # noqa: BLE001 - the one top-level handler: one line, exit 1
+        if args.verbose and not isinstance(exc, RobodynError):
+            raise  # -v shows the traceback of unexpected errors
+        message = " ".join(str(exc).split()) or repr(exc)
+        print(f"{type(exc).__name__}: {message}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

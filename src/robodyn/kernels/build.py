@@ -15,6 +15,7 @@ import hashlib
 import logging
 import os
 import platform
+import shlex
 import shutil
 import subprocess
 import sys
@@ -215,18 +216,19 @@ CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const lo
 
 @lru_cache(maxsize=None)
 def compiler() -> tuple[str, str] | None:
-    """``(path, identity)`` of the C compiler (``$CC`` or ``cc``), or ``None`` if there is none."""
-    name = os.environ.get("CC", "cc").strip() or "cc"
-    path = shutil.which(name)
+    """``(command, identity)`` of the C compiler (``$CC``, which may hold a launcher such as
+    ``ccache gcc``, or ``cc``), or ``None`` if there is none."""
+    words = shlex.split(os.environ.get("CC", "cc")) or ["cc"]  # e.g. CC="ccache gcc"
+    path = shutil.which(words[0])
     if path is None:
         return None
     try:
-        ver = subprocess.run([path, "--version"], capture_output=True, text=True, timeout=30, check=False)
+        ver = subprocess.run([path, *words[1:], "--version"], capture_output=True, text=True, timeout=30, check=False)
     except (OSError, subprocess.SubprocessError):
         return None
     if ver.returncode != 0:
         return None
-    return path, ver.stdout.strip().splitlines()[0] if ver.stdout.strip() else path
+    return shlex.join([path, *words[1:]]), (ver.stdout.strip().splitlines() or [path])[0]
 
 
 def cache_dir() -> Path:
@@ -271,7 +273,7 @@ def code_version() -> str:
     """Hash of the robodyn sources that shape generated code (graphs and this driver)."""
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    for path in sorted((root / "graphs").glob("*.py")) + [Path(__file__).resolve()]:
+    for path in sorted((root / "graphs").glob("*.py")) + [root / "model" / "robot.py", Path(__file__).resolve()]:
         h.update(path.read_bytes())
     return h.hexdigest()
 
@@ -310,7 +312,7 @@ def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    cc_path = cc[0]
+    cc_cmd = shlex.split(cc[0])
     lib_path = library_path(name, fingerprint)
     if lib_path.exists():
         return lib_path
@@ -323,7 +325,7 @@ def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.
         c_file.write_text(src)
         tmp_lib = Path(tmp) / "kernel.so"
         # fixed relative file names, run inside the build folder: no path reaches the command line
-        cmd = [cc_path, *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
+        cmd = [*cc_cmd, *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
         log.info("compiling kernel %s", fn.name())
         try:
             proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=600, check=False)
@@ -331,7 +333,7 @@ def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.
             raise KernelBuildError(f"kernel {fn.name()}: compiler could not run: {exc}") from None
         if proc.returncode != 0:
             raise KernelBuildError(
-                f"kernel {fn.name()}: compilation failed ({cc_path}): {proc.stderr.strip()[:2000]}"
+                f"kernel {fn.name()}: compilation failed ({cc[0]}): {proc.stderr.strip()[:2000]}"
             )
         fd, staged = tempfile.mkstemp(prefix=".staged_", suffix=".so", dir=folder)
         os.close(fd)

@@ -45,6 +45,29 @@ def _frozen(a: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
     return arr
 
 
+def _per_joint(value: Any, n: int, what: str, *, positive: bool = False, nonnegative: bool = False,
+               nonzero: bool = False) -> np.ndarray:
+    """One number per joint (a scalar is repeated), read-only float64, checked."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise DescriptionError(f"{what}: expected a number or {n} numbers, got {value!r}") from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise DescriptionError(f"{what}: expected a number or {n} numbers (one per joint), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DescriptionError(f"{what}: contains NaN or an infinite number")
+    if positive and np.any(arr <= 0):
+        raise DescriptionError(f"{what}: must be positive, got {arr.tolist()}")
+    if nonnegative and np.any(arr < 0):
+        raise DescriptionError(f"{what}: must not be negative, got {arr.tolist()}")
+    if nonzero and np.any(arr == 0):
+        raise DescriptionError(f"{what}: must not be zero, got {arr.tolist()}")
+    arr.setflags(write=False)
+    return arr
+
+
 class Limits(NamedTuple):
     """Joint limits, each ``(n,)``; ``inf`` (or ``-inf``) where unbounded."""
 
@@ -296,7 +319,11 @@ class Robot:
         inertia : (3, 3) array, optional
             Payload inertia about its centre of mass, tip-frame axes, kg·m² (zero: a point mass).
         """
-        if not (math.isfinite(float(mass)) and float(mass) > 0.0):
+        try:
+            mass = float(mass)
+        except (TypeError, ValueError):
+            raise DescriptionError(f"payload mass: must be a positive finite number, got {mass!r}") from None
+        if not (math.isfinite(mass) and mass > 0.0):
             raise DescriptionError(f"payload mass: must be a positive finite number, got {mass!r}")
         inertia = np.zeros((3, 3)) if inertia is None else inertia
         payload = Body(mass, com, inertia).transformed(np.asarray(self.T_tip))
@@ -318,10 +345,15 @@ class Robot:
         """A new robot with motors: rotor inertias ``I_m`` (kg·m²), ratios ``n_r`` and optional
         coupling matrix ``Γ`` (``θ_m = Γ q``, default ``diag(n_r)``)."""
         n = self.n
-        I_m = _frozen(np.broadcast_to(np.asarray(inertia, float), (n,)), (n,), "motor inertia")
-        n_r = _frozen(np.broadcast_to(np.asarray(ratio, float), (n,)), (n,), "motor ratio")
+        where = f"robot {self.name!r}"
+        I_m = _per_joint(inertia, n, f"{where}: motor inertia", nonnegative=True)
+        n_r = _per_joint(ratio, n, f"{where}: motor ratio", nonzero=True)
         G = np.diag(n_r) if coupling is None else coupling
-        G = _frozen(G, (n, n), "motor coupling")
+        G = _frozen(G, (n, n), f"{where}: motor coupling")
+        if not np.all(np.isfinite(G)):
+            raise DescriptionError(f"{where}: motor coupling contains NaN or an infinite number")
+        if abs(np.linalg.det(G)) < 1e-12 * max(1.0, float(np.abs(G).max())) ** n:
+            raise DescriptionError(f"{where}: motor coupling matrix is singular")
         return self.replace(motors=Motors(I_m, n_r, G))
 
     def with_friction(
@@ -337,17 +369,18 @@ class Robot:
         """A new robot with joint friction (coefficients per joint or one for all)."""
         n = self.n
 
-        def vec(v: Any, what: str, default: float = 0.0) -> np.ndarray:
-            v = default if v is None else v
-            return _frozen(np.broadcast_to(np.asarray(v, float), (n,)), (n,), f"friction {what}")
+        where = f"robot {self.name!r}: friction"
+
+        def vec(v: Any, what: str, default: float = 0.0, **checks: bool) -> np.ndarray:
+            return _per_joint(default if v is None else v, n, f"{where} {what}", **checks)
 
         fr = Friction(
-            vec(viscous, "viscous"),
-            vec(coulomb, "coulomb"),
-            vec(static, "static"),
-            vec(stribeck_velocity, "stribeck_velocity", 1.0),
-            vec(sigma0, "sigma0"),
-            vec(sigma1, "sigma1"),
+            vec(viscous, "viscous", nonnegative=True),
+            vec(coulomb, "coulomb", nonnegative=True),
+            vec(static, "static", nonnegative=True),
+            vec(stribeck_velocity, "stribeck_velocity", 1.0, positive=True),
+            vec(sigma0, "sigma0", nonnegative=True),
+            vec(sigma1, "sigma1", nonnegative=True),
         )
         return self.replace(friction=fr)
 
