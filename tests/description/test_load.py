@@ -120,3 +120,43 @@ def test_real_builtin_model(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     r = load("planar_2r")
     assert r.n == 2 and r.joint_types == ("R", "R")
+
+
+def test_binary_file_is_not_sniffed_as_yaml(tmp_path):
+    p = tmp_path / "program"
+    p.write_bytes(b"\x7fELF\x02\x01\x01\x00" + bytes(range(256)))
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + r": not a text file \(URDF or YAML expected\)$"):
+        load(p)
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + r": not a text file \(URDF or YAML expected\)$"):
+        load(str(p))
+    latin = tmp_path / "robot.txt"
+    latin.write_bytes("name: caf\xe9\n".encode("latin-1") + YAML.encode())
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(latin)) + r": not a text file \(URDF or YAML expected\)$"):
+        load(latin)
+
+
+def test_bin_ls():
+    import os
+
+    if not os.path.isfile("/bin/ls"):
+        pytest.skip("no /bin/ls")
+    with pytest.raises(DescriptionError, match=r"^/bin/ls: not a text file \(URDF or YAML expected\)$"):
+        robodyn.load("/bin/ls")
+
+
+def test_latin1_xml_with_its_encoding_is_sniffed_as_urdf(tmp_path):
+    p = tmp_path / "arm.xml"
+    text = two_link().replace('<?xml version="1.0"?>', '<?xml version="1.0" encoding="ISO-8859-1"?>')
+    p.write_bytes(text.replace('name="j1"', 'name="j\xe91"').encode("latin-1"))
+    assert load(p).joint_names == ("j\xe91", "j2")
+
+
+def test_directory_and_empty_path(tmp_path):
+    for src, what in ((tmp_path, "URDF or YAML"), (str(tmp_path), "URDF or YAML"), (tmp_path / "d.yaml", "YAML"),
+                      (str(tmp_path / "d.urdf"), "URDF")):
+        if str(src).endswith((".yaml", ".urdf")):
+            (tmp_path / str(src).rsplit("/", 1)[-1]).mkdir(exist_ok=True)
+        with pytest.raises(DescriptionError, match="^" + re.escape(str(src)) + rf": is a directory \(a {what} file expected\)$"):
+            load(src)
+    with pytest.raises(DescriptionError, match=r"^load: empty path or model name$"):
+        load("")

@@ -292,7 +292,6 @@ BAD = [
     ('<robot name="x"><!ENTITY e "x"></robot>',
      r"document type declarations and entities are not allowed \(found '<!ENTITY'\)"),
     ("<model name='x'/>", r"root element is <model>, expected <robot>"),
-    ("<robot><link name='a'/></robot>", r"robot: <robot> is missing attribute 'name'"),
     (two_link(base="<link/>"), r"<link> is missing attribute 'name'"),
     (two_link(j1='<joint name="j1"><parent link="base"/><child link="l1"/></joint>'),
      r"joint 'j1': <joint> is missing attribute 'type'"),
@@ -316,6 +315,12 @@ BAD = [
     (two_link(j2=joint("j2", "revolute", "l1", "l2", extra='<limit velocity="-1"/>')),
      r"joint 'j2': limit velocity must not be negative, got -1"),
     (two_link(j2=joint("j2", "revolute", "l1", "l2", axis="0 0 0")), r"joint 'j2': axis xyz is the zero vector"),
+    (two_link(j2=joint("j2", "revolute", "l1", "l2", axis="1e-170 0 0")),
+     r"joint 'j2': axis xyz is too small to normalise \(norm 1e-170\)"),
+    (two_link(j2=joint("j2", "revolute", "l1", "l2", xyz="1e308 0 0")),
+     r"joint 'j2': origin xyz: '1e308' is out of range \(more than 1e6 m; URDF lengths are in metres\)"),
+    (two_link(l1=link("l1", inertial(1.0, xyz="0 -2e6 0"))),
+     r"link 'l1': inertial: origin xyz: '-2e6' is out of range \(more than 1e6 m; URDF lengths are in metres\)"),
     (two_link(j2=joint("j2", "screw", "l1", "l2")),
      r"joint 'j2': unknown joint type 'screw' \(expected one of revolute, continuous, prismatic, fixed, floating, planar\)"),
     (two_link(j2=joint("j2", "revolute", "l1", "nowhere")), r"joint 'j2': child link 'nowhere' does not exist"),
@@ -375,6 +380,56 @@ def test_missing_file_and_bad_type(tmp_path):
         robot_from_urdf(missing)
     with pytest.raises(DescriptionError, match=r"^URDF: expected a file path or an XML string, got int$"):
         robot_from_urdf(3)
+
+
+def test_nameless_robot_takes_the_file_stem(tmp_path):
+    text = two_link().replace('<robot name="test">', "<robot>")
+    assert robot_from_urdf(text).name == "robot"
+    p = tmp_path / "arm.urdf"
+    p.write_text(text)
+    assert robot_from_urdf(p).name == "arm"
+
+
+def test_empty_path_and_directory(tmp_path):
+    with pytest.raises(DescriptionError, match=r"^URDF: empty path$"):
+        robot_from_urdf("")
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(tmp_path)) + r": is a directory \(a URDF file expected\)$"):
+        robot_from_urdf(tmp_path)
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(tmp_path)) + r": is a directory \(a URDF file expected\)$"):
+        robot_from_urdf(str(tmp_path))
+
+
+BAD_INERTIA = inertial(1.0, diag=(1, 1, 3))  # violates the triangle inequality
+
+
+def test_physical_checks_only_on_links_in_the_model():
+    """A physically impossible link off the chain (fixed base, movable side branch, below the tip
+    through a moving joint) does not block the chain; inside a chain body it is an error."""
+    base_parts = dict(
+        base=link("base", BAD_INERTIA),  # fixed base: ignored
+        world=link("world", BAD_INERTIA),
+        jw=joint("jw", "fixed", "world", "base"),
+        side=link("side", BAD_INERTIA),  # movable side branch of l1: dropped
+        js=joint("js", "revolute", "l1", "side"),
+        l3=link("l3", BAD_INERTIA),  # below the tip l2 through a moving joint: dropped
+        j3=joint("j3", "revolute", "l2", "l3"),
+    )
+    r = robot_from_urdf(two_link(**base_parts), base="world", tip="l2")
+    assert r.joint_names == ("j1", "j2") and r.masses.tolist() == [1.0, 2.0]
+    # the same link rigidly attached to a body is merged, hence checked
+    text = two_link(**{**base_parts, "js": joint("js", "fixed", "l1", "side")})
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'side': principal moments 1, 1, 3 violate the triangle inequality$"):
+        robot_from_urdf(text, base="world", tip="l2")
+    text = two_link(**{**base_parts, "j3": joint("j3", "fixed", "l2", "l3")})
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'l3': principal moments 1, 1, 3 violate the triangle inequality$"):
+        robot_from_urdf(text, base="world", tip="l2")
+    # malformed numbers are errors anywhere
+    text = two_link(**{**base_parts, "side": link("side", inertial("heavy"))})
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'side': inertial: mass value: 'heavy' is not a number$"):
+        robot_from_urdf(text, base="world", tip="l2")
+    text = two_link(**{**base_parts, "js": joint("js", "revolute", "l1", "side", xyz="0 x 0")})
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'js': origin xyz: 'x' is not a number$"):
+        robot_from_urdf(text, base="world", tip="l2")
 
 
 def test_names_are_data_only():

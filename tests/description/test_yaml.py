@@ -255,6 +255,54 @@ ERRORS = [
      r"joints\[0\].parent_pose: unknown field 'ryp'"),
     (JOINT + "tip: {name: t, xyz: [0, 0, .inf]}\n", r"tip: field 'xyz' is NaN or infinite"),
     ("name: x\njoints: [\n", r"invalid YAML at line 3, column 1: expected the node content, but found '<stream end>'"),
+    # values of the wrong YAML type
+    ("units: {angle: [deg]}\n" + JOINT, r"units: unknown angle unit \['deg'\] \(expected 'rad' or 'deg'\)"),
+    ("units: {length: {mm: 1}}\n" + JOINT, r"units: unknown length unit \{'mm': 1\} \(expected 'm' or 'mm'\)"),
+    ("units: {angle: null}\n" + JOINT, r"units: unknown angle unit None \(expected 'rad' or 'deg'\)"),
+    ("units: null\n" + JOINT, r"units: expected a mapping, got null"),
+    ("name: [a]\n" + JOINT, r"field 'name' must be a string, got \['a'\]"),
+    ("base: {a: 1}\n" + JOINT, r"field 'base' must be a string, got \{'a': 1\}"),
+    ("gravity: {x: 1}\n" + JOINT, r"field 'gravity' must be a list of 3 numbers, got \{'x': 1\}"),
+    ("gravity: [0, 0, true]\n" + JOINT, r"field 'gravity' must be a number, got True"),
+    (JOINT + "tip: [1]\n", r"tip: expected a mapping, got list"),
+    ("dh:\n  convention: [modified]\n  links: []\n", r"dh: unknown convention \['modified'\] \(expected 'standard' or 'modified'\)"),
+    ("dh: [1]\n", r"dh: expected a mapping, got list"),
+    ("dh:\n  links: {a: 1}\n", r"dh: field 'links' must be a non-empty list"),
+    (DH + "    - [1, 2]\n", r"links\[1\]: expected a mapping, got list"),
+    (DH + "    - {a: 1, alpha: 0, mass: 1, joint: {R: 1}}\n", r"links\[1\]: unknown joint type \{'R': 1\} \(expected 'R' or 'P'\)"),
+    (DH + "    - {a: 1, alpha: 0, mass: [1]}\n", r"links\[1\]: field 'mass' must be a number, got \[1\]"),
+    (DH + "    - {a: 1, alpha: 0, mass: 1, name: 7}\n", r"links\[1\]: field 'name' must be a string, got 7"),
+    (DH + "    - {a: 1, alpha: 0, mass: 1, q_min: null}\n", r"links\[1\]: field 'q_min' must be a number, got None"),
+    (DH + "    - {a: 1, alpha: 0, mass: 1, inertia: {ixx: [1]}}\n", r"links\[1\]: field 'inertia.ixx' must be a number, got \[1\]"),
+    (DH + "    - {a: 1, alpha: 0, mass: 1, inertia: [[1, 0, 0], 5, 6]}\n",
+     r"links\[1\]: field 'inertia' must be a list of 3 numbers, got 5"),
+    (DH + "    - {a: 1" + "0" * 400 + ", alpha: 0, mass: 1}\n", r"links\[1\]: field 'a' is too large to be a float"),
+    (DH + "  tool: 3\n", r"dh.tool: expected a mapping, got int"),
+    (DH + "  tool: [[1, 0, 0, 0], [0, 1, 0, 0]]\n", r"dh.tool: field 'tool' must be a 4x4 matrix \(list of rows\)"),
+    ("joints: {type: R}\n", r"field 'joints' must be a non-empty list"),
+    ("joints:\n  - {type: [R], link: {mass: 1}}\n", r"joints\[0\]: unknown joint type \['R'\] \(expected 'R' or 'P'\)"),
+    ("joints:\n  - {type: R, link: null}\n", r"joints\[0\].link: expected a mapping, got null"),
+    ("joints:\n  - {type: R, link: {mass: 1}, limits: null}\n", r"joints\[0\].limits: expected a mapping, got null"),
+    ("joints:\n  - {type: R, link: {mass: 1}, limits: {q_max: [1]}}\n",
+     r"joints\[0\].limits: field 'q_max' must be a number, got \[1\]"),
+    ("joints:\n  - {type: R, parent_pose: [0, 0, 1], link: {mass: 1}}\n", r"joints\[0\].parent_pose: expected a mapping, got list"),
+    ("joints:\n  - {type: R, parent_pose: {xyz: 1}, link: {mass: 1}}\n",
+     r"joints\[0\].parent_pose: field 'xyz' must be a list of 3 numbers, got 1"),
+    ("joints:\n  - {type: R, link: {mass: 1, frame: 0}}\n", r"joints\[0\].link.frame: expected a mapping, got int"),
+    ("joints:\n  - {type: R, link: {mass: 1, name: {a: b}}}\n", r"joints\[0\].link: field 'name' must be a string, got \{'a': 'b'\}"),
+    ("joints:\n  - {name: [q], type: R, link: {mass: 1}}\n", r"joints\[0\]: field 'name' must be a string, got \['q'\]"),
+    # duplicate keys
+    ("name: a\nname: b\n" + JOINT, r"invalid YAML at line 2, column 1: found duplicate key 'name'"),
+    ("joints:\n  - {type: R, type: P, link: {mass: 1}}\n", r"invalid YAML at line 2, column 15: found duplicate key 'type'"),
+    # magnitudes
+    ("joints:\n  - {type: R, axis: [1.0e-170, 0, 0], link: {mass: 1}}\n",
+     r"joints\[0\]: field 'axis' is too small to normalise \(norm 1e-170\)"),
+    ("joints:\n  - {type: R, parent_pose: {xyz: [1.0e308, 0, 0]}, link: {mass: 1}}\n",
+     r"joints\[0\].parent_pose: field 'xyz': 1e\+308 m is out of range \(more than 1e6 m; wrong units\?\)"),
+    ("units: {length: mm}\njoints:\n  - {type: R, link: {mass: 1, com: [0, 2.0e9, 0]}}\n",
+     r"joints\[0\].link: field 'com': 2e\+06 m is out of range \(more than 1e6 m; wrong units\?\)"),
+    (DH + "    - {a: 1, alpha: 0, mass: 1, d: -1.0e7}\n", r"links\[1\]: field 'd': 1e\+07 m is out of range \(more than 1e6 m; wrong units\?\)"),
+    ("[" * 3000 + "]" * 3000 + "\n", r"invalid YAML: nested too deeply"),
 ]
 
 
@@ -279,6 +327,26 @@ def test_missing_file(tmp_path):
         robot_from_yaml(missing)
     with pytest.raises(DescriptionError, match=r"^file not found: 'nope.yml'$"):
         robot_from_yaml("nope.yml")
+
+
+def test_yaml_merge_keys_may_be_overridden():
+    r = robot_from_yaml("joints:\n  - &j {name: a, type: R, link: {mass: 1}}\n  - {<<: *j, name: b}\n")
+    assert r.joint_names == ("a", "b")
+
+
+def test_binary_latin1_and_directory_files(tmp_path):
+    p = tmp_path / "robot.yaml"
+    p.write_bytes("name: caf\xe9\n".encode("latin-1") + JOINT.encode())
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + r": not a UTF-8 text file \(byte 0xe9 at "
+                       r"offset 9; YAML files must be UTF-8\)$"):
+        robot_from_yaml(p)
+    p.write_bytes(b"\x7fELF\x02\x01\x00\x00")
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + r": not a text file \(YAML expected\)$"):
+        robot_from_yaml(str(p))
+    p.write_bytes(b"\xef\xbb\xbfname: bom\n" + JOINT.encode())  # a UTF-8 BOM is fine
+    assert robot_from_yaml(p).name == "bom"
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(tmp_path)) + r": is a directory \(a YAML file expected\)$"):
+        robot_from_yaml(str(tmp_path))
 
 
 def test_unsafe_yaml_is_refused():

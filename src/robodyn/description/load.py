@@ -91,8 +91,9 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
     DescriptionError
         ``"file not found: ..."`` for a missing ``.yaml``/``.yml``/``.urdf`` path (or any
         ``Path``, or a string with a ``/``), ``"...: is a directory ..."``, ``"...: not a text
-        file ..."`` for a binary file, ``"empty path or model name"``, an unknown model name (the message lists the available ones), options that the
-        source does not take, or any error of the file itself.
+        file ..."`` for a binary file, ``"empty path or model name"``, an unknown model name
+        (the message lists the available ones), options that the source does not take, or any
+        error of the file itself.
 
     Examples
     --------
@@ -113,10 +114,8 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
     p = Path(source)
     suffix = p.suffix.lower()
     if isinstance(source, os.PathLike) or suffix in _YAML_SUFFIXES + _URDF_SUFFIXES:
-        check_file(
-            source,
-            "URDF" if suffix in _URDF_SUFFIXES else "YAML" if suffix in _YAML_SUFFIXES else "URDF or YAML",
-        )
+        kind = "URDF" if suffix in _URDF_SUFFIXES else "YAML" if suffix in _YAML_SUFFIXES else "URDF or YAML"
+        check_file(source, kind)
         if suffix in _URDF_SUFFIXES:
             return _from_file(p, "urdf", kwargs)
         if suffix in _YAML_SUFFIXES:

@@ -134,7 +134,7 @@ class _Parser:
         for s, v in zip(el.get("xyz", "0 0 0").split(), xyz):
             if abs(v) > MAX_LENGTH:
                 raise self.error(
-                    f"{where}: origin xyz: {s!r} is out of range (|x| > {MAX_LENGTH:g} m; "
+                    f"{where}: origin xyz: {s!r} is out of range (more than 1e6 m; "
                     "URDF lengths are in metres)"
                 )
         rpy = self.numbers(el.get("rpy", "0 0 0"), 3, f"{where}: origin rpy")
@@ -288,7 +288,9 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
         On malformed XML, a DTD or entity declaration, a missing or non-numeric attribute, NaN or
         infinite numbers, an unknown joint type, a joint naming a missing link, duplicate names,
         a link with two parents, a missing base or tip, a tip not below the base, physically
-        impossible inertial data, mimic/floating/planar joints on the chain, or no moving joint.
+        impossible inertial data of a link that enters the model, an origin coordinate beyond
+        1e6 m, a joint axis too small to normalise, mimic/floating/planar joints on the chain, or
+        no moving joint. A missing file, a directory or an empty path is an error too.
         The message names the file (when a path was given), the link or joint and the field.
 
     Notes
@@ -305,6 +307,11 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
       mass to that body. Links before the first moving joint belong to the fixed base and are
       ignored. When the tip is reached through fixed joints after the last moving joint, ``T_tip``
       is the tip link's pose in the last body frame.
+    * Every number in the file is parsed and checked for syntax (and NaN/inf) wherever it is,
+      but the physical checks of inertial data (mass sign, symmetric positive semi-definite
+      inertia, triangle inequality) run only on the links merged into a chain body: a bad link
+      in the ignored fixed base or in a dropped branch does not block loading.
+    * A ``<robot>`` without ``name`` is named after the file stem (``"robot"`` for XML text).
     * Movable side branches off the chain (e.g. the Panda fingers when ``tip="panda_hand"``)
       are *dropped* together with everything below them; their mass is not part of the robot.
       (Pinocchio's ``buildReducedModel`` instead locks such joints and keeps their mass.)

@@ -85,7 +85,7 @@ def _check_length(v: Any, what: str) -> None:
     big = float(np.max(np.abs(np.asarray(v, dtype=float))))
     if big > MAX_LENGTH:
         raise DescriptionError(
-            f"{what}: {big:g} m is out of range (|x| > {MAX_LENGTH:g} m; wrong units?)"
+            f"{what}: {big:g} m is out of range (more than 1e6 m; wrong units?)"
         )
 
 

@@ -34,6 +34,7 @@ _INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 _ANGLE = {"rad": 1.0, "deg": math.pi / 180.0}
 _LENGTH = {"m": 1.0, "mm": 1e-3}
 _MIN_AXIS_NORM = 1e-9
+_MAX_LENGTH = 1e6  # m; larger lengths are a units error (and overflow when composed)
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -90,8 +91,10 @@ class _Reader:
             raise self.error(where, f"field {field!r} must be a number, got {v!r}")
         try:
             x = float(v)
-        except (ValueError, OverflowError):
+        except ValueError:
             raise self.error(where, f"field {field!r} must be a number, got {v!r}") from None
+        except OverflowError:
+            raise self.error(where, f"field {field!r} is too large to be a float") from None
         if math.isnan(x) or (finite and math.isinf(x)):
             raise self.error(where, f"field {field!r} is NaN or infinite")
         return x
@@ -100,6 +103,17 @@ class _Reader:
         if not isinstance(v, (list, tuple)) or len(v) != n:
             raise self.error(where, f"field {field!r} must be a list of {n} numbers, got {v!r}")
         return np.array([self.number(x, where, field) for x in v])
+
+    def lengths(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
+        """A list of ``n`` lengths in file units → m, each at most 1e6 m in magnitude."""
+        x = (self.vector(v, n, where, field) if n else np.array([self.number(v, where, field)])) * self.length
+        if np.any(np.abs(x) > _MAX_LENGTH):
+            big = float(np.max(np.abs(x)))
+            raise self.error(where, f"field {field!r}: {big:g} m is out of range (more than 1e6 m; wrong units?)")
+        return x
+
+    def length_(self, v: Any, where: str, field: str) -> float:
+        return float(self.lengths(v, 0, where, field)[0])
 
     def matrix(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
         if not isinstance(v, (list, tuple)) or len(v) != n:
@@ -120,7 +134,7 @@ class _Reader:
             raise self.error(where, "give either 'rpy' or 'rotation', not both")
         T = np.eye(4)
         if "xyz" in m:
-            T[:3, 3] = self.vector(m["xyz"], 3, where, "xyz") * self.length
+            T[:3, 3] = self.lengths(m["xyz"], 3, where, "xyz")
         if "rpy" in m:
             T[:3, :3] = rpy_to_matrix(self.vector(m["rpy"], 3, where, "rpy") * self.angle)
         elif "rotation" in m:
@@ -200,7 +214,9 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     Raises
     ------
     DescriptionError
-        Missing file, invalid YAML (with line), unknown fields (named with where they are, e.g.
+        Missing file (or a directory, or a file that is not UTF-8 text), invalid YAML (with
+        line; duplicate keys in a mapping are invalid too), values of the wrong type, lengths
+        beyond 1e6 m, unknown fields (named with where they are, e.g.
         ``"robot.yaml: links[2]: unknown field 'mas'"``), wrong units, non-numeric or non-finite
         numbers, impossible inertial data, or any error of the robot model itself.
 
@@ -271,15 +287,15 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
         if jtype not in ("R", "P"):
             raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
         kw: dict[str, Any] = {
-            "a": rd.number(m["a"], where, "a") * rd.length,
+            "a": rd.length_(m["a"], where, "a"),
             "alpha": rd.number(m["alpha"], where, "alpha") * rd.angle,
-            "d": rd.number(m.get("d", 0.0), where, "d") * rd.length,
+            "d": rd.length_(m.get("d", 0.0), where, "d"),
             "theta": rd.number(m.get("theta", 0.0), where, "theta") * rd.angle,
             "joint": jtype,
             "offset": rd.number(m.get("offset", 0.0), where, "offset")
             * (rd.angle if jtype == "R" else rd.length),
             "mass": rd.number(m["mass"], where, "mass"),
-            "com": rd.vector(m.get("com", [0.0, 0.0, 0.0]), 3, where, "com") * rd.length,
+            "com": rd.lengths(m.get("com", [0.0, 0.0, 0.0]), 3, where, "com"),
             "inertia": rd.inertia(m.get("inertia", [0.0, 0.0, 0.0]), where),
         }
         for f in _LIMIT_KEYS:
@@ -343,7 +359,7 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
         if "mass" not in link:
             raise rd.error(lw, "missing field 'mass'")
         mass = rd.number(link["mass"], lw, "mass")
-        com = rd.vector(link.get("com", [0.0, 0.0, 0.0]), 3, lw, "com") * rd.length
+        com = rd.lengths(link.get("com", [0.0, 0.0, 0.0]), 3, lw, "com")
         inertia = rd.inertia(link.get("inertia", [0.0, 0.0, 0.0]), lw)
         check_inertia(mass, inertia, f"{rd.src}: {lw}", allow_massless=True)
         lname = rd.string(link.get("name", f"link{i + 1}"), lw, "name")
