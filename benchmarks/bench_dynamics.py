@@ -16,7 +16,6 @@ import argparse
 import os
 import platform
 import re
-import shutil
 import statistics
 import sys
 import tempfile

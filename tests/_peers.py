@@ -69,7 +69,6 @@ def _axis(jm) -> tuple[str, np.ndarray]:
 
 def robot_from_pin(model, name: str = "pin_robot"):
     """A robodyn Robot with exactly the kinematic tree of a serial Pinocchio model."""
-    import robodyn as rd
     from robodyn.model.robot import Body, Joint, Robot
 
     joints, bodies = [], []

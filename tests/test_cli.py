@@ -11,7 +11,6 @@ from robodyn.cli.main import main
 
 
 def test_tour_prints_every_builtin_and_the_2r_model(capsys):
-    import robodyn as rd
 
     assert main(["tour"]) == 0
     out = capsys.readouterr().out

@@ -210,12 +210,3 @@ class Kernel:
             val = np.asarray(mapped.call(ins)[0])  # (out_size, n_samples)
             res.reshape(n_samples, self.out_size)[...] = val.T
         return res
-
-    def loop(self, *args: Sequence[float]) -> np.ndarray:  # pragma: no cover - debugging aid
-        """Evaluate sample by sample in Python (reference for tests)."""
-        arrays = [self._as_input(a, k) for k, a in enumerate(args)]
-        batch_shape = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        res = np.empty(tuple(batch_shape) + self.out_shape)
-        for idx in np.ndindex(*batch_shape):
-            res[idx] = self._eval_single([np.broadcast_to(a, tuple(batch_shape) + a.shape[-1:])[idx] for a in arrays], None)
-        return res
