@@ -31,9 +31,9 @@ _warned_no_compiler = False
 _lock = threading.Lock()
 
 SLOWDOWN_NOTE = (
-    "CasADi's in-process evaluator is used instead: the same results, but typically 20-100x "
-    "slower per sample for batches and ~30x slower per single call. Install a C compiler "
-    "(e.g. gcc) or set CC to one to enable compiled kernels."
+    "CasADi's in-process evaluator is used instead: the same results, but about 15-25x slower "
+    "per sample in batches and 50-70x slower per single call (Panda, measured 2026-12-14). "
+    "Install a C compiler (e.g. gcc) or set CC to one to enable compiled kernels."
 )
 
 
