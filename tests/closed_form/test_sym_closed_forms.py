@@ -92,7 +92,7 @@ def test_planar_3r_textbook():
 def test_pr_textbook():
     sym = rs.symbolic(models.pr())
     s = syms(sym)
-    m1, m2, lc2, I2, g0, q2, qd2 = (s[k] for k in "m1 m2 lc2 I2zz g0 q2 qd2".split())
+    m1, m2, lc2, I2, g0, q2, qd2 = (s[k] for k in "m1 m2 lc2 I2 g0 q2 qd2".split())
     M = sp.Matrix([[m1 + m2, m2 * lc2 * cos(q2)], [m2 * lc2 * cos(q2), I2 + m2 * lc2**2]])
     assert same_matrix(sym.M, M, sym.q)
     assert same_matrix(sym.c, [-m2 * lc2 * sin(q2) * qd2**2, 0], sym.q)
@@ -135,7 +135,8 @@ def test_parallelogram_textbook():
     assert same_matrix(sym.g, g, sym.q)
     T3 = m3 * (l2**2 * s["qd2"]**2 + lc3**2 * s["qd1"]**2 + 2 * l2 * lc3 * c21 * s["qd1"] * s["qd2"]) / 2 + I3 * s["qd1"]**2 / 2
     assert sp.expand(T3).has(I3)
-    assert "c2-1" in sym.text()
+    assert "c(2-1)" in sym.text() and "c2-1" not in sym.text()
+    assert "c_{2-1}" in sym.latex()
 
 
 def test_parallelogram_numeric_keywords_fold_numbers():

@@ -9,10 +9,22 @@ from robodyn.cli._common import add_model_argument
 from robodyn.cli.derive import load_symbolic_source
 
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("analyze", help="structure table, properties check and bounds k0..k7")
     add_model_argument(p)
-    p.add_argument("--samples", type=int, default=2000, help="global samples for the bounds (default 2000)")
+    p.add_argument("--samples", type=positive_int, default=2000, help="global samples for the bounds (default 2000)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--no-bounds", action="store_true", help="skip the bounds")
     p.add_argument("--no-properties", action="store_true", help="skip the properties check")
@@ -22,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print the structure table, optionally the structural conditions, the properties check
+    and the bounds k0..k7 of MODEL; return the exit status (0)."""
     from robodyn.closed_form import bounds, structural_conditions, symbolic
 
     source = load_symbolic_source(args)

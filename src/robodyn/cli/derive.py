@@ -7,6 +7,7 @@ import time
 from typing import Any
 
 from robodyn.cli._common import add_model_argument, load_model
+from robodyn.closed_form._errors import ClosedFormArgumentError
 
 _TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
 
@@ -21,6 +22,7 @@ def load_symbolic_source(args: argparse.Namespace) -> Any:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``derive`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("derive", help="print the symbolic model M, c, g (compact closed form)")
     add_model_argument(p)
     p.add_argument("--numeric", action="store_true", help="fold the model's numbers into the expressions")
@@ -32,12 +34,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Derive MODEL's closed form and print the chosen terms (text or LaTeX); exit status 0."""
     from robodyn.closed_form import symbolic
 
     terms = tuple(t.strip() for t in args.terms.split(",") if t.strip())
     bad = [t for t in terms if t not in _TERMS]
     if bad:
-        raise ValueError(f"unknown term(s) {', '.join(bad)} (expected some of {', '.join(_TERMS)})")
+        raise ClosedFormArgumentError(f"derive: unknown term(s) {', '.join(bad)} (expected some of {', '.join(_TERMS)})")
     source = load_symbolic_source(args)
     t0 = time.perf_counter()
     sym = symbolic(source, params="numeric" if args.numeric else "symbolic",

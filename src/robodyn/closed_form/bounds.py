@@ -7,12 +7,20 @@ k0 is the smallest eigenvalue of M over the configurations, k1 the largest, k4 t
 only, or prismatic joints within finite limits, the growth terms k2, k3, k5, k7 are zero.
 
 Method: global sampling (seeded, uniform in the joint box: revolute joints over their limits or
-[−π, π], prismatic joints over their limits or ``q_range``), then local refinement
-(``scipy.optimize.minimize``, L-BFGS-B within the box) from the best samples. When a prismatic
-joint is unbounded, the growth terms are fitted over ``q_range`` as the tightest envelope
-``k1 + k2 r + k3 r²`` (resp. ``k4 + k5 r``, ``k6 + k7 r``), ``r = ‖q‖``, above every sample:
-a linear program minimizing the envelope's mean over the samples. Sampled maxima are lower
-estimates of the true suprema and the sampled minimum an upper estimate of the infimum k0.
+[−π, π], prismatic joints over their limits), then local refinement (``scipy.optimize.minimize``,
+L-BFGS-B within the box) from the best samples.
+
+Unbounded prismatic joints are sampled over ``q_range`` (default ±``PRISMATIC_RANGE`` = ±10 m)
+at growing radii (each sample's prismatic part is a uniform point of the box scaled by a
+uniform factor in [0, 1], so small and large ‖q‖ are both covered). The growth terms are then
+the envelope ``k1 + k2 r + k3 r²`` (resp. ``k4 + k5 r``, ``k6 + k7 r``), ``r = ‖q‖``, with
+nonnegative coefficients, that lies above ‖M‖ (‖S‖, ‖g‖) on *every* sample and has the least
+area over ``[0, r_max]`` (a linear program); ``refine`` cutting-plane rounds then search
+locally for configurations above the envelope and refit with them. In that case k1, k4, k6 are
+the envelope intercepts (not sampled maxima), and ``q_k1``, ``q_k4``, ``q_k6`` the samples where
+the envelope is tight, nearest the origin. The bounds are claimed on the sampled box only (up to
+``‖q‖ = r_max``, reported in the result). Sampled maxima are lower estimates of the true suprema
+and the sampled minimum an upper estimate of the infimum k0.
 """
 
 from __future__ import annotations
@@ -25,12 +33,16 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["Bounds", "bounds"]
+from robodyn.closed_form._errors import ClosedFormArgumentError
+
+__all__ = ["Bounds", "bounds", "PRISMATIC_RANGE"]
 
 log = logging.getLogger(__name__)
 
 NOTE = ("sampled values: k1, k4, k6 (and the growth terms) are lower estimates of the true "
         "suprema, k0 an upper estimate of the true infimum")
+GROWTH_NOTE = ("; growth terms: envelope above every sample of the box q_box, up to |q| = {r:.4g} "
+               "(k1, k4, k6 are then its intercepts), not claimed beyond")
 
 
 @dataclass(frozen=True)
@@ -40,7 +52,8 @@ class Bounds:
     Attributes
     ----------
     k0, k1 : float
-        min over q of λ_min(M(q)) and max over q of λ_max(M(q)) = ‖M(q)‖₂ (kg·m² / kg).
+        min over q of λ_min(M(q)) and max over q of λ_max(M(q)) = ‖M(q)‖₂ (kg·m² / kg);
+        with growth terms k1 is the intercept of the envelope ``k1 + k2 r + k3 r²``.
     k2, k3 : float
         Growth of ‖M‖ with ‖q‖ (0 unless a prismatic joint is unbounded).
     k4, k5 : float
@@ -48,13 +61,18 @@ class Bounds:
     k6, k7 : float
         ‖g(q)‖ ≤ k6 + k7 ‖q‖ (N·m / N).
     q_k0, q_k1, q_k4, qd_k4, q_k6 : (n,) arrays
-        Configurations (and unit velocity) attaining k0, k1, k4, k6.
+        Configurations (and unit velocity) attaining k0, k1, k4, k6; with growth terms, for
+        k1, k4, k6: the sample where the envelope is tight (touches the data), nearest q = 0.
     n_samples, n_refined : int
-        Global samples and local refinements used.
+        Global samples, and local optimizations actually run (L-BFGS-B calls, including the
+        cutting-plane searches of the growth fit).
     q_box : (n, 2) array
         The sampled joint box.
     growth : bool
         Whether growth terms were fitted (an unbounded prismatic joint).
+    r_max : float
+        With growth terms: the largest ‖q‖ in ``q_box``, the range the bounds are claimed on
+        (0 without growth terms: the constant bounds hold on the whole joint range).
     backend : str
         ``"kernels"`` (compiled Newton–Euler kernels) or ``"symbolic"`` (CasADi from SymPy).
     note : str
@@ -80,6 +98,7 @@ class Bounds:
     growth: bool
     backend: str
     note: str = NOTE
+    r_max: float = 0.0
     seconds: float = field(default=0.0, compare=False)
 
     def as_dict(self) -> dict[str, float]:
@@ -87,14 +106,19 @@ class Bounds:
 
     def __str__(self) -> str:
         f = lambda a: "(" + ", ".join(f"{x:.3g}" for x in a) + ")"  # noqa: E731
+        if self.growth:
+            l1, l4, l6, at = "envelope of ‖M‖₂  ", "envelope of ‖S‖₂  ", "envelope of ‖g‖   ", "tight at"
+        else:
+            l1, l4, l6, at = "max ‖M‖₂          ", "max ‖S(q, qd)‖₂/‖qd‖", "max ‖g‖           ", "at"
         lines = [f"{self.name}: bounds on the dynamic terms ({self.n_samples} samples, "
                  f"{self.n_refined} local refinements, {self.backend})",
                  f"  k0 = {self.k0:.6g}   min λ_min(M)        at q = {f(self.q_k0)}",
-                 f"  k1 = {self.k1:.6g}   max ‖M‖₂            at q = {f(self.q_k1)}",
-                 f"  k4 = {self.k4:.6g}   max ‖S(q, qd)‖₂/‖qd‖ at q = {f(self.q_k4)}, qd = {f(self.qd_k4)}",
-                 f"  k6 = {self.k6:.6g}   max ‖g‖             at q = {f(self.q_k6)}"]
+                 f"  k1 = {self.k1:.6g}   {l1}  {at} q = {f(self.q_k1)}",
+                 f"  k4 = {self.k4:.6g}   {l4} {at} q = {f(self.q_k4)}, qd = {f(self.qd_k4)}",
+                 f"  k6 = {self.k6:.6g}   {l6}  {at} q = {f(self.q_k6)}"]
         if self.growth:
-            lines.append(f"  growth: k2 = {self.k2:.4g}, k3 = {self.k3:.4g}, k5 = {self.k5:.4g}, k7 = {self.k7:.4g}")
+            lines.append(f"  growth: k2 = {self.k2:.4g}, k3 = {self.k3:.4g}, k5 = {self.k5:.4g}, k7 = {self.k7:.4g} "
+                         f"(fitted for |q| <= {self.r_max:.4g})")
         else:
             lines.append("  k2 = k3 = k5 = k7 = 0 (revolute joints, or prismatic joints within limits)")
         lines.append("  note: " + self.note)
@@ -120,15 +144,34 @@ def _evaluator(model: Any, dynamics: Any) -> tuple[Any, str, Any]:
     return sym.numeric(), "symbolic", None
 
 
-def _envelope(r: np.ndarray, v: np.ndarray, degree: int) -> np.ndarray:
-    """Nonnegative coefficients of the tightest polynomial envelope Σ k_p r^p ≥ v (LP)."""
+def _envelope(r: np.ndarray, v: np.ndarray, degree: int, r_max: float) -> np.ndarray:
+    """Nonnegative coefficients of the polynomial envelope ``Σ_p k_p r^p ≥ v`` on every sample
+    with the least area ``∫_0^r_max Σ_p k_p r^p dr`` (a linear program)."""
     from scipy.optimize import linprog
 
     A = np.stack([r ** p for p in range(degree + 1)], axis=1)
-    res = linprog(A.mean(axis=0), A_ub=-A, b_ub=-v, bounds=[(0, None)] * (degree + 1), method="highs")
+    area = np.array([r_max ** (p + 1) / (p + 1) for p in range(degree + 1)])
+    scale = max(float(np.max(np.abs(v))), 1e-300)
+    res = linprog(area, A_ub=-A, b_ub=-v / scale, bounds=[(0, None)] * (degree + 1), method="highs")
     if not res.success:  # pragma: no cover - the LP is always feasible
         return np.array([v.max()] + [0.0] * degree)
-    return res.x
+    k = res.x * scale
+    # LP tolerances: lift the intercept so that the envelope holds on every sample exactly
+    gap = float(np.max(v - A @ k))
+    if gap > 0:
+        k[0] += gap
+    return k
+
+
+def _check_count(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise ClosedFormArgumentError(f"bounds: {name} must be {what}, got {value!r}")
+    return int(value)
+
+
+#: default half range (m) of unbounded prismatic joints: samples reach ‖q_P‖ = R
+PRISMATIC_RANGE = 10.0
 
 
 def bounds(
@@ -147,30 +190,39 @@ def bounds(
     model : Robot or LagrangianSystem or SymbolicModel
         Robots use the compiled Newton–Euler kernels; systems their CasADi functions.
     n_samples : int
-        Global samples of q (and of unit q̇ for k4).
+        Global samples of q (and of unit q̇ for k4), at least 1.
     seed : int
         Seed of ``numpy.random.default_rng``.
     q_range : (lo, hi) or (n, 2) array, optional
-        Sampling range of joints without finite limits: prismatic joints (m; default
-        ``(-1, 1)``), revolute joints default to ``(-π, π)``. An ``(n, 2)`` array sets every
-        joint's range.
+        Sampling range of prismatic joints without finite limits (m; default
+        ``(-PRISMATIC_RANGE, PRISMATIC_RANGE)`` = ±10 m); revolute joints default to
+        ``(-π, π)``. An ``(n, 2)`` array sets every joint's range. The growth terms hold on
+        the samples of this box (``Bounds.q_box``, up to ``‖q‖ = Bounds.r_max``), not beyond.
     refine : int
-        Number of best samples refined locally for each constant (0: sampling only).
+        Local refinements per constant (0: sampling only): L-BFGS-B from the ``refine`` best
+        samples; with growth terms, up to ``refine`` cutting-plane rounds per envelope (the
+        worst violation of the envelope is searched locally and added as a constraint).
     dynamics : object, optional
         Anything with ``mass_matrix``, ``coriolis_matrix``, ``gravity`` (batch-first).
 
     Returns
     -------
     Bounds
+
+    Raises
+    ------
+    RobodynError
+        ``n_samples`` < 1, ``refine`` < 0, or a malformed ``q_range``
+        (:class:`~robodyn.closed_form._errors.ClosedFormArgumentError`, also a ``ValueError``).
     """
+    n_samples = _check_count("n_samples", n_samples, 1)
+    refine = _check_count("refine", refine, 0)
     t0 = time.perf_counter()
     dyn, backend, limits = _evaluator(model, dynamics)
     n = int(getattr(model, "n", None) or dyn.n)
-    types = tuple(getattr(model, "joint_types", ("R",) * n))
-    if getattr(model, "joint_types", None) is None:
-        types = ("R",) * n
+    types = tuple(getattr(model, "joint_types", None) or ("R",) * n)
     box = np.zeros((n, 2))
-    growth = False
+    unbounded_p = np.zeros(n, dtype=bool)
     for i in range(n):
         lo = float(limits.q_min[i]) if limits is not None else -math.inf
         hi = float(limits.q_max[i]) if limits is not None else math.inf
@@ -179,78 +231,126 @@ def bounds(
         elif types[i] == "R":
             box[i] = (-math.pi, math.pi)
         else:
-            growth = True
-            box[i] = (-1.0, 1.0)
+            unbounded_p[i] = True
+            box[i] = (-PRISMATIC_RANGE, PRISMATIC_RANGE)
     if q_range is not None:
-        qr = np.asarray(q_range, dtype=float)
+        try:
+            qr = np.asarray(q_range, dtype=float)
+        except (TypeError, ValueError):
+            raise ClosedFormArgumentError(f"bounds: q_range must be (lo, hi) or shape ({n}, 2), got {q_range!r}") from None
         if qr.shape == (2,):
-            for i in range(n):
-                lo = float(limits.q_min[i]) if limits is not None else -math.inf
-                hi = float(limits.q_max[i]) if limits is not None else math.inf
-                if not (math.isfinite(lo) and math.isfinite(hi)) and types[i] == "P":
-                    box[i] = qr
+            box[unbounded_p] = qr
         elif qr.shape == (n, 2):
             box = qr.copy()
         else:
-            raise ValueError(f"q_range must be (lo, hi) or shape ({n}, 2), got {qr.shape}")
+            raise ClosedFormArgumentError(f"bounds: q_range must be (lo, hi) or shape ({n}, 2), got shape {qr.shape}")
+        if not np.all(np.isfinite(box)) or np.any(box[:, 0] > box[:, 1]):
+            raise ClosedFormArgumentError(f"bounds: q_range must be finite with lo <= hi, got {qr.tolist()}")
+    growth = bool(unbounded_p.any())
     rng = np.random.default_rng(seed)
     Q = rng.uniform(box[:, 0], box[:, 1], size=(n_samples, n))
+    if growth:
+        # unbounded prismatic joints: growing radii, so that small and large ‖q‖ are both covered
+        mid, half = box[unbounded_p].mean(axis=1), np.diff(box[unbounded_p], axis=1)[:, 0] / 2
+        rho = rng.uniform(0.0, 1.0, size=(n_samples, 1))
+        Q[:, unbounded_p] = mid + rho * half * rng.uniform(-1.0, 1.0, size=(n_samples, int(unbounded_p.sum())))
     V = rng.normal(size=(n_samples, n))
     V /= np.linalg.norm(V, axis=1, keepdims=True)
-    M = np.asarray(dyn.mass_matrix(Q))
+    M = np.asarray(dyn.mass_matrix(Q)).reshape(n_samples, n, n)
     eig = np.linalg.eigvalsh(M)
     lmin, lmax = eig[:, 0], eig[:, -1]
-    S = np.asarray(dyn.coriolis_matrix(Q, V))
+    S = np.asarray(dyn.coriolis_matrix(Q, V)).reshape(n_samples, n, n)
     snorm = np.linalg.norm(S, ord=2, axis=(1, 2))
-    G = np.asarray(dyn.gravity(Q))
+    G = np.asarray(dyn.gravity(Q)).reshape(n_samples, n)
     gnorm = np.linalg.norm(G, axis=1)
     log.info("bounds: %d samples evaluated (%.2f s)", n_samples, time.perf_counter() - t0)
 
     from scipy.optimize import minimize
 
     qb = [tuple(b) for b in box]
+    refinements = 0
+
+    def local(fun: Callable[[np.ndarray], float], x0: np.ndarray, bnds: list) -> Any:
+        nonlocal refinements
+        refinements += 1
+        try:
+            return minimize(fun, x0, method="L-BFGS-B", bounds=bnds, options={"maxiter": 100})
+        except (ValueError, np.linalg.LinAlgError):  # pragma: no cover
+            return None
 
     def best(values: np.ndarray, fun: Callable[[np.ndarray], float], x0s: np.ndarray, bnds: list) -> tuple[float, np.ndarray]:
         """Minimize ``fun`` from the ``refine`` best samples; values are already ``fun`` of samples."""
         order = np.argsort(values)[: max(refine, 1)]
         bv, bx = float(values[order[0]]), x0s[order[0]].copy()
         for idx in order[:refine]:
-            try:
-                res = minimize(fun, x0s[idx], method="L-BFGS-B", bounds=bnds, options={"maxiter": 100})
-            except (ValueError, np.linalg.LinAlgError):  # pragma: no cover
-                continue
-            if np.isfinite(res.fun) and res.fun < bv:
+            res = local(fun, x0s[idx], bnds)
+            if res is not None and np.isfinite(res.fun) and res.fun < bv:
                 bv, bx = float(res.fun), np.asarray(res.x)
         return bv, bx
 
     def eigs(q: np.ndarray) -> np.ndarray:
-        return np.linalg.eigvalsh(np.asarray(dyn.mass_matrix(q)))
+        return np.linalg.eigvalsh(np.asarray(dyn.mass_matrix(q)).reshape(n, n))
 
     def s_of(x: np.ndarray) -> float:
         q, v = x[:n], x[n:]
         nv = np.linalg.norm(v)
         if nv == 0:
             return 0.0
-        return float(np.linalg.norm(np.asarray(dyn.coriolis_matrix(q, v / nv)), 2))
+        return float(np.linalg.norm(np.asarray(dyn.coriolis_matrix(q, v / nv)).reshape(n, n), 2))
+
+    def g_of(q: np.ndarray) -> float:
+        return float(np.linalg.norm(np.asarray(dyn.gravity(q))))
 
     k0, q0 = best(lmin, lambda q: float(eigs(q)[0]), Q, qb)
     mk1, q1 = best(-lmax, lambda q: -float(eigs(q)[-1]), Q, qb)
     X = np.concatenate([Q, V], axis=1)
-    mk4, x4 = best(-snorm, lambda x: -s_of(x), X, qb + [(-1.0, 1.0)] * n)
-    mk6, q6 = best(-gnorm, lambda q: -float(np.linalg.norm(np.asarray(dyn.gravity(q)))), Q, qb)
+    xb = qb + [(-1.0, 1.0)] * n
+    mk4, x4 = best(-snorm, lambda x: -s_of(x), X, xb)
+    mk6, q6 = best(-gnorm, lambda q: -g_of(q), Q, qb)
     k1, k4, k6 = -mk1, -mk4, -mk6
     qd4 = x4[n:] / (np.linalg.norm(x4[n:]) or 1.0)
+    q4 = x4[:n]
     k2 = k3 = k5 = k7 = 0.0
+    r_max = float(np.linalg.norm(np.max(np.abs(box), axis=1)))  # largest ‖q‖ in the box
     if growth:
-        r = np.linalg.norm(Q, axis=1)
-        c1 = _envelope(r, lmax, 2)
-        c4 = _envelope(r, snorm, 1)
-        c6 = _envelope(r, gnorm, 1)
-        k1, k2, k3 = max(k1, 0.0) if c1[1] == c1[2] == 0 else c1[0], c1[1], c1[2]
-        k4, k5 = (k4 if c4[1] == 0 else c4[0]), c4[1]
-        k6, k7 = (k6 if c6[1] == 0 else c6[0]), c6[1]
+
+        def fit(pts: np.ndarray, vals: np.ndarray, f: Callable[[np.ndarray], float], degree: int,
+                bnds: list) -> tuple[np.ndarray, np.ndarray]:
+            """Envelope over ``‖pts[:, :n]‖`` refined by cutting planes; (coefficients, tight point)."""
+            pts, vals = pts.copy(), vals.copy()
+            for _ in range(refine + 1):
+                r = np.linalg.norm(pts[:, :n], axis=1)
+                k = _envelope(r, vals, degree, r_max)
+                if _ == refine:
+                    break
+                env = lambda x: float(np.polyval(k[::-1], np.linalg.norm(x[:n])))  # noqa: E731
+                slack = np.polyval(k[::-1], r) - vals
+                added = False
+                for idx in np.argsort(slack)[: max(1, min(refine, 3))]:
+                    res = local(lambda x: env(x) - f(x), pts[idx], bnds)
+                    if res is not None and np.isfinite(res.fun) and res.fun < -1e-12 * max(1.0, abs(env(res.x))):
+                        pts = np.vstack([pts, res.x])
+                        vals = np.append(vals, f(res.x))
+                        added = True
+                if not added:
+                    break
+            r = np.linalg.norm(pts[:, :n], axis=1)
+            slack = np.polyval(k[::-1], r) - vals
+            tight = np.flatnonzero(slack <= 1e-9 * max(1.0, float(np.max(np.abs(vals)))))
+            at = tight[np.argmin(r[tight])] if tight.size else int(np.argmin(slack))
+            return k, pts[at]
+
+        c1, q1 = fit(Q, lmax, lambda q: float(eigs(q)[-1]), 2, qb)
+        c4, x4 = fit(X, snorm, s_of, 1, xb)
+        c6, q6 = fit(Q, gnorm, g_of, 1, qb)
+        k1, k2, k3 = (float(x) for x in c1)
+        k4, k5 = (float(x) for x in c4)
+        k6, k7 = (float(x) for x in c6)
+        q4 = x4[:n]
+        qd4 = x4[n:] / (np.linalg.norm(x4[n:]) or 1.0)
     name = getattr(model, "name", "model")
-    out = Bounds(name, k0, k1, k2, k3, k4, k5, k6, k7, q0, q1, x4[:n], qd4, q6, n_samples,
-                 refine, box, growth, backend, seconds=time.perf_counter() - t0)
+    out = Bounds(name, k0, k1, k2, k3, k4, k5, k6, k7, q0, q1, q4, qd4, q6, n_samples,
+                 refinements, box, growth, backend, note=NOTE + (GROWTH_NOTE.format(r=r_max) if growth else ""),
+                 r_max=r_max if growth else 0.0, seconds=time.perf_counter() - t0)
     log.info("bounds: done (%.2f s)", out.seconds)
     return out

@@ -9,10 +9,16 @@ coefficient is a polynomial in the parameters; factors that are nonzero by natur
 link lengths, g0) are divided out and what remains is returned as a :class:`sympy.Eq`, then
 solved (``sympy.solve``) for the CoM parameters where possible. :meth:`ConditionResult.check`
 substitutes a solution and verifies the goal symbolically.
+
+Physical constraints (see :class:`ConditionResult`): masses, declared link lengths and g0 are
+positive, principal moments nonnegative, CoM offsets of any sign. A relation that cannot hold
+under them, or solutions that all force a mass ≤ 0, a moment < 0 or a singular M, make the
+result ``possible=False`` with a ``reason``.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -20,6 +26,7 @@ import sympy as sp
 
 from robodyn.errors import RobodynError
 from robodyn.closed_form import trig
+from robodyn.closed_form._errors import ClosedFormArgumentError
 
 __all__ = ["GOALS", "ConditionResult", "structural_conditions"]
 
@@ -43,10 +50,20 @@ class ConditionResult:
     always : bool
         The goal holds without any condition.
     possible : bool
-        False when some coefficient can never vanish (a nonzero constant or a product of
-        nonzero parameters).
+        False when the goal cannot be reached by a physical robot: some coefficient can never
+        vanish (a nonzero constant, a product of nonzero parameters, a sum of positive terms
+        such as ``m1 + m2``), or every solution found is unphysical (see ``reason``).
     coefficients : list of sympy.Expr
         The raw coefficients that must vanish.
+    reason : str
+        Why the goal is impossible ("" when possible).
+    rejected : list of (dict, str)
+        Solutions of the relations that are mathematically valid but unphysical, with the
+        reason: a mass or link length forced ≤ 0, a principal moment of inertia forced < 0, or
+        M(q) forced singular / not positive definite. Physical constraints used: masses > 0,
+        link lengths ``l{i}`` (declared nonzero) > 0, ``g0`` > 0, principal moments
+        (``I{i}``, ``I{i}xx``, ``I{i}yy``, ``I{i}zz``) and motor inertias ``Bm{i}`` ≥ 0; CoM
+        parameters (``lc{i}``, ``c{i}x`` ...) take any sign (a CoM beyond the joint is physical).
     """
 
     goal: str
@@ -57,6 +74,8 @@ class ConditionResult:
     possible: bool
     coefficients: list = field(default_factory=list)
     options: dict = field(default_factory=dict)
+    reason: str = ""
+    rejected: list = field(default_factory=list)
 
     def substitution(self, solution: int | dict | None = 0) -> dict:
         if isinstance(solution, dict):
@@ -86,11 +105,18 @@ class ConditionResult:
         if self.always:
             return head + ": always holds (no condition)"
         if not self.possible:
-            return head + ": impossible (a coefficient can never vanish)\n  " + "\n  ".join(
-                sp.sstr(c) + " = 0" for c in self.coefficients)
+            lines = [head + f": impossible ({self.reason})"]
+            lines += ["  " + sp.sstr(r.lhs) + " = " + sp.sstr(r.rhs) for r in self.relations]
+            if not self.relations:
+                lines += ["  " + sp.sstr(c) + " = 0" for c in self.coefficients]
+            for sol, why in self.rejected[:3]:
+                lines.append("  rejected: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in sol.items()) + f" ({why})")
+            return "\n".join(lines)
         lines = [head + ":"] + ["  " + sp.sstr(r.lhs) + " = " + sp.sstr(r.rhs) for r in self.relations]
         for s in self.solutions[:3]:
             lines.append("  solved: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in s.items()))
+        for sol, why in self.rejected[:3]:
+            lines.append("  rejected: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in sol.items()) + f" ({why})")
         if self.solutions:
             st = self.apply().structure()
             yn = {True: "yes", False: "no"}
@@ -124,8 +150,6 @@ def _targets(sym: Any, goal: str, entry: Any = None, component: Any = None) -> l
     if goal == "M_constant":
         return [(sym.M[i, j], "q", None) for i in range(n) for j in range(i, n)]
     if goal == "M_entry_zero":
-        if entry is None:
-            raise ValueError("goal 'M_entry_zero' needs entry=(i, j) (0-based)")
         i, j = entry
         return [(sym.M[i, j], "all", None)]
     if goal == "c_zero":
@@ -133,12 +157,44 @@ def _targets(sym: Any, goal: str, entry: Any = None, component: Any = None) -> l
     if goal == "gravity_free":
         return [(sym.g[i], "all", None) for i in range(n)]
     if goal == "gravity_component_zero":
-        if component is None:
-            raise ValueError("goal 'gravity_component_zero' needs component=i (0-based)")
-        return [(sym.g[int(component)], "all", None)]
+        return [(sym.g[component], "all", None)]
     if goal == "gravity_decoupled":
         return [(sym.g[i], "others", i) for i in range(n)]
-    raise ValueError(f"unknown goal {goal!r} (expected one of {', '.join(GOALS)})")
+    raise ClosedFormArgumentError(f"unknown goal {goal!r} (expected one of {', '.join(GOALS)})")
+
+
+def _index(value: Any, n: int, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, sp.Integer)) and not (
+            hasattr(value, "__index__") and not isinstance(value, float)):
+        raise ClosedFormArgumentError(f"structural_conditions: {what} must be an integer in 0..{n - 1}, got {value!r}")
+    v = int(value)
+    if not 0 <= v < n:
+        raise ClosedFormArgumentError(f"structural_conditions: {what} must be in 0..{n - 1} (0-based), got {v}")
+    return v
+
+
+def _options(sym: Any, goal: str, entry: Any, component: Any) -> dict:
+    """Validated goal options (0-based indices)."""
+    if goal not in GOALS:
+        raise ClosedFormArgumentError(f"unknown goal {goal!r} (expected one of {', '.join(GOALS)})")
+    n = sym.n
+    if entry is not None and goal != "M_entry_zero":
+        raise ClosedFormArgumentError(f"structural_conditions: entry= applies to goal 'M_entry_zero' only, not {goal!r}")
+    if component is not None and goal != "gravity_component_zero":
+        raise ClosedFormArgumentError(
+            f"structural_conditions: component= applies to goal 'gravity_component_zero' only, not {goal!r}")
+    options: dict = {}
+    if goal == "M_entry_zero":
+        if entry is None:
+            raise ClosedFormArgumentError("goal 'M_entry_zero' needs entry=(i, j) (0-based)")
+        if isinstance(entry, (str, bytes)) or not hasattr(entry, "__len__") or len(entry) != 2:
+            raise ClosedFormArgumentError(f"structural_conditions: entry must be a pair (i, j) of 0-based indices, got {entry!r}")
+        options["entry"] = (_index(entry[0], n, "entry[0]"), _index(entry[1], n, "entry[1]"))
+    if goal == "gravity_component_zero":
+        if component is None:
+            raise ClosedFormArgumentError("goal 'gravity_component_zero' needs component=i (0-based)")
+        options["component"] = _index(component, n, "component")
+    return options
 
 
 def _coefficients(sym: Any, goal: str, entry: Any = None, component: Any = None) -> list[sp.Expr]:
@@ -234,15 +290,9 @@ def structural_conditions(
     >>> res.check()
     True
     """
-    if goal not in GOALS:
-        raise ValueError(f"unknown goal {goal!r} (expected one of {', '.join(GOALS)})")
+    options = _options(sym, goal, entry, component)
     if not sym.simplified:
         sym = sym.substitute({}, simplify=True)
-    options = {}
-    if entry is not None:
-        options["entry"] = tuple(entry)
-    if component is not None:
-        options["component"] = int(component)
     coeffs = _coefficients(sym, goal, **options)
     if not coeffs:
         return ConditionResult(goal, sym, [], [], True, True, [], options)
@@ -258,6 +308,15 @@ def structural_conditions(
             essentials.append(e)
     relations = [_as_eq(e) for e in essentials]
     solutions: list = []
+    reason = "" if possible else "a coefficient can never vanish"
+    phys = _Physical(sym)
+    if possible:
+        for e in essentials:
+            why = phys.definite(e)
+            if why:
+                possible, reason = False, f"{sp.sstr(e)} {why}, so it cannot vanish"
+                break
+    rejected: list = []
     if solve and possible and essentials:
         unknowns = sorted(set().union(*(e.free_symbols for e in essentials)), key=_unknown_order)
         unknowns = [u for u in unknowns if u not in nonzero] or unknowns
@@ -265,4 +324,79 @@ def structural_conditions(
             solutions = sp.solve(essentials, unknowns, dict=True)
         except (NotImplementedError, ValueError):  # pragma: no cover - depends on SymPy
             solutions = []
-    return ConditionResult(goal, sym, relations, solutions, False, possible, coeffs, options)
+        kept = []
+        for sol in solutions:
+            why = phys.solution(sol)
+            if why:
+                rejected.append((sol, why))
+            else:
+                kept.append(sol)
+        solutions = kept
+        if rejected and not kept:
+            possible = False
+            reason = "every solution is unphysical: " + "; ".join(w for _, w in rejected[:3])
+    return ConditionResult(goal, sym, relations, solutions, False, possible, coeffs, options, reason, rejected)
+
+
+_MOMENT = re.compile(r"I\d+(xx|yy|zz)?|Bm\d+")
+_LENGTH = re.compile(r"l\d+")
+_MASS = re.compile(r"m\d+")
+
+
+class _Physical:
+    """Sign constraints of physical parameters, as SymPy assumptions on stand-in symbols:
+    masses, declared-nonzero link lengths ``l{i}`` and ``g0`` positive; principal moments and
+    motor inertias nonnegative; everything else (CoM offsets, products of inertia) real."""
+
+    def __init__(self, sym: Any) -> None:
+        self.sym = sym
+        masses = set(sym.masses)
+        self.kind: dict = {}
+        for p in sym.params:
+            name = str(p)
+            if p in masses or _MASS.fullmatch(name) or name == "g0" or (
+                    _LENGTH.fullmatch(name) and p in sym.nonzero) or p.is_positive:
+                self.kind[p] = "positive"
+            elif _MOMENT.fullmatch(name) or p.is_nonnegative:
+                self.kind[p] = "nonnegative"
+        self.dummy = {p: sp.Dummy(str(p), positive=True) if k == "positive" else sp.Dummy(str(p), nonnegative=True)
+                      for p, k in self.kind.items()}
+        # the other parameters: real stand-ins (user symbols may lack the assumption)
+        for p in sym.params:
+            if p not in self.dummy:
+                self.dummy[p] = sp.Dummy(str(p), real=True)
+
+    def _d(self, e: sp.Expr) -> sp.Expr:
+        return sp.sympify(e).xreplace(self.dummy)
+
+    def definite(self, e: sp.Expr) -> str:
+        """"is always positive" / "is always negative" under the constraints, else ""."""
+        d = sp.factor(self._d(e))
+        if d.is_positive:
+            return "is always positive"
+        if d.is_negative:
+            return "is always negative"
+        return ""
+
+    def solution(self, sol: dict) -> str:
+        """Why the solution is unphysical ("" when nothing forbids it)."""
+        for k, v in sol.items():
+            kind = self.kind.get(k)
+            d = sp.factor(self._d(v))
+            if kind == "positive" and d.is_nonpositive:
+                return f"forces {k} = {sp.sstr(v)} <= 0"
+            if kind == "nonnegative" and d.is_negative:
+                return f"forces the moment of inertia {k} = {sp.sstr(v)} < 0"
+        sub = self.sym.M.xreplace(sol)
+        n = self.sym.n
+        for i in range(n):
+            e = sub[i, i]
+            if trig.is_zero(e, self.sym.coordinates):
+                return f"makes M singular (m{i + 1}{i + 1} = 0)"
+            if sp.factor(self._d(sp.expand(e))).is_nonpositive:
+                return f"makes m{i + 1}{i + 1} <= 0 (M not positive definite)"
+        if n <= 3:
+            det = sub.det(method="berkowitz")
+            if trig.is_zero(det, self.sym.coordinates):
+                return "makes M singular (det M = 0)"
+        return ""

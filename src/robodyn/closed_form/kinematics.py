@@ -12,8 +12,9 @@ Naming of the symbols (``params="symbolic"``), chosen so that the textbook forms
   distal end of the link; modified DH: ``com = (lc_i, 0, 0)``); other nonzero components are
   ``c{i}x``, ``c{i}y``, ``c{i}z``.
 * inertia about the CoM, in the axes of the link frame: ``I{i}xx``, ``I{i}xy``, ... for the
-  nonzero entries; for a planar robot (all joint axes parallel) the moment about the joint
-  axis direction ``zz`` is written ``I{i}``, as in the textbooks.
+  nonzero entries; for a planar robot (all revolute joint axes parallel, prismatic joints
+  allowed) the ``zz`` moment of each link whose frame z axis is parallel to those axes is
+  written ``I{i}``, as in the textbooks.
 * motors (``robot.with_motors``, uncoupled): ``Bm{i} = I_m n_r²`` on the diagonal of M.
 * non-DH robots (URDF, general chains): masses, CoM components ``c{i}x, ...`` and inertia
   entries are symbols; placements and axes are numeric, exact (``sympy.nsimplify``).
@@ -25,11 +26,14 @@ shortest decimal of the float), so that cancellations stay exact.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import sympy as sp
+
+from robodyn.closed_form._errors import ClosedFormArgumentError
 
 __all__ = ["SymBody", "SymChain", "exact", "exact_angle", "chain_from_robot", "joint_symbols"]
 
@@ -149,24 +153,74 @@ def _tr(x: sp.Expr = 0, y: sp.Expr = 0, z: sp.Expr = 0) -> sp.Matrix:
 
 
 def _rot_axis(axis: sp.Matrix, t: sp.Expr) -> sp.Matrix:
-    """4x4 rotation by ``t`` about the unit ``axis`` (Rodrigues)."""
+    """4x4 rotation by ``t`` about the unit ``axis`` (Rodrigues; the plain ``Rz`` for z)."""
+    if list(axis) == [0, 0, 1]:
+        return _rz(t)
     K = sp.Matrix([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     R = sp.eye(3) + sp.sin(t) * K + (1 - sp.cos(t)) * K * K
-    if list(axis) == [0, 0, 1]:
-        R = _rz(t)[:3, :3]
     T = sp.eye(4)
     T[:3, :3] = R
     return T
 
 
-def _is_planar(robot: Any) -> bool:
-    """All joint axes parallel (then only the inertia moment about that direction matters)."""
-    if robot.dh is not None:
-        for L in robot.dh:
-            if abs(math.sin(L.alpha)) > 1e-12:
-                return False
-        return True
+def _has_friction(robot: Any) -> bool:
+    fr = getattr(robot, "friction", None)
+    if fr is None:
+        return False
+    for f in ("viscous", "coulomb", "static"):
+        v = getattr(fr, f, None)
+        if v is not None and np.any(np.asarray(v, dtype=float) != 0.0):
+            return True
     return False
+
+
+def _planar_links(robot: Any) -> list[bool]:
+    """Per link: whether its inertia is named the planar way (``I{i}`` for the ``zz`` moment).
+
+    That is so when all revolute joint axes are parallel (a planar robot, prismatic joints
+    allowed, e.g. the PR) and the link frame's z axis is parallel to them, so that only the
+    moment about z enters M. Without revolute joints, when all DH twists are zero. Decided
+    numerically on the DH table at two configurations (rotations about the common axis keep it).
+    """
+    if robot.dh is None:
+        return [False] * robot.n
+    rows = list(robot.dh)
+    if all(L.joint != "R" for L in rows):
+        flat = all(abs(math.sin(L.alpha)) <= 1e-12 for L in rows)
+        return [flat] * len(rows)
+    modified = robot.dh_convention == "modified"
+
+    def rz(t: float) -> np.ndarray:
+        c, s_ = math.cos(t), math.sin(t)
+        return np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def rx(t: float) -> np.ndarray:
+        c, s_ = math.cos(t), math.sin(t)
+        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+
+    out = [True] * len(rows)
+    for qv in (np.zeros(len(rows)), np.linspace(0.3, 1.1, len(rows))):
+        R = np.eye(3)
+        axes, zs = [], []
+        for i, L in enumerate(rows):
+            theta = (qv[i] + L.offset) if L.joint == "R" else L.theta
+            if modified:
+                R = R @ rx(L.alpha)
+                axis = R[:, 2].copy()
+                R = R @ rz(theta)
+            else:
+                axis = R[:, 2].copy()
+                R = R @ rz(theta) @ rx(L.alpha)
+            if L.joint == "R":
+                axes.append(axis)
+            zs.append(R[:, 2].copy())
+        a0 = axes[0]
+        if any(np.linalg.norm(np.cross(a0, a)) > 1e-9 for a in axes):
+            return [False] * len(rows)
+        for i, z in enumerate(zs):
+            if np.linalg.norm(np.cross(a0, z)) > 1e-9:
+                out[i] = False
+    return out
 
 
 def _inertia_symbols(P: _Params, i: int, I: np.ndarray, planar: bool) -> sp.Matrix:
@@ -219,11 +273,17 @@ def _gravity(P: _Params, robot: Any) -> sp.Matrix:
 def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
     """Symbolic bodies of a serial robot (see the module docstring for the symbol names)."""
     if params not in ("symbolic", "numeric"):
-        raise ValueError(f"params must be 'symbolic' or 'numeric', got {params!r}")
+        raise ClosedFormArgumentError(f"symbolic: params must be 'symbolic' or 'numeric', got {params!r}")
+    if _has_friction(robot):
+        warnings.warn(
+            f"robot {robot.name!r} has joint friction: the closed-form (symbolic) model leaves it out "
+            "(tau = M qdd + c + g only), unlike the numeric kernels of rd.dynamics",
+            RuntimeWarning, stacklevel=3,
+        )
     P = _Params(params == "symbolic")
     n = robot.n
     q, qd, _ = joint_symbols(n)
-    planar = _is_planar(robot)
+    planar = _planar_links(robot)
     masses = [P.get(f"m{i + 1}", b.mass, f"m_{{{i + 1}}}", nonzero=True) for i, b in enumerate(robot.bodies)]
     bodies: list[SymBody] = []
     T = sp.eye(4)
@@ -257,7 +317,7 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
                 T_new = T_mid * _tr(x=a) * _rx(alpha)
                 lx, lx_value = -a, -float(L.a)
             com_local = _com_symbols(P, k, np.asarray(L.com), lx, lx_value)
-            inertia = _inertia_symbols(P, k, np.asarray(L.inertia), planar)
+            inertia = _inertia_symbols(P, k, np.asarray(L.inertia), planar[i])
             axes.append(axis)
             R = T_new[:3, :3]
             com = T_new[:3, :3] * com_local + T_new[:3, 3]

@@ -26,13 +26,15 @@ from __future__ import annotations
 
 import functools
 import logging
+import re
 import time
 from typing import Any, Mapping
 
 import sympy as sp
 
 from robodyn.closed_form import trig
-from robodyn.closed_form.kinematics import SymChain, chain_from_robot
+from robodyn.closed_form._errors import ClosedFormArgumentError, ModelTypeError
+from robodyn.closed_form.kinematics import SymChain, chain_from_robot, exact
 
 __all__ = ["SymbolicModel", "symbolic", "derive"]
 
@@ -132,14 +134,17 @@ class SymbolicModel:
     # ------------------------------------------------------------------ derived terms
     @functools.cached_property
     def g(self) -> sp.ImmutableMatrix:
+        """Gravity terms g(q) = (∂U/∂q)ᵀ, (n, 1)."""
         return sp.ImmutableMatrix([self.simp(sp.diff(self.U, qi)) for qi in self.q])
 
     @functools.cached_property
     def _dM(self) -> list[sp.Matrix]:
+        """∂M/∂q_k for each k."""
         return [self.M.diff(qk) for qk in self.q]
 
     @functools.cached_property
     def christoffel(self) -> sp.ImmutableDenseNDimArray:
+        """Christoffel symbols of the first kind, ``christoffel[i, j, k] = c_ijk``, (n, n, n)."""
         t0 = time.perf_counter()
         n, dM = self.n, self._dM
         C = [[[sp.S.Zero] * n for _ in range(n)] for _ in range(n)]
@@ -155,6 +160,7 @@ class SymbolicModel:
 
     @functools.cached_property
     def c(self) -> sp.ImmutableMatrix:
+        """Centrifugal and Coriolis terms ``c_i = Σ_jk c_ijk q̇_j q̇_k``, (n, 1)."""
         C, qd, n = self.christoffel, self.qd, self.n
         out = []
         for i in range(n):
@@ -164,6 +170,7 @@ class SymbolicModel:
 
     @functools.cached_property
     def S(self) -> sp.ImmutableMatrix:
+        """Christoffel factorization ``S_ij = Σ_k c_ijk q̇_k`` (c = S q̇, Ṁ − 2S skew), (n, n)."""
         C, qd, n = self.christoffel, self.qd, self.n
         return sp.ImmutableMatrix(
             n, n, lambda i, j: self.simp(sp.Add(*[C[i, j, k] * qd[k] for k in range(n)]))
@@ -171,6 +178,7 @@ class SymbolicModel:
 
     @functools.cached_property
     def T(self) -> sp.Expr:
+        """Kinetic energy ½ q̇ᵀ M(q) q̇."""
         return self.simp((self.qd.T * self.M * self.qd)[0, 0] / 2)
 
     @functools.cached_property
@@ -208,6 +216,19 @@ class SymbolicModel:
         for k, v in (values or {}).items():
             out[_as_symbol(k, self.params)] = float(v)
         return out
+
+    def numeric_kernels(self) -> tuple[int, str, dict]:
+        """The numeric-kernel protocol of ``rd.dynamics``: ``(n, fingerprint, {name: factory})``
+        at this model's :attr:`values` (see :func:`robodyn.closed_form.numeric.numeric_kernels`).
+
+        Raises
+        ------
+        RobodynError
+            If a parameter has no value.
+        """
+        from robodyn.closed_form.numeric import numeric_kernels
+
+        return numeric_kernels(self)
 
     def numeric(self, values: Mapping[Any, float] | None = None) -> Any:
         """Numeric CasADi functions of this model (see :func:`robodyn.closed_form.numeric.numeric_model`)."""
@@ -275,8 +296,6 @@ _KIND_ORDER = {"m": 0, "l": 1, "d": 2, "c": 3, "I": 4, "B": 5, "g": 6}
 
 def _param_order(s: sp.Symbol) -> tuple:
     name = str(s)
-    import re
-
     num = re.findall(r"\d+", name)
     return (_KIND_ORDER.get(name[0], 7), int(num[0]) if num else 0, name)
 
@@ -366,24 +385,23 @@ def symbolic(
     """
     from robodyn.closed_form.system import LagrangianSystem
 
+    if params not in ("symbolic", "numeric"):
+        raise ClosedFormArgumentError(f"symbolic: params must be 'symbolic' or 'numeric', got {params!r}")
     if isinstance(robot_or_system, SymbolicModel):
         if params == "numeric" and robot_or_system.values:
-            return robot_or_system.substitute({k: trig_exact(v) for k, v in robot_or_system.values.items()})
+            return robot_or_system.substitute({k: exact(v) for k, v in robot_or_system.values.items()})
         return robot_or_system
     if isinstance(robot_or_system, LagrangianSystem):
         chain = robot_or_system.chain(params=params)
     elif hasattr(robot_or_system, "joints") and hasattr(robot_or_system, "bodies"):
         chain = chain_from_robot(robot_or_system, params=params)
     else:
-        raise TypeError(f"expected a Robot or LagrangianSystem, got {type(robot_or_system).__name__}")
+        raise ModelTypeError(
+            f"symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got {type(robot_or_system).__name__}"
+        )
     if simplify == "auto":
         simplify = len(chain.q) <= AUTO_SIMPLIFY_MAX_DOF
     log.info("%s: deriving the symbolic model (n=%d, params=%s, simplify=%s)", chain.name,
              len(chain.q), params, simplify)
     return derive(chain, simplify=bool(simplify), source=robot_or_system)
 
-
-def trig_exact(v: float) -> sp.Expr:
-    from robodyn.closed_form.kinematics import exact
-
-    return exact(v)

@@ -1,17 +1,23 @@
 """Symbolic models → numeric CasADi functions (so a LagrangianSystem can be simulated/optimized).
 
 :func:`to_casadi` converts SymPy expressions to CasADi ``SX`` with a small walker of its own
-(shared subexpressions stay shared); :func:`numeric_model` builds the functions
+(shared subexpressions stay shared); :func:`to_sx` assembles a SymPy matrix (or list) into one
+``SX`` matrix; :func:`casadi_terms` turns a whole model into ``SX`` graphs (M, c, g, S, T, U).
+On top of those:
 
-* ``M(q)``, ``c(q, qd)``, ``g(q)``, ``S(q, qd)``, ``tau(q, qd, qdd)``,
-* ``qdd(q, qd, tau)`` — forward dynamics ``M⁻¹ (τ − c − g)``,
-
-and :class:`NumericModel` evaluates them batch-first on NumPy arrays, like the compiled kernels.
+* :func:`numeric_model` builds the functions ``M(q)``, ``c(q, qd)``, ``g(q)``, ``S(q, qd)``,
+  ``tau(q, qd, qdd)``, ``qdd(q, qd, tau)`` (forward dynamics ``M⁻¹ (τ − c − g)``), and
+  :class:`NumericModel` evaluates them batch-first on NumPy arrays;
+* :func:`numeric_kernels` gives the kernel protocol of ``rd.dynamics``:
+  ``(n, fingerprint, {kernel name: factory})``, the factories building ``casadi.Function``
+  objects of the same form as the compiled Newton–Euler kernels (``rd_<kernel>``, inputs
+  ``q``, ``qd``, ``qdd``, ``tau``, one dense output ``out``, matrices row-major).
 """
 
 from __future__ import annotations
 
-import math
+import hashlib
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import casadi as ca
@@ -20,7 +26,8 @@ import sympy as sp
 
 from robodyn.errors import RobodynError, ShapeError
 
-__all__ = ["to_casadi", "NumericModel", "numeric_model"]
+__all__ = ["to_casadi", "to_sx", "casadi_terms", "CasadiTerms", "NumericModel", "numeric_model",
+           "numeric_kernels", "fingerprint"]
 
 _UNARY = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
@@ -151,6 +158,81 @@ class NumericModel:
         return f"NumericModel(name={self.name!r}, n={self.n})"
 
 
+def to_sx(exprs: Any, symbols: Mapping[sp.Symbol, Any]) -> ca.SX:
+    """One ``SX`` of SymPy expressions: a matrix keeps its shape (row/column order as in SymPy),
+    a scalar gives a 1x1, a flat sequence a column. The single SymPy → CasADi assembly used by
+    :func:`numeric_model`, :func:`numeric_kernels`, the properties check and the structure probe."""
+    if isinstance(exprs, (sp.MatrixBase, sp.NDimArray)):
+        shape = tuple(exprs.shape)
+        flat = list(exprs)  # row-major
+    elif isinstance(exprs, (list, tuple)):
+        flat = list(exprs)
+        shape = (len(flat), 1)
+    else:
+        flat, shape = [exprs], (1, 1)
+    if len(shape) != 2:
+        raise RobodynError(f"to_sx: expected a matrix or a sequence, got shape {shape}")
+    r, c = shape
+    vals = [ca.SX(x) for x in to_casadi(flat, symbols)]
+    if not vals:
+        return ca.SX(r, c)
+    col = ca.vertcat(*vals)  # row-major flat
+    return ca.reshape(col, c, r).T
+
+
+@dataclass
+class CasadiTerms:
+    """SX graphs of a symbolic model at fixed parameter values (see :func:`casadi_terms`)."""
+
+    n: int
+    q: ca.SX
+    qd: ca.SX
+    qdd: ca.SX
+    tau: ca.SX
+    M: ca.SX
+    c: ca.SX
+    g: ca.SX
+    S: ca.SX
+    T: ca.SX
+    U: ca.SX
+
+
+def _values_table(sym: Any, values: Mapping[Any, float] | None) -> dict[sp.Symbol, Any]:
+    vals = sym.numeric_values(values)
+    missing = [p for p in sym.params if p not in vals]
+    if missing:
+        raise RobodynError(f"{sym.name}: no values for parameters {', '.join(map(str, missing))}")
+    return {p: float(v) for p, v in vals.items()}
+
+
+def casadi_terms(sym: Any, values: Mapping[Any, float] | None = None, *,
+                 table: Mapping[sp.Symbol, Any] | None = None) -> CasadiTerms:
+    """M, c, g, S, T, U of a :class:`SymbolicModel` as CasADi ``SX`` in fresh column symbols
+    ``q``, ``qd``, ``qdd``, ``tau`` (n, 1).
+
+    ``values`` override ``sym.values``; ``table`` (symbol → number) replaces them altogether.
+
+    Raises
+    ------
+    RobodynError
+        If some parameter has no value.
+    """
+    n = sym.n
+    tab = dict(_values_table(sym, values) if table is None else table)
+    q, qd, qdd, tau = (ca.SX.sym(nm, n) for nm in ("q", "qd", "qdd", "tau"))
+    for i in range(n):
+        tab[sym.q[i]] = q[i]
+        tab[sym.qd[i]] = qd[i]
+        tab[sym.qdd[i]] = qdd[i]
+    M = to_sx(sym.M, tab)
+    c = to_sx(sym.c, tab)
+    g = to_sx(sym.g, tab)
+    S = to_sx(sym.S, tab)
+    U = to_sx(sym.U, tab)
+    T = 0.5 * ca.dot(qd, ca.mtimes(M, qd))
+    return CasadiTerms(n, q, qd, qdd, tau, M, c, g, S, T, U)
+
+
 def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> NumericModel:
     """CasADi functions of a :class:`robodyn.closed_form.SymbolicModel`.
 
@@ -165,25 +247,8 @@ def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> Numeri
     RobodynError
         If some parameter has no value.
     """
-    n = sym.n
-    vals = sym.numeric_values(values)
-    missing = [p for p in sym.params if p not in vals]
-    if missing:
-        raise RobodynError(f"{sym.name}: no values for parameters {', '.join(map(str, missing))}")
-    q, qd, qdd, tau = (ca.SX.sym(nm, n) for nm in ("q", "qd", "qdd", "tau"))
-    table: dict[sp.Symbol, Any] = {p: float(v) for p, v in vals.items()}
-    for i in range(n):
-        table[sym.q[i]] = q[i]
-        table[sym.qd[i]] = qd[i]
-        table[sym.qdd[i]] = qdd[i]
-    Ml = to_casadi(list(sym.M), table)
-    cl = to_casadi(list(sym.c), table)
-    gl = to_casadi(list(sym.g), table)
-    Sl = to_casadi(list(sym.S), table)
-    S = ca.reshape(ca.vertcat(*[ca.SX(x) for x in Sl]), n, n).T
-    M = ca.reshape(ca.vertcat(*[ca.SX(x) for x in Ml]), n, n).T
-    c = ca.vertcat(*[ca.SX(x) for x in cl])
-    g = ca.vertcat(*[ca.SX(x) for x in gl])
+    t = casadi_terms(sym, values)
+    q, qd, qdd, tau, M, c, g, S = t.q, t.qd, t.qdd, t.tau, t.M, t.c, t.g, t.S
     fs = {
         "M": ca.Function("M", [q], [M], ["q"], ["M"]),
         "c": ca.Function("c", [q, qd], [c], ["q", "qd"], ["c"]),
@@ -192,4 +257,93 @@ def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> Numeri
         "tau": ca.Function("tau", [q, qd, qdd], [ca.mtimes(M, qdd) + c + g], ["q", "qd", "qdd"], ["tau"]),
         "qdd": ca.Function("qdd", [q, qd, tau], [ca.solve(M, tau - c - g)], ["q", "qd", "tau"], ["qdd"]),
     }
-    return NumericModel(sym.name, n, fs)
+    return NumericModel(sym.name, sym.n, fs)
+
+
+#: kernel name → inputs, as in :data:`robodyn.graphs.functions.KERNELS`
+KERNEL_INPUTS: dict[str, tuple[str, ...]] = {
+    "inverse_dynamics": ("q", "qd", "qdd"),
+    "mass_matrix": ("q",),
+    "coriolis": ("q", "qd"),
+    "gravity": ("q",),
+    "coriolis_matrix": ("q", "qd"),
+    "forward_dynamics": ("q", "qd", "tau"),
+    "kinetic_energy": ("q", "qd"),
+    "potential_energy": ("q",),
+}
+
+
+def _rowmajor(X: ca.SX) -> ca.SX:
+    return ca.reshape(X.T, X.numel(), 1)
+
+
+def _kernel_out(t: CasadiTerms, name: str) -> ca.SX:
+    from robodyn.graphs.forward import ldlt_solve
+
+    if name == "inverse_dynamics":
+        return ca.mtimes(t.M, t.qdd) + t.c + t.g
+    if name == "mass_matrix":
+        return _rowmajor(t.M)
+    if name == "coriolis":
+        return t.c
+    if name == "gravity":
+        return t.g
+    if name == "coriolis_matrix":
+        return _rowmajor(t.S)
+    if name == "forward_dynamics":
+        return ldlt_solve(t.M, t.tau - t.c - t.g)
+    if name == "kinetic_energy":
+        return t.T
+    if name == "potential_energy":
+        return t.U
+    raise RobodynError(f"unknown kernel {name!r}")  # pragma: no cover - names are fixed
+
+
+def fingerprint(sym: Any, table: Mapping[sp.Symbol, float]) -> str:
+    """Hex SHA-256 of everything the kernels are computed from: the coordinate and velocity
+    names, M(q) and U(q) (c, g, S, T follow from them) and the parameter values (exact float
+    ``repr``). Any change of an expression or of a value changes it."""
+    h = hashlib.sha256()
+    h.update(b"robodyn.closed_form.kernels/1\0")
+    h.update(repr((sym.n, [str(s) for s in sym.q], [str(s) for s in sym.qd])).encode())
+    h.update(b"\0M\0" + sp.srepr(sp.ImmutableMatrix(sym.M)).encode())
+    h.update(b"\0U\0" + sp.srepr(sp.sympify(sym.U)).encode())
+    items = sorted((sp.srepr(k), repr(float(v))) for k, v in table.items())
+    h.update(b"\0values\0" + repr(items).encode())
+    return h.hexdigest()
+
+
+def numeric_kernels(sym: Any, values: Mapping[Any, float] | None = None) -> tuple[int, str, dict]:
+    """The kernel protocol of ``rd.dynamics``: ``(n, fingerprint, {name: factory})``.
+
+    Each factory (zero arguments) returns the ``casadi.Function`` ``rd_<name>`` with the inputs
+    of :data:`KERNEL_INPUTS` (``(n, 1)`` SX columns named ``q``, ``qd``, ``qdd``, ``tau``) and
+    one dense column output ``out`` (matrices flattened row-major; forward dynamics by an
+    unrolled LDLᵀ solve). The SX graphs are built once, on the first factory call.
+
+    Raises
+    ------
+    RobodynError
+        If some parameter has no value (checked here, before any factory is called).
+    """
+    table = _values_table(sym, values)
+    fp = fingerprint(sym, table)
+    built: dict[str, CasadiTerms] = {}
+
+    def terms() -> CasadiTerms:
+        if "t" not in built:
+            built["t"] = casadi_terms(sym, table=table)
+        return built["t"]
+
+    def factory(name: str) -> Any:
+        def make() -> ca.Function:
+            t = terms()
+            out = ca.densify(ca.reshape(_kernel_out(t, name), -1, 1))
+            if hasattr(ca, "cse"):
+                out = ca.cse(out)
+            ins = KERNEL_INPUTS[name]
+            return ca.Function(f"rd_{name}", [getattr(t, k) for k in ins], [out], list(ins), ["out"])
+
+        return make
+
+    return sym.n, fp, {name: factory(name) for name in KERNEL_INPUTS}

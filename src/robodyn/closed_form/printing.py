@@ -1,7 +1,7 @@
 """Plain-text and LaTeX output of a :class:`robodyn.closed_form.SymbolicModel`.
 
 Angle sums are abbreviated as in the textbooks: ``c2 = cos(q2)``, ``s12 = sin(q1 + q2)``,
-``c2-1 = cos(q2 − q1)`` (LaTeX ``c_{12}``, ``c_{2-1}``); coefficients are collected by the masses.
+``c(2-1) = cos(q2 − q1)`` (LaTeX ``c_{12}``, ``c_{2-1}``); coefficients are collected by the masses.
 Models that are not simplified (large robots) are printed in common-subexpression form.
 """
 

@@ -80,16 +80,11 @@ def _numeric_properties(sym: Any, n_samples: int, seed: int) -> PropertiesReport
     """The same checks on CasADi functions of a raw (unsimplified, large) model."""
     import casadi as ca
 
-    from robodyn.closed_form.numeric import to_casadi
+    from robodyn.closed_form.numeric import casadi_terms
 
     n = sym.n
-    q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
-    table = {p: float(v) for p, v in sym.numeric_values().items()}
-    table.update({s: q[i] for i, s in enumerate(sym.q)})
-    table.update({s: qd[i] for i, s in enumerate(sym.qd)})
-    M = ca.reshape(ca.vertcat(*[ca.SX(x) for x in to_casadi(list(sym.M), table)]), n, n).T
-    S = ca.reshape(ca.vertcat(*[ca.SX(x) for x in to_casadi(list(sym.S), table)]), n, n).T
-    c = ca.vertcat(*[ca.SX(x) for x in to_casadi(list(sym.c), table)])
+    t = casadi_terms(sym)
+    q, qd, M, S, c = t.q, t.qd, t.M, t.S, t.c
     Mdot = ca.reshape(ca.jtimes(ca.vec(M), q, qd), n, n)
     Sp = Mdot - 0.5 * ca.jacobian(ca.mtimes(M, qd), q).T
     f = ca.Function("props", [q, qd], [M, Mdot - 2 * S, Mdot - 2 * Sp, ca.mtimes(S, qd) - c, ca.mtimes(Sp, qd) - c])

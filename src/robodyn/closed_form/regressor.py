@@ -18,7 +18,7 @@ combination β = π_B + K π_D of the others (K = R11⁻¹ R12, rounded to exact
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import sympy as sp

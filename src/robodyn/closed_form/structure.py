@@ -72,6 +72,7 @@ class Structure:
         raise KeyError(name)
 
     def entries(self) -> list[EntryInfo]:
+        """All entries in table order: M's upper triangle row by row, then c, then g."""
         out = [self.M[i][j] for i in range(self.n) for j in range(i, self.n)]
         return out + list(self.c) + list(self.g)
 
@@ -81,6 +82,7 @@ class Structure:
                 for i in range(self.n)]
 
     def summary(self) -> str:
+        """One line: M diagonal / constant, c = 0, g = 0, g decoupled (yes/no each)."""
         yes = {True: "yes", False: "no"}
         return (f"M diagonal: {yes[self.M_diagonal]}; M constant: {yes[self.M_constant]}; "
                 f"c = 0: {yes[self.c_zero]}; g = 0: {yes[self.g_zero]}; "
@@ -119,7 +121,7 @@ class _Probe:
     def __init__(self, sym: Any, exprs: list, seed: int = 0, n_points: int = 3):
         import casadi as ca
 
-        from robodyn.closed_form.numeric import to_casadi
+        from robodyn.closed_form.numeric import to_sx
 
         rng = np.random.default_rng(seed)
         n = sym.n
@@ -128,8 +130,7 @@ class _Probe:
         table = {v: x[i] for i, v in enumerate(self.vars)}
         for p in sym.params:
             table[p] = (abs(sym.values.get(p, 1.0)) or 1.0) * rng.uniform(0.5, 1.5)
-        out = [ca.SX(e) for e in to_casadi(exprs, table)]
-        f = ca.Function("probe", [x], [ca.vertcat(*out)])
+        f = ca.Function("probe", [x], [to_sx(list(exprs), table)])
         pts = [rng.uniform(-np.pi, np.pi, 2 * n) for _ in range(n_points)]
         deltas = [rng.uniform(0.3, 1.0, 2 * n) for _ in range(n_points)]
         self.base = np.stack([np.asarray(f(p), float).ravel() for p in pts])  # (P, E)

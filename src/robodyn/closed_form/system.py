@@ -9,12 +9,14 @@ angle, spatial rotation matrix, or angular velocity) as SymPy expressions in the
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import sympy as sp
 
 from robodyn.errors import DescriptionError
+from robodyn.closed_form import trig
+from robodyn.closed_form._errors import ClosedFormArgumentError
 from robodyn.closed_form.kinematics import SymBody, SymChain, exact
 
 __all__ = ["SystemBody", "LagrangianSystem", "auto_latex"]
@@ -66,13 +68,20 @@ class SystemBody:
     name: str = ""
 
 
+_FIELDS = ("mass", "com", "angle", "omega", "rotation", "inertia", "name")
+_DEFAULTS = {"angle": None, "omega": None, "rotation": None, "inertia": 0, "name": ""}
+
+
 class LagrangianSystem:
     """A mechanical system given by generalized coordinates and the kinematics of its bodies.
 
     Parameters
     ----------
-    q : sequence of sympy.Symbol
-        Generalized coordinates (minimal coordinates of a closed chain, for example).
+    q : sequence of sympy.Symbol or str
+        Generalized coordinates (minimal coordinates of a closed chain, for example). A name
+        becomes a real symbol; any symbol of that name in the body expressions (whatever its
+        assumptions, e.g. ``Symbol("q1")``) is taken to be that coordinate. Names must be
+        distinct.
     bodies : sequence of SystemBody or dict
         The bodies (a dict takes the :class:`SystemBody` field names).
     gravity : sequence of 2 or 3, optional
@@ -80,11 +89,21 @@ class LagrangianSystem:
         default.
     name : str
     values : mapping, optional
-        Numbers of the parameter symbols, for numeric evaluation (``params="numeric"``, CasADi
-        functions, bounds).
-    qd : sequence of sympy.Symbol, optional
+        Numbers of the parameters (keys: symbols or their names), for numeric evaluation
+        (``params="numeric"``, CasADi functions, ``rd.dynamics``, bounds).
+
+    Raises
+    ------
+    DescriptionError
+        Naming the system, body and field: a malformed field (CoM not a 2- or 3-vector, planar
+        ``omega`` not a scalar, gravity not 2 or 3 entries, a planar body with a 3x3 inertia, a
+        spatial one with a nonzero scalar inertia, an unknown body field), a CoM, angle or
+        rotation depending on q̇, a mass depending on q (or a nonpositive numeric mass), a
+        rotation that is not orthonormal, duplicate coordinates, an unknown parameter name in
+        ``values``.
+    qd : sequence of sympy.Symbol or str, optional
         Velocity symbols used in ``omega`` expressions; by default ``qd1..qdn`` when the
-        coordinates are ``q1..qn``, else ``<name>_d``.
+        coordinates are ``q1..qn``, else ``<name>_d`` (real symbols, matched by name like q).
     potential : sympy.Expr, optional
         Additional potential energy U(q) (springs, ...), J.
     nonzero : sequence of sympy.Symbol, optional
@@ -107,37 +126,183 @@ class LagrangianSystem:
 
     def __init__(
         self,
-        q: Sequence[sp.Symbol],
+        q: Sequence[sp.Symbol | str],
         bodies: Sequence[SystemBody | Mapping[str, Any]],
         *,
         gravity: Sequence[Any] | None = None,
         name: str = "system",
         values: Mapping[Any, float] | None = None,
-        qd: Sequence[sp.Symbol] | None = None,
+        qd: Sequence[sp.Symbol | str] | None = None,
         potential: Any = None,
         nonzero: Sequence[sp.Symbol] = (),
         latex_names: Mapping[sp.Symbol, str] | None = None,
     ) -> None:
-        self.q = tuple(sp.sympify(s) for s in q)
-        if not self.q or not all(isinstance(s, sp.Symbol) for s in self.q):
-            raise DescriptionError(f"system {name!r}: q must be a non-empty sequence of SymPy symbols")
+        self.name = name
+        where = f"system {name!r}"
+        self.q = self._coordinates(q, "q")
         if qd is None:
             if all(re.fullmatch(r"q\d+", str(s)) for s in self.q):
-                qd = [sp.Symbol("qd" + str(s)[1:], real=True) for s in self.q]
+                qd = ["qd" + str(s)[1:] for s in self.q]
             else:
-                qd = [sp.Symbol(f"{s}_d", real=True) for s in self.q]
-        self.qd = tuple(qd)
+                qd = [f"{s}_d" for s in self.q]
+        self.qd = self._coordinates(qd, "qd")
         if len(self.qd) != len(self.q):
-            raise DescriptionError(f"system {name!r}: qd must have {len(self.q)} symbols")
-        self.bodies = tuple(b if isinstance(b, SystemBody) else SystemBody(**dict(b)) for b in bodies)
+            raise DescriptionError(f"{where}: qd must have {len(self.q)} symbols, got {len(self.qd)}")
+        clash = {str(s) for s in self.q} & {str(s) for s in self.qd}
+        if clash:
+            raise DescriptionError(f"{where}: {', '.join(sorted(clash))} is both a coordinate and a velocity")
+        # every symbol named like a coordinate or velocity is that coordinate (strings, other
+        # assumptions: Symbol("q1") and Symbol("q1", real=True) are the same variable here)
+        self._rename = {s.name: s for s in self.q + self.qd}
+        self.potential = sp.S.Zero if potential is None else self._expr(potential, f"{where} field 'potential'")
+        if self.potential.free_symbols & set(self.qd):
+            raise DescriptionError(f"{where} field 'potential': U(q) must not depend on the velocities")
+        self.bodies = tuple(self._body(k, b) for k, b in enumerate(bodies))
         if not self.bodies:
-            raise DescriptionError(f"system {name!r}: no bodies")
-        self.gravity = None if gravity is None else tuple(sp.sympify(v) for v in gravity)
-        self.name = name
-        self.values = {self._sym(k): float(v) for k, v in (values or {}).items()}
-        self.potential = sp.S.Zero if potential is None else sp.sympify(potential)
-        self.nonzero = set(nonzero)
+            raise DescriptionError(f"{where}: no bodies")
+        self.gravity = None
+        if gravity is not None:
+            gv = self._vector(gravity, f"{where} field 'gravity'", (2, 3))
+            if any(e.free_symbols & (set(self.q) | set(self.qd)) for e in gv):
+                raise DescriptionError(f"{where} field 'gravity': must not depend on q or qd")
+            self.gravity = gv
+        self.nonzero = {self._expr(s, f"{where} field 'nonzero'") for s in nonzero}
         self.latex_names = dict(latex_names or {})
+        self.values: dict[sp.Symbol, float] = {}
+        for k, v in (values or {}).items():
+            sk = self._sym(k)
+            try:
+                self.values[sk] = float(v)
+            except (TypeError, ValueError):
+                raise DescriptionError(f"{where}: value of parameter {str(sk)!r} must be a number, got {v!r}") from None
+        self._symbolic_cache: Any = None
+
+    # ------------------------------------------------------------------ validation
+    def _coordinates(self, seq: Any, field_name: str) -> tuple[sp.Symbol, ...]:
+        where = f"system {self.name!r} field {field_name!r}"
+        if isinstance(seq, (str, sp.Basic)) or not isinstance(seq, Sequence):
+            seq = [seq] if isinstance(seq, (str, sp.Symbol)) else seq
+        try:
+            items = list(seq)
+        except TypeError:
+            raise DescriptionError(f"{where}: expected a sequence of SymPy symbols or names, got {seq!r}") from None
+        out = []
+        for s in items:
+            if isinstance(s, str):
+                if not s.isidentifier():
+                    raise DescriptionError(f"{where}: {s!r} is not a valid symbol name")
+                s = sp.Symbol(s, real=True)
+            if not isinstance(s, sp.Symbol):
+                raise DescriptionError(f"{where}: expected SymPy symbols or names, got {s!r}")
+            out.append(s)
+        if not out:
+            raise DescriptionError(f"{where}: must be a non-empty sequence of SymPy symbols")
+        names = [s.name for s in out]
+        dup = sorted({nm for nm in names if names.count(nm) > 1})
+        if dup:
+            raise DescriptionError(f"{where}: duplicate coordinate {', '.join(dup)}")
+        return tuple(out)
+
+    def _expr(self, e: Any, where: str) -> sp.Expr:
+        try:
+            x = sp.sympify(e)
+        except (sp.SympifyError, TypeError, ValueError):
+            raise DescriptionError(f"{where}: not a SymPy expression: {e!r}") from None
+        if isinstance(x, sp.MatrixBase) or not isinstance(x, sp.Expr):
+            raise DescriptionError(f"{where}: expected a scalar expression, got {e!r}")
+        rep = {s: self._rename[s.name] for s in x.free_symbols
+               if isinstance(s, sp.Symbol) and s.name in self._rename and s != self._rename[s.name]}
+        return x.xreplace(rep) if rep else x
+
+    def _vector(self, e: Any, where: str, sizes: tuple[int, ...]) -> tuple[sp.Expr, ...]:
+        if isinstance(e, sp.MatrixBase):
+            if 1 not in e.shape:
+                raise DescriptionError(f"{where}: expected a vector of {' or '.join(map(str, sizes))} entries, got a {e.shape[0]}x{e.shape[1]} matrix")
+            items = list(e)
+        elif isinstance(e, (str, sp.Basic)) or not hasattr(e, "__iter__"):
+            raise DescriptionError(f"{where}: expected a sequence of {' or '.join(map(str, sizes))} expressions, got {e!r}")
+        else:
+            items = list(e)
+        if len(items) not in sizes:
+            raise DescriptionError(f"{where}: expected {' or '.join(map(str, sizes))} entries, got {len(items)}")
+        return tuple(self._expr(x, where) for x in items)
+
+    def _matrix(self, e: Any, where: str) -> sp.ImmutableMatrix:
+        try:
+            A = sp.Matrix(e)
+        except (TypeError, ValueError, sp.SympifyError):
+            raise DescriptionError(f"{where}: expected a 3x3 matrix, got {e!r}") from None
+        if A.shape != (3, 3):
+            raise DescriptionError(f"{where}: expected a 3x3 matrix, got shape {A.shape[0]}x{A.shape[1]}")
+        return sp.ImmutableMatrix(3, 3, [self._expr(x, where) for x in A])
+
+    def _body(self, k: int, b: Any) -> SystemBody:
+        label = (b.name if isinstance(b, SystemBody) else (dict(b).get("name") if isinstance(b, Mapping) else None)) or k + 1
+        where = f"system {self.name!r} body {label}"
+        if isinstance(b, SystemBody):
+            fields = {f: getattr(b, f) for f in _FIELDS}
+        elif isinstance(b, Mapping):
+            unknown = [str(f) for f in b if f not in _FIELDS]
+            if unknown:
+                raise DescriptionError(f"{where}: unknown field {unknown[0]!r} (fields: {', '.join(_FIELDS)})")
+            if "mass" not in b or "com" not in b:
+                raise DescriptionError(f"{where}: fields 'mass' and 'com' are required")
+            fields = {f: (b[f] if f in b else _DEFAULTS[f]) for f in _FIELDS}
+        else:
+            raise DescriptionError(f"{where}: expected a SystemBody or a dict, got {type(b).__name__}")
+        F = lambda f: f"{where} field {f!r}"  # noqa: E731
+        qs, qds = set(self.q), set(self.qd)
+        mass = self._expr(fields["mass"], F("mass"))
+        if mass.free_symbols & (qs | qds):
+            raise DescriptionError(f"{F('mass')}: the mass must not depend on q or qd, got {mass}")
+        if mass.is_number and not mass.is_positive:
+            raise DescriptionError(f"{F('mass')}: the mass must be positive, got {mass}")
+        com = self._vector(fields["com"], F("com"), (2, 3))
+        if any(e.free_symbols & qds for e in com):
+            raise DescriptionError(f"{F('com')}: the CoM position must depend on q only, not on the velocities qd")
+        planar = len(com) == 2
+        angle = omega = rotation = None
+        if fields["angle"] is not None:
+            if not planar:
+                raise DescriptionError(f"{F('angle')}: only planar bodies (2-entry com) take an angle; use rotation or omega")
+            angle = self._expr(fields["angle"], F("angle"))
+            if angle.free_symbols & qds:
+                raise DescriptionError(f"{F('angle')}: the angle must depend on q only, not on qd")
+        if fields["omega"] is not None:
+            if planar:
+                if isinstance(fields["omega"], (sp.MatrixBase, list, tuple)):
+                    raise DescriptionError(f"{F('omega')}: a planar body takes a scalar angular velocity, got {fields['omega']!r}")
+                omega = self._expr(fields["omega"], F("omega"))
+            else:
+                omega = self._vector(fields["omega"], F("omega"), (3,))
+        if fields["rotation"] is not None:
+            if planar:
+                raise DescriptionError(f"{F('rotation')}: only spatial bodies (3-entry com) take a rotation; use angle")
+            rotation = self._matrix(fields["rotation"], F("rotation"))
+            if rotation.free_symbols & qds:
+                raise DescriptionError(f"{F('rotation')}: the rotation must depend on q only, not on qd")
+            E = rotation.T * rotation - sp.eye(3)
+            if not all(trig.is_zero(e, self.q) for e in E) or not trig.is_zero(rotation.det() - 1, self.q):
+                raise DescriptionError(f"{F('rotation')}: not a rotation matrix (R^T R = I, det R = 1 must hold for all q)")
+        if sum(x is not None for x in (angle, omega, rotation)) > 1:
+            raise DescriptionError(f"{where}: give at most one of angle, omega, rotation")
+        inertia = fields["inertia"]
+        if planar:
+            if isinstance(inertia, (sp.MatrixBase, list, tuple)) or getattr(inertia, "ndim", 0):
+                raise DescriptionError(f"{F('inertia')}: a planar body takes a scalar moment of inertia (about the plane normal), got {inertia!r}")
+            inertia = self._expr(inertia, F("inertia"))
+        else:
+            scalar = not isinstance(inertia, (sp.MatrixBase, list, tuple)) and not getattr(inertia, "ndim", 0)
+            if scalar and sp.sympify(inertia) == 0:
+                inertia = sp.S.Zero
+            elif scalar:
+                raise DescriptionError(f"{F('inertia')}: a spatial body takes a 3x3 inertia tensor, got the scalar {inertia!r}")
+            else:
+                inertia = self._matrix(inertia, F("inertia"))
+        if sp.sympify(inertia).free_symbols & qds:
+            raise DescriptionError(f"{F('inertia')}: the inertia must not depend on qd")
+        return SystemBody(mass=mass, com=com, angle=angle, omega=omega, rotation=rotation, inertia=inertia,
+                          name=str(fields["name"] or ""))
 
     @property
     def n(self) -> int:
@@ -160,20 +325,27 @@ class LagrangianSystem:
         return "\n".join(lines)
 
     def _sym(self, k: Any) -> sp.Symbol:
-        if isinstance(k, sp.Basic):
+        """The parameter symbol of a name or symbol (matched by name)."""
+        params = self.free_parameters()
+        if isinstance(k, sp.Symbol) and k in params:
             return k
-        for s in self.free_parameters():
-            if str(s) == str(k):
+        key = k.name if isinstance(k, sp.Symbol) else k
+        for s in params:
+            if str(s) == str(key):
                 return s
-        raise DescriptionError(f"system: unknown parameter {k!r}")
+        known = ", ".join(map(str, params)) or "none"
+        raise DescriptionError(f"system {self.name!r}: unknown parameter {str(key)!r} (parameters: {known})")
 
     def free_parameters(self) -> tuple[sp.Symbol, ...]:
         """All parameter symbols (not coordinates or velocities)."""
         syms: set = set()
         for b in self.bodies:
             for f in (b.mass, b.com, b.angle, b.omega, b.rotation, b.inertia):
-                if f is not None:
-                    syms |= sp.Matrix(f).free_symbols if not isinstance(f, (int, float, sp.Expr)) else set(sp.sympify(f).free_symbols)
+                if f is None:
+                    continue
+                items = f if isinstance(f, tuple) else [f]
+                for e in items:
+                    syms |= sp.sympify(e).free_symbols
         if self.gravity is not None:
             for v in self.gravity:
                 syms |= v.free_symbols
@@ -184,9 +356,9 @@ class LagrangianSystem:
     def chain(self, *, params: str = "symbolic") -> SymChain:
         """The symbolic bodies (in world axes) for the Euler–Lagrange derivation."""
         if params not in ("symbolic", "numeric"):
-            raise ValueError(f"params must be 'symbolic' or 'numeric', got {params!r}")
+            raise ClosedFormArgumentError(f"system {self.name!r}: params must be 'symbolic' or 'numeric', got {params!r}")
         n = self.n
-        qv, qdv = sp.Matrix(self.q), sp.Matrix(self.qd)
+        qdv = sp.Matrix(self.qd)
         subs = {}
         if params == "numeric":
             missing = [s for s in self.free_parameters() if s not in self.values]
@@ -200,19 +372,12 @@ class LagrangianSystem:
             return sp.sympify(e).xreplace(subs) if subs else sp.sympify(e)
 
         bodies = []
-        planar_sys = None
         for k, b in enumerate(self.bodies):
             com = [S(v) for v in b.com]
             where = f"system {self.name!r} body {b.name or k + 1}"
-            if len(com) == 2:
-                planar = True
+            planar = len(com) == 2
+            if planar:
                 com = com + [sp.S.Zero]
-            elif len(com) == 3:
-                planar = False
-            else:
-                raise DescriptionError(f"{where}: com must have 2 or 3 entries")
-            if planar_sys is None:
-                planar_sys = planar
             R = None
             if planar:
                 if b.angle is not None:
@@ -238,10 +403,8 @@ class LagrangianSystem:
                     _check_linear(w, J, qdv, where)
                 else:
                     J = sp.zeros(3, n)
-                scalar_zero = isinstance(b.inertia, (int, float, sp.Expr)) and sp.sympify(b.inertia) == 0
+                scalar_zero = not isinstance(b.inertia, sp.MatrixBase)
                 I = sp.zeros(3, 3) if scalar_zero else sp.Matrix(b.inertia).applyfunc(S)
-                if I.shape != (3, 3):
-                    raise DescriptionError(f"{where}: spatial inertia must be 3x3")
             bodies.append(SymBody(S(b.mass), sp.Matrix(com), J, I, R, name=b.name or f"body{k + 1}"))
         grav = sp.zeros(3, 1)
         if self.gravity is not None:
@@ -267,6 +430,25 @@ class LagrangianSystem:
             self.q, self.bodies, gravity=self.gravity, name=self.name, values=vals, qd=self.qd,
             potential=self.potential, nonzero=tuple(self.nonzero), latex_names=self.latex_names,
         )
+
+    def symbolic(self) -> Any:
+        """``rd.symbolic(self)``, derived once and cached on this system."""
+        if self._symbolic_cache is None:
+            from robodyn.closed_form.lagrange import symbolic
+
+            self._symbolic_cache = symbolic(self)
+        return self._symbolic_cache
+
+    def numeric_kernels(self) -> tuple[int, str, dict]:
+        """The numeric-kernel protocol of ``rd.dynamics``: ``(n, fingerprint, {name: factory})``
+        of the closed form at :attr:`values` (see :func:`robodyn.closed_form.numeric.numeric_kernels`).
+
+        Raises
+        ------
+        RobodynError
+            If a parameter has no value.
+        """
+        return self.symbolic().numeric_kernels()
 
     def __repr__(self) -> str:
         return f"LagrangianSystem(name={self.name!r}, n={self.n}, bodies={len(self.bodies)})"

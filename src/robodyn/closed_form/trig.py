@@ -8,7 +8,7 @@ form; products are turned into sums of angles (``cos a cos b = ½[cos(a−b) + c
 so the representation is unique: two expressions are equal iff their coefficients expand to
 the same polynomials. This replaces ``sympy.simplify`` (far too slow on these expressions) by
 exact, fast, targeted steps, and gives the compact textbook forms (``c12 = cos(q1 + q2)``,
-``c2-1 = cos(q2 − q1)``) with coefficients collected by the masses.
+``c(2-1) = cos(q2 − q1)``, LaTeX ``c_{2-1}``) with coefficients collected by the masses.
 
 A frequency vector is normalised so that its last nonzero entry is positive (``cos`` is even,
 ``sin`` odd), hence ``cos(q2 − q1)`` rather than ``cos(q1 − q2)``, as in the lecture.
@@ -300,7 +300,8 @@ def is_zero(expr: sp.Expr, angles: Sequence[sp.Symbol]) -> bool:
 
 
 def abbreviation(key: Key, indices: Sequence[str], kind: str = "c", *, latex: bool = False) -> str:
-    """Name of ``cos(k·q)`` / ``sin(k·q)``: ``c2``, ``c12``, ``s2-1``, ``c(2q2+q3)`` (text)."""
+    """Name of ``cos(k·q)`` / ``sin(k·q)``: ``c2``, ``c12``, ``s(2-1)``, ``c(2q2+q3)`` in text;
+    ``c_{2}``, ``c_{12}``, ``s_{2-1}``, ``c_{(2q_{2}+q_{3})}`` in LaTeX."""
     pos = [(k, i) for k, i in zip(key, indices) if k > 0]
     neg = [(k, i) for k, i in zip(key, indices) if k < 0]
     sep = "," if any(len(i) > 1 for i in indices) else ""
@@ -308,6 +309,8 @@ def abbreviation(key: Key, indices: Sequence[str], kind: str = "c", *, latex: bo
         body = sep.join(i for _, i in pos)
         if neg:
             body += "-" + "-".join(i for _, i in neg)
+            # plain text: parentheses, so that c(2-1)*x cannot be read as c2 - 1*x
+            return f"{kind}_{{{body}}}" if latex else f"{kind}({body})"
         return f"{kind}_{{{body}}}" if latex else f"{kind}{body}"
     terms = []
     for k, i in pos + neg:
