@@ -54,4 +54,9 @@ def run(args: argparse.Namespace) -> int:
     psym = rd.symbolic(par)
     print("  m12 = " + str(psym.M[0, 1]))
     print(rd.structural_conditions(psym, "M_diagonal"))
+    pdyn = rd.dynamics(par, backend=None if args.backend == "auto" else args.backend)
+    qp = np.array([0.4, 1.9])
+    print(f"  its default numbers satisfy it: M(q) at q = {_fmt(qp)} (compiled from the closed form) =")
+    print("    " + _fmt(pdyn.mass_matrix(qp)).replace("\n", "\n    "))
+    print(f"  c(q, q̇) at q̇ = (1, -1): {_fmt(pdyn.coriolis(qp, np.array([1.0, -1.0])))}, g(q) = {_fmt(pdyn.gravity(qp))}")
     return 0
