@@ -59,3 +59,33 @@ def test_bad_yaml_file(tmp_path, capsys):
 def test_console_script_runs():
     proc = subprocess.run([sys.executable, "-m", "robodyn.cli.main", "show", "pendulum"], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.startswith("pendulum: 1 joint (R)")
+
+
+def test_base_tip_only_for_urdf(capsys):
+    assert main(["show", "planar_2r", "--tip", "x"]) == 1
+    assert capsys.readouterr().err == "DescriptionError: --base/--tip apply to URDF files only, not to 'planar_2r'\n"
+
+
+def test_version_and_verbose_after_the_command(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.startswith("robodyn ")
+    assert main(["show", "pendulum", "-v"]) == 0
+
+
+def test_unexpected_errors_are_one_line_too(monkeypatch, capsys):
+    import robodyn.cli.show as show
+
+    def boom(args):
+        raise KeyError("something internal")
+
+    monkeypatch.setattr(show, "run", boom)
+    assert main(["show", "pendulum"]) == 1
+    assert capsys.readouterr().err == "KeyError: 'something internal'\n"
+
+
+def test_show_does_not_import_sympy():
+    code = "import sys; from robodyn.cli.main import main; main(['show', 'pendulum']); print('sympy' in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.stdout.strip().endswith("False")

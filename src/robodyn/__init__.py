@@ -35,7 +35,7 @@ def __getattr__(name: str):
 
 
 def __dir__():
-    return sorted(list(globals()) + list(_SYMBOLIC))
+    return sorted(set(globals()) | set(_SYMBOLIC))
 
 __all__ = [
     "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",

@@ -117,10 +117,12 @@ def test_cli_derive_and_analyze(capsys):
     assert main(["derive", "planar_2r"]) == 0
     out = capsys.readouterr().out
     assert "m22 = I2 + lc2**2*m2" in out and "c12 = cos(q1 + q2)" in out
+    # vector entries are indexed (c[1]) so that they never read like the abbreviation c1 = cos(q1)
+    assert "c[1] = -l1*lc2*m2*qd2*s2*(2*qd1 + qd2)" in out and "g[2] = c12*g0*lc2*m2" in out
     assert main(["derive", "parallelogram", "--latex"]) == 0
     assert "l_{c3}" in capsys.readouterr().out
     assert main(["derive", "planar_2r", "--numeric", "--terms", "M,S"]) == 0
-    assert "S12" in capsys.readouterr().out
+    assert "S[1,2]" in capsys.readouterr().out
     assert main(["analyze", "planar_2r", "--samples", "200", "--conditions"]) == 0
     out = capsys.readouterr().out
     assert "m11(q2)" in out and "k0 =" in out and "k6 =" in out and "skew-symmetric" in out

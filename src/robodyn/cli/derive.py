@@ -7,7 +7,6 @@ import time
 from typing import Any
 
 from robodyn.cli._common import add_model_argument, load_model
-from robodyn.closed_form._errors import ClosedFormArgumentError
 
 _TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
 
@@ -40,6 +39,8 @@ def run(args: argparse.Namespace) -> int:
     terms = tuple(t.strip() for t in args.terms.split(",") if t.strip())
     bad = [t for t in terms if t not in _TERMS]
     if bad:
+        from robodyn.closed_form._errors import ClosedFormArgumentError
+
         raise ClosedFormArgumentError(f"derive: unknown term(s) {', '.join(bad)} (expected some of {', '.join(_TERMS)})")
     source = load_symbolic_source(args)
     t0 = time.perf_counter()

@@ -25,8 +25,15 @@ def build_parser() -> argparse.ArgumentParser:
         prog="robodyn",
         description="The dynamic model of robot manipulators: derive it, analyse it, use it.",
     )
-    parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    from robodyn import __version__
+
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress (also after COMMAND)")
+    parser.add_argument("--version", action="version", version=f"robodyn {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="log progress; show tracebacks of unexpected errors")
+    sub = _WithCommon(sub, common)
     for name in COMMANDS:
         try:
             module = importlib.import_module(f"robodyn.cli.{name}")
@@ -36,6 +43,18 @@ def build_parser() -> argparse.ArgumentParser:
             raise
         module.register(sub)
     return parser
+
+
+class _WithCommon:
+    """Sub-parser factory that gives every sub-command the common options (``-v``)."""
+
+    def __init__(self, sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+        self._sub = sub
+        self._common = common
+
+    def add_parser(self, name: str, **kwargs: object) -> argparse.ArgumentParser:
+        kwargs.setdefault("parents", [self._common])
+        return self._sub.add_parser(name, **kwargs)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

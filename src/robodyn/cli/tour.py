@@ -9,7 +9,8 @@ import numpy as np
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("tour", help="a tour of the built-in robots and their dynamic models")
-    p.add_argument("--backend", choices=("auto", "compiled", "casadi"), default="auto")
+    p.add_argument("--backend", choices=("auto", "compiled", "casadi"), default="auto",
+                   help="kernel backend: compiled C (auto, when a compiler is found) or CasADi's evaluator")
     p.set_defaults(func=run)
 
 

@@ -22,13 +22,14 @@ def entries(sym: Any, term: str) -> list[tuple[str, str, sp.Expr]]:
     if term == "M":
         return [(f"m{i + 1}{j + 1}", f"m_{{{i + 1}{j + 1}}}", sym.M[i, j]) for i in range(n) for j in range(i, n)]
     if term == "S":
-        return [(f"S{i + 1}{j + 1}", f"S_{{{i + 1}{j + 1}}}", sym.S[i, j]) for i in range(n) for j in range(n)]
+        return [(f"S[{i + 1},{j + 1}]", f"S_{{{i + 1}{j + 1}}}", sym.S[i, j]) for i in range(n) for j in range(n)]
     if term in ("c", "g"):
         mat = getattr(sym, term)
-        return [(f"{term}{i + 1}", f"{term}_{{{i + 1}}}", mat[i]) for i in range(n)]
+        # c[i], g[i] in text: "c1" is the abbreviation of cos(q1)
+        return [(f"{term}[{i + 1}]", f"{term}_{{{i + 1}}}", mat[i]) for i in range(n)]
     if term == "christoffel":
         C = sym.christoffel
-        return [(f"c{i + 1}{j + 1}{k + 1}", f"c_{{{i + 1}{j + 1}{k + 1}}}", C[i, j, k])
+        return [(f"c[{i + 1},{j + 1},{k + 1}]", f"c_{{{i + 1}{j + 1}{k + 1}}}", C[i, j, k])
                 for i in range(n) for j in range(n) for k in range(j, n) if C[i, j, k] != 0]
     if term in ("T", "U"):
         return [(term, term, getattr(sym, term))]
@@ -88,7 +89,7 @@ def _cse_text(sym: Any, terms: tuple[str, ...], numeric: bool) -> str:
             for jdx in range(mat.cols):
                 if term == "M" and jdx < idx:
                     continue
-                name = f"m{idx + 1}{jdx + 1}" if term == "M" else f"{term}{idx + 1}"
+                name = f"m{idx + 1}{jdx + 1}" if term == "M" else f"{term}[{idx + 1}]"
                 e = mat[idx, jdx]
                 out.append(f"  {name} = {sp.sstr(_numeric(sym, e) if numeric else e)}")
     return "\n".join(out)

@@ -44,18 +44,23 @@ class PropertiesReport:
                 and (self.regressor_exact is not False))
 
     def __str__(self) -> str:
-        yes = {True: "yes", False: "NO", None: "not checked"}
+        yes = {True: "yes", False: "no", None: "not checked"}
         lines = [f"{self.name}: properties of the dynamic model",
                  f"  M symmetric: {yes[self.symmetric]}",
                  f"  M positive definite: {yes[self.positive_definite_numeric]} "
                  f"(min eigenvalue {self.min_eigenvalue:.4g} over {self.n_samples} samples)"]
         if self.leading_minors:
-            lines.append("  leading minors of M: " + "; ".join(sp.sstr(m) for m in self.leading_minors[:2])
+            shown = []
+            for m in self.leading_minors[:2]:
+                text = sp.sstr(m)
+                shown.append(text if len(text) <= 160 else text[:157] + "...")
+            lines.append("  leading minors of M: " + "; ".join(shown)
                          + ("; ..." if len(self.leading_minors) > 2 else ""))
         lines.append(f"  Mdot - 2S skew-symmetric (Christoffel S): {yes[self.skew_symmetric]}")
         if self.alternative_S is not None or not self.leading_minors:
+            note = " (as expected: skew-symmetry needs the Christoffel S)" if self.alternative_skew is False else ""
             lines.append(f"  another factorization S' (c = S' qd: {yes[self.alternative_valid]}): "
-                         f"Mdot - 2S' skew-symmetric: {yes[self.alternative_skew]}")
+                         f"Mdot - 2S' skew-symmetric: {yes[self.alternative_skew]}{note}")
         lines.append(f"  linear in the dynamic parameters (tau = Y pi): {yes[self.regressor_exact]}")
         if self.rank is not None:
             lines.append(f"  base parameters ({self.rank}): " + ", ".join(sp.sstr(b) for b in self.base_parameters))

@@ -103,7 +103,9 @@ def base_parameters(
 
     Parameters
     ----------
-    reg : Regressor
+    reg : Regressor or SymbolicModel
+        A regressor (:func:`regressor`, :func:`standard_regressor`); a symbolic model stands for
+        its monomial regressor ``regressor(sym)``.
     n_samples : int
         Random (q, q̇, q̈) samples stacked.
     seed : int
@@ -117,6 +119,10 @@ def base_parameters(
     """
     from scipy.linalg import qr
 
+    if not isinstance(reg, Regressor):
+        if not hasattr(reg, "tau"):
+            raise TypeError(f"base_parameters: expected a Regressor or SymbolicModel, got {type(reg).__name__}")
+        reg = regressor(reg)
     rng = np.random.default_rng(seed)
     extra = [s for s in reg.Y.free_symbols if s not in set(reg.variables)]
     vals = []

@@ -24,14 +24,17 @@ def summary(robot: Any) -> str:
     lines.append(f"  gravity [{', '.join(f'{v:.4g}' for v in g)}] m/s^2, total mass {robot.masses.sum():.4g} kg")
     header = f"  {'#':>2}  {'joint':<16} {'type':<4} {'q_min':>9} {'q_max':>9} {'qd_max':>9} {'tau_max':>9}  {'link':<16} {'mass kg':>8}"
     lines.append(header)
+    def cut(name: str) -> str:
+        return name if len(name) <= 16 else name[:15] + "…"
+
     for i, (j, b, ln) in enumerate(zip(robot.joints, robot.bodies, robot.link_names)):
         if j.type == "R":
             qmin, qmax = _num(j.q_min), _num(j.q_max)
         else:
             qmin, qmax = _num(j.q_min), _num(j.q_max)
         lines.append(
-            f"  {i + 1:>2}  {j.name[:16]:<16} {j.type:<4} {qmin:>9} {qmax:>9} {_num(j.qd_max):>9} "
-            f"{_num(j.tau_max):>9}  {ln[:16]:<16} {b.mass:>8.4g}"
+            f"  {i + 1:>2}  {cut(j.name):<16} {j.type:<4} {qmin:>9} {qmax:>9} {_num(j.qd_max):>9} "
+            f"{_num(j.tau_max):>9}  {cut(ln):<16} {b.mass:>8.4g}"
         )
     lines.append("  units: R joints rad, rad/s, N·m; P joints m, m/s, N")
     if robot.motors is not None:

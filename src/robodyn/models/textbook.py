@@ -304,7 +304,8 @@ def planar_2r(
         g_1 &= (m_1 l_{c1} + m_2 l_1) g_0 \\cos q_1 + m_2 l_{c2} g_0 c_{12}, \\quad
         g_2 = m_2 l_{c2} g_0 c_{12}.
 
-    Defaults: uniform rods, ``lc_i = l_i / 2`` and ``I_i = m_i l_i² / 12``.
+    The default numbers are those of uniform rods of the default lengths (``lc_i = l_i / 2``,
+    ``I_i = m_i l_i² / 12``); overriding a length does not move ``lc_i`` or change ``I_i``.
 
     References
     ----------
@@ -378,7 +379,8 @@ def planar_3r(
     -----
     The gravity vector is ``g_k = g0 Σ_{i ≥ k} m_i ∂y_ci/∂q_k`` with
     ``y_c3 = l1 sin q1 + l2 sin(q1+q2) + lc3 sin(q1+q2+q3)`` and similarly for links 1, 2.
-    Defaults: uniform rods (``lc_i = l_i / 2``, ``I_i = m_i l_i² / 12``).
+    The default numbers are those of uniform rods of the default lengths (``lc_i = l_i / 2``,
+    ``I_i = m_i l_i² / 12``); overriding a length does not move ``lc_i`` or change ``I_i``.
 
     References
     ----------
