@@ -140,3 +140,16 @@ def test_user_names_never_enter_generated_code():
     src = c_source(dyn.function("inverse_dynamics"))
     assert "system" not in src and "rm -rf" not in src
     assert dyn.inverse_dynamics([0.0], [0.0], [0.0]).shape == (1,)
+
+
+def test_methods_keep_their_signature_after_the_first_call(robot):
+    """Keywords and out= work the same on the first call and on later (fast-path) calls."""
+    dyn = rd.Dynamics(robot)
+    q = np.zeros(6)
+    for _ in range(2):
+        a = dyn.inverse_dynamics(q=q, qd=q, qdd=q)
+        o = np.empty((6, 6))
+        assert dyn.mass_matrix(q, out=o) is o
+        b = dyn.forward_dynamics(q, qd=q, tau=a)
+        np.testing.assert_allclose(b, 0.0, atol=1e-9)
+    assert "Newton–Euler" in dyn.inverse_dynamics.__doc__

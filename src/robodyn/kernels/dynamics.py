@@ -6,6 +6,7 @@ per robot. Set ``backend="casadi"`` (or ``ROBODYN_BACKEND=casadi``) to skip the 
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import threading
@@ -124,6 +125,11 @@ class _KernelSet:
                     k = Kernel(*args, backend="casadi", fn=self.function(name), threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
+                method = getattr(type(self), name, None)
+                if method is not None:
+                    # later calls of dyn.<name>(...) skip one Python frame: a closure with the
+                    # method's exact signature and docstring, bound on the instance
+                    self.__dict__[name] = functools.update_wrapper(_bound(k), method)
         return k
 
     def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":
@@ -138,6 +144,47 @@ class _KernelSet:
         with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
             list(ex.map(self.kernel, names))
         return self
+
+
+def _bound(k: Kernel) -> Any:
+    """A fast callable for kernel ``k`` with the signature of its method (``out=`` included)."""
+    fast, shape = k._fast, k.out_shape
+    names = k.in_names
+    if fast is None:
+        return k
+    if names == ("q",):
+        def call1(q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+            if out is None:
+                res = np.empty(shape)
+                if fast(q, res):
+                    return res
+            return k(q, out=out)
+        return call1
+    if names == ("q", "qd"):
+        def call2(q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+            if out is None:
+                res = np.empty(shape)
+                if fast(q, qd, res):
+                    return res
+            return k(q, qd, out=out)
+        return call2
+    if names == ("q", "qd", "qdd"):
+        def call3(q: Any, qd: Any, qdd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+            if out is None:
+                res = np.empty(shape)
+                if fast(q, qd, qdd, res):
+                    return res
+            return k(q, qd, qdd, out=out)
+        return call3
+    if names == ("q", "qd", "tau"):
+        def call3t(q: Any, qd: Any, tau: Any, *, out: np.ndarray | None = None) -> np.ndarray:
+            if out is None:
+                res = np.empty(shape)
+                if fast(q, qd, tau, res):
+                    return res
+            return k(q, qd, tau, out=out)
+        return call3t
+    return k
 
 
 class _DynamicsMethods:
