@@ -7,7 +7,8 @@ sample, the median over repeats of: robodyn batched (10^5 samples, 1 and 2 threa
 single call from Python, Pinocchio called in a Python loop, Pinocchio's ``rneaInParallel`` /
 ``abaInParallel`` (ModelPool, same thread counts) and MuJoCo's ``mj_inverse`` / ``mj_forward``
 in a Python loop (on the same URDF, visual and collision geometry stripped). Then the ratios.
-Also the kernel build time (empty cache) and the load time from the cache.
+Also the kernel build time (empty cache) and the load time from the cache. The implementations
+run in turn within each repeat (interleaved), so a slow phase of a shared machine hits all alike.
 """
 
 from __future__ import annotations
@@ -35,14 +36,18 @@ ROBOTS = {
 }
 
 
-def median_time(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
+def interleaved_medians(fns, repeats: int) -> list[float]:
+    """Median time of each callable, the callables run in turn within every repeat, so that a
+    slow phase of a shared machine hits all of them alike (ratios stay fair)."""
+    for fn in fns:
+        fn()  # warm-up
+    times: list[list[float]] = [[] for _ in fns]
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]
 
 
 def pin_setup(path: Path, lock: tuple[str, ...]):
@@ -107,46 +112,43 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
     mj, mjm, mj_note = mujoco_setup(path, n)
     mjd = mj.MjData(mjm) if mj is not None else None
 
-    def per(t: float, k: int) -> float:
-        return t / k
-
     for algo, args, pin_fn, par in (
         ("inverse_dynamics", (Q, V, A), pin.rnea, getattr(pin, "rneaInParallel", None)),
         ("mass_matrix", (Q,), pin.crba, None),
         ("forward_dynamics", (Q, V, A), pin.aba, getattr(pin, "abaInParallel", None)),
     ):
         f1, f2 = getattr(dyn1, algo), getattr(dyn2, algo)
-        rows.append((algo, "robodyn batched, 1 thread", per(median_time(lambda: f1(*args), repeats), n_batch), ""))
-        rows.append((algo, "robodyn batched, 2 threads", per(median_time(lambda: f2(*args), repeats), n_batch), ""))
         single = [a[0] for a in args]
         loop_args = [a[:n_loop] for a in args]
+        cases: list[tuple[str, object, int]] = [
+            ("robodyn batched, 1 thread", lambda: f1(*args), n_batch),
+            ("robodyn batched, 2 threads", lambda: f2(*args), n_batch),
+        ]
 
         def rd_loop():
             for k in range(n_loop):
                 f1(*[a[k] for a in loop_args])
 
-        rows.append((algo, "robodyn single call (Python loop)", per(median_time(rd_loop, repeats), n_loop), ""))
-
         def rd_same():
             for _ in range(n_loop):
                 f1(*single)
-
-        rows.append((algo, "robodyn single call, one state (overhead + work)",
-                     per(median_time(rd_same, repeats), n_loop), ""))
 
         def pin_loop():
             for k in range(n_loop):
                 pin_fn(model, data, *[a[k] for a in loop_args])
 
-        rows.append((algo, "Pinocchio, Python loop", per(median_time(pin_loop, repeats), n_loop), ""))
+        cases += [
+            ("robodyn single call (Python loop)", rd_loop, n_loop),
+            ("robodyn single call, one state (overhead + work)", rd_same, n_loop),
+            ("Pinocchio, Python loop", pin_loop, n_loop),
+        ]
         if par is not None:
             pargs = (Qt, Vt, At)
             for th in (1, 2):
-                rows.append((algo, f"Pinocchio {par.__name__}, {th} thread{'s' if th > 1 else ''}",
-                             per(median_time(lambda: par(th, pool, *pargs), repeats), n_batch), ""))
+                cases.append((f"Pinocchio {par.__name__}, {th} thread{'s' if th > 1 else ''}",
+                              lambda th=th: par(th, pool, *pargs), n_batch))
         if mj is not None and algo in ("inverse_dynamics", "forward_dynamics"):
             idx = slice(0, n)
-
             if algo == "inverse_dynamics":
                 def mj_loop():
                     for k in range(n_loop):
@@ -163,8 +165,10 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
                         mjd.qfrc_applied[idx] = A[k]
                         mj.mj_forward(mjm, mjd)
                 label = "MuJoCo mj_forward, Python loop"
-            rows.append((algo, label, per(median_time(mj_loop, repeats), n_loop), ""))
-        elif mj is None and algo != "mass_matrix":
+            cases.append((label, mj_loop, n_loop))
+        for (label, _, count), t in zip(cases, interleaved_medians([c[1] for c in cases], repeats)):
+            rows.append((algo, label, t / count, ""))
+        if mj is None and algo != "mass_matrix":
             rows.append((algo, "MuJoCo", None, mj_note))
     return rows
 
