@@ -37,6 +37,13 @@ def summary(robot: Any) -> str:
             f"{_num(j.tau_max):>9}  {cut(ln):<16} {b.mass:>8.4g}"
         )
     lines.append("  units: R joints rad, rad/s, N·m; P joints m, m/s, N")
+    if robot.dh is not None:
+        lines.append(f"  DH table ({robot.dh_convention}; lengths m, angles rad; the joint variable is θ or d, plus offset):")
+        lines.append(f"  {'#':>2}  {'a':>9} {'alpha':>9} {'d':>9} {'theta':>9} {'offset':>9}")
+        for i, L in enumerate(robot.dh):
+            d = "q" if L.joint == "P" else f"{L.d:.4g}"
+            th = "q" if L.joint == "R" else f"{L.theta:.4g}"
+            lines.append(f"  {i + 1:>2}  {L.a:>9.4g} {L.alpha:>9.4g} {d:>9} {th:>9} {L.offset:>9.4g}")
     if robot.motors is not None:
         lines.append(f"  motors: rotor inertia {list(np.round(robot.motors.inertia, 6))}, ratios {list(robot.motors.ratio)}")
     if robot.friction is not None:
