@@ -71,6 +71,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # e.g. `robodyn tour | head`: stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:  # noqa: BLE001 - the one top-level handler: one line, exit 1
         if args.verbose and not isinstance(exc, RobodynError):
             raise  # -v shows the traceback of unexpected errors
