@@ -224,7 +224,7 @@ def test_side_branches_fixed_merged_movable_dropped():
     assert r2.tip_name == "tool" and r2.bodies[1].mass == 2.5
     # default tip: the finger branch has a moving joint, so there are two candidates
     with pytest.raises(DescriptionError, match=r"^URDF: the tree below base 'base' has several tip "
-                       r"candidates \('finger', 'l2'\); pass tip=$"):
+                       r"candidates \('finger', 'l2'\); pass tip= \(--tip on the command line\)$"):
         robot_from_urdf(text)
 
 
@@ -330,7 +330,7 @@ BAD = [
     (two_link(j3=joint("j3", "revolute", "base", "l2")), r"link 'l2' has two parents \(joints 'j2' and 'j3'\)"),
     (two_link(j1=joint("j1", "revolute", "l2", "l1"), base=""),
      r"the joints form a cycle through link '(l1|l2)'"),
-    (two_link(extra=link("other")), r"several root links \('base', 'other'\); pass base="),
+    (two_link(extra=link("other")), r"several root links \('base', 'other'\); pass base= \(--base on the command line\)"),
     (two_link(l1=link("l1", inertial(-1.0))), r"link 'l1': mass must be positive, got -1 kg"),
     (two_link(l1=link("l1", inertial(1.0, diag=(-1, 1, 1)))),
      r"link 'l1': inertia tensor is not positive semi-definite \(smallest eigenvalue -1\)"),

@@ -366,7 +366,7 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
     if base is None:
         roots = [name for name in links if name not in parent_joint]
         if len(roots) != 1:
-            raise P.error(f"several root links ({', '.join(map(repr, roots))}); pass base=")
+            raise P.error(f"several root links ({', '.join(map(repr, roots))}); pass base= (--base on the command line)")
         base = roots[0]
     elif base not in links:
         raise P.error(f"base link {base!r} not found")
@@ -462,6 +462,6 @@ def _default_tip(P: _Parser, base: str, children: dict[str, list[_Joint]]) -> st
     if len(leaves) > 1:
         raise P.error(
             f"the tree below base {base!r} has several tip candidates "
-            f"({', '.join(map(repr, leaves))}); pass tip="
+            f"({', '.join(map(repr, leaves))}); pass tip= (--tip on the command line)"
         )
     return leaves[0]
