@@ -4,17 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import casadi as ca
 
 from robodyn.graphs.kinematics import joint_transforms
-from robodyn.graphs.spatial import SX, SpatialInertia, const
+from robodyn.graphs.spatial import SX, SpatialInertia, motion_subspace6
 
 __all__ = ["crba"]
-
-
-def _subspace6(j: Any) -> SX:
-    a = const(j.axis)
-    return ca.vertcat(a, SX(3, 1)) if j.type == "R" else ca.vertcat(SX(3, 1), a)
 
 
 def crba(robot: Any, q: SX) -> SX:
@@ -29,7 +23,7 @@ def crba(robot: Any, q: SX) -> SX:
     n = robot.n
     Xs = [T.matrix6() for T in joint_transforms(robot, q)]
     Ic = [SpatialInertia(b.mass, b.com, b.inertia).matrix6() for b in robot.bodies]
-    S = [_subspace6(j) for j in robot.joints]
+    S = [motion_subspace6(j.type, j.axis) for j in robot.joints]
     M = SX(n, n)
     for i in range(n - 1, -1, -1):
         if i > 0:

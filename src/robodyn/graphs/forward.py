@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from robodyn.graphs.kinematics import joint_transforms
-from robodyn.graphs.spatial import SX, SpatialInertia, const, cross_force, cross_motion
+from robodyn.graphs.spatial import SX, SpatialInertia, const, cross_force, cross_motion, motion_subspace6
 
 __all__ = ["aba"]
 
@@ -30,8 +30,7 @@ def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = Non
     n = robot.n
     Ts = joint_transforms(robot, q)
     X6 = [T.matrix6() for T in Ts]
-    S = [ca.vertcat(const(j.axis), SX(3, 1)) if j.type == "R" else ca.vertcat(SX(3, 1), const(j.axis))
-         for j in robot.joints]
+    S = [motion_subspace6(j.type, j.axis) for j in robot.joints]
     IA, pA, cb = [], [], []
     w, v = SX(3, 1), SX(3, 1)
     for i, (T, body) in enumerate(zip(Ts, robot.bodies)):

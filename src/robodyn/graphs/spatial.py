@@ -117,6 +117,11 @@ def motion_subspace(joint_type: str, axis: np.ndarray) -> tuple[SX, SX]:
     return (a, zero) if joint_type == "R" else (zero, a)
 
 
+def motion_subspace6(joint_type: str, axis: np.ndarray) -> SX:
+    """The joint's motion subspace ``S`` as one 6-vector ``(angular; linear)``."""
+    return ca.vertcat(*motion_subspace(joint_type, axis))
+
+
 class SpatialInertia:
     """Spatial inertia of a rigid body from mass, CoM ``c`` and inertia ``Ic`` about the CoM."""
 
