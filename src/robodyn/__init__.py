@@ -2,7 +2,9 @@
 
 from robodyn.errors import (
     DescriptionError,
+    DescriptionWarning,
     KernelBuildError,
+    NumericalError,
     RobodynError,
     ShapeError,
     SolverError,
@@ -38,7 +40,8 @@ def __dir__():
     return sorted(set(globals()) | set(_SYMBOLIC))
 
 __all__ = [
-    "RobodynError", "DescriptionError", "ShapeError", "KernelBuildError", "SolverError",
+    "RobodynError", "DescriptionError", "DescriptionWarning", "ShapeError", "KernelBuildError",
+    "SolverError", "NumericalError",
     "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models",
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",

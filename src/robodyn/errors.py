@@ -12,6 +12,8 @@ __all__ = [
     "ShapeError",
     "KernelBuildError",
     "SolverError",
+    "NumericalError",
+    "DescriptionWarning",
 ]
 
 
@@ -36,3 +38,16 @@ class KernelBuildError(RobodynError):
 
 class SolverError(RobodynError):
     """A numerical solver could not produce a result."""
+
+
+class NumericalError(RobodynError, ArithmeticError):
+    """A kernel produced NaN or infinite numbers from finite inputs.
+
+    Raised, for example, by forward dynamics when the mass matrix is singular (a joint that
+    moves no mass); the message names the kernel, the sample and the likely cause.
+    """
+
+
+class DescriptionWarning(UserWarning):
+    """Robot data accepted with a caveat (e.g. published inertias that describe no real rigid
+    body, loaded with ``strict=False``, or bad data on a link that does not enter the model)."""
