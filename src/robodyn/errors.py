@@ -6,6 +6,9 @@ caller (and the command line) can catch them all in one place.
 
 from __future__ import annotations
 
+import reprlib
+import sys
+
 __all__ = [
     "RobodynError",
     "DescriptionError",
@@ -14,6 +17,8 @@ __all__ = [
     "SolverError",
     "NumericalError",
     "DescriptionWarning",
+    "short_repr",
+    "user_stacklevel",
 ]
 
 
@@ -51,3 +56,28 @@ class NumericalError(RobodynError, ArithmeticError):
 class DescriptionWarning(UserWarning):
     """Robot data accepted with a caveat (e.g. published inertias that describe no real rigid
     body, loaded with ``strict=False``, or bad data on a link that does not enter the model)."""
+
+
+def user_stacklevel() -> int:
+    """``stacklevel`` for :func:`warnings.warn` that points at the first frame outside robodyn
+    (the user's line), however deep inside robodyn the warning is raised."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("robodyn"):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def short_repr(value: object, limit: int = 80) -> str:
+    """A ``repr`` of ``value`` at most ``limit`` characters long, for error messages.
+
+    Built with :mod:`reprlib` (bounded depth and items), so a huge or deeply nested value
+    echoed from user input costs little time and never makes a message huge.
+    """
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 3, 8, 8, 6, 6
+    r.maxstring, r.maxother, r.maxlong = limit, limit, 40
+    try:
+        text = r.repr(value)
+    except Exception:  # noqa: BLE001 - a hostile __repr__
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 1] + "…"

@@ -8,10 +8,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from robodyn.description.validate import check_finite, check_inertia, check_transform
-from robodyn.errors import DescriptionError
+from robodyn.description.validate import MAX_LENGTH, check_inertia, check_transform, quiet_validation
+from robodyn.errors import DescriptionError, short_repr
 
-__all__ = ["DHLink", "robot_from_dh", "rot_x", "rot_z", "trans"]
+__all__ = ["DHLink", "check_dh_row", "robot_from_dh", "rot_x", "rot_z", "trans"]
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -45,6 +45,9 @@ def _exact_trig_zero(T: np.ndarray) -> np.ndarray:
 class DHLink:
     """One DH row with the dynamics of its link.
 
+    The constructor only stores its arguments; :meth:`robodyn.Robot.from_dh` checks every row
+    and names the row in its errors (``"link 3: field 'a' is NaN"``).
+
     Parameters
     ----------
     a, alpha : float
@@ -59,31 +62,32 @@ class DHLink:
     offset : float
         Constant added to the joint variable (rad or m).
     mass : float
-        Link mass, kg (> 0).
+        Link mass, kg (≥ 0; a massless virtual link has mass 0 and zero inertia).
     com : (3,) array
         Centre of mass in the link's DH frame, m.
-    inertia : (3, 3) array
-        Inertia about the centre of mass, axes of the link's DH frame, kg·m².
+    inertia : (3, 3) array or (3,) array
+        Inertia about the centre of mass, axes of the link's DH frame, kg·m² (3 numbers: the
+        diagonal).
     q_min, q_max, qd_max, tau_max : float
         Joint limits (rad or m, rad/s or m/s, N·m or N); ``inf`` where unbounded.
     name : str, optional
         Joint name (``"joint<i>"`` by default).
     """
 
-    a: float
-    alpha: float
-    d: float = 0.0
-    theta: float = 0.0
-    joint: str = "R"
-    offset: float = 0.0
-    mass: float = 1.0
+    a: Any
+    alpha: Any
+    d: Any = 0.0
+    theta: Any = 0.0
+    joint: Any = "R"
+    offset: Any = 0.0
+    mass: Any = 1.0
     com: Any = (0.0, 0.0, 0.0)
     inertia: Any = field(default_factory=lambda: np.zeros((3, 3)))
-    q_min: float = -math.inf
-    q_max: float = math.inf
-    qd_max: float = math.inf
-    tau_max: float = math.inf
-    name: str | None = None
+    q_min: Any = -math.inf
+    q_max: Any = math.inf
+    qd_max: Any = math.inf
+    tau_max: Any = math.inf
+    name: Any = None
 
     def __init__(
         self,
@@ -103,46 +107,13 @@ class DHLink:
         tau_max: float = math.inf,
         name: str | None = None,
     ) -> None:
-        where = f"DH link {name!r}" if name else "DH link"
-        vals = dict(a=a, alpha=alpha, d=d, theta=theta, offset=offset, mass=mass)
-        for k, v in vals.items():
-            try:
-                fv = float(v)
-            except (TypeError, ValueError, OverflowError):
-                raise DescriptionError(f"{where}: field {k!r} must be a number, got {v!r}") from None
-            if not math.isfinite(fv):
-                raise DescriptionError(f"{where}: field {k!r} is NaN or infinite")
-            object.__setattr__(self, k, fv)
-        if joint not in ("R", "P"):
-            raise DescriptionError(f"{where}: unknown joint type {joint!r} (expected 'R' or 'P')")
-        if joint == "R" and self.theta != 0.0:
-            raise DescriptionError(f"{where}: revolute joint: theta is the joint variable; use offset")
-        if joint == "P" and self.d != 0.0:
-            raise DescriptionError(f"{where}: prismatic joint: d is the joint variable; use offset")
-        object.__setattr__(self, "joint", joint)
-        try:
-            c = np.array(com, dtype=float).reshape(3)
-            I = np.array(inertia, dtype=float)
-            if I.shape == (3,):
-                I = np.diag(I)
-            I = I.reshape(3, 3)
-        except (TypeError, ValueError, OverflowError):
-            raise DescriptionError(f"{where}: com must have 3 numbers and inertia 3x3 (or 3 diagonal)") from None
-        check_finite(c, f"{where}: com")
-        check_inertia(self.mass, I, where)
-        c.setflags(write=False)
-        I.setflags(write=False)
-        object.__setattr__(self, "com", c)
-        object.__setattr__(self, "inertia", I)
-        for k, v in dict(q_min=q_min, q_max=q_max, qd_max=qd_max, tau_max=tau_max).items():
-            try:
-                object.__setattr__(self, k, float(v))
-            except (TypeError, ValueError, OverflowError):
-                raise DescriptionError(f"{where}: limit {k!r} must be a number, got {v!r}") from None
-        object.__setattr__(self, "name", name)
+        for k, v in dict(a=a, alpha=alpha, d=d, theta=theta, joint=joint, offset=offset, mass=mass,
+                         com=com, inertia=inertia, q_min=q_min, q_max=q_max, qd_max=qd_max,
+                         tau_max=tau_max, name=name).items():
+            object.__setattr__(self, k, v)
 
     def as_dict(self) -> dict[str, Any]:
-        """Plain-data form (used by the YAML writer)."""
+        """Plain-data form (used by the YAML writer; the row must have been checked)."""
         return {
             "a": self.a, "alpha": self.alpha, "d": self.d, "theta": self.theta,
             "joint": self.joint, "offset": self.offset, "mass": self.mass,
@@ -153,6 +124,83 @@ class DHLink:
         }
 
 
+def _real(v: Any, what: str, where: str) -> float:
+    """``v`` as a float: a real number (not a bool, a complex number or a string)."""
+    if isinstance(v, (bool, np.bool_, str, bytes)) or np.iscomplexobj(v):
+        raise DescriptionError(f"{where}: {what} must be a real number, got {short_repr(v)}")
+    try:
+        fv = float(v)
+    except (TypeError, ValueError, OverflowError):
+        raise DescriptionError(f"{where}: {what} must be a real number, got {short_repr(v)}") from None
+    if math.isnan(fv):
+        raise DescriptionError(f"{where}: {what} is NaN")
+    return fv
+
+
+def _real_array(v: Any, shapes: tuple[tuple[int, ...], ...], what: str, where: str) -> np.ndarray:
+    expect = " or ".join("x".join(map(str, s)) if len(s) > 1 else f"{s[0]} numbers" for s in shapes)
+    if isinstance(v, (str, bytes)) or v is None:
+        raise DescriptionError(f"{where}: {what} must be {expect}, got {short_repr(v)}")
+    try:
+        raw = np.asarray(v)
+    except (TypeError, ValueError):
+        raise DescriptionError(f"{where}: {what} must be {expect}, got {short_repr(v)}") from None
+    if raw.dtype.kind not in "fiu":
+        raise DescriptionError(f"{where}: {what} must be {expect} (real numbers), got {short_repr(v)}")
+    arr = raw.astype(float)
+    if arr.shape not in shapes:
+        raise DescriptionError(f"{where}: {what} must be {expect}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DescriptionError(f"{where}: {what} contains NaN or an infinite number")
+    return arr
+
+
+def check_dh_row(L: Any, where: str, *, strict: bool = True) -> DHLink:
+    """A checked, normalised copy of DH row ``L`` (floats, read-only arrays).
+
+    ``where`` prefixes every message (e.g. ``"robot 'arm': link 3 ('elbow')"``). Non-physical
+    inertias raise when ``strict`` and otherwise give one :class:`robodyn.DescriptionWarning`.
+    """
+    if not isinstance(L, DHLink):
+        raise DescriptionError(f"{where}: not a rd.DHLink (got {type(L).__name__})")
+    vals: dict[str, Any] = {}
+    for k in ("a", "alpha", "d", "theta", "offset", "mass"):
+        vals[k] = _real(getattr(L, k), f"field {k!r}", where)
+        if math.isinf(vals[k]):
+            raise DescriptionError(f"{where}: field {k!r} is infinite")
+    joint = L.joint
+    if not isinstance(joint, str) or joint not in ("R", "P"):
+        raise DescriptionError(f"{where}: unknown joint type {short_repr(joint)} (expected 'R' or 'P')")
+    if joint == "R" and vals["theta"] != 0.0:
+        raise DescriptionError(f"{where}: revolute joint: theta is the joint variable; use offset")
+    if joint == "P" and vals["d"] != 0.0:
+        raise DescriptionError(f"{where}: prismatic joint: d is the joint variable; use offset")
+    if L.name is not None and not isinstance(L.name, str):
+        raise DescriptionError(f"{where}: field 'name' must be a string, got {short_repr(L.name)}")
+    c = _real_array(L.com, ((3,),), "field 'com'", where)
+    I = _real_array(L.inertia, ((3, 3), (3,)), "field 'inertia'", where)
+    if I.shape == (3,):
+        I = np.diag(I)
+    if np.max(np.abs(c), initial=0.0) > MAX_LENGTH:
+        raise DescriptionError(f"{where}: field 'com' is out of range (more than 1e6 m; wrong units?)")
+    for k in ("a", "d", "offset" if joint == "P" else "a"):
+        if abs(vals[k]) > MAX_LENGTH:
+            raise DescriptionError(f"{where}: field {k!r} {vals[k]:g} m is out of range (more than 1e6 m; wrong units?)")
+    check_inertia(vals["mass"], I, where, strict=strict)
+    lim: dict[str, float] = {}
+    for k in ("q_min", "q_max", "qd_max", "tau_max"):
+        lim[k] = _real(getattr(L, k), f"limit {k!r}", where)
+    if lim["q_min"] > lim["q_max"]:
+        raise DescriptionError(f"{where}: limit q_min {lim['q_min']:g} is greater than q_max {lim['q_max']:g}")
+    for k in ("qd_max", "tau_max"):
+        if lim[k] <= 0.0:
+            raise DescriptionError(f"{where}: limit {k!r} must be positive, got {lim[k]:g}")
+    c.setflags(write=False)
+    I.setflags(write=False)
+    return DHLink(a=vals["a"], alpha=vals["alpha"], d=vals["d"], theta=vals["theta"], joint=joint,
+                  offset=vals["offset"], mass=vals["mass"], com=c, inertia=I, name=L.name, **lim)
+
+
 def robot_from_dh(
     links: Sequence[DHLink],
     *,
@@ -160,20 +208,28 @@ def robot_from_dh(
     gravity: Sequence[float] = (0.0, 0.0, -9.81),
     name: str = "dh_robot",
     T_tip: np.ndarray | None = None,
+    strict: bool = True,
 ) -> Any:
     """Convert a DH table to a :class:`robodyn.Robot` (see :meth:`robodyn.Robot.from_dh`)."""
     from robodyn.model.robot import Body, Joint, Robot
 
-    if convention not in ("standard", "modified"):
+    if not isinstance(name, str):
+        raise DescriptionError(f"robot name must be a string, got {short_repr(name)}")
+    if not isinstance(convention, str) or convention not in ("standard", "modified"):
         raise DescriptionError(
-            f"robot {name!r}: unknown DH convention {convention!r} (expected 'standard' or 'modified')"
+            f"robot {name!r}: unknown DH convention {short_repr(convention)} (expected 'standard' or 'modified')"
         )
-    links = list(links)
-    if not links:
+    if isinstance(links, (str, bytes, dict)) or not hasattr(links, "__iter__"):
+        raise DescriptionError(
+            f"robot {name!r}: the DH table must be a sequence of rd.DHLink rows, got {type(links).__name__}"
+        )
+    rows = list(links)
+    if not rows:
         raise DescriptionError(f"robot {name!r}: empty DH table")
-    for i, L in enumerate(links):
-        if not isinstance(L, DHLink):
-            raise DescriptionError(f"robot {name!r}: DH row {i + 1} is not a DHLink")
+    links = []
+    for i, L in enumerate(rows):
+        label = f"link {i + 1}" + (f" ({L.name!r})" if isinstance(L, DHLink) and isinstance(L.name, str) else "")
+        links.append(check_dh_row(L, f"robot {name!r}: {label}", strict=strict))
     T_tool = np.eye(4) if T_tip is None else check_transform(T_tip, f"robot {name!r}: T_tip")
     g = gravity
     if isinstance(g, (str, bytes)):
@@ -211,15 +267,17 @@ def robot_from_dh(
         bodies.append(Body(L.mass, L.com, L.inertia).transformed(post))
         frames.append(post)
         carry = post
-    return Robot(
-        name=name,
-        joints=tuple(joints),
-        bodies=tuple(bodies),
-        gravity=g,
-        link_names=tuple(f"link{i + 1}" for i in range(len(links))),
-        link_frames=tuple(frames),
-        T_tip=_exact_trig_zero(carry @ T_tool),
-        dh=tuple(links),
-        dh_convention=convention,
-        source="dh",
-    )
+    with quiet_validation():  # the rows were checked (and warned about) above
+        return Robot(
+            name=name,
+            joints=tuple(joints),
+            bodies=tuple(bodies),
+            gravity=g,
+            link_names=tuple(f"link{i + 1}" for i in range(len(links))),
+            link_frames=tuple(frames),
+            T_tip=_exact_trig_zero(carry @ T_tool),
+            dh=tuple(links),
+            dh_convention=convention,
+            source="dh",
+            strict=strict,
+        )

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.description.validate import check_inertia
-from robodyn.errors import DescriptionError
+from robodyn.description.validate import check_inertia, inertia_problem, quiet_validation, warn_description
+from robodyn.errors import DescriptionError, short_repr
 
 __all__ = ["robot_from_urdf", "rpy_to_matrix"]
 
@@ -85,7 +85,8 @@ class _Joint:
     origin: np.ndarray
     axis: np.ndarray | None
     limits: tuple[float, float, float, float]
-    mimic: bool
+    mimic: tuple[str, float, float] | None  # (leader joint, multiplier, offset)
+    dynamics: tuple[float, float] = (0.0, 0.0)  # <dynamics damping friction>
 
 
 class _Parser:
@@ -164,9 +165,34 @@ class _Parser:
         I_link = R @ I @ R.T
         return _Link(name, mass, np.array(xyz), 0.5 * (I_link + I_link.T), I)
 
-    def check_link(self, L: _Link) -> None:
+    def check_link(self, L: _Link, *, strict: bool) -> None:
         """Physical checks of a link that becomes part of a chain body."""
-        check_inertia(L.mass, L.raw_inertia, f"{self.src}: link {L.name!r}", allow_massless=True)
+        check_inertia(L.mass, L.raw_inertia, f"{self.src}: link {L.name!r}", strict=strict)
+
+    def check_unused_link(self, L: _Link, role: str) -> None:
+        """A link outside the model: bad data gives a warning naming it, never an error."""
+        problem = inertia_problem(L.mass, L.raw_inertia)
+        if problem is not None:
+            warn_description(f"{self.src}: link {L.name!r} ({role}, not part of the model): {problem[1]}")
+
+    def dynamics(self, el: ET.Element, where: str) -> tuple[float, float]:
+        dyn = el.find("dynamics")
+        if dyn is None:
+            return (0.0, 0.0)
+        out = []
+        for key in ("damping", "friction"):
+            v = self.number(dyn, key, f"{where}: dynamics", 0.0)
+            if v < 0.0:
+                raise self.error(f"{where}: dynamics {key} must not be negative, got {v:g}")
+            out.append(v)
+        return (out[0], out[1])
+
+    def mimic(self, el: ET.Element, where: str) -> tuple[str, float, float] | None:
+        m = el.find("mimic")
+        if m is None:
+            return None
+        return (self.attr(m, "joint", f"{where}: mimic"), self.number(m, "multiplier", f"{where}: mimic", 1.0),
+                self.number(m, "offset", f"{where}: mimic", 0.0))
 
     def joint(self, el: ET.Element) -> _Joint:
         name = el.get("name")
@@ -187,6 +213,7 @@ class _Parser:
         xyz, R = self.origin(el, where)
         axis = None
         limits = (-math.inf, math.inf, math.inf, math.inf)
+        dynamics = (0.0, 0.0)
         if jtype in _MOVING:
             ax_el = el.find("axis")
             ax = np.array((1.0, 0.0, 0.0)) if ax_el is None else np.array(
@@ -200,7 +227,9 @@ class _Parser:
                 raise self.error(f"{where}: axis xyz is too small to normalise (norm {norm:.3g})")
             axis = ax if norm == 1.0 else ax / norm
             limits = self.limits(el, jtype, where)
-        return _Joint(name, jtype, ends[0], ends[1], _pose(xyz, R), axis, limits, el.find("mimic") is not None)
+            dynamics = self.dynamics(el, where)
+        mimic = self.mimic(el, where) if jtype != "fixed" else None
+        return _Joint(name, jtype, ends[0], ends[1], _pose(xyz, R), axis, limits, mimic, dynamics)
 
     def limits(self, el: ET.Element, jtype: str, where: str) -> tuple[float, float, float, float]:
         lim = el.find("limit")
@@ -262,7 +291,98 @@ def _parse_document(text: str | bytes, src: str) -> ET.Element:
     return root
 
 
-def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | None = None) -> Any:
+def _motion(J: _Joint, value: float) -> np.ndarray:
+    """Pose of a joint's child frame in its joint frame at position ``value``."""
+    T = np.eye(4)
+    if J.type not in _MOVING or value == 0.0:
+        return T
+    a = J.axis
+    if J.type == "prismatic":
+        T[:3, 3] = a * value
+        return T
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    T[:3, :3] = np.eye(3) + math.sin(value) * K + (1.0 - math.cos(value)) * (K @ K)
+    return T
+
+
+def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: dict[str, Any]) -> dict[str, float]:
+    """The position of every locked joint: the user's value, the mimic law, or 0 clipped into
+    the joint's limits. ``moving`` are the joints the model keeps."""
+    given: dict[str, float] = {}
+    for name, value in lock.items():
+        if not isinstance(name, str) or name not in joints:
+            raise P.error(f"lock: no joint named {short_repr(name)}")
+        J = joints[name]
+        where = f"lock: joint {name!r}"
+        if J.type == "fixed":
+            raise P.error(f"{where} is a fixed joint; only movable joints can be locked")
+        if J.type not in _MOVING:
+            raise P.error(f"{where} is a {J.type} joint: it is locked at its neutral pose and takes no value")
+        if isinstance(value, (bool, str, bytes)) or np.iscomplexobj(value):
+            raise P.error(f"{where}: the value must be a real number, got {short_repr(value)}")
+        try:
+            v = float(value)
+        except (TypeError, ValueError, OverflowError):
+            raise P.error(f"{where}: the value must be a real number, got {short_repr(value)}") from None
+        if not math.isfinite(v):
+            raise P.error(f"{where}: the value must be finite, got {v!r}")
+        lo, hi = J.limits[0], J.limits[1]
+        if not lo <= v <= hi:
+            raise P.error(f"{where}: value {v:g} is outside the joint's limits [{lo:g}, {hi:g}]")
+        given[name] = v
+
+    values: dict[str, float] = {}
+
+    def value_of(name: str) -> float:
+        path: list[str] = []
+        cur = name
+        # follow mimic leaders iteratively (a mimic of a mimic ...), then unwind
+        while cur not in values:
+            J = joints[cur]
+            if J.mimic is None or cur in given:
+                values[cur] = given.get(cur, min(max(0.0, J.limits[0]), J.limits[1]) if J.type in _MOVING else 0.0)
+                break
+            if cur in path:
+                raise P.error(f"joint {cur!r}: the mimic joints form a cycle ({' -> '.join(path + [cur])})")
+            path.append(cur)
+            leader = J.mimic[0]
+            if leader not in joints:
+                raise P.error(f"joint {cur!r}: mimics joint {leader!r}, which does not exist")
+            if leader in moving:
+                raise P.error(
+                    f"joint {cur!r}: mimics joint {leader!r} of the model, so it moves with it; mimic "
+                    f"joints are not supported (lock {leader!r}, or choose a chain without {cur!r})"
+                )
+            cur = leader
+        for follower in reversed(path):
+            _, mult, off = joints[follower].mimic  # type: ignore[misc]
+            values[follower] = mult * values[joints[follower].mimic[0]] + off  # type: ignore[index]
+        return values[name]
+
+    for name, J in joints.items():
+        if J.type != "fixed" and name not in moving:
+            value_of(name)
+    for name, v in given.items():
+        J = joints[name]
+        if J.mimic is not None and J.mimic[0] in values:
+            law = J.mimic[1] * values[J.mimic[0]] + J.mimic[2]
+            if abs(law - v) > 1e-12 * max(1.0, abs(law)):
+                raise P.error(
+                    f"lock: joint {name!r} mimics {J.mimic[0]!r} (multiplier {J.mimic[1]:g}, offset "
+                    f"{J.mimic[2]:g}), so its value is {law:g}, not {v:g}"
+                )
+    return values
+
+
+def robot_from_urdf(
+    path_or_xml: Any,
+    *,
+    base: str | None = None,
+    tip: str | None = None,
+    lock: dict[str, float] | None = None,
+    friction: bool = False,
+    strict: bool = True,
+) -> Any:
     """A :class:`robodyn.Robot` from one chain of a URDF robot.
 
     Parameters
@@ -275,51 +395,73 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
         Name of the tip link (its frame is the end effector). Default: the unique leaf of the
         tree below ``base`` once every branch without a moving joint has been pruned; when
         several leaves remain, a :class:`robodyn.DescriptionError` lists them.
+    lock : dict of str to float, optional
+        Positions (rad or m) of joints to hold fixed. Every movable joint that is not on the
+        chain base → tip (side branches such as gripper fingers, joints beyond the tip, joints
+        above the base) is locked anyway, by default at 0 clipped into its limits; a joint on
+        the chain named here is locked too and leaves the model. A mimic joint follows its
+        leader's lock value.
+    friction : bool
+        ``True``: the chain joints' ``<dynamics damping friction>`` become viscous and Coulomb
+        friction (``robot.friction``). ``False`` (default, as Pinocchio's algorithms): they are
+        kept in ``robot.declared_friction`` and shown by ``summary()``, not applied.
+    strict : bool
+        ``True`` (default): a link that enters the model with physically impossible inertial
+        data (not positive semi-definite, triangle inequality violated, zero mass with
+        inertia) is an error. ``False``: accepted with one :class:`robodyn.DescriptionWarning`
+        per link. NaN, infinities and negative masses are always errors.
 
     Returns
     -------
     Robot
-        One joint per moving (revolute, continuous, prismatic) joint on the path base → tip, in
-        order; ``source="urdf"``, gravity ``(0, 0, -9.81)``.
+        One joint per moving joint on the path base → tip, in order; ``source="urdf"``;
+        ``robot.locked`` lists the locked joints with their values and merged masses.
 
     Raises
     ------
     DescriptionError
         On malformed XML, a DTD or entity declaration, a missing or non-numeric attribute, NaN or
         infinite numbers, an unknown joint type, a joint naming a missing link, duplicate names,
-        a link with two parents, a missing base or tip, a tip not below the base, physically
-        impossible inertial data of a link that enters the model, an origin coordinate beyond
-        1e6 m, a joint axis too small to normalise, mimic/floating/planar joints on the chain, or
-        no moving joint. A missing file, a directory or an empty path is an error too.
-        The message names the file (when a path was given), the link or joint and the field.
+        a link with two parents, a cycle, a missing base or tip, a tip not below the base,
+        physically impossible inertial data of a link that enters the model (``strict``), an
+        origin coordinate beyond 1e6 m, a joint axis too small to normalise, mimic, floating or
+        planar joints that the model would have to move, a bad ``lock`` entry (unknown or fixed
+        joint, value not a finite number or outside the joint's limits, a mimic joint's value
+        that contradicts its leader), or no moving joint. The message names the file (when a
+        path was given), the link or joint and the field.
+
+    Warns
+    -----
+    DescriptionWarning
+        For bad inertial data on a link outside the model (the fixed base, an unused tree), and
+        with ``strict=False`` for each accepted non-physical link.
 
     Notes
     -----
     * Body frame ``F_i`` is the child link frame of moving joint *i*; its placement is the pose
-      of the joint frame in ``F_{i-1}``, i.e. the product of the origins of any fixed joints in
-      between with the moving joint's own origin. Joint axes are normalised; the default axis is
-      ``(1, 0, 0)``. URDF ``rpy`` is fixed-axis: ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+      of the joint frame in ``F_{i-1}``, i.e. the product of the origins of fixed and locked
+      joints in between with the moving joint's own origin. Joint axes are normalised; the
+      default axis is ``(1, 0, 0)``. URDF ``rpy`` is fixed-axis: ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
     * Inertial data: the ``<inertial>`` origin places the centre of mass and rotates the
       inertia tensor into the link frame (``I_link = R I Rᵀ``). Links without ``<inertial>`` are
       massless.
-    * Fixed joints are merged, as Pinocchio does: every link rigidly attached (through fixed
-      joints only) to a chain body — on the chain, in a side branch, or below the tip — adds its
-      mass to that body. Links before the first moving joint belong to the fixed base and are
-      ignored. When the tip is reached through fixed joints after the last moving joint, ``T_tip``
-      is the tip link's pose in the last body frame.
-    * Every number in the file is parsed and checked for syntax (and NaN/inf) wherever it is,
-      but the physical checks of inertial data (mass sign, symmetric positive semi-definite
-      inertia, triangle inequality) run only on the links merged into a chain body: a bad link
-      in the ignored fixed base or in a dropped branch does not block loading.
+    * Fixed and locked joints are merged exactly as Pinocchio's ``buildReducedModel`` does:
+      every link rigidly attached to a chain body at the lock values — on the chain, in a side
+      branch, or below the tip — adds its mass to that body. Links of the fixed base (before
+      the first moving joint, above ``base``, or off it) do not enter the dynamics; their data
+      are checked with warnings only.
+    * A ``base`` that is not the root is held in place with the joints above it at their lock
+      values: ``robot.gravity`` is ``(0, 0, -9.81)`` of the root frame rotated into the base.
     * A ``<robot>`` without ``name`` is named after the file stem (``"robot"`` for XML text).
-    * Movable side branches off the chain (e.g. the Panda fingers when ``tip="panda_hand"``)
-      are *dropped* together with everything below them; their mass is not part of the robot.
-      (Pinocchio's ``buildReducedModel`` instead locks such joints and keeps their mass.)
     * Limits: ``lower``/``upper`` → ``q_min``/``q_max`` (missing: unbounded; continuous joints:
       ``±inf``), ``velocity`` → ``qd_max``, ``effort`` → ``tau_max`` (missing or 0: ``inf``).
     """
-    from robodyn.model.robot import Body, Joint, Robot
+    from robodyn.model.robot import Body, Joint, LockedJoint, Robot
 
+    if lock is None:
+        lock = {}
+    elif not isinstance(lock, dict):
+        raise DescriptionError(f"lock: expected a dict of joint names to positions, got {type(lock).__name__}")
     text, src = _read_source(path_or_xml)
     root = _parse_document(text, src)
     P = _Parser(src)
@@ -353,27 +495,28 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
     if not links:
         raise P.error("no <link> elements")
 
-    # every link must reach a root (no cycles)
-    for name in links:
-        seen = {name}
-        cur = name
-        while cur in parent_joint:
-            cur = parent_joint[cur].parent
-            if cur in seen:
-                raise P.error(f"the joints form a cycle through link {cur!r}")
-            seen.add(cur)
+    # every link must hang from a root: links not reached from one lie on a cycle
+    roots = [name for name in links if name not in parent_joint]
+    reached = set(roots)
+    stack = list(roots)
+    while stack:
+        for J in children[stack.pop()]:
+            reached.add(J.child)
+            stack.append(J.child)
+    if len(reached) != len(links):
+        first = next(name for name in links if name not in reached)
+        raise P.error(f"the joints form a cycle through link {first!r}")
 
     if base is None:
-        roots = [name for name in links if name not in parent_joint]
         if len(roots) != 1:
             raise P.error(f"several root links ({', '.join(map(repr, roots))}); pass base= (--base on the command line)")
         base = roots[0]
-    elif base not in links:
-        raise P.error(f"base link {base!r} not found")
+    elif not isinstance(base, str) or base not in links:
+        raise P.error(f"base link {short_repr(base)} not found")
     if tip is None:
         tip = _default_tip(P, base, children)
-    elif tip not in links:
-        raise P.error(f"tip link {tip!r} not found")
+    elif not isinstance(tip, str) or tip not in links:
+        raise P.error(f"tip link {short_repr(tip)} not found")
 
     # the chain, tip up to base
     chain: list[_Joint] = []
@@ -384,84 +527,130 @@ def robot_from_urdf(path_or_xml: Any, *, base: str | None = None, tip: str | Non
         chain.append(parent_joint[cur])
         cur = parent_joint[cur].parent
     chain.reverse()
-    on_chain = {J.name for J in chain}
-
-    for J in chain:
+    moving = [J for J in chain if J.type != "fixed" and J.name not in lock]
+    moving_names = {J.name for J in moving}
+    for J in moving:
         if J.type in ("floating", "planar"):
             raise P.error(f"joint {J.name!r}: {J.type} joints are not supported")
-        if J.mimic and J.type != "fixed":
+        if J.mimic is not None:
             raise P.error(f"joint {J.name!r}: mimic joints are not supported")
-    if not any(J.type in _MOVING for J in chain):
+    if not moving:
         raise P.error(f"no moving joint between base {base!r} and tip {tip!r}")
+    values = _lock_values(P, joints, moving_names, lock)
+    index = {J.name: k for k, J in enumerate(moving)}
 
-    rj: list[Any] = []
-    bodies: list[Any] = []
-    link_names: list[str] = []
-    zero = Body(0.0, np.zeros(3), np.zeros((3, 3)))
-
-    def attach(body: Any, lname: str, T: np.ndarray) -> Any:
-        """Add link ``lname`` (pose ``T`` in the body frame) and its fixed-only subtrees."""
+    # one walk of the whole tree from its root: each link joins a body (-1: the fixed base) at
+    # its pose in that body's frame, fixed and locked joints merging their child into the body
+    top = base
+    while top in parent_joint:
+        top = parent_joint[top].parent
+    parts: list[list[Body]] = [[] for _ in moving]
+    placements: list[np.ndarray] = [np.eye(4)] * len(moving)
+    body_of: dict[str, int] = {}
+    poses: dict[str, np.ndarray] = {}
+    T_root_base = np.eye(4)
+    order: list[str] = []
+    walk: list[tuple[str, int, np.ndarray]] = [(top, -1, np.eye(4))]
+    while walk:
+        lname, body, T = walk.pop()
+        if lname == base:
+            T_root_base, T = T, np.eye(4)
+        order.append(lname)
         L = links[lname]
-        P.check_link(L)
-        if L.mass > 0.0:
-            part = Body(L.mass, L.com, L.inertia).transformed(T)
-            body = part if body.mass == 0.0 else body.combined(part)
+        body_of[lname], poses[lname] = body, T
+        if body >= 0:
+            P.check_link(L, strict=strict)
+            if L.mass > 0.0 or np.any(L.inertia):
+                parts[body].append(Body(L.mass, L.com, L.inertia).transformed(T))
+        else:
+            P.check_unused_link(L, "fixed base")
         for J in children[lname]:
-            if J.name in on_chain or J.type != "fixed":
-                continue  # chain joints are handled by the walk; movable side branches are dropped
-            body = attach(body, J.child, T @ J.origin)
-        return body
+            if J.name in moving_names:
+                k = index[J.name]
+                placements[k] = T @ J.origin
+                walk.append((J.child, k, np.eye(4)))
+            else:
+                walk.append((J.child, body, T @ J.origin @ _motion(J, values.get(J.name, 0.0))))
+    for lname, L in links.items():
+        if lname not in body_of:
+            P.check_unused_link(L, "another tree of the file")
+    # mass merged through each locked joint: its child's subtree, up to the next model joint
+    beyond: dict[str, float] = {}
+    for lname in reversed(order):
+        beyond[lname] = links[lname].mass + sum(
+            beyond[J.child] for J in children[lname] if J.name not in moving_names
+        )
 
-    T_cur = np.eye(4)  # pose of the current chain link in the current body frame (F_0 at first)
-    for J in chain:
-        if J.type == "fixed":
-            T_cur = T_cur @ J.origin
-            if bodies:
-                bodies[-1] = attach(bodies[-1], J.child, T_cur)
-            continue
+    zero = Body(0.0, np.zeros(3), np.zeros((3, 3)))
+    bodies = []
+    for k, group in enumerate(parts):
+        b = zero
+        for part in group:
+            b = part if (b.mass == 0.0 and not np.any(b.inertia)) else b.combined(part)
+        bodies.append(b)
+    rj = []
+    for k, J in enumerate(moving):
         q_min, q_max, qd_max, tau_max = J.limits
-        rj.append(Joint(J.name, _MOVING[J.type], J.axis, T_cur @ J.origin, q_min, q_max, qd_max, tau_max))
-        T_cur = np.eye(4)
-        bodies.append(attach(zero, J.child, T_cur))
-        link_names.append(J.child)
-
-    return Robot(
-        name=rname,
-        joints=tuple(rj),
-        bodies=tuple(bodies),
-        gravity=np.array([0.0, 0.0, -9.81]),
-        link_names=tuple(link_names),
-        link_frames=tuple(np.eye(4) for _ in rj),
-        T_tip=T_cur,
-        base_name=base,
-        tip_name=tip,
-        source="urdf",
+        rj.append(Joint(J.name, _MOVING[J.type], J.axis, placements[k], q_min, q_max, qd_max, tau_max))
+    link_names = tuple(J.child for J in moving)
+    locked = tuple(
+        LockedJoint(
+            name, _MOVING.get(J.type, J.type), values.get(name, 0.0),
+            link_names[body_of[J.parent]] if body_of.get(J.parent, -1) >= 0 else None,
+            beyond.get(J.child, 0.0),
+        )
+        for name, J in joints.items()
+        if J.type != "fixed" and name not in moving_names
     )
+    declared = tuple(J.dynamics for J in moving)
+    g = T_root_base[:3, :3].T @ np.array([0.0, 0.0, -9.81])
+    g[np.abs(g) < 1e-15] = 0.0
+    with quiet_validation():  # the links were checked (and warned about) above
+        robot = Robot(
+            name=rname,
+            joints=tuple(rj),
+            bodies=tuple(bodies),
+            gravity=g,
+            link_names=link_names,
+            link_frames=tuple(np.eye(4) for _ in rj),
+            T_tip=poses[tip],
+            base_name=base,
+            tip_name=tip,
+            source="urdf",
+            strict=strict,
+            locked=locked,
+            declared_friction=declared,
+        )
+    if friction and any(d != (0.0, 0.0) for d in declared):
+        robot = robot.with_friction(viscous=[d[0] for d in declared], coulomb=[d[1] for d in declared])
+    return robot
 
 
 def _default_tip(P: _Parser, base: str, children: dict[str, list[_Joint]]) -> str:
     """The unique leaf below ``base`` after pruning branches without a moving joint."""
-    memo: dict[str, bool] = {}
-
-    def movable_below(lname: str) -> bool:
-        if lname not in memo:
-            memo[lname] = any(J.type != "fixed" or movable_below(J.child) for J in children[lname])
-        return memo[lname]
-
-    def kept(lname: str) -> list[str]:
-        return [J.child for J in children[lname] if J.type != "fixed" or movable_below(J.child)]
+    # post-order without recursion: whether a movable joint lies below each link
+    order: list[str] = []
+    stack = [base]
+    while stack:
+        lname = stack.pop()
+        order.append(lname)
+        stack.extend(J.child for J in children[lname])
+    movable_below: dict[str, bool] = {}
+    for lname in reversed(order):
+        movable_below[lname] = any(J.type != "fixed" or movable_below[J.child] for J in children[lname])
 
     leaves: list[str] = []
     stack = [base]
     while stack:
         lname = stack.pop()
-        nxt = kept(lname)
+        nxt = [J.child for J in children[lname] if J.type != "fixed" or movable_below[J.child]]
         if not nxt:
             leaves.append(lname)
         stack.extend(reversed(nxt))
     if len(leaves) > 1:
+        shown = ", ".join(map(repr, leaves[:10])) + (f", ... ({len(leaves)} in all)" if len(leaves) > 10 else "")
         raise P.error(
             f"the tree below base {base!r} has several tip candidates "
-            f"({', '.join(map(repr, leaves))}); pass tip= (--tip on the command line)"
+            f"({shown}); pass tip= (--tip on the command line)"
         )
     return leaves[0]

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
-from typing import Any
+import warnings
+from typing import Any, Iterator
 
 import numpy as np
 
-from robodyn.errors import DescriptionError
+from robodyn.errors import DescriptionError, DescriptionWarning, user_stacklevel
 
-__all__ = ["validate_robot", "check_inertia", "check_finite", "check_rotation", "check_transform"]
+__all__ = ["validate_robot", "check_inertia", "inertia_problem", "warn_description", "quiet_validation", "check_finite", "check_rotation", "check_transform"]
 
 _TOL = 1e-9
 #: largest accepted magnitude of a translation or centre-of-mass coordinate, m
@@ -23,29 +26,74 @@ def check_finite(value: Any, where: str) -> None:
         raise DescriptionError(f"{where}: contains NaN or an infinite number")
 
 
-def check_inertia(mass: float, inertia: np.ndarray, where: str, *, allow_massless: bool = False) -> None:
-    """Check a body's mass and inertia about its CoM: positive mass, symmetric, PSD, triangle inequality."""
+#: largest accepted mass, kg, and inertia-tensor entry, kg·m² (beyond: a units error or garbage,
+#: and products of such numbers overflow)
+MAX_MASS = 1e9
+MAX_INERTIA = 1e12
+
+
+def inertia_problem(mass: float, inertia: Any) -> tuple[str, str] | None:
+    """What is wrong with a body's mass and inertia about its CoM, if anything.
+
+    Returns
+    -------
+    (kind, message) or None
+        ``kind`` is ``"invalid"`` for data that is never accepted (NaN or infinite numbers, a
+        negative mass, a non-symmetric tensor, magnitudes beyond :data:`MAX_MASS` /
+        :data:`MAX_INERTIA`) and ``"physical"`` for numbers that describe no real rigid body
+        (not positive semi-definite, triangle inequality violated, zero mass with a non-zero
+        inertia) — published data that ``strict=False`` accepts.
+    """
     if not math.isfinite(mass):
-        raise DescriptionError(f"{where}: mass is NaN or infinite")
-    if mass < 0.0 or (mass == 0.0 and not allow_massless):
-        raise DescriptionError(f"{where}: mass must be positive, got {mass:g} kg")
-    check_finite(inertia, f"{where}: inertia")
+        return "invalid", "mass is NaN or infinite"
+    if mass < 0.0:
+        return "invalid", f"mass must not be negative, got {mass:g} kg"
+    if mass > MAX_MASS:
+        return "invalid", f"mass {mass:g} kg is out of range (more than {MAX_MASS:g} kg; wrong units?)"
     I = np.asarray(inertia, dtype=float)
-    if mass == 0.0 and np.any(I != 0.0):
-        raise DescriptionError(f"{where}: zero mass with a non-zero inertia tensor")
-    scale = max(1.0, float(np.max(np.abs(I))))
+    if not np.all(np.isfinite(I)):
+        return "invalid", "inertia contains NaN or an infinite number"
+    big = float(np.max(np.abs(I)))
+    if big > MAX_INERTIA:
+        return "invalid", (f"inertia entry {big:g} kg·m² is out of range (more than {MAX_INERTIA:g} kg·m²; "
+                           "wrong units?)")
+    scale = max(1.0, big)
     if np.max(np.abs(I - I.T)) > _TOL * scale:
-        raise DescriptionError(f"{where}: inertia tensor is not symmetric")
-    eig = np.linalg.eigvalsh(0.5 * (I + I.T))
+        return "invalid", "inertia tensor is not symmetric"
+    if mass == 0.0 and np.any(I != 0.0):
+        return "physical", "zero mass with a non-zero inertia tensor"
+    eig = np.linalg.eigvalsh(0.5 * (I + I.T) / scale) * scale  # scaled: no overflow
     if eig[0] < -_TOL * scale:
-        raise DescriptionError(
-            f"{where}: inertia tensor is not positive semi-definite (smallest eigenvalue {eig[0]:.6g})"
-        )
+        return "physical", f"inertia tensor is not positive semi-definite (smallest eigenvalue {eig[0]:.6g})"
     a, b, c = eig
     if a + b < c - _TOL * scale:
-        raise DescriptionError(
-            f"{where}: principal moments {a:.6g}, {b:.6g}, {c:.6g} violate the triangle inequality"
-        )
+        return "physical", f"principal moments {a:.6g}, {b:.6g}, {c:.6g} violate the triangle inequality"
+    return None
+
+
+def check_inertia(mass: float, inertia: np.ndarray, where: str, *, allow_massless: bool = True,
+                  strict: bool = True) -> None:
+    """Check a body's mass and inertia about its CoM (see :func:`inertia_problem`).
+
+    Invalid data always raises :class:`DescriptionError` (``"<where>: <what is wrong>"``);
+    physically impossible data raises when ``strict`` and otherwise gives one
+    :class:`robodyn.DescriptionWarning` with the same text. ``allow_massless=False`` refuses a
+    zero mass too.
+    """
+    if not allow_massless and mass == 0.0:
+        raise DescriptionError(f"{where}: mass must be positive, got 0 kg")
+    problem = inertia_problem(mass, inertia)
+    if problem is None:
+        return
+    kind, msg = problem
+    if kind == "invalid" or strict:
+        raise DescriptionError(f"{where}: {msg}")
+    warn_description(f"{where}: {msg} (accepted: strict=False)")
+
+
+def warn_description(message: str) -> None:
+    """One :class:`robodyn.DescriptionWarning` with ``message``, attributed to the user's line."""
+    warnings.warn(message, DescriptionWarning, stacklevel=user_stacklevel())
 
 
 def check_rotation(R: np.ndarray, where: str) -> None:
@@ -89,8 +137,27 @@ def _check_length(v: Any, what: str) -> None:
         )
 
 
+_quiet: contextvars.ContextVar[bool] = contextvars.ContextVar("robodyn_quiet_validation", default=False)
+
+
+@contextlib.contextmanager
+def quiet_validation() -> Iterator[None]:
+    """Within this block, lenient robots (``strict=False``) are validated without warnings:
+    readers warn once per file link themselves, and derived robots (``replace``) were warned
+    about when their source was built."""
+    token = _quiet.set(True)
+    try:
+        yield
+    finally:
+        _quiet.reset(token)
+
+
 def validate_robot(robot: Any) -> None:
-    """Validate a :class:`robodyn.Robot` on construction."""
+    """Validate a :class:`robodyn.Robot` on construction.
+
+    Physically impossible bodies are errors unless ``robot.strict`` is false; then each gives
+    one :class:`robodyn.DescriptionWarning` (none inside :func:`quiet_validation`).
+    """
     rname = robot.name
     n = len(robot.joints)
     if n == 0:
@@ -136,7 +203,12 @@ def validate_robot(robot: Any) -> None:
         lname = robot.link_names[i]
         check_finite(b.com, f"robot {rname!r}, link {lname!r}: com")
         _check_length(b.com, f"robot {rname!r}, link {lname!r}: com")
-        check_inertia(b.mass, b.inertia, f"robot {rname!r}, link {lname!r}", allow_massless=True)
-    total = sum(b.mass for b in robot.bodies)
-    if total <= 0.0:
+        where = f"robot {rname!r}, link {lname!r}"
+        if robot.strict or not _quiet.get():
+            check_inertia(b.mass, b.inertia, where, strict=robot.strict)
+        else:
+            problem = inertia_problem(b.mass, b.inertia)
+            if problem is not None and problem[0] == "invalid":
+                raise DescriptionError(f"{where}: {problem[1]}")
+    if all(b.mass == 0.0 and not np.any(b.inertia) for b in robot.bodies):
         raise DescriptionError(f"robot {rname!r}: all links are massless")

@@ -19,18 +19,23 @@ Nothing in a :class:`Robot` changes after construction; ``with_*`` methods retur
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
-from robodyn.errors import DescriptionError
+from robodyn.errors import DescriptionError, DescriptionWarning, user_stacklevel
 
-__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "Robot"]
+__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot"]
 
 _INF = math.inf
+
+#: inside ``Robot.replace``: the singular-mass message of the source robot (not repeated)
+_quiet_singular: contextvars.ContextVar[str | None] = contextvars.ContextVar("robodyn_singular", default=None)
 
 
 def _frozen(a: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
@@ -109,7 +114,9 @@ class Body:
         """The rigid union of two bodies given in the same frame (parallel-axis theorem)."""
         m = self.mass + other.mass
         if m <= 0.0:
-            return Body(0.0, np.zeros(3), np.zeros((3, 3)))
+            # massless parts (published data accepted with strict=False) may still carry a
+            # rotational inertia; without mass it does not depend on the reference point
+            return Body(0.0, np.zeros(3), self.inertia + other.inertia)
         c = (self.mass * self.com + other.mass * other.com) / m
         inertia = np.zeros((3, 3))
         for b in (self, other):
@@ -186,6 +193,33 @@ class Friction:
 
 
 @dataclass(frozen=True, eq=False)
+class LockedJoint:
+    """A movable joint of a description that the model holds fixed (URDF side branches, joints
+    beyond the tip or above the base, joints the user locked).
+
+    Parameters
+    ----------
+    name : str
+        Joint name in the description.
+    type : str
+        ``"R"``, ``"P"`` (or ``"floating"``/``"planar"``, locked at their neutral pose).
+    value : float
+        Position it is locked at, rad or m.
+    merged_into : str or None
+        The model link its bodies were merged into; ``None`` for the fixed base (no effect on
+        the dynamics).
+    mass : float
+        Mass beyond this joint that was merged, kg.
+    """
+
+    name: str
+    type: str
+    value: float
+    merged_into: str | None
+    mass: float
+
+
+@dataclass(frozen=True, eq=False)
 class Robot:
     """An immutable serial manipulator (see the module docstring for the frame conventions).
 
@@ -207,9 +241,13 @@ class Robot:
     dh: tuple[Any, ...] | None = None
     dh_convention: str | None = None
     source: str | None = None
+    strict: bool = True
+    locked: tuple[LockedJoint, ...] = ()
+    declared_friction: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         from robodyn.description.validate import validate_robot
+        from robodyn.model.checks import singular_mass_joints
 
         object.__setattr__(self, "joints", tuple(self.joints))
         object.__setattr__(self, "bodies", tuple(self.bodies))
@@ -229,7 +267,22 @@ class Robot:
         object.__setattr__(self, "T_tip", _frozen(self.T_tip, (4, 4), f"robot {self.name!r} tip frame"))
         if self.dh is not None:
             object.__setattr__(self, "dh", tuple(self.dh))
+        object.__setattr__(self, "strict", bool(self.strict))
+        object.__setattr__(self, "locked", tuple(self.locked))
+        if self.declared_friction is not None:
+            object.__setattr__(self, "declared_friction", tuple(
+                (float(a), float(b)) for a, b in self.declared_friction))
+            if len(self.declared_friction) != n:
+                raise DescriptionError(f"robot {self.name!r}: declared_friction needs one pair per joint")
         validate_robot(self)
+        singular = singular_mass_joints(self)
+        object.__setattr__(self, "_singular_mass", singular)
+        if singular is not None and _quiet_singular.get() != singular:
+            warnings.warn(
+                f"robot {self.name!r}: {singular}; M(q) is singular and forward dynamics will raise "
+                "rd.NumericalError (add mass or rotor inertia, or lock the joint)",
+                DescriptionWarning, stacklevel=user_stacklevel(),
+            )
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -241,6 +294,7 @@ class Robot:
         gravity: Sequence[float] = (0.0, 0.0, -9.81),
         name: str = "dh_robot",
         T_tip: np.ndarray | None = None,
+        strict: bool = True,
     ) -> "Robot":
         """A robot from a Denavit–Hartenberg table of :class:`robodyn.DHLink` rows.
 
@@ -257,17 +311,32 @@ class Robot:
             Robot name.
         T_tip : (4, 4) array, optional
             Tool frame in the last DH frame (identity by default).
+        strict : bool
+            ``True`` (default): refuse inertias that describe no real rigid body (not positive
+            semi-definite, triangle inequality violated, zero mass with a non-zero inertia).
+            ``False``: accept them (published tables often hold such rows) with one
+            :class:`robodyn.DescriptionWarning` per row. NaN, infinities and negative masses
+            are always errors. A massless row with zero inertia is always fine.
+
+        Raises
+        ------
+        DescriptionError
+            Naming the row (``"robot 'arm': link 3: field 'a' is NaN"``) and what is wrong.
         """
         from robodyn.description.dh import robot_from_dh
 
-        return robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=T_tip)
+        return robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=T_tip,
+                             strict=strict)
 
     @classmethod
-    def from_urdf(cls, path_or_xml: Any, *, base: str | None = None, tip: str | None = None) -> "Robot":
-        """A robot from a URDF file path or XML string: the chain ``base`` → ``tip``, fixed joints merged."""
+    def from_urdf(cls, path_or_xml: Any, *, base: str | None = None, tip: str | None = None,
+                  lock: dict[str, float] | None = None, friction: bool = False,
+                  strict: bool = True) -> "Robot":
+        """A robot from a URDF file path or XML string: the chain ``base`` → ``tip``; fixed joints
+        merged, other movable joints locked (see :func:`robodyn.description.urdf.robot_from_urdf`)."""
         from robodyn.description.urdf import robot_from_urdf
 
-        return robot_from_urdf(path_or_xml, base=base, tip=tip)
+        return robot_from_urdf(path_or_xml, base=base, tip=tip, lock=lock, friction=friction, strict=strict)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -299,8 +368,16 @@ class Robot:
 
     # ------------------------------------------------------------------ derived robots
     def replace(self, **changes: Any) -> "Robot":
-        """A copy with some fields changed (validated again)."""
-        return dataclasses.replace(self, **changes)
+        """A copy with some fields changed (validated again; warnings already given for this
+        robot are not repeated)."""
+        from robodyn.description.validate import quiet_validation
+
+        token = _quiet_singular.set(getattr(self, "_singular_mass", None))
+        try:
+            with quiet_validation():
+                return dataclasses.replace(self, **changes)
+        finally:
+            _quiet_singular.reset(token)
 
     def with_payload(
         self,
