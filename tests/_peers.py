@@ -114,3 +114,48 @@ def pin_terms(model, q, qd, qdd, tau):
     pin.computeJointJacobians(model, data, q)
     out["J"] = pin.getJointJacobian(model, data, model.njoints - 1, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).copy()
     return out
+
+
+def pin_reduced_model(path, robot):
+    """Pinocchio's model of URDF ``path`` with every joint that ``robot`` does not keep locked at
+    the value robodyn locked it at (``robot.locked``): Pinocchio's twin of a robodyn URDF chain.
+
+    Joint names are prefixed for Pinocchio's parser (a joint named like a link, as so100's
+    ``gripper``, would give two frames of one name, which ``buildReducedModel`` refuses); the
+    reduced model's joints are checked to be robodyn's, in order.
+    """
+    import re
+
+    pin = pinocchio()
+    text = re.sub(r'(<joint\b[^>]*\bname=")', r"\1J:", Path(path).read_text())
+    text = re.sub(r'(<mimic\b[^>]*\bjoint=")', r"\1J:", text)
+    full = pin.buildModelFromXML(text)
+    q_lock = pin.neutral(full)
+    values = {lj.name: lj.value for lj in robot.locked}
+    ids = []
+    for jid in range(1, full.njoints):
+        name = full.names[jid][2:]
+        if name in robot.joint_names:
+            continue
+        ids.append(jid)
+        set_joint(full, q_lock, jid, values[name])
+    reduced = pin.buildReducedModel(full, ids, q_lock)
+    assert tuple(name[2:] for name in reduced.names[1:]) == robot.joint_names
+    return reduced
+
+
+def set_joint(model, q, jid, value):
+    """Write joint position ``value`` of Pinocchio joint ``jid`` into configuration ``q``."""
+    jm = model.joints[jid]
+    if jm.nq == 2:  # continuous joint: (cos, sin)
+        q[jm.idx_q], q[jm.idx_q + 1] = np.cos(value), np.sin(value)
+    elif jm.nq == 1:
+        q[jm.idx_q] = value
+
+
+def pin_q(model, q):
+    """Pinocchio's configuration vector of a serial model for joint positions ``q``."""
+    out = pinocchio().neutral(model)
+    for k in range(len(q)):
+        set_joint(model, out, k + 1, q[k])
+    return out

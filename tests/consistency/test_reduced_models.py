@@ -8,14 +8,13 @@ joints at the same values. τ, M, g, c and q̈ must agree to 1e-9 (relative per 
 
 from __future__ import annotations
 
-import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 
 import robodyn as rd
-from tests._peers import erd, pinocchio
+from tests._peers import erd, pin_q, pin_reduced_model, pinocchio
 from tests.consistency.test_pinocchio import close
 
 # (file, base, tip): arms with grippers or side branches, tips before and beyond the gripper,
@@ -38,49 +37,10 @@ CHAINS = {
 }
 
 
-def _set(model, q, jid, value):
-    jm = model.joints[jid]
-    if jm.nq == 2:  # continuous joint: (cos, sin)
-        q[jm.idx_q], q[jm.idx_q + 1] = np.cos(value), np.sin(value)
-    elif jm.nq == 1:
-        q[jm.idx_q] = value
-
-
 def reduced_pair(rel, base, tip, lock=None):
     """(robodyn robot, Pinocchio reduced model) of one chain with the same locked joints."""
-    pin = pinocchio()
-    path = erd(rel)
-    try:
-        robot = rd.Robot.from_urdf(path, base=base, tip=tip, lock=lock)
-    except rd.DescriptionError as exc:
-        if "pass tip=" in str(exc):
-            pytest.fail(f"{rel}: choose a tip ({exc})")
-        raise
-    # Pinocchio reads joint names prefixed: a joint named like a link (so100: "gripper") would
-    # otherwise give two frames of one name, which buildReducedModel refuses
-    text = re.sub(r'(<joint\b[^>]*\bname=")', r"\1J:", path.read_text())
-    text = re.sub(r'(<mimic\b[^>]*\bjoint=")', r"\1J:", text)
-    full = pin.buildModelFromXML(text)
-    q_lock = pin.neutral(full)
-    values = {lj.name: lj.value for lj in robot.locked}
-    ids = []
-    for jid in range(1, full.njoints):
-        name = full.names[jid][2:]
-        if name in robot.joint_names:
-            continue
-        ids.append(jid)
-        _set(full, q_lock, jid, values[name])
-    reduced = pin.buildReducedModel(full, ids, q_lock)
-    assert tuple(name[2:] for name in reduced.names[1:]) == robot.joint_names
-    return robot, reduced
-
-
-def pin_q(model, q):
-    """Pinocchio's configuration vector of a serial model for joint positions ``q``."""
-    out = pinocchio().neutral(model)
-    for k in range(len(q)):
-        _set(model, out, k + 1, q[k])
-    return out
+    robot = rd.Robot.from_urdf(erd(rel), base=base, tip=tip, lock=lock)
+    return robot, pin_reduced_model(erd(rel), robot)
 
 
 def compare_dynamics(robot, model, rng, n_states=2):

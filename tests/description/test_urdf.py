@@ -10,7 +10,7 @@ import pytest
 
 from robodyn.description.dh import DHLink, rot_x, rot_z, trans
 from robodyn.description.urdf import robot_from_urdf, rpy_to_matrix
-from robodyn.errors import DescriptionError
+from robodyn.errors import DescriptionError, DescriptionWarning
 from robodyn.model.robot import Robot
 from tests.description.conftest import erd_path
 
@@ -194,7 +194,7 @@ def test_fixed_joints_before_first_moving_joint_go_into_placement_and_are_ignore
     assert r.bodies[0].mass == 1.0
 
 
-def test_side_branches_fixed_merged_movable_dropped():
+def test_side_branches_fixed_and_movable_are_merged():
     text = urdf(
         link("base"),
         link("l1", inertial(1.0)),
@@ -207,15 +207,20 @@ def test_side_branches_fixed_merged_movable_dropped():
         joint("j1", "revolute", "base", "l1"),
         joint("fs", "fixed", "l1", "sensor", xyz="0 0 1"),
         joint("fc", "fixed", "sensor", "sensor_cap", xyz="0 0 1"),
-        joint("jf", "prismatic", "sensor", "finger", extra='<mimic joint="j1"/>'),
+        joint("jf", "prismatic", "sensor", "finger"),
         joint("fp", "fixed", "finger", "finger_pad"),
         joint("j2", "revolute", "l1", "l2", xyz="1 0 0"),
         joint("ft", "fixed", "l2", "tool", xyz="0 0 2"),
     )
     r = robot_from_urdf(text, tip="l2")
     assert r.joint_names == ("j1", "j2")
-    assert r.bodies[0].mass == 1.75  # l1 + sensor + cap; finger and its pad dropped
-    np.testing.assert_allclose(r.bodies[0].com, [0, 0, (0.5 * 1 + 0.25 * 2) / 1.75], atol=1e-15)
+    assert r.bodies[0].mass == 21.75  # l1 + sensor + cap + the finger and its pad, locked at 0
+    np.testing.assert_allclose(r.bodies[0].com, [0, 0, (0.5 * 1 + 0.25 * 2 + 20 * 1) / 21.75], atol=1e-15)
+    (lj,) = r.locked
+    assert (lj.name, lj.type, lj.value, lj.merged_into, lj.mass) == ("jf", "P", 0.0, "l1", 20.0)
+    # locked elsewhere: the finger and its pad slide 0.1 m along the joint axis (z)
+    r3 = robot_from_urdf(text, tip="l2", lock={"jf": 0.1})
+    np.testing.assert_allclose(r3.bodies[0].com, [0, 0, (0.5 * 1 + 0.25 * 2 + 20 * 1.1) / 21.75], atol=1e-15)
     assert r.bodies[1].mass == 2.5  # the tool below the tip is rigidly attached
     np.testing.assert_array_equal(r.T_tip, np.eye(4))
     # tip reached through a fixed joint: T_tip is the tool pose in the last body frame
@@ -249,7 +254,13 @@ def test_base_not_root_and_tip_in_the_middle():
     np.testing.assert_array_equal(r.masses, [2.0, 3.0])
     r = robot_from_urdf(text, tip="l2")
     assert r.joint_names == ("j1", "j2")
-    np.testing.assert_array_equal(r.masses, [1.0, 2.0])  # l3 hangs on a moving joint: dropped
+    np.testing.assert_array_equal(r.masses, [1.0, 5.0])  # l3 hangs on j3, locked into l2
+    assert [(lj.name, lj.merged_into, lj.mass) for lj in r.locked] == [("j3", "l2", 3.0)]
+    # above the base: j1 is locked (fixed base), and gravity is seen from the tilted base l1
+    text = text.replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>', 1)  # j1 turns about x
+    r = robot_from_urdf(text, base="l1", lock={"j1": 0.5})
+    assert [(lj.name, lj.value, lj.merged_into) for lj in r.locked] == [("j1", 0.5, None)]
+    np.testing.assert_allclose(r.gravity, [0.0, -9.81 * math.sin(0.5), -9.81 * math.cos(0.5)], atol=1e-15)
 
 
 def test_dh_and_urdf_twin_agree():
@@ -331,7 +342,7 @@ BAD = [
     (two_link(j1=joint("j1", "revolute", "l2", "l1"), base=""),
      r"the joints form a cycle through link '(l1|l2)'"),
     (two_link(extra=link("other")), r"several root links \('base', 'other'\); pass base= \(--base on the command line\)"),
-    (two_link(l1=link("l1", inertial(-1.0))), r"link 'l1': mass must be positive, got -1 kg"),
+    (two_link(l1=link("l1", inertial(-1.0))), r"link 'l1': mass must not be negative, got -1 kg"),
     (two_link(l1=link("l1", inertial(1.0, diag=(-1, 1, 1)))),
      r"link 'l1': inertia tensor is not positive semi-definite \(smallest eigenvalue -1\)"),
     (two_link(l1=link("l1", inertial(1.0, diag=(1, 1, 3)))),
@@ -402,26 +413,42 @@ def test_empty_path_and_directory(tmp_path):
 BAD_INERTIA = inertial(1.0, diag=(1, 1, 3))  # violates the triangle inequality
 
 
-def test_physical_checks_only_on_links_in_the_model():
-    """A physically impossible link off the chain (fixed base, movable side branch, below the tip
-    through a moving joint) does not block the chain; inside a chain body it is an error."""
+def test_physical_checks_on_links_in_the_model_warnings_outside():
+    """A physically impossible link in the fixed base gives a warning naming it; merged into a
+    chain body (rigidly or through a locked joint) it is an error, or a warning with strict=False."""
     base_parts = dict(
-        base=link("base", BAD_INERTIA),  # fixed base: ignored
+        base=link("base", BAD_INERTIA),  # fixed base: not part of the model
         world=link("world", BAD_INERTIA),
         jw=joint("jw", "fixed", "world", "base"),
-        side=link("side", BAD_INERTIA),  # movable side branch of l1: dropped
+        side=link("side", inertial(1.0)),
         js=joint("js", "revolute", "l1", "side"),
-        l3=link("l3", BAD_INERTIA),  # below the tip l2 through a moving joint: dropped
+        l3=link("l3", inertial(1.0)),
         j3=joint("j3", "revolute", "l2", "l3"),
     )
-    r = robot_from_urdf(two_link(**base_parts), base="world", tip="l2")
-    assert r.joint_names == ("j1", "j2") and r.masses.tolist() == [1.0, 2.0]
-    # the same link rigidly attached to a body is merged, hence checked
-    text = two_link(**{**base_parts, "js": joint("js", "fixed", "l1", "side")})
-    with pytest.raises(DescriptionError, match=r"^URDF: link 'side': principal moments 1, 1, 3 violate the triangle inequality$"):
-        robot_from_urdf(text, base="world", tip="l2")
-    text = two_link(**{**base_parts, "j3": joint("j3", "fixed", "l2", "l3")})
-    with pytest.raises(DescriptionError, match=r"^URDF: link 'l3': principal moments 1, 1, 3 violate the triangle inequality$"):
+    with pytest.warns(DescriptionWarning) as record:
+        r = robot_from_urdf(two_link(**base_parts), base="world", tip="l2")
+    assert sorted(str(w.message) for w in record) == [
+        "URDF: link 'base' (fixed base, not part of the model): principal moments 1, 1, 3 violate the "
+        "triangle inequality",
+        "URDF: link 'world' (fixed base, not part of the model): principal moments 1, 1, 3 violate the "
+        "triangle inequality",
+    ]
+    assert r.joint_names == ("j1", "j2") and r.masses.tolist() == [2.0, 3.0]
+    for key, lname in (("side", "side"), ("l3", "l3")):
+        text = two_link(**{**base_parts, key: link(lname, BAD_INERTIA)})
+        with pytest.raises(DescriptionError, match=rf"^URDF: link '{lname}': principal moments 1, 1, 3 violate "
+                           r"the triangle inequality$"):
+            robot_from_urdf(text, base="world", tip="l2")
+        with pytest.warns(DescriptionWarning, match=rf"^URDF: link '{lname}': principal moments 1, 1, 3 violate "
+                          r"the triangle inequality \(accepted: strict=False\)$"):
+            assert robot_from_urdf(text, base="world", tip="l2", strict=False).n == 2
+    # a negative mass is an error inside the model, even with strict=False, and a warning outside
+    text = two_link(**{**base_parts, "side": link("side", inertial(-1.0))})
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'side': mass must not be negative, got -1 kg$"):
+        robot_from_urdf(text, base="world", tip="l2", strict=False)
+    text = two_link(**{**base_parts, "base": link("base", inertial(-1.0))})
+    with pytest.warns(DescriptionWarning, match=r"^URDF: link 'base' \(fixed base, not part of the model\): "
+                      r"mass must not be negative, got -1 kg$"):
         robot_from_urdf(text, base="world", tip="l2")
     # malformed numbers are errors anywhere
     text = two_link(**{**base_parts, "side": link("side", inertial("heavy"))})
@@ -447,8 +474,8 @@ ERD_CASES = [
     ("xarm_description/urdf/xarm7.urdf", {}, (), True),
     ("so_arm_description/urdf/so100.urdf", {}, (), True),
     ("double_pendulum_description/urdf/double_pendulum.urdf", {}, (), True),
-    ("panda_description/urdf/panda.urdf", {"tip": "panda_link8"}, ("panda_finger_joint1", "panda_finger_joint2"), False),
-    ("panda_description/urdf/panda.urdf", {"tip": "panda_hand"}, ("panda_finger_joint1", "panda_finger_joint2"), False),
+    ("panda_description/urdf/panda.urdf", {"tip": "panda_link8"}, ("panda_finger_joint1", "panda_finger_joint2"), True),
+    ("panda_description/urdf/panda.urdf", {"tip": "panda_hand"}, ("panda_finger_joint1", "panda_finger_joint2"), True),
 ]
 
 
@@ -485,20 +512,99 @@ def test_example_robot_data_matches_pinocchio(relative, kwargs, lock, all_bodies
         np.testing.assert_allclose(r.T_tip, f.placement.homogeneous, rtol=0, atol=1e-12)
 
 
-def test_panda_hand_without_fingers():
-    """Pinocchio locks the fingers into the hand; robodyn drops them: hand + fingers = Pinocchio."""
+def test_panda_hand_holds_the_locked_fingers():
+    """Pinocchio locks the fingers into the hand, and so does robodyn: the same last body."""
     pin = pytest.importorskip("pinocchio")
     path = erd_path("panda_description/urdf/panda.urdf")
     with pytest.raises(DescriptionError, match=r"several tip candidates \('panda_leftfinger', 'panda_rightfinger'\)"):
         robot_from_urdf(path)
     arm = robot_from_urdf(path, tip="panda_hand")
     body = arm.bodies[-1]
-    text = re.sub(r"<mimic[^>]*>", "", path.read_text())  # the right finger mimics the left
-    for finger in ("panda_leftfinger", "panda_rightfinger"):
-        with_finger = robot_from_urdf(text, tip=finger)
-        assert with_finger.n == 8
-        body = body.combined(with_finger.bodies[-1].transformed(np.asarray(with_finger.joints[-1].placement)))
+    assert [(lj.name, lj.value, lj.merged_into) for lj in arm.locked] == [
+        ("panda_finger_joint1", 0.0, "panda_link7"), ("panda_finger_joint2", 0.0, "panda_link7")]
     I = _pin_model(pin, path, ("panda_finger_joint1", "panda_finger_joint2")).inertias[7]
     assert abs(I.mass - body.mass) <= 1e-12
     np.testing.assert_allclose(body.com, I.lever, rtol=0, atol=1e-12)
     np.testing.assert_allclose(body.inertia, I.inertia, rtol=0, atol=1e-12)
+    # the right finger mimics the left: its lock value follows, and may not contradict it
+    open_arm = robot_from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.04})
+    assert [lj.value for lj in open_arm.locked] == [0.04, 0.04]
+    with pytest.raises(DescriptionError, match=r"lock: joint 'panda_finger_joint2' mimics 'panda_finger_joint1' "
+                       r"\(multiplier 1, offset 0\), so its value is 0.04, not 0.02$"):
+        robot_from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.02})
+
+
+# ---------------------------------------------------------------------------- locks
+LOCK_TEXT = urdf(
+    link("base"),
+    link("l1", inertial(1.0)),
+    link("l2", inertial(2.0)),
+    link("finger", inertial(0.5)),
+    link("finger2", inertial(0.5)),
+    joint("j1", "revolute", "base", "l1"),
+    joint("j2", "revolute", "l1", "l2", xyz="1 0 0"),
+    joint("jf", "prismatic", "l2", "finger", extra='<limit lower="0.01" upper="0.04"/>'),
+    joint("jf2", "prismatic", "l2", "finger2", extra='<limit lower="-1" upper="1"/><mimic joint="jf" multiplier="-1"/>'),
+)
+
+
+def test_default_lock_is_zero_clipped_into_the_limits_and_mimics_follow():
+    r = robot_from_urdf(LOCK_TEXT, tip="l2")
+    assert [(lj.name, lj.value) for lj in r.locked] == [("jf", 0.01), ("jf2", -0.01)]
+    assert r.bodies[1].mass == 3.0
+
+
+@pytest.mark.parametrize("lock, message", [
+    ({"nope": 0.0}, "lock: no joint named 'nope'"),
+    ({"jf": 0.5}, "lock: joint 'jf': value 0.5 is outside the joint's limits [0.01, 0.04]"),
+    ({"jf": float("nan")}, "lock: joint 'jf': the value must be finite, got nan"),
+    ({"jf": "open"}, "lock: joint 'jf': the value must be a real number, got 'open'"),
+    ({"jf": 1j}, "lock: joint 'jf': the value must be a real number, got 1j"),
+    ({"jf2": 0.3}, "lock: joint 'jf2' mimics 'jf' (multiplier -1, offset 0), so its value is -0.01, not 0.3"),
+    ({"j1": 0.1, "j2": 0.2}, "no moving joint between base 'base' and tip 'l2'"),
+])
+def test_bad_locks_are_refused(lock, message):
+    with pytest.raises(DescriptionError, match="^URDF: " + re.escape(message) + "$"):
+        robot_from_urdf(LOCK_TEXT, tip="l2", lock=lock)
+
+
+def test_lock_must_be_a_dict():
+    with pytest.raises(DescriptionError, match=r"^lock: expected a dict of joint names to positions, got list$"):
+        robot_from_urdf(LOCK_TEXT, tip="l2", lock=["jf"])
+
+
+def test_a_chain_joint_can_be_locked():
+    r = robot_from_urdf(LOCK_TEXT, tip="l2", lock={"j2": 0.3})
+    assert r.joint_names == ("j1",) and r.bodies[0].mass == 4.0
+    assert [(lj.name, lj.merged_into) for lj in r.locked][0] == ("j2", "l1")
+
+
+def test_mimic_of_a_model_joint_is_refused():
+    text = two_link(extra=link("f", inertial(1.0)),
+                    fj=joint("jf", "revolute", "l1", "f", extra='<mimic joint="j1"/>'))
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'jf': mimics joint 'j1' of the model, so it moves "
+                       r"with it; mimic joints are not supported \(lock 'j1', or choose a chain without 'jf'\)$"):
+        robot_from_urdf(text, tip="l2")
+
+
+def test_joint_dynamics_are_read_and_applied_on_request():
+    text = two_link(j1=joint("j1", "revolute", "base", "l1", extra='<dynamics damping="0.5" friction="1.5"/>'))
+    r = robot_from_urdf(text)
+    assert r.friction is None and r.declared_friction == ((0.5, 1.5), (0.0, 0.0))
+    assert "not applied" in r.summary()
+    f = robot_from_urdf(text, friction=True)
+    np.testing.assert_array_equal(f.friction.viscous, [0.5, 0.0])
+    np.testing.assert_array_equal(f.friction.coulomb, [1.5, 0.0])
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'j1': dynamics damping must not be negative, got -1$"):
+        robot_from_urdf(two_link(j1=joint("j1", "revolute", "base", "l1", extra='<dynamics damping="-1"/>')))
+
+
+def test_long_fixed_chains_do_not_recurse():
+    parts = [link("base"), link("l1", inertial(1.0)), joint("j1", "revolute", "base", "l1")]
+    prev = "l1"
+    for k in range(3000):
+        parts += [link(f"f{k}", inertial(0.001)), joint(f"fj{k}", "fixed", prev, f"f{k}", xyz="0 0 0.001")]
+        prev = f"f{k}"
+    r = robot_from_urdf(urdf(*parts), tip="f2999")
+    assert r.n == 1 and abs(r.masses[0] - 4.0) < 1e-9
+    np.testing.assert_allclose(r.T_tip[:3, 3], [0, 0, 3.0], atol=1e-12)

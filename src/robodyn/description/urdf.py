@@ -7,6 +7,7 @@ fetched. Names read from the file are data only.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -305,9 +306,11 @@ def _motion(J: _Joint, value: float) -> np.ndarray:
     return T
 
 
-def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: dict[str, Any]) -> dict[str, float]:
+def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: dict[str, Any],
+                 strict: bool) -> dict[str, float]:
     """The position of every locked joint: the user's value, the mimic law, or 0 clipped into
-    the joint's limits. ``moving`` are the joints the model keeps."""
+    the joint's limits. ``moving`` are the joints the model keeps. A mimic of a joint that does
+    not exist is an error, or with ``strict=False`` a warning (the mimic is then ignored)."""
     given: dict[str, float] = {}
     for name, value in lock.items():
         if not isinstance(name, str) or name not in joints:
@@ -339,6 +342,12 @@ def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: 
         # follow mimic leaders iteratively (a mimic of a mimic ...), then unwind
         while cur not in values:
             J = joints[cur]
+            if J.mimic is not None and J.mimic[0] not in joints and cur not in given:
+                msg = f"joint {cur!r}: mimics joint {J.mimic[0]!r}, which does not exist"
+                if strict:
+                    raise P.error(msg)
+                warn_description(f"{P.src}: {msg} (the mimic is ignored: strict=False)")
+                J = joints[cur] = dataclasses.replace(J, mimic=None)
             if J.mimic is None or cur in given:
                 values[cur] = given.get(cur, min(max(0.0, J.limits[0]), J.limits[1]) if J.type in _MOVING else 0.0)
                 break
@@ -346,8 +355,6 @@ def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: 
                 raise P.error(f"joint {cur!r}: the mimic joints form a cycle ({' -> '.join(path + [cur])})")
             path.append(cur)
             leader = J.mimic[0]
-            if leader not in joints:
-                raise P.error(f"joint {cur!r}: mimics joint {leader!r}, which does not exist")
             if leader in moving:
                 raise P.error(
                     f"joint {cur!r}: mimics joint {leader!r} of the model, so it moves with it; mimic "
@@ -536,7 +543,7 @@ def robot_from_urdf(
             raise P.error(f"joint {J.name!r}: mimic joints are not supported")
     if not moving:
         raise P.error(f"no moving joint between base {base!r} and tip {tip!r}")
-    values = _lock_values(P, joints, moving_names, lock)
+    values = _lock_values(P, joints, moving_names, lock, strict)
     index = {J.name: k for k, J in enumerate(moving)}
 
     # one walk of the whole tree from its root: each link joins a body (-1: the fixed base) at

@@ -44,6 +44,21 @@ def summary(robot: Any) -> str:
             d = "q" if L.joint == "P" else f"{L.d:.4g}"
             th = "q" if L.joint == "R" else f"{L.theta:.4g}"
             lines.append(f"  {i + 1:>2}  {L.a:>9.4g} {L.alpha:>9.4g} {d:>9} {th:>9} {L.offset:>9.4g}")
+    if robot.locked:
+        lines.append("  locked joints (held fixed; their bodies merged into the link shown):")
+        for lj in robot.locked:
+            unit = "m" if lj.type == "P" else "rad"
+            into = lj.merged_into if lj.merged_into is not None else "fixed base (no effect on the dynamics)"
+            value = f"{lj.value:.4g} {unit}" if lj.type in ("R", "P") else f"neutral ({lj.type})"
+            lines.append(f"    {lj.name:<24} at {value:<12} {lj.mass:>8.4g} kg beyond it, merged into {into}")
+    if robot.declared_friction is not None and any(d != (0.0, 0.0) for d in robot.declared_friction):
+        state = "applied as friction" if robot.friction is not None else (
+            "not applied; from_urdf(friction=True) or --friction applies them")
+        damping = ", ".join(f"{d:.4g}" for d, _ in robot.declared_friction)
+        friction = ", ".join(f"{f:.4g}" for _, f in robot.declared_friction)
+        lines.append(f"  URDF <dynamics> per joint ({state}): damping [{damping}], friction [{friction}]")
+    if not robot.strict:
+        lines.append("  loaded with strict=False: some inertial data describe no real rigid body")
     if robot.motors is not None:
         lines.append(f"  motors: rotor inertia {list(np.round(robot.motors.inertia, 6))}, ratios {list(robot.motors.ratio)}")
     if robot.friction is not None:
