@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from robodyn.description.dh import DHLink, trans
-from robodyn.errors import DescriptionError
+from robodyn.errors import DescriptionError, DescriptionWarning
 from robodyn.model.robot import Body, Joint, Robot
 
 LINKS = [DHLink(a=1.0, alpha=0.0, mass=1.0, com=(0.5, 0, 0), inertia=np.zeros((3, 3)))]
@@ -78,6 +78,86 @@ def test_huge_lengths_are_refused():
         _robot(T_tip=trans(0, 0, -1e300))
     with pytest.raises(DescriptionError, match=r"^robot 'r', link 'l1': com: 2e\+06 m is out of range"):
         _robot(bodies=(Body(1.0, (0, 2e6, 0), np.zeros((3, 3))),))
-    with pytest.raises(DescriptionError, match=r"^robot 'dh_robot', joint 'joint2': placement translation: 1e\+08 m"):
+    with pytest.raises(DescriptionError, match=r"^robot 'dh_robot': link 2: field 'a' 1e\+08 m is out of range"):
         Robot.from_dh([LINKS[0], DHLink(a=1e8, alpha=0.0, mass=1.0, com=(0, 0, 0), inertia=np.zeros((3, 3)))],
                       convention="modified")
+
+
+# ---------------------------------------------------------------------------- DH rows (from_dh checks them)
+def _row(**over):
+    kw = dict(a=1.0, alpha=0.0, mass=1.0, com=(0.5, 0, 0), inertia=np.zeros((3, 3)))
+    kw.update(over)
+    return DHLink(**kw)
+
+
+@pytest.mark.parametrize("over, message", [
+    (dict(a=float("nan")), "link 2: field 'a' is NaN"),
+    (dict(alpha=float("inf")), "link 2: field 'alpha' is infinite"),
+    (dict(d="x"), "link 2: field 'd' must be a real number, got 'x'"),
+    (dict(mass=1 + 2j), "link 2: field 'mass' must be a real number, got (1+2j)"),
+    (dict(mass=True), "link 2: field 'mass' must be a real number, got True"),
+    (dict(mass=-1.0), "link 2: mass must not be negative, got -1 kg"),
+    (dict(mass=1e12), "link 2: mass 1e+12 kg is out of range (more than 1e+09 kg; wrong units?)"),
+    (dict(inertia=np.eye(3) * (1 + 1j)), "link 2: field 'inertia' must be 3x3 or 3 numbers (real numbers), got"),
+    (dict(inertia=np.eye(3) * 1e308), "link 2: inertia entry 1e+308 kg·m² is out of range"),
+    (dict(inertia=[1, 2]), "link 2: field 'inertia' must be 3x3 or 3 numbers, got shape (2,)"),
+    (dict(inertia=[[1, 2, 3], [4]]), "link 2: field 'inertia' must be 3x3 or 3 numbers, got"),
+    (dict(com=None), "link 2: field 'com' must be 3 numbers, got None"),
+    (dict(joint=["R"]), "link 2: unknown joint type ['R'] (expected 'R' or 'P')"),
+    (dict(name=["x"]), "link 2: field 'name' must be a string, got ['x']"),
+    (dict(q_min=1.0, q_max=0.0), "link 2: limit q_min 1 is greater than q_max 0"),
+    (dict(tau_max=0.0), "link 2: limit 'tau_max' must be positive, got 0"),
+    (dict(inertia=[1.0, 1.0, 3.0]), "link 2: principal moments 1, 1, 3 violate the triangle inequality"),
+])
+def test_dh_row_errors_name_the_row(over, message):
+    with pytest.raises(DescriptionError, match="^" + re.escape("robot 'x': " + message)):
+        Robot.from_dh([_row(), _row(**over)], name="x")
+
+
+def test_dh_table_must_be_rows():
+    for table, what in ((None, "NoneType"), ("RR", "str"), (5, "int")):
+        with pytest.raises(DescriptionError, match=rf"^robot 'dh_robot': the DH table must be a sequence of "
+                           rf"rd.DHLink rows, got {what}$"):
+            Robot.from_dh(table)
+    with pytest.raises(DescriptionError, match=r"^robot 'dh_robot': link 1: not a rd.DHLink \(got dict\)$"):
+        Robot.from_dh([{"a": 1}])
+    with pytest.raises(DescriptionError, match=r"^robot name must be a string, got \['a'\]$"):
+        Robot.from_dh([_row()], name=["a"])
+
+
+def test_massless_rows_are_fine_and_named_rows_are_named():
+    r = Robot.from_dh([_row(), _row(mass=0.0, com=(0, 0, 0), name="virtual"), _row()])
+    assert r.masses.tolist() == [1.0, 0.0, 1.0]
+    with pytest.raises(DescriptionError, match=r"^robot 'x': link 2 \('elbow'\): field 'a' is NaN$"):
+        Robot.from_dh([_row(), _row(a=float("nan"), name="elbow")], name="x")
+
+
+def test_strict_false_accepts_non_physical_rows_with_one_warning_each():
+    rows = [_row(inertia=[1.0, 1.0, 3.0]), _row(mass=0.0, com=(0, 0, 0), inertia=[0.0, 0.0, 0.3])]
+    with pytest.warns(DescriptionWarning) as record:
+        r = Robot.from_dh(rows, name="x", strict=False)
+    assert [str(w.message) for w in record] == [
+        "robot 'x': link 1: principal moments 1, 1, 3 violate the triangle inequality (accepted: strict=False)",
+        "robot 'x': link 2: zero mass with a non-zero inertia tensor (accepted: strict=False)",
+    ]
+    assert not r.strict
+    # NaN and negative masses stay errors
+    with pytest.raises(DescriptionError, match=r"^robot 'x': link 1: mass must not be negative, got -1 kg$"):
+        Robot.from_dh([_row(mass=-1.0)], name="x", strict=False)
+
+
+def test_a_joint_that_moves_no_mass_is_warned_about():
+    rows = [_row(), _row(mass=0.0, com=(0, 0, 0))]
+    with pytest.warns(DescriptionWarning, match=r"^robot 'x': joint 'joint2' moves no mass \(every body beyond is "
+                      r"massless or lies on the joint axis\); M\(q\) is singular and forward dynamics will raise "
+                      r"rd.NumericalError"):
+        r = Robot.from_dh(rows, name="x")
+    # rotor inertia removes the singularity: no warning for the derived robot
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r.with_motors([1e-4, 1e-4], [50.0, 50.0])
+        # a point mass on the last joint's axis moves no mass either
+    with pytest.warns(DescriptionWarning, match=r"joint 'joint2' moves no mass"):
+        Robot.from_dh([_row(), _row(a=0.0, com=(0, 0, 0.3))], name="y")

@@ -140,7 +140,7 @@ def test_parameters_lists_the_keywords():
 
 
 def test_invalid_parameter_value_is_a_description_error():
-    with pytest.raises(rd.DescriptionError, match="'joint1': mass must be positive"):
+    with pytest.raises(rd.DescriptionError, match=r"^robot 'planar_2r': link 1 \('joint1'\): mass must not be negative, got -1 kg$"):
         models.planar_2r(m1=-1.0)
     with pytest.raises(rd.DescriptionError, match="triangle inequality"):
         models.spatial_3r(I2=(1.0, 0.1, 0.1))

@@ -92,7 +92,10 @@ def check_inertia(mass: float, inertia: np.ndarray, where: str, *, allow_massles
 
 
 def warn_description(message: str) -> None:
-    """One :class:`robodyn.DescriptionWarning` with ``message``, attributed to the user's line."""
+    """One :class:`robodyn.DescriptionWarning` with ``message``, attributed to the user's line
+    (none inside :func:`quiet_validation`: the data were checked and warned about before)."""
+    if _quiet.get():
+        return
     warnings.warn(message, DescriptionWarning, stacklevel=user_stacklevel())
 
 

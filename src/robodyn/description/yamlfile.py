@@ -15,7 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from robodyn.description.validate import check_inertia, check_rotation
+from robodyn.description.validate import check_inertia, check_rotation, quiet_validation
 from robodyn.errors import DescriptionError
 
 __all__ = ["robot_from_yaml", "robot_to_yaml", "save_yaml"]
@@ -197,7 +197,7 @@ def _load_text(path_or_text: Any) -> tuple[str, str]:
     raise DescriptionError(f"YAML: expected a file path or YAML text, got {type(path_or_text).__name__}")
 
 
-def robot_from_yaml(path_or_text: Any) -> Any:
+def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
     """A :class:`robodyn.Robot` from a robodyn YAML file or YAML text.
 
     Parameters
@@ -205,6 +205,9 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     path_or_text : str or os.PathLike
         A path (a ``Path``, or a one-line string naming an existing file or ending in
         ``.yaml``/``.yml``), or the YAML text itself.
+    strict : bool
+        ``False``: inertias that describe no real rigid body load with one
+        :class:`robodyn.DescriptionWarning` per link (see :meth:`robodyn.Robot.from_dh`).
 
     Returns
     -------
@@ -257,8 +260,8 @@ def robot_from_yaml(path_or_text: Any) -> Any:
         if "dh" in top:
             if "tip" in top or "base" in top:
                 raise rd.error("", "'base' and 'tip' belong to the joints form; use dh.tool")
-            return _dh_robot(rd, top["dh"], name, gravity)
-        return _joints_robot(rd, top, name, gravity)
+            return _dh_robot(rd, top["dh"], name, gravity, strict)
+        return _joints_robot(rd, top, name, gravity, strict)
     except DescriptionError as exc:
         msg = str(exc)
         if not msg.startswith(f"{src}: "):
@@ -266,8 +269,8 @@ def robot_from_yaml(path_or_text: Any) -> Any:
         raise
 
 
-def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
-    from robodyn.description.dh import DHLink, robot_from_dh
+def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool) -> Any:
+    from robodyn.description.dh import DHLink, check_dh_row, robot_from_dh
 
     dh = rd.mapping(v, "dh", _DH_KEYS)
     convention = dh.get("convention", "standard")
@@ -303,10 +306,7 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
                 kw[f] = rd.limit(m[f], where, f, jtype)
         if m.get("name") is not None:
             kw["name"] = rd.string(m["name"], where, "name")
-        try:
-            links.append(DHLink(**kw))
-        except DescriptionError as exc:
-            raise rd.error(where, str(exc)) from None
+        links.append(check_dh_row(DHLink(**kw), f"{rd.src}: {where}", strict=strict))
     tool = None
     if dh.get("tool") is not None:
         t = dh["tool"]
@@ -318,7 +318,8 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
             tool[:3, 3] *= rd.length
         else:
             tool = rd.pose(t, "dh.tool")
-    robot = robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool)
+    with quiet_validation():  # the rows were checked (and warned about) above
+        robot = robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool, strict=strict)
     if dh.get("tip_pose") is not None:
         if tool is not None:
             raise rd.error("dh", "give either 'tool' or 'tip_pose', not both")
@@ -326,7 +327,7 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
     return robot.replace(source="yaml")
 
 
-def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.ndarray) -> Any:
+def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.ndarray, strict: bool) -> Any:
     from robodyn.model.robot import Body, Joint, Robot
 
     rows = top["joints"]
@@ -361,7 +362,7 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
         mass = rd.number(link["mass"], lw, "mass")
         com = rd.lengths(link.get("com", [0.0, 0.0, 0.0]), 3, lw, "com")
         inertia = rd.inertia(link.get("inertia", [0.0, 0.0, 0.0]), lw)
-        check_inertia(mass, inertia, f"{rd.src}: {lw}", allow_massless=True)
+        check_inertia(mass, inertia, f"{rd.src}: {lw}", strict=strict)
         lname = rd.string(link.get("name", f"link{i + 1}"), lw, "name")
         frames.append(rd.pose(link["frame"], f"{lw}.frame") if "frame" in link else np.eye(4))
         lim = rd.mapping(m.get("limits", {}), f"{where}.limits", _LIMIT_KEYS)
@@ -376,18 +377,20 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
             tip_name = rd.string(tip["name"], "tip", "name")
         T_tip = rd.pose({k: v for k, v in tip.items() if k != "name"}, "tip")
     base_name = rd.string(top.get("base", "base"), "", "base")
-    return Robot(
-        name=name,
-        joints=tuple(joints),
-        bodies=tuple(bodies),
-        gravity=gravity,
-        link_names=tuple(link_names),
-        link_frames=tuple(frames),
-        T_tip=T_tip,
-        base_name=base_name,
-        tip_name=tip_name,
-        source="yaml",
-    )
+    with quiet_validation():  # the links were checked (and warned about) above
+        return Robot(
+            name=name,
+            joints=tuple(joints),
+            bodies=tuple(bodies),
+            gravity=gravity,
+            link_names=tuple(link_names),
+            link_frames=tuple(frames),
+            T_tip=T_tip,
+            base_name=base_name,
+            tip_name=tip_name,
+            source="yaml",
+            strict=strict,
+        )
 
 
 # ---------------------------------------------------------------------------- writer
