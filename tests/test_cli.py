@@ -63,7 +63,39 @@ def test_console_script_runs():
 
 def test_base_tip_only_for_urdf(capsys):
     assert main(["show", "planar_2r", "--tip", "x"]) == 1
-    assert capsys.readouterr().err == "DescriptionError: --base/--tip apply to URDF files only, not to 'planar_2r'\n"
+    assert capsys.readouterr().err == "DescriptionError: --tip applies to URDF files only, not to 'planar_2r'\n"
+    assert main(["show", "planar_2r", "--base", "b", "--lock", "j=1"]) == 1
+    assert capsys.readouterr().err == "DescriptionError: --base/--lock apply to URDF files only, not to 'planar_2r'\n"
+    assert main(["show", "planar_2r", "--lenient"]) == 1
+    assert capsys.readouterr().err == ("DescriptionError: --lenient applies to YAML and URDF files only, "
+                                       "not to 'planar_2r'\n")
+
+
+URDF_TEXT = """<robot name="arm">
+<link name="base"/><link name="l1"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="f"><inertial><mass value="0.5"/><inertia ixx="1" iyy="1" izz="3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><dynamics damping="0.2"/></joint>
+<joint name="jf" type="prismatic"><parent link="l1"/><child link="f"/><axis xyz="1 0 0"/><limit lower="0" upper="0.1"/></joint>
+</robot>"""
+
+
+def test_lock_friction_lenient_on_urdf(tmp_path, capsys):
+    p = tmp_path / "arm.urdf"
+    p.write_text(URDF_TEXT)
+    # the finger link violates the triangle inequality: refused, then accepted with --lenient
+    assert main(["show", str(p), "--tip", "l1"]) == 1
+    assert "link 'f': principal moments 1, 1, 3 violate the triangle inequality" in capsys.readouterr().err
+    assert main(["show", str(p), "--tip", "l1", "--lenient", "--lock", "jf=0.05", "--friction"]) == 0
+    out, err = capsys.readouterr()
+    assert err == ("DescriptionWarning: " + str(p) + ": link 'f': principal moments 1, 1, 3 violate the "
+                   "triangle inequality (accepted: strict=False)\n")
+    assert "jf                       at 0.05 m            0.5 kg beyond it, merged into l1" in out
+    assert "URDF <dynamics> per joint (applied as friction): damping [0.2], friction [0]" in out
+    assert "friction: viscous [0.2], coulomb [0]" in out
+    with pytest.raises(SystemExit) as info:
+        main(["show", str(p), "--lock", "jf"])
+    assert info.value.code == 2
+    assert "argument --lock: expected JOINT=VALUE, got 'jf'" in capsys.readouterr().err
 
 
 def test_version_and_verbose_after_the_command(capsys):

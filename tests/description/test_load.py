@@ -51,7 +51,9 @@ def test_urdf_suffix_and_options(tmp_path):
     r = load(str(p), tip="l1")
     assert r.joint_names == ("j1",) and r.tip_name == "l1" and r.source == "urdf"
     assert load(p, base="l1").joint_names == ("j2",)
-    with pytest.raises(DescriptionError, match=r"^" + re.escape(str(p)) + r" \(URDF accepts base= and tip=\): "
+    r = load(p, tip="l1", lock={"j2": 0.5}, strict=False)
+    assert [lj.name for lj in r.locked] == ["j2"] and not r.strict
+    with pytest.raises(DescriptionError, match=r"^" + re.escape(str(p)) + r" \(URDF accepts base=, tip=, lock=, friction=, strict=\): "
                        r"unexpected options colour$"):
         load(p, colour="red")
 
@@ -69,12 +71,13 @@ def test_xml_string():
     assert load(two_link(), tip="l1").n == 1
 
 
-def test_yaml_takes_no_options(tmp_path):
+def test_yaml_takes_strict_only(tmp_path):
     p = tmp_path / "robot.yaml"
     p.write_text(YAML)
-    with pytest.raises(DescriptionError, match=r"^" + re.escape(str(p)) + r" \(YAML takes no options\): "
+    with pytest.raises(DescriptionError, match=r"^" + re.escape(str(p)) + r" \(YAML accepts strict= only\): "
                        r"unexpected options tip$"):
         load(p, tip="x")
+    assert load(p, strict=False).strict is False
 
 
 def test_saved_yaml_loads_back(tmp_path):

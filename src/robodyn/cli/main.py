@@ -12,7 +12,8 @@ import argparse
 import importlib
 import logging
 import sys
-from typing import Sequence
+import warnings
+from typing import Any, Sequence
 
 from robodyn.errors import RobodynError
 
@@ -67,6 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    warnings.showwarning = _show_warning
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
@@ -82,6 +84,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = " ".join(str(exc).split()) or repr(exc)
         print(f"{type(exc).__name__}: {message}", file=sys.stderr)
         return 1
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    """Warnings on the terminal as one line, ``WarningType: message`` (no source location)."""
+    text = " ".join(str(message).split())
+    print(f"{category.__name__}: {text}", file=sys.stderr if file is None else file)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -54,17 +54,20 @@ def _no_options(kwargs: dict[str, Any], what: str) -> None:
         raise DescriptionError(f"{what}: unexpected options {', '.join(sorted(kwargs))}")
 
 
+_URDF_OPTIONS = ("base", "tip", "lock", "friction", "strict")
+
+
 def _from_file(p: Path, kind: str, kwargs: dict[str, Any]) -> Any:
     if kind == "urdf":
         from robodyn.description.urdf import robot_from_urdf
 
-        unknown = {k: v for k, v in kwargs.items() if k not in ("base", "tip")}
-        _no_options(unknown, f"{p} (URDF accepts base= and tip=)")
+        unknown = {k: v for k, v in kwargs.items() if k not in _URDF_OPTIONS}
+        _no_options(unknown, f"{p} (URDF accepts {', '.join(k + '=' for k in _URDF_OPTIONS)})")
         return robot_from_urdf(p, **kwargs)
     from robodyn.description.yamlfile import robot_from_yaml
 
-    _no_options(kwargs, f"{p} (YAML takes no options)")
-    return robot_from_yaml(p)
+    _no_options({k: v for k, v in kwargs.items() if k != "strict"}, f"{p} (YAML accepts strict= only)")
+    return robot_from_yaml(p, **kwargs)
 
 
 def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
@@ -79,8 +82,8 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
         * a URDF document as a string (starting with ``<``);
         * otherwise the name of a built-in model (:func:`robodyn.models.available`).
     **kwargs
-        URDF: ``base=``, ``tip=`` (see :func:`robodyn.Robot.from_urdf`); built-in model: its
-        parameters. YAML files take none.
+        URDF: ``base=``, ``tip=``, ``lock=``, ``friction=``, ``strict=`` (see
+        :func:`robodyn.Robot.from_urdf`); YAML: ``strict=``; built-in model: its parameters.
 
     Returns
     -------

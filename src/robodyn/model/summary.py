@@ -17,6 +17,10 @@ def _num(x: float, unit: str = "") -> str:
     return f"{s} {unit}".rstrip() if unit else s
 
 
+def _list(values: Any) -> str:
+    return "[" + ", ".join(f"{float(v):.4g}" for v in values) + "]"
+
+
 def summary(robot: Any) -> str:
     """Name, joints with types and limits, link masses, gravity."""
     lines = [f"{robot.name}: {robot.n} joint{'s' if robot.n != 1 else ''} ({''.join(robot.joint_types)}), source {robot.source or 'python'}"]
@@ -60,7 +64,10 @@ def summary(robot: Any) -> str:
     if not robot.strict:
         lines.append("  loaded with strict=False: some inertial data describe no real rigid body")
     if robot.motors is not None:
-        lines.append(f"  motors: rotor inertia {list(np.round(robot.motors.inertia, 6))}, ratios {list(robot.motors.ratio)}")
+        lines.append(f"  motors: rotor inertia {_list(robot.motors.inertia)} kg·m², ratios {_list(robot.motors.ratio)}")
     if robot.friction is not None:
-        lines.append(f"  friction: viscous {list(robot.friction.viscous)}, coulomb {list(robot.friction.coulomb)}")
+        fr = robot.friction
+        lines.append(f"  friction: viscous {_list(fr.viscous)}, coulomb {_list(fr.coulomb)}"
+                     + (f", static {_list(fr.static)}, Stribeck velocity {_list(fr.stribeck_velocity)}"
+                        if np.any(fr.static) else ""))
     return "\n".join(lines)
