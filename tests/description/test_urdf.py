@@ -608,3 +608,25 @@ def test_long_fixed_chains_do_not_recurse():
     r = robot_from_urdf(urdf(*parts), tip="f2999")
     assert r.n == 1 and abs(r.masses[0] - 4.0) < 1e-9
     np.testing.assert_allclose(r.T_tip[:3, 3], [0, 0, 3.0], atol=1e-12)
+
+
+def test_too_many_moving_joints_are_refused_quickly():
+    import time
+
+    parts = [link("l0")]
+    for k in range(1, 1202):
+        parts += [link(f"l{k}", inertial(1.0)), joint(f"j{k}", "revolute", f"l{k - 1}", f"l{k}", xyz="0.1 0 0")]
+    t0 = time.perf_counter()
+    with pytest.raises(DescriptionError, match=r"^robot 'test': 1201 moving joints; robodyn models chains of at "
+                       r"most 1000 \(lock joints or choose a shorter chain\)$"):
+        robot_from_urdf(urdf(*parts))
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_huge_inertia_is_out_of_range_not_a_linalg_error():
+    text = two_link(l2=link("l2", inertial(1.0, diag=(1e308, 1e308, 1e308))))
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': inertia entry 1e\+308 kg·m² is out of range"):
+        robot_from_urdf(text)
+    text = two_link(l2=link("l2", inertial(1e300)))
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': mass 1e\+300 kg is out of range"):
+        robot_from_urdf(text)

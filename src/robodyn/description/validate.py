@@ -17,6 +17,9 @@ __all__ = ["validate_robot", "check_inertia", "inertia_problem", "warn_descripti
 _TOL = 1e-9
 #: largest accepted magnitude of a translation or centre-of-mass coordinate, m
 MAX_LENGTH = 1e6
+#: most moving joints of one model (a serial chain's kernels grow with n²: beyond this, graphs
+#: and compilation take hours)
+MAX_JOINTS = 1000
 
 
 def check_finite(value: Any, where: str) -> None:
@@ -165,6 +168,11 @@ def validate_robot(robot: Any) -> None:
     n = len(robot.joints)
     if n == 0:
         raise DescriptionError(f"robot {rname!r}: has no moving joint")
+    if n > MAX_JOINTS:
+        raise DescriptionError(
+            f"robot {rname!r}: {n} moving joints; robodyn models chains of at most {MAX_JOINTS} "
+            "(lock joints or choose a shorter chain)"
+        )
     if len(robot.bodies) != n:
         raise DescriptionError(f"robot {rname!r}: {n} joints but {len(robot.bodies)} bodies")
     if len(robot.link_names) != n or len(robot.link_frames) != n:

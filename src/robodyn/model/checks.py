@@ -2,10 +2,11 @@
 
 A joint that moves no mass (every body beyond it massless, or a point mass on its axis) makes
 ``M(q)`` singular: forward dynamics has no answer. The check runs when a :class:`Robot` is
-built, before any kernel exists, so it evaluates ``M(q) = Σ_k m_k J_vkᵀ J_vk + J_ωkᵀ I_k J_ωk``
-(+ the rotor inertia ``B_m``) in NumPy at a few configurations. It is written here in NumPy and
-not taken from the CasADi graphs because the model layer must not build or compile graphs (a
-robot is made many times — every ``with_*`` call — and this costs ~0.1 ms).
+built, before any kernel exists, so it evaluates ``M(q)`` (+ the rotor inertia ``B_m``) by the
+composite rigid-body algorithm in NumPy at a few configurations. It is written here in NumPy
+and not taken from the CasADi graphs because the model layer must not build or compile graphs
+(a robot is made many times — every ``with_*`` call — and this costs well under a millisecond
+for arms).
 """
 
 from __future__ import annotations
@@ -32,32 +33,53 @@ def _motion(jtype: str, axis: np.ndarray, q: float) -> np.ndarray:
     return T
 
 
-def mass_matrix_numpy(robot: Any, q: np.ndarray) -> np.ndarray:
-    """``M(q)`` (+ ``B_m``) of ``robot`` at one configuration ``q`` ``(n,)``, from Jacobians."""
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def mass_matrix_numpy(robot: Any, q: np.ndarray, *, full: bool = True) -> np.ndarray:
+    """``M(q)`` (+ ``B_m``) of ``robot`` at one configuration ``q`` ``(n,)`` by the composite
+    rigid-body algorithm (spatial vectors angular first), ``(n, n)``; ``full=False`` gives its
+    diagonal only, ``(n,)``, in O(n) time and memory — the check of large robots."""
     n = robot.n
-    T = np.eye(4)
-    z = np.zeros((n, 3))
-    p = np.zeros((n, 3))
-    M = np.zeros((n, n))
-    Jv = np.zeros((3, n))
-    Jw = np.zeros((3, n))
+    Xs, Ic, S = [], [], []
     for k, (j, b) in enumerate(zip(robot.joints, robot.bodies)):
-        T = T @ np.asarray(j.placement) @ _motion(j.type, np.asarray(j.axis), float(q[k]))
-        R = T[:3, :3]
-        z[k], p[k] = R @ np.asarray(j.axis), T[:3, 3]
-        c = R @ np.asarray(b.com) + p[k]
-        Jv[:] = 0.0
-        Jw[:] = 0.0
-        for i in range(k + 1):
-            if robot.joints[i].type == "R":
-                Jv[:, i] = np.cross(z[i], c - p[i])
-                Jw[:, i] = z[i]
-            else:
-                Jv[:, i] = z[i]
-        M += b.mass * (Jv.T @ Jv) + Jw.T @ (R @ np.asarray(b.inertia) @ R.T) @ Jw
+        T = np.asarray(j.placement) @ _motion(j.type, np.asarray(j.axis), float(q[k]))
+        Rt, p = T[:3, :3].T, T[:3, 3]
+        X = np.zeros((6, 6))  # parent motion coordinates -> body k
+        X[:3, :3] = X[3:, 3:] = Rt
+        X[3:, :3] = -Rt @ _skew(p)
+        Xs.append(X)
+        C = _skew(np.asarray(b.com))
+        I6 = np.zeros((6, 6))
+        I6[:3, :3] = np.asarray(b.inertia) + b.mass * (C @ C.T)
+        I6[:3, 3:] = b.mass * C
+        I6[3:, :3] = b.mass * C.T
+        I6[3:, 3:] = b.mass * np.eye(3)
+        Ic.append(I6)
+        s6 = np.zeros(6)
+        s6[:3 if j.type == "R" else 6][-3:] = np.asarray(j.axis)
+        S.append(s6)
+    M = np.zeros((n, n)) if full else np.zeros(n)
+    for i in range(n - 1, -1, -1):
+        if i > 0:
+            Ic[i - 1] = Ic[i - 1] + Xs[i].T @ Ic[i] @ Xs[i]
+        F = Ic[i] @ S[i]
+        if not full:
+            M[i] = S[i] @ F
+            continue
+        M[i, i] = S[i] @ F
+        for k in range(i, 0, -1):
+            F = Xs[k].T @ F
+            M[i, k - 1] = M[k - 1, i] = F @ S[k - 1]
     if robot.motors is not None:
-        M += np.asarray(robot.motors.reflected_inertia)
-    return 0.5 * (M + M.T)
+        B = np.asarray(robot.motors.reflected_inertia)
+        M += B if full else np.diag(B)
+    return M
+
+
+#: above this many joints only the diagonal of M is checked (O(n) instead of O(n³))
+FULL_CHECK_MAX_JOINTS = 40
 
 
 def _samples(robot: Any, count: int = 3) -> list[np.ndarray]:
@@ -84,8 +106,14 @@ def singular_mass_joints(robot: Any) -> str | None:
     """
     found: list[set[int]] = []
     zero_diag: set[int] = set(range(robot.n))
+    full = robot.n <= FULL_CHECK_MAX_JOINTS
     for q in _samples(robot):
-        M = mass_matrix_numpy(robot, q)
+        M = mass_matrix_numpy(robot, q, full=full)
+        if not full:
+            d = M
+            zero_diag &= set(np.flatnonzero(d <= SINGULAR_RATIO * max(float(d.max()), 0.0)).tolist())
+            found.append(set(zero_diag))
+            continue
         w, V = np.linalg.eigh(M)
         top = max(float(w[-1]), 0.0)
         small = np.flatnonzero(w <= SINGULAR_RATIO * top)
@@ -97,6 +125,8 @@ def singular_mass_joints(robot: Any) -> str | None:
             joints |= set(np.flatnonzero(v >= 0.5 * v.max()).tolist())
         found.append(joints)
         zero_diag &= set(np.flatnonzero(np.diag(M) <= SINGULAR_RATIO * top).tolist())
+    if not full and not zero_diag:
+        return None
     if zero_diag:
         names = [repr(robot.joints[i].name) for i in sorted(zero_diag)]
         one = len(names) == 1
