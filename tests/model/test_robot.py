@@ -63,3 +63,24 @@ def test_limits_and_names(robot):
     lim = robot.limits
     assert lim.q_min.shape == (2,) and np.all(lim.qd_max == np.inf)
     assert robot.joint_names == ("joint1", "joint2") and robot.joint_types == ("R", "R")
+
+
+def test_motors_and_friction_are_validated_on_every_construction():
+    import robodyn as rd
+
+    r = rd.models.planar_2r()
+    with pytest.raises(rd.DescriptionError, match=r"^robot 'planar_2r': motor inertia: must not be negative, got "
+                       r"\[-1.0, 1.0\]$"):
+        r.replace(motors=rd.Motors(np.array([-1.0, 1.0]), np.array([1.0, 1.0]), np.eye(2)))
+    with pytest.raises(rd.DescriptionError, match=r"^robot 'planar_2r': motor coupling matrix is singular$"):
+        r.with_motors([1e-4, 1e-4], [10.0, 10.0], coupling=np.ones((2, 2)))
+    with pytest.raises(rd.DescriptionError, match=r"^robot 'planar_2r': friction stribeck_velocity: must be "
+                       r"positive, got \[0.0, 0.0\]$"):
+        r.with_friction(stribeck_velocity=0.0)
+
+
+def test_lugre_parameters_are_refused_not_ignored():
+    import robodyn as rd
+
+    with pytest.raises(rd.DescriptionError, match=r"the LuGre model \(sigma0, sigma1\) is not implemented yet"):
+        rd.models.planar_2r().with_friction(viscous=0.1, sigma0=1e5)

@@ -223,3 +223,46 @@ def validate_robot(robot: Any) -> None:
                 raise DescriptionError(f"{where}: {problem[1]}")
     if all(b.mass == 0.0 and not np.any(b.inertia) for b in robot.bodies):
         raise DescriptionError(f"robot {rname!r}: all links are massless")
+    if robot.motors is not None:
+        _check_motors(robot.motors, n, f"robot {rname!r}")
+    if robot.friction is not None:
+        _check_friction(robot.friction, n, f"robot {rname!r}: friction")
+
+
+def _per_joint_values(value: Any, n: int, what: str, *, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    shape = (n,) if shape is None else shape
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise DescriptionError(f"{what}: not a number array") from None
+    if arr.shape != shape:
+        raise DescriptionError(f"{what}: expected shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DescriptionError(f"{what}: contains NaN or an infinite number")
+    return arr
+
+
+def _check_motors(m: Any, n: int, where: str) -> None:
+    """Rotor inertias ≥ 0, ratios ≠ 0, a non-singular coupling Γ (every construction checks)."""
+    I_m = _per_joint_values(m.inertia, n, f"{where}: motor inertia")
+    if np.any(I_m < 0):
+        raise DescriptionError(f"{where}: motor inertia: must not be negative, got {I_m.tolist()}")
+    ratio = _per_joint_values(m.ratio, n, f"{where}: motor ratio")
+    if np.any(ratio == 0):
+        raise DescriptionError(f"{where}: motor ratio: must not be zero, got {ratio.tolist()}")
+    G = _per_joint_values(m.coupling, n, f"{where}: motor coupling", shape=(n, n))
+    if abs(np.linalg.det(G)) < 1e-12 * max(1.0, float(np.abs(G).max())) ** n:
+        raise DescriptionError(f"{where}: motor coupling matrix is singular")
+
+
+def _check_friction(fr: Any, n: int, where: str) -> None:
+    """Friction coefficients finite and ≥ 0, Stribeck velocities > 0 (every construction checks)."""
+    for f in ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"):
+        v = _per_joint_values(getattr(fr, f), n, f"{where} {f}")
+        if f == "stribeck_velocity":
+            if np.any(v <= 0):
+                raise DescriptionError(f"{where} {f}: must be positive, got {v.tolist()}")
+        elif np.any(v < 0):
+            raise DescriptionError(f"{where} {f}: must not be negative, got {v.tolist()}")
+    if np.any(np.asarray(fr.sigma0)) or np.any(np.asarray(fr.sigma1)):
+        raise DescriptionError(f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet")

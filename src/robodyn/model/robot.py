@@ -28,7 +28,7 @@ from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
-from robodyn.errors import DescriptionError, DescriptionWarning, user_stacklevel
+from robodyn.errors import DescriptionError, DescriptionWarning, short_repr, user_stacklevel
 
 __all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot"]
 
@@ -50,27 +50,32 @@ def _frozen(a: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
     return arr
 
 
-def _per_joint(value: Any, n: int, what: str, *, positive: bool = False, nonnegative: bool = False,
-               nonzero: bool = False) -> np.ndarray:
-    """One number per joint (a scalar is repeated), read-only float64, checked."""
+def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
+    """One number per joint (a scalar is repeated), float64; the values are checked by
+    :func:`robodyn.description.validate.validate_robot` when the robot is built."""
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise DescriptionError(f"{what}: expected a number or {n} numbers, got {value!r}") from None
+        raise DescriptionError(f"{what}: expected a number or {n} numbers, got {short_repr(value)}") from None
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
         raise DescriptionError(f"{what}: expected a number or {n} numbers (one per joint), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise DescriptionError(f"{what}: contains NaN or an infinite number")
-    if positive and np.any(arr <= 0):
-        raise DescriptionError(f"{what}: must be positive, got {arr.tolist()}")
-    if nonnegative and np.any(arr < 0):
-        raise DescriptionError(f"{what}: must not be negative, got {arr.tolist()}")
-    if nonzero and np.any(arr == 0):
-        raise DescriptionError(f"{what}: must not be zero, got {arr.tolist()}")
-    arr.setflags(write=False)
     return arr
+
+
+def _freeze_fields(obj: Any, names: tuple[str, ...], what: str) -> None:
+    """Replace array fields of a frozen dataclass by read-only float64 copies."""
+    for f in names:
+        v = getattr(obj, f)
+        if isinstance(v, (str, bytes)) or np.iscomplexobj(v):
+            raise DescriptionError(f"{what} {f}: expected real numbers, got {short_repr(v)}")
+        try:
+            arr = np.array(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise DescriptionError(f"{what} {f}: expected real numbers, got {short_repr(v)}") from None
+        arr.setflags(write=False)
+        object.__setattr__(obj, f, arr)
 
 
 class Limits(NamedTuple):
@@ -170,6 +175,9 @@ class Motors:
     ratio: np.ndarray
     coupling: np.ndarray
 
+    def __post_init__(self) -> None:
+        _freeze_fields(self, ("inertia", "ratio", "coupling"), "motors:")
+
     @property
     def reflected_inertia(self) -> np.ndarray:
         """``B_m = Γᵀ diag(I_m) Γ`` (n, n), the motor inertia seen at the joints."""
@@ -190,6 +198,9 @@ class Friction:
     stribeck_velocity: np.ndarray
     sigma0: np.ndarray
     sigma1: np.ndarray
+
+    def __post_init__(self) -> None:
+        _freeze_fields(self, ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"), "friction:")
 
 
 @dataclass(frozen=True, eq=False)
@@ -419,19 +430,15 @@ class Robot:
         *,
         coupling: np.ndarray | None = None,
     ) -> "Robot":
-        """A new robot with motors: rotor inertias ``I_m`` (kg·m²), ratios ``n_r`` and optional
-        coupling matrix ``Γ`` (``θ_m = Γ q``, default ``diag(n_r)``)."""
+        """A new robot with motors: rotor inertias ``I_m`` (kg·m², ≥ 0), reduction ratios ``n_r``
+        (non-zero; a negative ratio reverses the motor) and optional coupling matrix ``Γ``
+        (``θ_m = Γ q``, non-singular, default ``diag(n_r)``)."""
         n = self.n
         where = f"robot {self.name!r}"
-        I_m = _per_joint(inertia, n, f"{where}: motor inertia", nonnegative=True)
-        n_r = _per_joint(ratio, n, f"{where}: motor ratio", nonzero=True)
+        I_m = _per_joint(inertia, n, f"{where}: motor inertia")
+        n_r = _per_joint(ratio, n, f"{where}: motor ratio")
         G = np.diag(n_r) if coupling is None else coupling
-        G = _frozen(G, (n, n), f"{where}: motor coupling")
-        if not np.all(np.isfinite(G)):
-            raise DescriptionError(f"{where}: motor coupling contains NaN or an infinite number")
-        if abs(np.linalg.det(G)) < 1e-12 * max(1.0, float(np.abs(G).max())) ** n:
-            raise DescriptionError(f"{where}: motor coupling matrix is singular")
-        return self.replace(motors=Motors(I_m, n_r, G))
+        return self.replace(motors=Motors(I_m, n_r, _frozen(G, (n, n), f"{where}: motor coupling")))
 
     def with_friction(
         self,
@@ -443,21 +450,36 @@ class Robot:
         sigma0: Sequence[float] | float | None = None,
         sigma1: Sequence[float] | float | None = None,
     ) -> "Robot":
-        """A new robot with joint friction (coefficients per joint or one for all)."""
+        """A new robot with joint friction (coefficients per joint or one for all).
+
+        ``viscous`` F_V (N·m·s/rad or N·s/m), ``coulomb`` F_C (N·m or N), Stribeck: ``static``
+        F_S and ``stribeck_velocity`` v_s (rad/s or m/s), all ≥ 0 (v_s > 0).
+
+        Raises
+        ------
+        DescriptionError
+            For negative or non-finite coefficients, and for the LuGre parameters ``sigma0``
+            and ``sigma1``: the dynamic friction model is not implemented yet, and a parameter
+            that the model cannot use is refused rather than ignored.
+        """
         n = self.n
-
         where = f"robot {self.name!r}: friction"
+        if sigma0 is not None or sigma1 is not None:
+            raise DescriptionError(
+                f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet; use viscous, "
+                "coulomb, static and stribeck_velocity"
+            )
 
-        def vec(v: Any, what: str, default: float = 0.0, **checks: bool) -> np.ndarray:
-            return _per_joint(default if v is None else v, n, f"{where} {what}", **checks)
+        def vec(v: Any, what: str, default: float = 0.0) -> np.ndarray:
+            return _per_joint(default if v is None else v, n, f"{where} {what}")
 
         fr = Friction(
-            vec(viscous, "viscous", nonnegative=True),
-            vec(coulomb, "coulomb", nonnegative=True),
-            vec(static, "static", nonnegative=True),
-            vec(stribeck_velocity, "stribeck_velocity", 1.0, positive=True),
-            vec(sigma0, "sigma0", nonnegative=True),
-            vec(sigma1, "sigma1", nonnegative=True),
+            vec(viscous, "viscous"),
+            vec(coulomb, "coulomb"),
+            vec(static, "static"),
+            vec(stribeck_velocity, "stribeck_velocity", 1.0),
+            np.zeros(n),
+            np.zeros(n),
         )
         return self.replace(friction=fr)
 
