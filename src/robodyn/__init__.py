@@ -1,9 +1,11 @@
 """robodyn — the dynamic model of robot manipulators, M(q) q̈ + c(q, q̇) + g(q) = u."""
 
 from robodyn.errors import (
+    ArgumentError,
     DescriptionError,
     DescriptionWarning,
     KernelBuildError,
+    KernelCacheWarning,
     NumericalError,
     RobodynError,
     ShapeError,
@@ -41,7 +43,7 @@ def __dir__():
 
 __all__ = [
     "RobodynError", "DescriptionError", "DescriptionWarning", "ShapeError", "KernelBuildError",
-    "SolverError", "NumericalError",
+    "SolverError", "NumericalError", "ArgumentError", "KernelCacheWarning",
     "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models",
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",

@@ -9,11 +9,13 @@ from __future__ import annotations
 __all__ = [
     "RobodynError",
     "DescriptionError",
+    "ArgumentError",
     "ShapeError",
     "KernelBuildError",
     "SolverError",
     "NumericalError",
     "DescriptionWarning",
+    "KernelCacheWarning",
 ]
 
 
@@ -26,6 +28,12 @@ class DescriptionError(RobodynError):
 
     The message names where the problem is (file, link or joint, field) and what is wrong.
     """
+
+
+class ArgumentError(RobodynError, ValueError):
+    """An option has a value robodyn cannot use (e.g. ``backend=``, ``threads=``, a kernel name,
+    or an object that is not a model); the message names the parameter, the value and what is
+    allowed."""
 
 
 class ShapeError(RobodynError, ValueError):
@@ -51,3 +59,9 @@ class NumericalError(RobodynError, ArithmeticError):
 class DescriptionWarning(UserWarning):
     """Robot data accepted with a caveat (e.g. published inertias that describe no real rigid
     body, loaded with ``strict=False``, or bad data on a link that does not enter the model)."""
+
+
+class KernelCacheWarning(RuntimeWarning):
+    """The kernel cache could not be used as it is: a damaged cached library was rebuilt, or
+    an unusable cache folder was replaced by a private temporary one (or by CasADi's
+    evaluator); results are unaffected, only build time is."""

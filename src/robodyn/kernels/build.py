@@ -5,13 +5,17 @@ The generated file holds CasADi's code for one function plus a fixed batch drive
 the source and on the compiler command line; the cache key is a SHA-256 of the source,
 the compiler's identity, the flags and the machine. Libraries are written to a temporary
 file in the cache folder and renamed into place, so concurrent processes never load a
-half-written file.
+half-written file; beside each library an integrity record (size and SHA-256) is checked
+before the library is loaded, so a file damaged on disk is rebuilt, never loaded. A cache
+folder that cannot be written is replaced by a private temporary folder for the process.
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
+import json
 import logging
 import os
 import platform
@@ -21,15 +25,20 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import threading
+import warnings
 from functools import lru_cache
 from typing import Callable
 from pathlib import Path
 
 import casadi as ca
 
-from robodyn.errors import KernelBuildError
+from robodyn.errors import KernelBuildError, KernelCacheWarning
 
-__all__ = ["compiler", "cache_dir", "c_source", "compile_library", "load_library", "library_path", "CFLAGS"]
+__all__ = [
+    "compiler", "cache_dir", "c_source", "kernel_library", "compile_library", "find_library", "is_cached",
+    "check_library", "library_name", "library_path", "record_path", "CFLAGS",
+]
 
 log = logging.getLogger(__name__)
 
@@ -37,10 +46,32 @@ CFLAGS = ("-O2", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99")
 
 _DRIVER = r"""
 /* ---- robodyn batch driver (fixed text; FN is a robodyn-chosen identifier) ---- */
+#include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 
 #define RD_NIN {n_in}
+#define RD_NOUT {out_size}
+/* status codes: 0 evaluated; 1 the CasADi function failed; -1 no memory for work arrays;
+   RD_NONFINITE the output holds inf/NaN although every input of the sample is finite */
+#define RD_NONFINITE 2
+
+static const long long rd_in_size[3] = {{{sizes}}};
+
+static int rd_all_finite(const double* x, long long n) {{
+  long long i;
+  for (i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
+  return 1;
+}}
+
+/* Called after each evaluation: the n outputs are scanned (cheap); only when one is not finite
+   are the inputs looked at (non-finite inputs may propagate: the caller's choice). */
+static int rd_check(const double* const* in, const double* out) {{
+  int k;
+  if (rd_all_finite(out, RD_NOUT)) return 0;
+  for (k = 0; k < RD_NIN; ++k) if (!rd_all_finite(in[k], rd_in_size[k])) return 0;
+  return RD_NONFINITE;
+}}
 
 static int rd_eval(const double** in, double* out, casadi_int* iw, casadi_real* w,
                    const casadi_real** arg, casadi_real** res) {{
@@ -53,7 +84,8 @@ static int rd_eval(const double** in, double* out, casadi_int* iw, casadi_real* 
 #ifdef RD_WITH_PYTHON
 /* Single call straight from Python objects (buffer protocol): no pointer extraction in Python.
    Returns 0 on success, -1 when an argument is not a C-contiguous float64 buffer of the right
-   size (the caller then takes the general path). Called with the GIL held (ctypes.PyDLL). */
+   size, or the status of rd_single (the caller then takes the general path, which reports a
+   failure). Called with the GIL held (ctypes.PyDLL). */
 static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {{
   if (PyObject_GetBuffer(o, b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (out ? PyBUF_WRITABLE : 0))) {{
     PyErr_Clear(); return -1;
@@ -82,7 +114,8 @@ done:
   return status;
 }}
 
-/* kernel(a0, ..., out) -> True when evaluated, False when the arguments need the general path */
+/* kernel(a0, ..., out) -> True when evaluated, False when the arguments need the general path
+   (or the evaluation failed: the general path evaluates again and raises the error) */
 static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
   (void)self;
   if (nargs != RD_NIN + 1) {{ Py_RETURN_FALSE; }}
@@ -97,17 +130,18 @@ static PyMethodDef rd_py_def = {{"rd_call", (PyCFunction)(void (*)(void))rd_py_c
 CASADI_SYMBOL_EXPORT PyObject* rd_py_function(void) {{ return PyCFunction_New(&rd_py_def, NULL); }}
 
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
-                                  long long out_size, double* out, int n_threads);
+                                  long long out_size, double* out, int n_threads, long long* first_bad);
 
-/* batch(a0, ..., out, n, threads) -> True when evaluated, False otherwise. Each input is a
-   C-contiguous float64 buffer of one sample (broadcast) or of n samples; the GIL is released
-   while the samples are evaluated. */
+/* batch(a0, ..., out, n, threads) -> True when evaluated, False otherwise (arguments that need
+   the general path, or a failed evaluation: the general path evaluates again and raises). Each
+   input is a C-contiguous float64 buffer of one sample (broadcast) or of n samples; the GIL is
+   released while the samples are evaluated. */
 static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
   static const Py_ssize_t size[3] = {{{sizes}}};
   Py_buffer b[4];
   const double* p[3] = {{0, 0, 0}};
   long long stride[3] = {{0, 0, 0}};
-  long long n;
+  long long n, first_bad = -1;
   int k, got = 0, ok = 0, threads, status = 0;
   (void)self;
   if (nargs != RD_NIN + 3) {{ Py_RETURN_FALSE; }}
@@ -125,14 +159,13 @@ static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t n
   }}
   if (rd_buf(args[RD_NIN], &b[3], n * {out_size}, 1)) goto done;
   Py_BEGIN_ALLOW_THREADS
-  status = rd_batch(n, p, stride, {out_size}, (double*)b[3].buf, threads);
+  status = rd_batch(n, p, stride, {out_size}, (double*)b[3].buf, threads, &first_bad);
   Py_END_ALLOW_THREADS
   PyBuffer_Release(&b[3]);
-  ok = 1;
+  ok = status == 0;
 done:
   for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
   if (!ok) {{ Py_RETURN_FALSE; }}
-  if (status) {{ PyErr_SetString(PyExc_RuntimeError, "robodyn kernel failed"); return NULL; }}
   Py_RETURN_TRUE;
 }}
 
@@ -151,8 +184,10 @@ CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const dou
     casadi_real* res[sz_res > 1 ? sz_res : 1];
     casadi_int iw[sz_iw > 0 ? sz_iw : 1];
     casadi_real w[sz_w > 0 ? sz_w : 1];
+    int status;
     in[0] = a0; in[1] = a1; in[2] = a2; in[3] = 0;
-    return rd_eval(in, out, iw, w, arg, res);
+    status = rd_eval(in, out, iw, w, arg, res);
+    return status ? status : rd_check(in, out);
   }}
 }}
 
@@ -163,13 +198,14 @@ typedef struct {{
   long long out_size;
   double* out;
   int status;
+  long long bad;  /* first sample of the job that failed (status != 0) */
 }} rd_job;
 
 static void* rd_worker(void* p) {{
   rd_job* job = (rd_job*)p;
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   long long i;
-  int k;
+  int k, status;
   const double* in[RD_NIN > 0 ? RD_NIN : 1];
   const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
   {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
@@ -177,21 +213,25 @@ static void* rd_worker(void* p) {{
   res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > 1 ? sz_res : 1));
   iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
   w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
-  if (!arg || !res || !iw || !w) {{ job->status = -1; goto done; }}
+  if (!arg || !res || !iw || !w) {{ job->status = -1; job->bad = job->start; goto done; }}
   for (i = job->start; i < job->stop; ++i) {{
+    double* out = job->out + i * job->out_size;
     for (k = 0; k < RD_NIN; ++k) in[k] = job->in[k] + i * job->stride[k];
-    if (rd_eval(in, job->out + i * job->out_size, iw, w, arg, res)) job->status = 1;
+    status = rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
+    if (status) {{ job->status = status; job->bad = i; break; }}  /* the caller raises: stop here */
   }}
 done:
   free((void*)arg); free(res); free(iw); free(w);
   return 0;
 }}
 
+/* Evaluates n samples; returns the status of the first failing sample (0 when none failed)
+   and stores its index in *first_bad (samples after a failure may be left unevaluated). */
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
-                                  long long out_size, double* out, int n_threads) {{
+                                  long long out_size, double* out, int n_threads, long long* first_bad) {{
   rd_job jobs[64];
   pthread_t threads[64];
-  int t, status = 0;
+  int t;
   if (n_threads < 1) n_threads = 1;
   if (n_threads > 64) n_threads = 64;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
@@ -199,17 +239,19 @@ CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const lo
     jobs[t].start = n * t / n_threads;
     jobs[t].stop = n * (t + 1) / n_threads;
     jobs[t].in = in; jobs[t].stride = stride;
-    jobs[t].out_size = out_size; jobs[t].out = out; jobs[t].status = 0;
+    jobs[t].out_size = out_size; jobs[t].out = out; jobs[t].status = 0; jobs[t].bad = -1;
   }}
   if (n_threads == 1) {{
     rd_worker(&jobs[0]);
-    return jobs[0].status;
+  }} else {{
+    for (t = 0; t < n_threads; ++t)
+      if (pthread_create(&threads[t], 0, rd_worker, &jobs[t])) {{ rd_worker(&jobs[t]); threads[t] = 0; }}
+    for (t = 0; t < n_threads; ++t) if (threads[t]) pthread_join(threads[t], 0);
   }}
+  /* jobs cover consecutive ranges: the first failing job holds the first failing sample */
   for (t = 0; t < n_threads; ++t)
-    if (pthread_create(&threads[t], 0, rd_worker, &jobs[t])) {{ rd_worker(&jobs[t]); threads[t] = 0; }}
-  for (t = 0; t < n_threads; ++t) if (threads[t]) pthread_join(threads[t], 0);
-  for (t = 0; t < n_threads; ++t) if (jobs[t].status) status = jobs[t].status;
-  return status;
+    if (jobs[t].status) {{ if (first_bad) *first_bad = jobs[t].bad; return jobs[t].status; }}
+  return 0;
 }}
 """
 
@@ -291,8 +333,12 @@ def _flags(source_size: int = 0) -> list[str]:
     return flags
 
 
-def library_path(name: str, fingerprint: str) -> Path:
-    """Cache path of kernel ``name`` for a robot with the given content fingerprint."""
+def library_name(name: str, fingerprint: str) -> str:
+    """File name of kernel ``name``'s library for a robot with the given content fingerprint.
+
+    The name holds a hash of the kernel, the robot, robodyn's code generator, the compiler,
+    the flags, the machine, Python and CasADi: any change gives a new file.
+    """
     cc = compiler()
     cc_id = cc[1] if cc else "none"
     key = hashlib.sha256(
@@ -301,50 +347,324 @@ def library_path(name: str, fingerprint: str) -> Path:
              ca.__version__]
         ).encode()
     ).hexdigest()[:32]
-    return cache_dir() / f"{name}_{key}.so"
+    return f"{name}_{key}.so"
+
+
+def library_path(name: str, fingerprint: str) -> Path:
+    """Path of kernel ``name``'s library in the configured cache folder (:func:`cache_dir`)."""
+    return cache_dir() / library_name(name, fingerprint)
+
+
+def record_path(lib_path: Path) -> Path:
+    """The integrity record beside a cached library: ``<library stem>.json``."""
+    return lib_path.with_suffix(RECORD_SUFFIX)
+
+
+# ---------------------------------------------------------------------------- integrity records
+RECORD_SUFFIX = ".json"
+_RECORD_FORMAT = "robodyn-kernel-library-1"
+
+
+def _record_bytes(lib_name: str, blob: bytes) -> bytes:
+    return json.dumps(
+        {"format": _RECORD_FORMAT, "library": lib_name, "size": len(blob),
+         "sha256": hashlib.sha256(blob).hexdigest()},
+        sort_keys=True,
+    ).encode()
+
+
+def check_library(lib_path: Path) -> str | None:
+    """``None`` when the library matches its integrity record, else what is wrong (a phrase).
+
+    The record holds the library's file name, size and SHA-256. Any mismatch, a missing or
+    garbled record, and an empty, truncated or unreadable library are reported: such a file is
+    never handed to the dynamic loader (a truncated library would crash the process with
+    SIGBUS while it is being loaded).
+    """
+    try:
+        raw = record_path(lib_path).read_bytes()
+    except FileNotFoundError:
+        return "its integrity record is missing"
+    except OSError as exc:
+        return f"its integrity record cannot be read ({exc.strerror or exc})"
+    try:
+        rec = json.loads(raw)
+        ok = (
+            isinstance(rec, dict) and rec.get("format") == _RECORD_FORMAT
+            and rec.get("library") == lib_path.name and type(rec.get("size")) is int
+            and isinstance(rec.get("sha256"), str)
+        )
+    except ValueError:  # not JSON (UnicodeDecodeError included)
+        ok = False
+    if not ok:
+        return "its integrity record is garbled"
+    try:
+        blob = lib_path.read_bytes()
+    except OSError as exc:
+        return f"it cannot be read ({exc.strerror or exc})"
+    if not blob:
+        return "it is empty"
+    if len(blob) != rec["size"]:
+        return f"it has {len(blob)} bytes, its record says {rec['size']}: truncated or overwritten"
+    if hashlib.sha256(blob).hexdigest() != rec["sha256"]:
+        return "its SHA-256 differs from its record: overwritten or corrupted"
+    return None
+
+
+# ---------------------------------------------------------------------------- cache folders
+class _NoWritableFolder(KernelBuildError):
+    """Neither the cache folder nor a private temporary folder can be written."""
+
+
+class _Folders:
+    """Where this process reads and writes kernel libraries.
+
+    The configured folder (:func:`cache_dir`) when it can be written; once it is found
+    unusable, a private temporary folder (created once, removed at exit) for new libraries.
+    """
+
+    def __init__(self) -> None:
+        self.lock = threading.RLock()
+        self.unusable: dict[Path, str] = {}  # configured folder -> why it cannot be written
+        self.private: Path | None = None
+        self.private_error: str | None = None
+
+    def read_folders(self) -> list[Path]:
+        folders = []
+        configured = _configured()
+        if isinstance(configured, Path):
+            folders.append(configured)
+        if self.private is not None:
+            folders.append(self.private)
+        return folders
+
+    def write_folder(self) -> Path:
+        """The folder new libraries go to (warns once when it is not the configured one)."""
+        with self.lock:
+            configured = _configured()
+            if isinstance(configured, Path) and configured not in self.unusable:
+                why = _why_unwritable(configured)
+                if why is None:
+                    return configured
+                return self.mark_unusable(configured, why)
+            if isinstance(configured, str) and configured not in self.unusable:
+                return self.mark_unusable(configured, configured)
+            return self._private_or_raise(configured)
+
+    def mark_unusable(self, folder: Path | str, why: str) -> Path:
+        """Record that ``folder`` cannot be written; the folder to use instead."""
+        with self.lock:
+            if folder == self.private:
+                self.private, self.private_error = None, why
+                return self._private_or_raise(_configured())
+            first = folder not in self.unusable
+            self.unusable[folder] = why
+            private = self._private_or_raise(folder)
+            if first:
+                shown = folder if isinstance(folder, Path) else "(none)"
+                warnings.warn(
+                    KernelCacheWarning(
+                        f"robodyn: the kernel cache folder {shown} cannot be used ({why}); compiled "
+                        f"kernels go to a private temporary folder {private} for this process "
+                        "(removed at exit). Set ROBODYN_CACHE_DIR to a writable folder to keep them."
+                    ),
+                    stacklevel=_user_stacklevel(),
+                )
+            return private
+
+    def _private_or_raise(self, configured: Path | str) -> Path:
+        if self.private is None and self.private_error is None:
+            try:
+                folder = Path(tempfile.mkdtemp(prefix="robodyn-kernels-"))
+            except OSError as exc:  # no usable temporary folder either (FileNotFoundError included)
+                where = Path(exc.filename).parent if exc.filename else None
+                self.private_error = _describe(where, exc)
+            else:
+                atexit.register(shutil.rmtree, folder, ignore_errors=True)
+                self.private = folder
+        if self.private is not None:
+            return self.private
+        shown = configured if isinstance(configured, Path) else "(none)"
+        raise _NoWritableFolder(
+            f"no folder can hold compiled kernels: the cache folder {shown} "
+            f"({self.unusable.get(configured, 'unusable')}) and a private temporary folder "
+            f"({self.private_error})"
+        )
+
+
+def _configured() -> Path | str:
+    """The configured cache folder, or a phrase saying why there is none."""
+    try:
+        return cache_dir()
+    except RuntimeError as exc:  # Path.home() without $HOME or a passwd entry
+        return f"no home folder: {exc}"
+
+
+def _describe(folder: Path | None, exc: OSError) -> str:
+    """Why writing into ``folder`` failed, in words: its first existing ancestor that is not a
+    folder (``ROBODYN_CACHE_DIR`` set to a file, to ``/dev/null``), else the system's reason."""
+    if folder is not None:
+        for p in (folder, *folder.parents):
+            if os.path.lexists(p):
+                if not p.is_dir():
+                    return f"{p} exists and is not a folder"
+                break
+    return exc.strerror or str(exc)
+
+
+def _why_unwritable(folder: Path) -> str | None:
+    """``None`` when ``folder`` is, or was just made, a folder this process can write files in."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe_", dir=folder)
+    except OSError as exc:
+        return _describe(folder, exc)
+    os.close(fd)
+    try:
+        os.unlink(probe)
+    except OSError:
+        pass
+    return None
+
+
+_folders = _Folders()
+
+
+def _user_stacklevel() -> int:
+    """``stacklevel`` for :func:`warnings.warn` that points at the first frame outside robodyn."""
+    root = str(Path(__file__).resolve().parent.parent)
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_code.co_filename.startswith(root):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def find_library(name: str, fingerprint: str) -> tuple[Path | None, list[tuple[Path, str]]]:
+    """A cached library of kernel ``name`` that matches its record (or ``None``), and the
+    damaged candidates met on the way, each with what is wrong with it."""
+    file = library_name(name, fingerprint)
+    damaged = []
+    for folder in _folders.read_folders():
+        path = folder / file
+        if not os.path.lexists(path):
+            continue  # not built yet (a record alone is left to be replaced)
+        why = check_library(path)
+        if why is None:
+            return path, damaged
+        damaged.append((path, why))
+    return None, damaged
+
+
+def is_cached(name: str, fingerprint: str) -> bool:
+    """Whether a library of kernel ``name`` and its record are on disk (not verified here)."""
+    file = library_name(name, fingerprint)
+    return any(
+        (folder / file).exists() and record_path(folder / file).exists() for folder in _folders.read_folders()
+    )
+
+
+# ---------------------------------------------------------------------------- compile and load
+def kernel_library(
+    name: str, fingerprint: str, make_function: Callable[[], ca.Function]
+) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+    """The loaded library of kernel ``name``: from the cache when it is intact, else compiled.
+
+    ``make_function`` builds the ``casadi.Function`` only when a library must be compiled.
+    A cached library is checked against its integrity record before it is loaded; a damaged
+    one (and one the loader refuses) is rebuilt after one :class:`robodyn.KernelCacheWarning`.
+
+    Raises
+    ------
+    KernelBuildError
+        No compiler, compilation failed, a freshly built library cannot be loaded, or no folder
+        at all can be written (a private subclass; ``rd.dynamics`` then falls back to CasADi's
+        evaluator unless ``backend="compiled"`` was asked for).
+    """
+    if compiler() is None:
+        raise KernelBuildError("no C compiler found (set CC or install gcc)")
+    path, damaged = find_library(name, fingerprint)
+    if path is not None:
+        try:
+            return _dlopen(path)
+        except OSError as exc:
+            damaged.append((path, f"the loader refuses it: {exc}"))
+    if damaged:
+        where, why = damaged[0]
+        warnings.warn(
+            KernelCacheWarning(f"robodyn: the cached kernel library {where} is damaged ({why}); rebuilding it"),
+            stacklevel=_user_stacklevel(),
+        )
+    fresh = compile_library(name, fingerprint, make_function)
+    try:
+        return _dlopen(fresh)
+    except OSError as exc:
+        raise KernelBuildError(
+            f"kernel {name}: the freshly compiled library {fresh} cannot be loaded ({exc}); if its "
+            "folder is on a file system mounted noexec, set ROBODYN_CACHE_DIR to another folder"
+        ) from None
 
 
 def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.Function]) -> Path:
-    """Path of the compiled library of kernel ``name``: from the cache, or generated and compiled.
+    """Generate and compile kernel ``name`` into the cache (or the private fallback folder).
 
-    ``make_function`` builds the ``casadi.Function`` only when the cache misses.
+    The library and its integrity record are staged in the cache folder and renamed into
+    place, the record first: a reader finds either nothing (and compiles too), or a library
+    with its record. Returns the library's path.
     """
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    cc_cmd = shlex.split(cc[0])
-    lib_path = library_path(name, fingerprint)
-    if lib_path.exists():
-        return lib_path
     fn = make_function()
     src = c_source(fn)
-    folder = lib_path.parent
+    file = library_name(name, fingerprint)
+    for _ in range(3):  # the configured folder, the private one, (a private one made anew)
+        folder = _folders.write_folder()
+        try:
+            return _compile_into(folder, file, fn.name(), src, cc)
+        except OSError as exc:  # the folder could not be written after all (full, read-only, removed)
+            _folders.mark_unusable(folder, _describe(folder, exc))
+    raise _NoWritableFolder(f"kernel {name}: no folder could be written")  # pragma: no cover
+
+
+def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str, str]) -> Path:
+    """Compile ``src`` into ``folder / file`` with its record; ``OSError`` when ``folder`` cannot be written."""
+    lib_path = folder / file
     folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="build_", dir=folder) as tmp:
-        c_file = Path(tmp) / "kernel.c"
-        c_file.write_text(src)
-        tmp_lib = Path(tmp) / "kernel.so"
+    with tempfile.TemporaryDirectory(prefix="build_", dir=folder, ignore_cleanup_errors=True) as tmp:
+        (Path(tmp) / "kernel.c").write_text(src)
         # fixed relative file names, run inside the build folder: no path reaches the command line
-        cmd = [*cc_cmd, *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
-        log.info("compiling kernel %s", fn.name())
+        cmd = [*shlex.split(cc[0]), *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
+        log.info("compiling kernel %s", fn_name)
         try:
             proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=600, check=False)
         except (OSError, subprocess.SubprocessError) as exc:
-            raise KernelBuildError(f"kernel {fn.name()}: compiler could not run: {exc}") from None
+            raise KernelBuildError(f"kernel {fn_name}: compiler could not run: {exc}") from None
         if proc.returncode != 0:
             raise KernelBuildError(
-                f"kernel {fn.name()}: compilation failed ({cc[0]}): {proc.stderr.strip()[:2000]}"
+                f"kernel {fn_name}: compilation failed ({cc[0]}): {proc.stderr.strip()[:2000]}"
             )
-        fd, staged = tempfile.mkstemp(prefix=".staged_", suffix=".so", dir=folder)
-        os.close(fd)
-        shutil.copyfile(tmp_lib, staged)
-        os.replace(staged, lib_path)  # atomic on POSIX: readers see all or nothing
+        blob = (Path(tmp) / "kernel.so").read_bytes()
+    staged: list[str] = []
+    try:
+        for suffix, data in ((RECORD_SUFFIX, _record_bytes(file, blob)), (".so", blob)):
+            fd, name = tempfile.mkstemp(prefix=".staged_", suffix=suffix, dir=folder)
+            staged.append(name)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+        os.replace(staged[0], record_path(lib_path))  # atomic on POSIX: readers see all or nothing
+        os.replace(staged[1], lib_path)
+    finally:
+        for name in staged:
+            if os.path.lexists(name):
+                os.unlink(name)
     return lib_path
 
 
-def load_library(path: Path) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+def _dlopen(path: Path) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
     """Load a kernel library twice: without the GIL (batches) and with it (Python-object entry)."""
+    lib = ctypes.CDLL(str(path))
     try:
-        return ctypes.CDLL(str(path)), ctypes.PyDLL(str(path))
-    except OSError as exc:
-        raise KernelBuildError(f"cannot load kernel library {path}: {exc}") from None
+        lib.rd_single, lib.rd_batch
+    except AttributeError as exc:
+        raise OSError(f"not a robodyn kernel library: {exc}") from None
+    return lib, ctypes.PyDLL(str(path))

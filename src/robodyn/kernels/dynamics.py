@@ -2,6 +2,8 @@
 
 Kernels are generated from :mod:`robodyn.graphs.functions`, compiled on first use and kept
 per robot. Set ``backend="casadi"`` (or ``ROBODYN_BACKEND=casadi``) to skip the compiler.
+Without a compiler, or without any writable folder for the compiled libraries, ``"auto"``
+falls back to CasADi's evaluator after one warning.
 """
 
 from __future__ import annotations
@@ -19,31 +21,48 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from robodyn.errors import KernelBuildError, RobodynError
+from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning
 from robodyn.graphs.functions import KERNELS, build_function
 from robodyn.kernels import build as _build
-from robodyn.kernels.evaluate import Kernel
+from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
 __all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend"]
 
 log = logging.getLogger(__name__)
 
 _warned_no_compiler = False
+_warned_no_folder: set[str] = set()  # the messages already shown (one warning per cause)
 _lock = threading.Lock()
 
-SLOWDOWN_NOTE = (
+SLOWDOWN = (
     "CasADi's in-process evaluator is used instead: the same results, but about 15-25x slower "
-    "per sample in batches and 50-70x slower per single call (Panda, measured 2026-12-14). "
-    "Install a C compiler (e.g. gcc) or set CC to one to enable compiled kernels."
+    "per sample in batches and 50-70x slower per single call (Panda, measured 2026-12-14)."
 )
+SLOWDOWN_NOTE = SLOWDOWN + " Install a C compiler (e.g. gcc) or set CC to one to enable compiled kernels."
+
+
+_BACKENDS = ("auto", "compiled", "casadi")
+
+
+def backend_choice(backend: str | None) -> str:
+    """The requested backend, ``"auto"``, ``"compiled"`` or ``"casadi"``, from the option or
+    ``$ROBODYN_BACKEND`` (case-insensitive); :class:`robodyn.ArgumentError` for anything else."""
+    if backend is None:
+        env = os.environ.get("ROBODYN_BACKEND")
+        if not env:
+            return "auto"
+        if env.lower() not in _BACKENDS:
+            raise ArgumentError(f"$ROBODYN_BACKEND must be 'auto', 'compiled' or 'casadi', got {env!r}")
+        return env.lower()
+    if not isinstance(backend, str) or backend.lower() not in _BACKENDS:
+        raise ArgumentError(f"backend must be 'auto', 'compiled' or 'casadi' (or None), got {backend!r}")
+    return backend.lower()
 
 
 def resolve_backend(backend: str | None) -> str:
     """``"compiled"`` or ``"casadi"`` from an option, ``$ROBODYN_BACKEND`` and the compiler's presence."""
     global _warned_no_compiler
-    choice = (backend or os.environ.get("ROBODYN_BACKEND") or "auto").lower()
-    if choice not in ("auto", "compiled", "casadi"):
-        raise ValueError(f"backend must be 'auto', 'compiled' or 'casadi', got {choice!r}")
+    choice = backend_choice(backend)
     if choice == "casadi":
         return "casadi"
     if _build.compiler() is None:
@@ -72,14 +91,13 @@ class _KernelSet:
         from robodyn.model.robot import Robot
 
         self.model = model
+        # "compiled" asked for: no silent fallback to CasADi when no folder can hold libraries
+        self._strict = backend_choice(backend) == "compiled"
         self.backend = resolve_backend(backend)
-        if threads is not None:
-            try:
-                threads = int(threads)
-            except (TypeError, ValueError):
-                raise ValueError(f"threads must be a positive integer, got {threads!r}") from None
-            if threads < 1:
-                raise ValueError(f"threads must be a positive integer, got {threads!r}")
+        if threads is None:
+            default_threads()  # a malformed $ROBODYN_THREADS is an error now, not at the first call
+        else:
+            threads = check_threads(threads)
         self.threads = threads
         self._kernels: dict[str, Kernel] = {}
         self._functions: dict[str, ca.Function] = {}
@@ -92,23 +110,44 @@ class _KernelSet:
         else:
             self.robot = None
             self.n, self.fingerprint, self._factories = model.numeric_kernels()
+        self.kernel_names = tuple(nm for nm in KERNELS if nm in self._factories)
+
+    def _check_name(self, name: object) -> str:
+        if not isinstance(name, str) or name not in self.kernel_names:
+            what = f"{type(self.model).__name__} {getattr(self.model, 'name', '')!r}"
+            raise ArgumentError(
+                f"no kernel {name!r} for {what}: the kernels are {', '.join(self.kernel_names)}"
+            )
+        return name
 
     def function(self, name: str) -> ca.Function:
-        """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation)."""
+        """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation).
+
+        Raises
+        ------
+        ArgumentError
+            ``name`` is not one of :attr:`kernel_names` (the message lists them).
+        """
         fn = self._functions.get(name)
         if fn is None:
-            make = self._factories.get(name)
-            if make is None:
-                raise RobodynError(f"{type(self.model).__name__} {getattr(self.model, 'name', '')!r} has no {name!r} kernel")
-            fn = make()
+            fn = self._factories[self._check_name(name)]()
             self._functions[name] = fn
         return fn
 
     def kernel(self, name: str) -> Kernel:
-        """The evaluator of kernel ``name``, built (compiled or loaded from the cache) on first use."""
+        """The evaluator of kernel ``name``, built (compiled or loaded from the cache) on first use.
+
+        Raises
+        ------
+        ArgumentError
+            ``name`` is not one of :attr:`kernel_names` (the message lists them).
+        KernelBuildError
+            The kernel cannot be compiled or loaded (see :func:`robodyn.kernels.build.kernel_library`).
+        """
         k = self._kernels.get(name)
         if k is not None:
             return k
+        self._check_name(name)
         with self._klock:
             k = self._kernels.get(name)
             if k is None:
@@ -116,11 +155,9 @@ class _KernelSet:
                 spec = KERNELS[name]
                 shape = spec.shape(self.n)
                 args = (name, spec.inputs, (self.n,) * len(spec.inputs), shape)
-                if self.backend == "compiled":
-                    path = _build.compile_library(
-                        f"rd_{name}", self.fingerprint, lambda: self.function(name)
-                    )
-                    k = Kernel(*args, backend="compiled", libs=_build.load_library(path), threads=self.threads)
+                libs = self._libraries(name) if self.backend == "compiled" else None
+                if libs is not None:
+                    k = Kernel(*args, backend="compiled", libs=libs, threads=self.threads)
                 else:
                     k = Kernel(*args, backend="casadi", fn=self.function(name), threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
@@ -132,11 +169,34 @@ class _KernelSet:
                     self.__dict__[name] = functools.update_wrapper(_bound(k), method)
         return k
 
+    def _libraries(self, name: str) -> Any:
+        """The loaded library of kernel ``name``, or ``None`` after switching this set to CasADi's
+        evaluator because no folder can hold compiled libraries (one warning per process)."""
+        try:
+            return _build.kernel_library(f"rd_{name}", self.fingerprint, lambda: self.function(name))
+        except _build._NoWritableFolder as exc:
+            if self._strict:
+                raise KernelBuildError(f"backend='compiled' was asked for, but {exc}") from None
+            message = f"robodyn: {exc}. {SLOWDOWN} Set ROBODYN_CACHE_DIR to a writable folder."
+            with _lock:
+                first = str(exc) not in _warned_no_folder
+                _warned_no_folder.add(str(exc))
+            if first:
+                warnings.warn(KernelCacheWarning(message), stacklevel=_build._user_stacklevel())
+            self.backend = "casadi"
+            return None
+
     def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":
-        """Build (compile or load from the cache) the named kernels, all by default, in parallel."""
-        names = self._names if names is None else tuple(names)
+        """Build (compile or load from the cache) the named kernels, all by default, in parallel.
+
+        Raises
+        ------
+        ArgumentError
+            A name is not one of :attr:`kernel_names`.
+        """
+        names = self._names if names is None else tuple(self._check_name(nm) for nm in names)
         if self.backend == "compiled":
-            missing = [nm for nm in names if not _build.library_path(f"rd_{nm}", self.fingerprint).exists()]
+            missing = [nm for nm in names if not _build.is_cached(f"rd_{nm}", self.fingerprint)]
         else:
             missing = list(names)
         for nm in missing:  # graph construction is Python-bound: do it first, serially
@@ -285,13 +345,19 @@ def _cached(cls: type, robot: Any, backend: str | None, threads: int | None) -> 
         if cls is Dynamics and hasattr(robot, "numeric_kernels"):
             cls = SystemDynamics
         else:
-            what = "a robodyn.Robot" if cls is Kinematics else "a robodyn.Robot or LagrangianSystem"
-            raise TypeError(f"expected {what}, got {type(robot).__name__}")
+            what = "a robodyn.Robot" if cls is Kinematics else "a robodyn.Robot, LagrangianSystem or SymbolicModel"
+            hint = " (load one first, e.g. rd.load(...) or rd.models.planar_2r())" if isinstance(robot, (str, os.PathLike)) else ""
+            raise ArgumentError(
+                f"{cls.__name__.lower()}(robot): robot must be {what}, got {type(robot).__name__} {robot!r:.80}{hint}"
+            )
+    choice = backend_choice(backend)
+    if threads is not None:
+        threads = check_threads(threads)
     per_robot = _cache.setdefault(robot, {})
-    key = (cls, resolve_backend(backend), threads)
+    key = (cls, choice, resolve_backend(choice), threads)
     obj = per_robot.get(key)
     if obj is None:
-        obj = cls(robot, backend=key[1], threads=threads)
+        obj = cls(robot, backend=choice, threads=threads)
         per_robot[key] = obj
     return obj
 

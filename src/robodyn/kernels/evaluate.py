@@ -3,7 +3,9 @@
 A :class:`Kernel` wraps one ``casadi.Function`` (inputs ``(n,)`` vectors, one dense output)
 and evaluates it either through the compiled shared library (``backend="compiled"``) or in
 CasADi's in-process evaluator (``backend="casadi"``, batched with ``Function.map``). Both
-give the same numbers.
+give the same numbers, and both raise :class:`robodyn.NumericalError` when a result holds
+inf or NaN although every input of its sample is finite (the compiled driver checks in C;
+non-finite inputs propagate to the result, unchecked: garbage in is the caller's choice).
 """
 
 from __future__ import annotations
@@ -11,29 +13,53 @@ from __future__ import annotations
 import ctypes
 import logging
 import math
+import operator
 import os
 from typing import Sequence
 
 import casadi as ca
 import numpy as np
 
-from robodyn.errors import ShapeError
+from robodyn.errors import ArgumentError, NumericalError, RobodynError, ShapeError
 
-__all__ = ["Kernel", "default_threads"]
+__all__ = ["Kernel", "default_threads", "check_threads"]
 
 log = logging.getLogger(__name__)
 
 _PARALLEL_MIN = 2048  # batches smaller than this run on one thread
 
+# status codes of the compiled driver (rd_single, rd_batch; see robodyn.kernels.build)
+_OK, _FAILED, _NO_MEMORY, _NONFINITE = 0, 1, -1, 2
+
+
+def check_threads(threads: object, *, name: str = "threads") -> int:
+    """``threads`` as an ``int`` >= 1, else :class:`robodyn.ArgumentError` naming ``name``."""
+    try:
+        value = operator.index(threads)  # int or NumPy integer; no float, str or bool
+    except TypeError:
+        value = None
+    if value is None or isinstance(threads, bool) or value < 1:
+        raise ArgumentError(f"{name} must be a positive integer (an int >= 1), got {threads!r}")
+    return int(value)
+
 
 def default_threads() -> int:
-    """Thread count for large batches: ``$ROBODYN_THREADS``, else the number of CPUs."""
+    """Thread count for large batches: ``$ROBODYN_THREADS``, else the number of CPUs.
+
+    Raises
+    ------
+    ArgumentError
+        ``$ROBODYN_THREADS`` is set but is not a positive integer.
+    """
     env = os.environ.get("ROBODYN_THREADS")
     if env:
         try:
-            return max(1, int(env))
+            value = int(env)
         except ValueError:
-            pass
+            value = 0
+        if value < 1:
+            raise ArgumentError(f"$ROBODYN_THREADS must be a positive integer (e.g. 2), got {env!r}")
+        return value
     return os.cpu_count() or 1
 
 
@@ -73,7 +99,7 @@ class Kernel:
         self.out_shape = tuple(out_shape)
         self.out_size = int(np.prod(out_shape)) if out_shape else 1
         self.backend = backend
-        self.threads = default_threads() if threads is None else max(1, int(threads))
+        self.threads = default_threads() if threads is None else check_threads(threads)
         self._mapped: dict[int, ca.Function] = {}
         self._fast = None
         self._fast_batch = None
@@ -87,7 +113,7 @@ class Kernel:
             batch = lib.rd_batch
             batch.argtypes = [
                 ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong,
-                ctypes.c_void_p, ctypes.c_int,
+                ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_longlong),
             ]
             batch.restype = ctypes.c_int
             self._single = single
@@ -103,24 +129,30 @@ class Kernel:
                 self._fast_batch = make_batch()  # (*inputs, out, n, threads) -> bool
         elif backend == "casadi":
             if fn is None:
-                raise ValueError("the casadi backend needs the function")
+                raise ArgumentError("the casadi backend needs the function (fn=)")
         else:
-            raise ValueError(f"unknown backend {backend!r}")
+            raise ArgumentError(f"backend must be 'compiled' or 'casadi', got {backend!r}")
 
     # ------------------------------------------------------------------ checks
     def _as_input(self, a: object, k: int) -> np.ndarray:
-        arr = np.asarray(a)
-        if arr.dtype.kind not in "fiu":
+        size = self.in_size[k]
+        expected = f"must have shape ({size},) or (..., {size})"
+        try:
+            arr = np.asarray(a)
+        except (ValueError, TypeError):  # ragged nesting ("inhomogeneous shape"), odd objects
             raise ShapeError(
-                f"{self.name}: argument {self.in_names[k]!r} must hold real numbers, got dtype {arr.dtype}"
+                f"{self.name}: argument {self.in_names[k]!r} {expected} and hold real numbers, got a "
+                f"ragged or non-numeric {type(a).__name__} (rows of different lengths?)"
+            ) from None
+        if arr.dtype.kind not in "fiu":
+            what = "a ragged or non-numeric sequence" if arr.dtype.kind == "O" else "not real numbers"
+            raise ShapeError(
+                f"{self.name}: argument {self.in_names[k]!r} {expected} and hold real numbers, got dtype "
+                f"{arr.dtype} ({what}) of shape {arr.shape}"
             )
         arr = arr.astype(np.float64, copy=False)
-        size = self.in_size[k]
         if arr.ndim == 0 or arr.shape[-1] != size:
-            raise ShapeError(
-                f"{self.name}: argument {self.in_names[k]!r} must have shape ({size},) or (..., {size}), "
-                f"got {arr.shape}"
-            )
+            raise ShapeError(f"{self.name}: argument {self.in_names[k]!r} {expected}, got {arr.shape}")
         return arr
 
     # ------------------------------------------------------------------ evaluation
@@ -161,10 +193,14 @@ class Kernel:
             if self._fast is not None and self._fast(*ptrs, res):
                 return res
             p = [a.ctypes.data for a in ptrs] + [None] * (3 - len(ptrs))
-            self._single(p[0], p[1], p[2], res.ctypes.data)
+            status = self._single(p[0], p[1], p[2], res.ctypes.data)
+            if status != _OK:
+                self._raise_failure(status, ptrs, res, None, None)
         else:
             val = self.fn.call([ca.DM(a) for a in arrays])[0]
             res[...] = np.asarray(val).reshape(self.out_shape)
+            if not np.isfinite(res).all() and all(np.isfinite(a).all() for a in arrays):
+                self._raise_failure(_NONFINITE, arrays, res, None, None)
         return res
 
     def _eval_batch(
@@ -194,9 +230,15 @@ class Kernel:
                 return res
             ptr_arr = (ctypes.c_void_p * max(1, len(flat)))(*[f.ctypes.data for f in flat])
             stride_arr = (ctypes.c_longlong * max(1, len(flat)))(*strides)
-            status = self._batch(n_samples, ptr_arr, stride_arr, self.out_size, res.ctypes.data, threads)
-            if status:
-                log.warning("kernel %s reported status %d", self.name, status)
+            first_bad = ctypes.c_longlong(-1)
+            status = self._batch(
+                n_samples, ptr_arr, stride_arr, self.out_size, res.ctypes.data, threads, ctypes.byref(first_bad)
+            )
+            if status != _OK:
+                i = max(0, first_bad.value)
+                sample = [f[i] if s else f for f, s in zip(flat, strides)]
+                out_i = res.reshape(n_samples, self.out_size)[i]
+                self._raise_failure(status, sample, out_i, i, batch_shape)
         else:
             mapped = self._mapped.get(n_samples)
             if mapped is None:
@@ -208,5 +250,45 @@ class Kernel:
                 for f, s in zip(flat, strides)
             ]
             val = np.asarray(mapped.call(ins)[0])  # (out_size, n_samples)
-            res.reshape(n_samples, self.out_size)[...] = val.T
+            res2 = res.reshape(n_samples, self.out_size)
+            res2[...] = val.T
+            if not np.isfinite(res2).all():
+                bad = ~np.isfinite(res2).all(axis=1)
+                for f, s in zip(flat, strides):  # a sample with a non-finite input may propagate it
+                    finite = np.isfinite(f).all(axis=-1)
+                    bad &= finite if s else bool(finite)
+                if bad.any():
+                    i = int(np.argmax(bad))
+                    sample = [f[i] if s else f for f, s in zip(flat, strides)]
+                    self._raise_failure(_NONFINITE, sample, res2[i], i, batch_shape)
         return res
+
+    # ------------------------------------------------------------------ failures
+    def _raise_failure(
+        self, status: int, sample: Sequence[np.ndarray], out: np.ndarray, index: int | None,
+        batch_shape: tuple[int, ...] | None,
+    ) -> None:
+        """Raise the error of a failed evaluation of one sample (``index`` into the flat batch)."""
+        where = ""
+        if index is not None and batch_shape is not None:
+            at = index if len(batch_shape) == 1 else tuple(int(i) for i in np.unravel_index(index, batch_shape))
+            where = f" in sample {at} of a batch of shape {batch_shape}"
+        if status == _NO_MEMORY:
+            raise MemoryError(f"{self.name}: no memory for the kernel's work arrays{where}")
+        if status != _NONFINITE:
+            raise RobodynError(f"{self.name}: the compiled kernel failed (status {status}){where}")
+        inputs = ", ".join(f"{nm} = {np.asarray(a).tolist()}" for nm, a in zip(self.in_names, sample))
+        flat = np.asarray(out).reshape(-1)
+        bad = np.flatnonzero(~np.isfinite(flat))
+        entries = ", ".join(f"[{j}] = {flat[j]}" for j in bad[:4]) + (", ..." if len(bad) > 4 else "")
+        if self.name == "forward_dynamics":
+            cause = (
+                "the mass matrix M(q) is singular at this q (e.g. a joint that moves no mass), or the "
+                "numbers overflow"
+            )
+        else:
+            cause = "the computation overflows (or divides by zero) at these inputs: are they too large?"
+        raise NumericalError(
+            f"{self.name}: non-finite result (inf/NaN) from finite inputs{where}, at {inputs}; output "
+            f"entries {entries}: {cause}"
+        )
