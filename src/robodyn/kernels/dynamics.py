@@ -101,7 +101,9 @@ class _KernelSet:
         self.threads = threads
         self._kernels: dict[str, Kernel] = {}
         self._functions: dict[str, ca.Function] = {}
-        self._klock = threading.Lock()
+        self._klock = threading.Lock()  # guards _klocks
+        self._klocks: dict[str, threading.Lock] = {}  # one per kernel: build() compiles in parallel
+        self._flock = threading.RLock()  # graph construction, one at a time
         if isinstance(model, Robot):
             self.robot = model
             self.n = model.n
@@ -130,8 +132,11 @@ class _KernelSet:
         """
         fn = self._functions.get(name)
         if fn is None:
-            fn = self._factories[self._check_name(name)]()
-            self._functions[name] = fn
+            with self._flock:
+                fn = self._functions.get(name)
+                if fn is None:
+                    fn = self._factories[self._check_name(name)]()
+                    self._functions[name] = fn
         return fn
 
     def kernel(self, name: str) -> Kernel:
@@ -149,6 +154,8 @@ class _KernelSet:
             return k
         self._check_name(name)
         with self._klock:
+            lock = self._klocks.setdefault(name, threading.Lock())
+        with lock:
             k = self._kernels.get(name)
             if k is None:
                 t0 = time.perf_counter()
