@@ -517,7 +517,7 @@ def _describe(folder: Path | None, exc: OSError) -> str:
     if folder is not None:
         for p in (folder, *folder.parents):
             if os.path.lexists(p):
-                if not p.is_dir():
+                if not os.path.isdir(p):
                     return f"{p} exists and is not a folder"
                 break
     return exc.strerror or str(exc)
@@ -570,7 +570,8 @@ def is_cached(name: str, fingerprint: str) -> bool:
     """Whether a library of kernel ``name`` and its record are on disk (not verified here)."""
     file = library_name(name, fingerprint)
     return any(
-        (folder / file).exists() and record_path(folder / file).exists() for folder in _folders.read_folders()
+        os.path.exists(folder / file) and os.path.exists(record_path(folder / file))
+        for folder in _folders.read_folders()
     )
 
 
@@ -667,7 +668,10 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
     finally:
         for name in staged:
             if os.path.lexists(name):
-                os.unlink(name)
+                try:
+                    os.unlink(name)
+                except OSError:
+                    pass
     return lib_path
 
 

@@ -318,6 +318,12 @@ class Dynamics(Kinematics, _DynamicsMethods):
     gives unbatched output; ``out=`` takes a preallocated C-contiguous float64 result. Terms
     from motors (``B_m``) and friction are included when the robot has them (``coriolis``,
     ``gravity``, ``coriolis_matrix`` are the rigid-body terms).
+
+    Every method raises :class:`robodyn.ShapeError` for arrays of the wrong shape (ragged,
+    complex and object input included) and :class:`robodyn.NumericalError` when its result
+    holds inf or NaN although every input of the sample is finite (e.g. forward dynamics with
+    a singular mass matrix; a batch names its first such sample). Non-finite inputs propagate
+    to the result without an error. After an error the contents of ``out=`` are unspecified.
     """
 
     _names = (
@@ -378,9 +384,33 @@ def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = No
         A Lagrangian system (e.g. the parallelogram) or symbolic model gets the same kernels
         from its closed form (:class:`SystemDynamics`: no kinematics).
     backend : {"auto", "compiled", "casadi"}, optional
-        ``auto`` (default) compiles with the system C compiler when there is one.
+        ``auto`` (default: ``$ROBODYN_BACKEND``, else auto) compiles with the system C compiler
+        when there is one and a folder can hold the libraries, else uses CasADi's evaluator
+        after one warning; ``compiled`` raises instead of falling back.
     threads : int, optional
-        Threads used for large batches (default ``$ROBODYN_THREADS`` or the CPU count).
+        Threads (>= 1) used for batches of 2048 samples and more (default ``$ROBODYN_THREADS``
+        or the CPU count).
+
+    Returns
+    -------
+    Dynamics or SystemDynamics
+        The same object for the same model and options.
+
+    Raises
+    ------
+    ArgumentError
+        ``robot`` is not a model, or ``backend``/``threads`` (or their environment variables)
+        have values that are not allowed.
+    KernelBuildError
+        ``backend="compiled"`` without a C compiler; later, from the methods, when a kernel
+        cannot be compiled or loaded.
+
+    Warns
+    -----
+    KernelCacheWarning
+        From the methods (first use of a kernel): a damaged cached library was rebuilt, or the
+        cache folder cannot be written (a private temporary folder, or CasADi's evaluator, is
+        used instead).
 
     Examples
     --------
@@ -393,5 +423,9 @@ def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = No
 
 
 def kinematics(robot: Any, *, backend: str | None = None, threads: int | None = None) -> Kinematics:
-    """Forward kinematics and Jacobian kernels of ``robot`` (cached per robot)."""
+    """Forward kinematics and Jacobian kernels of ``robot`` (cached per robot).
+
+    Parameters, errors and warnings as for :func:`dynamics`; ``robot`` must be a
+    :class:`robodyn.Robot`.
+    """
     return _cached(Kinematics, robot, backend, threads)

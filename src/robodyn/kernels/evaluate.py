@@ -157,7 +157,17 @@ class Kernel:
 
     # ------------------------------------------------------------------ evaluation
     def __call__(self, *args: object, out: np.ndarray | None = None) -> np.ndarray:
-        """Evaluate on arrays of shape ``(n_k,)`` or ``(..., n_k)``; batch axes broadcast."""
+        """Evaluate on arrays of shape ``(n_k,)`` or ``(..., n_k)``; batch axes broadcast.
+
+        Raises
+        ------
+        ShapeError
+            An argument is not an array of real numbers of the right shape, or the batch axes
+            do not broadcast, or ``out`` does not fit.
+        NumericalError
+            The result of a sample holds inf/NaN although all its inputs are finite (the first
+            such sample of a batch is named, with its inputs).
+        """
         fast = self._fast
         if fast is not None and out is None:
             # single sample of float64 C-contiguous vectors: straight to C (checked there)
@@ -280,7 +290,11 @@ class Kernel:
         inputs = ", ".join(f"{nm} = {np.asarray(a).tolist()}" for nm, a in zip(self.in_names, sample))
         flat = np.asarray(out).reshape(-1)
         bad = np.flatnonzero(~np.isfinite(flat))
-        entries = ", ".join(f"[{j}] = {flat[j]}" for j in bad[:4]) + (", ..." if len(bad) > 4 else "")
+        shape = self.out_shape if len(self.out_shape) > 1 else None  # matrices: [row, column]
+        entries = ", ".join(
+            f"[{', '.join(str(int(i)) for i in np.unravel_index(j, shape)) if shape else j}] = {flat[j]}"
+            for j in bad[:4]
+        ) + (", ..." if len(bad) > 4 else "")
         if self.name == "forward_dynamics":
             cause = (
                 "the mass matrix M(q) is singular at this q (e.g. a joint that moves no mass), or the "
