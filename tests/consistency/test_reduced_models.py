@@ -46,7 +46,9 @@ def reduced_pair(rel, base, tip, lock=None):
 def compare_dynamics(robot, model, rng, n_states=2):
     pin = pinocchio()
     data = model.createData()
-    dyn = rd.dynamics(robot)
+    # CasADi's evaluator: the same graphs as the compiled kernels (tests/kernels checks that they
+    # agree), without compiling five kernels for each of these 26 robots
+    dyn = rd.dynamics(robot, backend="casadi")
     for _ in range(n_states):
         q, qd, qdd, tau = (rng.uniform(-1.5, 1.5, size=robot.n) for _ in range(4))
         pq = pin_q(model, q)
@@ -95,7 +97,7 @@ def test_panda_link4_gravity_includes_the_locked_arm():
     robot, model = reduced_pair("panda_description/urdf/panda.urdf", None, "panda_link4")
     pin = pinocchio()
     q = np.array([0.0, 0.8, 0.0, -1.2])
-    g = rd.dynamics(robot).gravity(q)
+    g = rd.dynamics(robot, backend="casadi").gravity(q)
     close(g, pin.computeGeneralizedGravity(model, model.createData(), q))
     # the arm beyond link 4 (about 9 kg) is part of the model: far above the link-4-only value
     assert robot.masses.sum() > 15.0

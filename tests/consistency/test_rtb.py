@@ -57,7 +57,7 @@ def test_toolbox_puma560_loads_leniently_and_matches_rne():
     assert not robot.strict
     # the lone I_yy of link 1 enters M: it is not dropped
     np.testing.assert_allclose(robot.bodies[0].inertia[1, 1] + robot.bodies[0].inertia[2, 2], 0.35)
-    dyn = rd.dynamics(robot)
+    dyn = rd.dynamics(robot, backend="casadi")
     rng = np.random.default_rng(7)
     for _ in range(4):
         q, qd, qdd = (rng.uniform(-1.5, 1.5, 6) for _ in range(3))
