@@ -222,43 +222,239 @@ class _Parser:
 
 
 def _read_source(path_or_xml: Any) -> tuple[str | bytes, str]:
-    """Return the document text and the name used in error messages."""
-    if isinstance(path_or_xml, (bytes, bytearray)):
+    """Return the document (text or bytes) and the name used in error messages.
+
+    Bytes are a document. A string is XML text when it starts with ``<`` after blanks and a
+    byte-order mark; any other string is a path, unless it cannot be one: a string with a NUL
+    character or too long for a path, or a string of several lines that names no file, is
+    refused as "neither XML text nor a file path" (rather than "file not found").
+    """
+    from robodyn.description.load import is_xml_text, path_problem, read_file
+
+    if isinstance(path_or_xml, (bytes, bytearray, memoryview)):
         return bytes(path_or_xml), "URDF"
-    if isinstance(path_or_xml, str) and path_or_xml.lstrip().startswith("<"):
-        return path_or_xml, "URDF"
-    if not isinstance(path_or_xml, (str, os.PathLike)):
+    if isinstance(path_or_xml, str):
+        if is_xml_text(path_or_xml):
+            return path_or_xml, "URDF"
+        why = path_problem(path_or_xml)
+        if why is None and ("\n" in path_or_xml or "\r" in path_or_xml) and not os.path.lexists(path_or_xml):
+            why = "it has several lines and names no file"
+        if why is not None:
+            first = path_or_xml.lstrip().lstrip("\ufeff")[:1]
+            raise DescriptionError(
+                f"URDF: got a string that is neither XML text (it starts with {first!r}, not '<') "
+                f"nor a file path ({why})"
+            )
+    elif not isinstance(path_or_xml, os.PathLike):
         raise DescriptionError(
             f"URDF: expected a file path or an XML string, got {type(path_or_xml).__name__}"
         )
-    from robodyn.description.load import read_file
+    raw = read_file(path_or_xml, "URDF")
+    return raw, os.fsdecode(os.fspath(path_or_xml))
 
-    return read_file(path_or_xml, "URDF"), str(Path(path_or_xml))
+
+#: deepest nesting of elements accepted (a URDF needs 4: robot, link, inertial, inertia)
+_XML_MAX_DEPTH = 1000
+_XML_BOMS = (
+    (b"\x00\x00\xfe\xff", "utf-32-be"),
+    (b"\xff\xfe\x00\x00", "utf-32-le"),
+    (b"\xef\xbb\xbf", "utf-8"),
+    (b"\xfe\xff", "utf-16-be"),
+    (b"\xff\xfe", "utf-16-le"),
+)
+_XML_DECL = re.compile(
+    r"""\A\s*<\?xml\s+version\s*=\s*(["'])[^"'<>]{0,20}\1\s+encoding\s*=\s*(["'])([^"'<>]{0,200})\2"""
+)
+_ENC_NAME = re.compile(r"[A-Za-z][A-Za-z0-9._-]{0,63}\Z")
+
+
+class _Refused(Exception):
+    """Raised inside the expat callbacks: a construct that robodyn does not read."""
+
+
+def _width(codec: str) -> str:
+    """``"utf-16"``, ``"utf-32"`` or ``""`` (a byte-wide encoding) for a codec name."""
+    return "utf-16" if codec.startswith("utf-16") or codec.startswith("utf_16") else (
+        "utf-32" if codec.startswith("utf-32") or codec.startswith("utf_32") else ""
+    )
+
+
+def _xml_codec(name: str, src: str) -> Any:
+    """The :class:`codecs.CodecInfo` of the encoding named in an XML declaration."""
+    import codecs
+
+    from robodyn.description.load import short_repr
+
+    if not _ENC_NAME.match(name):
+        raise DescriptionError(f"{src}: invalid encoding name {short_repr(name)} in the XML declaration")
+    info = None
+    for candidate in (name, name.replace("-", "").replace("_", "")):  # IANA "Latin-9" is Python's "latin9"
+        try:
+            info = codecs.lookup(candidate)
+            break
+        except LookupError:
+            continue
+    if info is None:
+        raise DescriptionError(f"{src}: unknown encoding {name!r} in the XML declaration (use UTF-8)")
+    if not getattr(info, "_is_text_encoding", True):
+        raise DescriptionError(f"{src}: {name!r} in the XML declaration is not a text encoding (use UTF-8)")
+    return info
+
+
+def _decode_xml(raw: bytes, src: str) -> str:
+    """The text of an XML document given as bytes, decoded as XML says (spec appendix F).
+
+    A byte-order mark (UTF-8, UTF-16, UTF-32) or the first bytes of ``<`` in UTF-16/UTF-32 give
+    the width; the ``encoding=`` of the XML declaration then names the codec (any text encoding
+    Python knows in which the declaration can be written); without a declaration the document
+    is UTF-8. Every mismatch or decoding failure is a DescriptionError naming the encoding.
+    """
+    bom, family = b"", ""
+    for mark, codec in _XML_BOMS:
+        if raw.startswith(mark):
+            bom, family = mark, codec
+            break
+    else:
+        b = raw[:4]
+        if len(b) == 4 and b[:3] == b"\0\0\0" and b[3]:
+            family = "utf-32-be"
+        elif len(b) == 4 and b[1:] == b"\0\0\0" and b[0]:
+            family = "utf-32-le"
+        elif len(b) >= 2 and not b[0] and b[1]:
+            family = "utf-16-be"
+        elif len(b) >= 2 and b[0] and not b[1]:
+            family = "utf-16-le"
+    body = raw[len(bom):]
+    width = _width(family)
+    head = body[:4096]
+    if width:
+        unit = 2 if width == "utf-16" else 4
+        head_text = head[: len(head) - len(head) % unit].decode(family, "replace")
+    else:
+        head_text = head.decode("latin-1")
+    m = _XML_DECL.match(head_text)
+    codec = family or "utf-8"
+    label = codec.upper()
+    if m is not None:
+        name = m.group(3)
+        info = _xml_codec(name, src)
+        declared = _width(info.name)
+        if width or declared:
+            if declared != width:
+                actual = width.upper() if width else "byte-oriented (ASCII-compatible)"
+                raise DescriptionError(
+                    f"{src}: the XML declaration says encoding {name!r}, but the document is {actual} text"
+                )
+        else:
+            if bom and info.name != "utf-8":
+                raise DescriptionError(
+                    f"{src}: the document starts with a UTF-8 byte-order mark but declares encoding {name!r}"
+                )
+            try:
+                ascii_compatible = "<?xml".encode(info.name) == b"<?xml"
+            except (UnicodeError, LookupError, ValueError):
+                ascii_compatible = False
+            if not ascii_compatible:
+                raise DescriptionError(
+                    f"{src}: unsupported encoding {name!r} in the XML declaration (the declaration "
+                    "cannot be written in it; use UTF-8)"
+                )
+            codec, label = info.name, name
+    try:
+        return body.decode(codec)
+    except UnicodeDecodeError as exc:
+        hint = ""
+        if m is None and not width:
+            hint = '; declare the encoding, e.g. <?xml version="1.0" encoding="ISO-8859-1"?>'
+        raise DescriptionError(
+            f"{src}: not valid {label} text (byte 0x{body[exc.start]:02x} at offset "
+            f"{exc.start + len(bom)}: {exc.reason}){hint}"
+        ) from None
+    except (UnicodeError, LookupError, ValueError) as exc:
+        raise DescriptionError(f"{src}: cannot decode the document as {label} ({exc})") from None
 
 
 def _parse_document(text: str | bytes, src: str) -> ET.Element:
-    raw = text.encode("utf-8", "replace") if isinstance(text, str) else text
-    for token in (b"<!DOCTYPE", b"<!ENTITY"):
-        if token in raw.upper():
-            raise DescriptionError(
-                f"{src}: document type declarations and entities are not allowed "
-                f"(found {token.decode()!r})"
-            )
-    # leading whitespace before an XML declaration is tolerated; error positions stay true
+    """The root ``<robot>`` element of a URDF document.
+
+    The tree is built by an expat parser whose handlers refuse a document type declaration and
+    any entity declaration as soon as the parser meets one, in whatever encoding the document
+    is written (see :func:`_decode_xml`), so no entity is expanded and nothing is fetched.
+    Leading blanks (and a byte-order mark) before the XML declaration are tolerated; error
+    positions count lines and columns of the text as given.
+    """
+    from xml.parsers import expat
+
+    if isinstance(text, (bytes, bytearray)):
+        text = _decode_xml(bytes(text), src)
+    if text.startswith("\ufeff"):
+        text = text[1:]
     body = text.lstrip()
     prefix = text[: len(text) - len(body)]
-    nl = "\n" if isinstance(text, str) else b"\n"
+
+    parser = expat.ParserCreate(None, "}")  # "{uri}tag" names, as ElementTree makes them
+    builder = ET.TreeBuilder()
+    depth = 0
+
+    def fix(name: str) -> str:
+        return "{" + name if "}" in name else name
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        nonlocal depth
+        depth += 1
+        if depth > _XML_MAX_DEPTH:
+            raise _Refused(f"elements nested more than {_XML_MAX_DEPTH} levels deep")
+        builder.start(fix(tag), {fix(k): v for k, v in attrs.items()})
+
+    def end(tag: str) -> None:
+        nonlocal depth
+        depth -= 1
+        builder.end(fix(tag))
+
+    def refuse(token: str) -> Any:
+        def handler(*_: Any) -> None:
+            raise _Refused(f"document type declarations and entities are not allowed (found {token!r})")
+
+        return handler
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.CharacterDataHandler = builder.data
+    parser.StartDoctypeDeclHandler = refuse("<!DOCTYPE")
+    parser.EntityDeclHandler = refuse("<!ENTITY")
+    parser.UnparsedEntityDeclHandler = refuse("<!ENTITY")
+    parser.ExternalEntityRefHandler = refuse("<!ENTITY")
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    parser.buffer_text = True
     try:
-        root = ET.fromstring(body)
-    except ET.ParseError as exc:
-        line, col = getattr(exc, "position", (1, 0))
+        parser.Parse(body, True)
+    except _Refused as exc:
+        raise DescriptionError(f"{src}: {exc}") from None
+    except UnicodeEncodeError as exc:  # a lone surrogate in a Python string
+        line = body.count("\n", 0, exc.start) + 1 + prefix.count("\n")
+        raise DescriptionError(
+            f"{src}: the text holds U+{ord(body[exc.start]):04X} (a lone surrogate, not a character) "
+            f"on line {line}"
+        ) from None
+    except expat.ExpatError as exc:
+        upper = body.upper()
+        for token in ("<!DOCTYPE", "<!ENTITY"):  # misplaced declarations are a syntax error to expat
+            if token in upper:
+                raise DescriptionError(
+                    f"{src}: document type declarations and entities are not allowed (found {token!r})"
+                ) from None
+        line, col = exc.lineno, exc.offset
         if line == 1:
-            col += len(prefix) - (prefix.rfind(nl) + 1)
-        line += prefix.count(nl)
-        reason = re.sub(r": line \d+, column \d+$", "", str(exc))
+            col += len(prefix) - (prefix.rfind("\n") + 1)
+        line += prefix.count("\n")
+        reason = expat.errors.messages.get(exc.code) or re.sub(r": line \d+, column \d+$", "", str(exc))
         raise DescriptionError(f"{src}: malformed XML at line {line}, column {col}: {reason}") from None
+    root = builder.close()
     if root.tag != "robot":
-        raise DescriptionError(f"{src}: root element is <{root.tag}>, expected <robot>")
+        from robodyn.description.load import short_repr
+
+        shown = f"<{root.tag}>" if root.tag.isprintable() and len(root.tag) <= 80 else short_repr(root.tag)
+        raise DescriptionError(f"{src}: root element is {shown}, expected <robot>")
     return root
 
 
