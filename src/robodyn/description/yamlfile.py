@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
+from robodyn.description.load import short_repr
 from robodyn.description.validate import check_inertia, check_rotation
 from robodyn.errors import DescriptionError
 
@@ -35,10 +36,88 @@ _ANGLE = {"rad": 1.0, "deg": math.pi / 180.0}
 _LENGTH = {"m": 1.0, "mm": 1e-3}
 _MIN_AXIS_NORM = 1e-9
 _MAX_LENGTH = 1e6  # m; larger lengths are a units error (and overflow when composed)
+#: deepest nesting of collections accepted (a robot file needs 7)
+MAX_DEPTH = 100
+#: most nodes that aliases may stand for in one document, in total (each ``*name`` counts the
+#: nodes of what it repeats, aliases inside included): a "billion laughs" stops here
+MAX_ALIAS_NODES = 100_000
+
+
+class _TooDeep(yaml.YAMLError):
+    """Collections nested more than :data:`MAX_DEPTH` levels."""
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate keys in a mapping (PyYAML keeps the last one)."""
+    """``yaml.SafeLoader`` that refuses duplicate keys in a mapping (PyYAML keeps the last one),
+    collections nested more than :data:`MAX_DEPTH` levels, recursive aliases and aliases that
+    expand to more than :data:`MAX_ALIAS_NODES` nodes, and turns the errors of value
+    constructors (a date that does not exist, an integer too long to read) into YAML errors with
+    their position."""
+
+    def __init__(self, stream: Any) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> number of nodes once its aliases are expanded
+        self._alias_nodes = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            target = self.anchors.get(event.anchor)
+            if target is not None:  # (an undefined alias is reported by the base class)
+                size = self._sizes.get(id(target))
+                if size is None:
+                    raise yaml.composer.ComposerError(
+                        None, None,
+                        f"alias *{short_repr(event.anchor)[1:-1]} is used inside the node it names "
+                        "(a recursive structure)",
+                        event.start_mark,
+                    )
+                self._alias_nodes += size
+                if self._alias_nodes > MAX_ALIAS_NODES:
+                    raise yaml.composer.ComposerError(
+                        None, None,
+                        f"aliases expand to more than {MAX_ALIAS_NODES} nodes (at alias "
+                        f"*{short_repr(event.anchor)[1:-1]})",
+                        event.start_mark,
+                    )
+            return super().compose_node(parent, index)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _TooDeep("nested too deeply")
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        if isinstance(node, yaml.SequenceNode):
+            size = 1 + sum(self._sizes[id(c)] for c in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            size = 1 + sum(self._sizes[id(k)] + self._sizes[id(v)] for k, v in node.value)
+        else:
+            size = 1
+        self._sizes[id(node)] = size
+        return node
+
+    def construct_object(self, node: Any, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep=deep)
+        except yaml.YAMLError:
+            raise
+        except (ValueError, ArithmeticError, TypeError) as exc:
+            what = f" {short_repr(node.value)}" if isinstance(node, yaml.ScalarNode) else ""
+            raise yaml.constructor.ConstructorError(
+                None, None, f"cannot read the value{what} ({str(exc)[:200]})", node.start_mark
+            ) from None
+
+    def construct_yaml_int(self, node: Any) -> Any:
+        try:
+            return super().construct_yaml_int(node)
+        except ValueError as exc:
+            if "limit" not in str(exc):
+                raise
+            raise yaml.constructor.ConstructorError(
+                None, None, f"integer of {len(node.value)} characters is too long to read", node.start_mark
+            ) from None
 
     def construct_mapping(self, node: Any, deep: bool = False) -> Any:
         if isinstance(node, yaml.MappingNode):
@@ -54,10 +133,13 @@ class _StrictLoader(yaml.SafeLoader):
                 if dup:
                     raise yaml.constructor.ConstructorError(
                         "while constructing a mapping", node.start_mark,
-                        f"found duplicate key {key!r}", key_node.start_mark,
+                        f"found duplicate key {short_repr(key)}", key_node.start_mark,
                     )
                 seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
 
 
 def _type_name(v: Any) -> str:
@@ -83,16 +165,16 @@ class _Reader:
             raise self.error(where, f"expected a mapping, got {_type_name(v)}")
         for k in v:
             if k not in allowed:
-                raise self.error(where, f"unknown field {k!r}")
+                raise self.error(where, f"unknown field {short_repr(k)}")
         return v
 
     def number(self, v: Any, where: str, field: str, *, finite: bool = True) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-            raise self.error(where, f"field {field!r} must be a number, got {v!r}")
+            raise self.error(where, f"field {field!r} must be a number, got {short_repr(v)}")
         try:
             x = float(v)
         except ValueError:
-            raise self.error(where, f"field {field!r} must be a number, got {v!r}") from None
+            raise self.error(where, f"field {field!r} must be a number, got {short_repr(v)}") from None
         except OverflowError:
             raise self.error(where, f"field {field!r} is too large to be a float") from None
         if math.isnan(x) or (finite and math.isinf(x)):
@@ -101,7 +183,7 @@ class _Reader:
 
     def vector(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
         if not isinstance(v, (list, tuple)) or len(v) != n:
-            raise self.error(where, f"field {field!r} must be a list of {n} numbers, got {v!r}")
+            raise self.error(where, f"field {field!r} must be a list of {n} numbers, got {short_repr(v)}")
         return np.array([self.number(x, where, field) for x in v])
 
     def lengths(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
@@ -122,7 +204,7 @@ class _Reader:
 
     def string(self, v: Any, where: str, field: str) -> str:
         if not isinstance(v, str):
-            raise self.error(where, f"field {field!r} must be a string, got {v!r}")
+            raise self.error(where, f"field {field!r} must be a string, got {short_repr(v)}")
         return v
 
     def pose(self, v: Any, where: str) -> np.ndarray:
@@ -169,20 +251,33 @@ class _Reader:
         return x * (self.angle if jtype == "R" else self.length)
 
 
+_WIDE_BOMS = ((b"\x00\x00\xfe\xff", "UTF-32"), (b"\xff\xfe\x00\x00", "UTF-32"), (b"\xfe\xff", "UTF-16"), (b"\xff\xfe", "UTF-16"))
+
+
+def _is_path(s: str) -> bool:
+    """Whether a string passed to :func:`robot_from_yaml` names a file rather than holding YAML.
+
+    One line (no line break), possible as a path, and either ending in ``.yaml``/``.yml`` or
+    naming something that exists (a file, a directory, a pipe, a dangling link: the reader then
+    says what is wrong with it).
+    """
+    from robodyn.description.load import path_problem
+
+    if "\n" in s or "\r" in s or not s or path_problem(s) is not None:
+        return False
+    return s.lower().endswith((".yaml", ".yml")) or os.path.lexists(s)
+
+
 def _load_text(path_or_text: Any) -> tuple[str, str]:
+    """The YAML text and the name used in messages (the path as given, or ``"YAML"``)."""
     from robodyn.description.load import read_file
 
-    if isinstance(path_or_text, os.PathLike) or (
-        isinstance(path_or_text, str)
-        and "\n" not in path_or_text
-        and (
-            path_or_text.lower().endswith((".yaml", ".yml"))
-            or os.path.isfile(path_or_text)
-            or os.path.isdir(path_or_text)
-        )
-    ):
+    if isinstance(path_or_text, os.PathLike) or (isinstance(path_or_text, str) and _is_path(path_or_text)):
         raw = read_file(path_or_text, "YAML")
-        src = str(Path(path_or_text))
+        src = os.fsdecode(os.fspath(path_or_text))
+        for bom, name in _WIDE_BOMS:
+            if raw.startswith(bom):
+                raise DescriptionError(f"{src}: {name} text (byte-order mark); YAML files must be UTF-8")
         if b"\x00" in raw:
             raise DescriptionError(f"{src}: not a text file (YAML expected)")
         try:
@@ -233,10 +328,18 @@ def robot_from_yaml(path_or_text: Any) -> Any:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
+        if isinstance(exc, _TooDeep):
+            at, problem = "", "nested too deeply"  # (more than MAX_DEPTH levels)
+        if len(problem) > 300:
+            problem = problem[:299] + "…"
         raise DescriptionError(f"{src}: invalid YAML{at}: {problem}") from None
-    except RecursionError:
+    except RecursionError:  # (not expected: the composer stops at MAX_DEPTH levels)
         raise DescriptionError(f"{src}: invalid YAML: nested too deeply") from None
     rd = _Reader(src)
+    if isinstance(doc, str) and src == "YAML" and "\n" not in text.strip():
+        raise rd.error(
+            "", f"expected a mapping, got the string {short_repr(doc)} (and no file of that name exists)"
+        )
     top = rd.mapping(doc, "", _TOP_KEYS) if doc is not None else {}
     if not top:
         raise rd.error("", "empty document")
@@ -248,9 +351,9 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     angle = units.get("angle", "rad")
     length = units.get("length", "m")
     if not isinstance(angle, str) or angle not in _ANGLE:
-        raise rd.error("units", f"unknown angle unit {angle!r} (expected 'rad' or 'deg')")
+        raise rd.error("units", f"unknown angle unit {short_repr(angle)} (expected 'rad' or 'deg')")
     if not isinstance(length, str) or length not in _LENGTH:
-        raise rd.error("units", f"unknown length unit {length!r} (expected 'm' or 'mm')")
+        raise rd.error("units", f"unknown length unit {short_repr(length)} (expected 'm' or 'mm')")
     rd.angle, rd.length = _ANGLE[angle], _LENGTH[length]
 
     try:
@@ -272,7 +375,7 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
     dh = rd.mapping(v, "dh", _DH_KEYS)
     convention = dh.get("convention", "standard")
     if convention not in ("standard", "modified"):
-        raise rd.error("dh", f"unknown convention {convention!r} (expected 'standard' or 'modified')")
+        raise rd.error("dh", f"unknown convention {short_repr(convention)} (expected 'standard' or 'modified')")
     rows = dh.get("links")
     if not isinstance(rows, list) or not rows:
         raise rd.error("dh", "field 'links' must be a non-empty list")
@@ -285,7 +388,7 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray) -> Any:
                 raise rd.error(where, f"missing field {req!r}")
         jtype = m.get("joint", "R")
         if jtype not in ("R", "P"):
-            raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
+            raise rd.error(where, f"unknown joint type {short_repr(jtype)} (expected 'R' or 'P')")
         kw: dict[str, Any] = {
             "a": rd.length_(m["a"], where, "a"),
             "alpha": rd.number(m["alpha"], where, "alpha") * rd.angle,
@@ -341,7 +444,7 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
             raise rd.error(where, "missing field 'type'")
         jtype = m["type"]
         if jtype not in ("R", "P"):
-            raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
+            raise rd.error(where, f"unknown joint type {short_repr(jtype)} (expected 'R' or 'P')")
         placement = rd.pose(m["parent_pose"], f"{where}.parent_pose") if "parent_pose" in m else np.eye(4)
         axis = rd.vector(m.get("axis", [0.0, 0.0, 1.0]), 3, where, "axis")
         if not axis.any():

@@ -17,14 +17,51 @@ def _num(x: float, unit: str = "") -> str:
     return f"{s} {unit}".rstrip() if unit else s
 
 
+_ESCAPES = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def _shown(text: str) -> str:
+    """``text`` safe for a terminal: characters that are not printable appear escaped.
+
+    Control characters (ESC, BEL, CR, LF, ...), format characters such as the bidi override
+    U+202E, separators other than the space, lone surrogates and unassigned code points are
+    written as ``\\n``, ``\\x1b``, ``\\u202e``...; printable characters of any script are kept.
+    Names come from files: they are data, never terminal commands or table lines.
+
+    Examples
+    --------
+    >>> print(_shown("arm\\x1b]0;owned\\x07\\nlink"))
+    arm\\x1b]0;owned\\x07\\nlink
+    >>> _shown("épaule_关节")
+    'épaule_关节'
+    """
+    if text.isprintable():
+        return text
+    out = []
+    for c in text:
+        if c.isprintable():
+            out.append(c)
+        elif c in _ESCAPES:
+            out.append(_ESCAPES[c])
+        else:
+            o = ord(c)
+            out.append(f"\\x{o:02x}" if o < 0x100 else f"\\u{o:04x}" if o < 0x10000 else f"\\U{o:08x}")
+    return "".join(out)
+
+
 def summary(robot: Any) -> str:
-    """Name, joints with types and limits, link masses, gravity."""
-    lines = [f"{robot.name}: {robot.n} joint{'s' if robot.n != 1 else ''} ({''.join(robot.joint_types)}), source {robot.source or 'python'}"]
+    """Name, joints with types and limits, link masses, gravity.
+
+    Names (of the robot, its joints and links) are shown with their non-printable characters
+    escaped (see :func:`_shown`), so text read from a file cannot drive the terminal.
+    """
+    lines = [f"{_shown(str(robot.name))}: {robot.n} joint{'s' if robot.n != 1 else ''} ({''.join(robot.joint_types)}), source {_shown(str(robot.source or 'python'))}"]
     g = np.asarray(robot.gravity)
     lines.append(f"  gravity [{', '.join(f'{v:.4g}' for v in g)}] m/s^2, total mass {robot.masses.sum():.4g} kg")
     header = f"  {'#':>2}  {'joint':<16} {'type':<4} {'q_min':>9} {'q_max':>9} {'qd_max':>9} {'tau_max':>9}  {'link':<16} {'mass kg':>8}"
     lines.append(header)
     def cut(name: str) -> str:
+        name = _shown(str(name))
         return name if len(name) <= 16 else name[:15] + "…"
 
     for i, (j, b, ln) in enumerate(zip(robot.joints, robot.bodies, robot.link_names)):
