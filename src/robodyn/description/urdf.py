@@ -301,6 +301,22 @@ def _xml_codec(name: str, src: str) -> Any:
     return info
 
 
+def _ascii_transparent(info: Any) -> bool:
+    """Whether every byte below 0x80 decodes to its ASCII character in codec ``info``.
+
+    True for UTF-8, the ISO-8859 and Windows code pages, Shift_JIS, EUC-JP, GB2312...; false for
+    UTF-7, HZ, EBCDIC code pages, ``unicode_escape``, ``punycode``: encodings in which plain ASCII
+    bytes may stand for other characters (markup hidden in them), or in which the declaration
+    that was just read cannot have been written.
+    """
+    ascii_bytes = bytes(range(128))
+    try:
+        text, _ = info.decode(ascii_bytes)
+    except Exception:  # noqa: BLE001 - any codec failure means "no"
+        return False
+    return bool(text == ascii_bytes.decode("ascii"))
+
+
 def _decode_xml(raw: bytes, src: str) -> str:
     """The text of an XML document given as bytes, decoded as XML says (spec appendix F).
 
@@ -350,14 +366,10 @@ def _decode_xml(raw: bytes, src: str) -> str:
                 raise DescriptionError(
                     f"{src}: the document starts with a UTF-8 byte-order mark but declares encoding {name!r}"
                 )
-            try:
-                ascii_compatible = "<?xml".encode(info.name) == b"<?xml"
-            except (UnicodeError, LookupError, ValueError):
-                ascii_compatible = False
-            if not ascii_compatible:
+            if not _ascii_transparent(info):
                 raise DescriptionError(
-                    f"{src}: unsupported encoding {name!r} in the XML declaration (the declaration "
-                    "cannot be written in it; use UTF-8)"
+                    f"{src}: unsupported encoding {name!r} in the XML declaration (its ASCII bytes "
+                    "do not all stand for ASCII characters; use UTF-8)"
                 )
             codec, label = info.name, name
     try:

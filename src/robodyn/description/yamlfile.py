@@ -47,15 +47,17 @@ class _TooDeep(yaml.YAMLError):
     """Collections nested more than :data:`MAX_DEPTH` levels."""
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate keys in a mapping (PyYAML keeps the last one),
-    collections nested more than :data:`MAX_DEPTH` levels, recursive aliases and aliases that
-    expand to more than :data:`MAX_ALIAS_NODES` nodes, and turns the errors of value
-    constructors (a date that does not exist, an integer too long to read) into YAML errors with
-    their position."""
+class _Rules:
+    """What robodyn adds to ``yaml.SafeLoader`` (a mixin placed before the PyYAML classes).
 
-    def __init__(self, stream: Any) -> None:
-        super().__init__(stream)
+    Refuses duplicate keys in a mapping (PyYAML keeps the last one), collections nested more
+    than :data:`MAX_DEPTH` levels, recursive aliases and aliases that expand to more than
+    :data:`MAX_ALIAS_NODES` nodes (counted while composing, before anything is built), and turns
+    the errors of value constructors (a date that does not exist, an integer too long to read)
+    into YAML errors with their position.
+    """
+
+    def _start_rules(self) -> None:
         self._depth = 0
         self._sizes: dict[int, int] = {}  # id(node) -> number of nodes once its aliases are expanded
         self._alias_nodes = 0
@@ -139,7 +141,55 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+class _StrictLoader(_Rules, yaml.SafeLoader):
+    """The pure-Python loader: the reference, and the one whose messages are reported."""
+
+    def __init__(self, stream: Any) -> None:
+        yaml.SafeLoader.__init__(self, stream)
+        self._start_rules()
+
+
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
+
+try:  # libyaml's event parser, with the same composer rules and constructors in Python
+    from yaml.cyaml import CParser as _CParser
+except ImportError:  # pragma: no cover - PyYAML built without libyaml
+    _FastLoader: Any = None
+else:
+
+    class _FastLoader(  # type: ignore[no-redef]
+        _Rules,
+        yaml.composer.Composer,
+        _CParser,
+        yaml.constructor.SafeConstructor,
+        yaml.resolver.Resolver,
+    ):
+        """libyaml scans and parses (about 3x faster); composing and constructing stay Python."""
+
+        get_single_node = yaml.composer.Composer.get_single_node
+
+        def __init__(self, stream: Any) -> None:
+            _CParser.__init__(self, stream)
+            yaml.composer.Composer.__init__(self)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+            self._start_rules()
+
+    _FastLoader.add_constructor("tag:yaml.org,2002:int", _FastLoader.construct_yaml_int)
+
+
+def _parse_yaml(text: str) -> Any:
+    """The plain data of one YAML document, with :class:`_Rules`.
+
+    libyaml parses first when PyYAML has it; on any failure the pure-Python loader parses again,
+    so that errors (and their positions) are PyYAML's, as documented and tested.
+    """
+    if _FastLoader is not None:
+        try:
+            return yaml.load(text, Loader=_FastLoader)
+        except Exception:  # noqa: BLE001 - the reference loader says what is wrong
+            pass
+    return yaml.load(text, Loader=_StrictLoader)
 
 
 def _type_name(v: Any) -> str:
@@ -323,7 +373,7 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     """
     text, src = _load_text(path_or_text)
     try:
-        doc = yaml.load(text, Loader=_StrictLoader)
+        doc = _parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
