@@ -129,7 +129,8 @@ class _Rules:
                     continue  # '<<' merges may be overridden, as YAML says
                 key = self.construct_object(key_node, deep=deep)
                 try:
-                    dup = key in seen
+                    dup = key in seen  # (a set key passes here: ``in`` hashes it as a frozenset)
+                    seen.add(key)
                 except TypeError:
                     continue  # unhashable: the base class reports it
                 if dup:
@@ -137,12 +138,11 @@ class _Rules:
                         "while constructing a mapping", node.start_mark,
                         f"found duplicate key {short_repr(key)}", key_node.start_mark,
                     )
-                seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
 
 class _StrictLoader(_Rules, yaml.SafeLoader):
-    """The pure-Python loader: the reference, and the one whose messages are reported."""
+    """``yaml.SafeLoader`` (pure Python) with :class:`_Rules`."""
 
     def __init__(self, stream: Any) -> None:
         yaml.SafeLoader.__init__(self, stream)
@@ -151,44 +151,14 @@ class _StrictLoader(_Rules, yaml.SafeLoader):
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
 
-try:  # libyaml's event parser, with the same composer rules and constructors in Python
-    from yaml.cyaml import CParser as _CParser
-except ImportError:  # pragma: no cover - PyYAML built without libyaml
-    _FastLoader: Any = None
-else:
-
-    class _FastLoader(  # type: ignore[no-redef]
-        _Rules,
-        yaml.composer.Composer,
-        _CParser,
-        yaml.constructor.SafeConstructor,
-        yaml.resolver.Resolver,
-    ):
-        """libyaml scans and parses (about 3x faster); composing and constructing stay Python."""
-
-        get_single_node = yaml.composer.Composer.get_single_node
-
-        def __init__(self, stream: Any) -> None:
-            _CParser.__init__(self, stream)
-            yaml.composer.Composer.__init__(self)
-            yaml.constructor.SafeConstructor.__init__(self)
-            yaml.resolver.Resolver.__init__(self)
-            self._start_rules()
-
-    _FastLoader.add_constructor("tag:yaml.org,2002:int", _FastLoader.construct_yaml_int)
-
-
 def _parse_yaml(text: str) -> Any:
-    """The plain data of one YAML document, with :class:`_Rules`.
+    """The plain data of one YAML document, read by :class:`_StrictLoader`.
 
-    libyaml parses first when PyYAML has it; on any failure the pure-Python loader parses again,
-    so that errors (and their positions) are PyYAML's, as documented and tested.
+    Always PyYAML's pure-Python parser, never libyaml's (``CSafeLoader``), although that is
+    faster: the two disagree on many corner cases (tabs inside plain scalars, ``\x85`` and
+    U+2028 line breaks, a byte-order mark inside the text, ``?`` in flow collections), so a file
+    would read differently, or not at all, depending on how PyYAML was built.
     """
-    if _FastLoader is not None:
-        try:
-            return yaml.load(text, Loader=_FastLoader)
-        except Exception:  # noqa: BLE001 - the reference loader says what is wrong
-            pass
     return yaml.load(text, Loader=_StrictLoader)
 
 
@@ -348,8 +318,9 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     Parameters
     ----------
     path_or_text : str or os.PathLike
-        A path (a ``Path``, or a one-line string naming an existing file or ending in
-        ``.yaml``/``.yml``), or the YAML text itself.
+        A path (a ``Path``, or a one-line string naming something that exists — a file, or a
+        directory, pipe or device, which are refused — or ending in ``.yaml``/``.yml``), or the
+        YAML text itself.
 
     Returns
     -------
@@ -359,11 +330,15 @@ def robot_from_yaml(path_or_text: Any) -> Any:
     Raises
     ------
     DescriptionError
-        Missing file (or a directory, or a file that is not UTF-8 text), invalid YAML (with
-        line; duplicate keys in a mapping are invalid too), values of the wrong type, lengths
-        beyond 1e6 m, unknown fields (named with where they are, e.g.
+        Missing file (or a directory, a named pipe, a device, a symbolic link loop, a file
+        larger than 64 MiB, a file that is not UTF-8 text), invalid YAML (with line; duplicate
+        keys in a mapping, collections nested more than 100 levels, recursive aliases and
+        aliases that stand for more than 100 000 nodes are invalid too), values of the wrong
+        type, lengths beyond 1e6 m, unknown fields (named with where they are, e.g.
         ``"robot.yaml: links[2]: unknown field 'mas'"``), wrong units, non-numeric or non-finite
-        numbers, impossible inertial data, or any error of the robot model itself.
+        numbers, impossible inertial data, or any error of the robot model itself. Values are
+        echoed cut to 80 characters; a one-line text that is a plain string is reported as
+        neither a mapping nor an existing file.
 
     Notes
     -----
