@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 import robodyn as rd
 
 FAST = settings(
-    max_examples=25,
+    max_examples=50,
     deadline=timedelta(seconds=2),
     derandomize=True,
     database=None,

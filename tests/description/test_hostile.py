@@ -178,6 +178,10 @@ CORPUS: list[tuple[str, str, Any, str]] = [
     ("doctype-public", "urdf", '<!DOCTYPE robot PUBLIC "-//x//y" "http://example.invalid/r.dtd"><robot/>', REFUSED_DTD),
     ("entity-misplaced", "urdf", '<robot name="x"><!ENTITY e "x"></robot>',
      "document type declarations and entities are not allowed (found '<!ENTITY')"),
+    ("dtd-after-root", "urdf", arm() + "\n<!DOCTYPE x>", REFUSED_DTD),
+    ("dtd-lower-case-in-element", "urdf", "<robot><a>\n<!doctype x></a></robot>", REFUSED_DTD),
+    ("dtd-in-comment-real-error", "urdf", "<!-- <!DOCTYPE --><robot><a></robot>",
+     "URDF: malformed XML at line 1, column 30: mismatched tag"),
     ("entity-undefined", "urdf", '<robot name="&x;"/>', "URDF: malformed XML at line 1, column 0: undefined entity"),
     ("charref-escape", "urdf", '<robot name="a&#27;b"/>', "reference to invalid character number"),
     # --- encodings

@@ -449,9 +449,13 @@ def _parse_document(text: str | bytes, src: str) -> ET.Element:
             f"on line {line}"
         ) from None
     except expat.ExpatError as exc:
-        upper = body.upper()
-        for token in ("<!DOCTYPE", "<!ENTITY"):  # misplaced declarations are a syntax error to expat
-            if token in upper:
+        # a declaration where expat does not expect one (inside an element) is a syntax error to
+        # it: report it as the refused declaration when the error points at one
+        lines = body.split("\n")
+        at = lines[exc.lineno - 1] if exc.lineno <= len(lines) else ""
+        where = at[max(0, exc.offset - 2): exc.offset + 9].upper()
+        for token in ("<!DOCTYPE", "<!ENTITY"):
+            if token in where:
                 raise DescriptionError(
                     f"{src}: document type declarations and entities are not allowed (found {token!r})"
                 ) from None
