@@ -43,6 +43,11 @@ MAX_DEPTH = 100
 MAX_ALIAS_NODES = 100_000
 
 
+def _anchor(name: str) -> str:
+    """An anchor name for a message, cut to 40 characters."""
+    return name if len(name) <= 40 else name[:39] + "…"
+
+
 class _TooDeep(yaml.YAMLError):
     """Collections nested more than :data:`MAX_DEPTH` levels."""
 
@@ -71,7 +76,7 @@ class _Rules:
                 if size is None:
                     raise yaml.composer.ComposerError(
                         None, None,
-                        f"alias *{short_repr(event.anchor)[1:-1]} is used inside the node it names "
+                        f"alias *{_anchor(event.anchor)} is used inside the node it names "
                         "(a recursive structure)",
                         event.start_mark,
                     )
@@ -80,7 +85,7 @@ class _Rules:
                     raise yaml.composer.ComposerError(
                         None, None,
                         f"aliases expand to more than {MAX_ALIAS_NODES} nodes (at alias "
-                        f"*{short_repr(event.anchor)[1:-1]})",
+                        f"*{_anchor(event.anchor)})",
                         event.start_mark,
                     )
             return super().compose_node(parent, index)
@@ -151,11 +156,12 @@ class _StrictLoader(_Rules, yaml.SafeLoader):
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
 
+
 def _parse_yaml(text: str) -> Any:
     """The plain data of one YAML document, read by :class:`_StrictLoader`.
 
     Always PyYAML's pure-Python parser, never libyaml's (``CSafeLoader``), although that is
-    faster: the two disagree on many corner cases (tabs inside plain scalars, ``\x85`` and
+    faster: the two disagree on many corner cases (tabs inside plain scalars, ``\\x85`` and
     U+2028 line breaks, a byte-order mark inside the text, ``?`` in flow collections), so a file
     would read differently, or not at all, depending on how PyYAML was built.
     """
@@ -308,6 +314,12 @@ def _load_text(path_or_text: Any) -> tuple[str, str]:
                 "YAML files must be UTF-8)"
             ) from None
     if isinstance(path_or_text, str):
+        if path_or_text.lower().endswith((".yaml", ".yml")) and "\n" not in path_or_text:
+            from robodyn.description.load import path_problem
+
+            why = path_problem(path_or_text)
+            if why is not None:
+                raise DescriptionError(f"YAML: {short_repr(path_or_text)} is not a file path: {why}")
         return path_or_text, "YAML"
     raise DescriptionError(f"YAML: expected a file path or YAML text, got {type(path_or_text).__name__}")
 
@@ -355,6 +367,10 @@ def robot_from_yaml(path_or_text: Any) -> Any:
         problem = getattr(exc, "problem", None) or str(exc)
         if isinstance(exc, _TooDeep):
             at, problem = "", "nested too deeply"  # (more than MAX_DEPTH levels)
+        elif isinstance(exc, yaml.reader.ReaderError) and isinstance(exc.character, int):
+            pos = exc.position  # a character YAML does not allow (control characters, NUL, ...)
+            line, col = text.count("\n", 0, pos) + 1, pos - (text.rfind("\n", 0, pos) + 1) + 1
+            at, problem = f" at line {line}, column {col}", f"character U+{exc.character:04X} is not allowed in YAML"
         if len(problem) > 300:
             problem = problem[:299] + "…"
         raise DescriptionError(f"{src}: invalid YAML{at}: {problem}") from None
