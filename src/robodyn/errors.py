@@ -6,8 +6,8 @@ caller (and the command line) can catch them all in one place.
 
 from __future__ import annotations
 
-import reprlib
 import sys
+from typing import Any
 
 __all__ = [
     "RobodynError",
@@ -81,17 +81,97 @@ def user_stacklevel() -> int:
     return level
 
 
-def short_repr(value: object, limit: int = 80) -> str:
-    """A ``repr`` of ``value`` at most ``limit`` characters long, for error messages.
+#: length of the values echoed in error messages, characters
+SHORT = 80
 
-    Built with :mod:`reprlib` (bounded depth and items), so a huge or deeply nested value
-    echoed from user input costs little time and never makes a message huge.
+
+# ---------------------------------------------------------------------------- messages
+class _Full(Exception):
+    """The text budget of :func:`short_repr` is spent."""
+
+
+def short_repr(value: Any, limit: int = SHORT) -> str:
+    """``repr(value)`` cut to at most ``limit`` characters, without building the whole repr.
+
+    Parameters
+    ----------
+    value : object
+        Any value read from a file: nested lists and mappings (possibly sharing sub-objects, as
+        YAML aliases make them, or recursive), strings, numbers of any size.
+    limit : int, optional
+        Largest length of the result, characters.
+
+    Returns
+    -------
+    str
+        ``repr(value)`` when it has at most ``limit`` characters, else its first ``limit - 1``
+        characters followed by ``…``. The work is bounded by ``limit``, not by the size of
+        ``value`` (a YAML "billion laughs" value is never expanded), and integers too long to
+        convert to decimal are shown by their size.
+
+    Examples
+    --------
+    >>> short_repr([1, 'a', {'b': None}])
+    "[1, 'a', {'b': None}]"
+    >>> short_repr(list(range(100)), limit=20)
+    '[0, 1, 2, 3, 4, 5, …'
     """
-    r = reprlib.Repr()
-    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 3, 8, 8, 6, 6
-    r.maxstring, r.maxother, r.maxlong = limit, limit, 40
+    parts: list[str] = []
+    budget = [limit + 1]
+
+    def emit(s: str) -> None:
+        parts.append(s)
+        budget[0] -= len(s)
+        if budget[0] <= 0:
+            raise _Full
+
+    def walk(x: Any, path: set[int]) -> None:
+        if isinstance(x, (list, tuple, set, frozenset, dict)):
+            if id(x) in path:  # a recursive structure, shown as repr shows it
+                emit({list: "[...]", dict: "{...}"}.get(type(x), "(...)"))
+                return
+            path = path | {id(x)}
+            if isinstance(x, dict):
+                emit("{")
+                for i, (k, v) in enumerate(x.items()):
+                    if i:
+                        emit(", ")
+                    walk(k, path)
+                    emit(": ")
+                    walk(v, path)
+                emit("}")
+                return
+            if isinstance(x, (set, frozenset)) and not x:
+                emit(f"{type(x).__name__}()")
+                return
+            wrap = "frozenset(" if isinstance(x, frozenset) else ""
+            opening, closing = {list: "[]", tuple: "()"}.get(type(x), "{}")
+            emit(wrap + opening)
+            for i, item in enumerate(x):
+                if i:
+                    emit(", ")
+                walk(item, path)
+            if isinstance(x, tuple) and len(x) == 1:
+                emit(",")
+            emit(closing + (")" if wrap else ""))
+        elif isinstance(x, str):
+            emit(repr(x[: limit + 1]))
+        elif isinstance(x, (bytes, bytearray)):
+            emit(repr(x[: limit + 1]))
+        elif isinstance(x, int) and not isinstance(x, bool) and x.bit_length() > 256:
+            emit(f"<{'negative ' if x < 0 else ''}integer of {x.bit_length()} bits>")
+        else:
+            try:
+                emit(repr(x))
+            except Exception:  # noqa: BLE001 - a value whose repr fails is still shown
+                emit(f"<{type(x).__name__}>")
+
     try:
-        text = r.repr(value)
-    except Exception:  # noqa: BLE001 - a hostile __repr__
-        text = f"<{type(value).__name__}>"
-    return text if len(text) <= limit else text[: limit - 1] + "…"
+        walk(value, set())
+    except _Full:
+        pass
+    s = "".join(parts)
+    return s if len(s) <= limit else s[: limit - 1] + "…"
+
+
+# ---------------------------------------------------------------------------- strings and paths

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from typing import Any
 
 
@@ -42,14 +43,15 @@ def load_model(args: argparse.Namespace) -> Any:
     """The robot named by MODEL (and --base/--tip/--lock/--friction/--lenient)."""
     from robodyn.description.load import load
 
-    from robodyn.errors import DescriptionError
+    from robodyn.errors import DescriptionError, short_repr
 
     urdf_only = [flag for flag, given in (("--base", args.base is not None), ("--tip", args.tip is not None),
                                           ("--lock", bool(args.lock)), ("--friction", args.friction)) if given]
     is_urdf = _looks_like_urdf(args.model)
-    if urdf_only and not is_urdf:
+    # an existing path that is not a URDF gets the reader's own error (a YAML file, a FIFO ...)
+    if urdf_only and not is_urdf and not os.path.lexists(args.model):
         verb = "applies" if len(urdf_only) == 1 else "apply"
-        raise DescriptionError(f"{'/'.join(urdf_only)} {verb} to URDF files only, not to {args.model!r}")
+        raise DescriptionError(f"{'/'.join(urdf_only)} {verb} to URDF files only, not to {short_repr(args.model)}")
     kwargs: dict[str, Any] = {}
     if args.base is not None:
         kwargs["base"] = args.base
@@ -64,7 +66,7 @@ def load_model(args: argparse.Namespace) -> Any:
         kwargs["friction"] = True
     if args.lenient:
         if not (is_urdf or _looks_like_file(args.model)):
-            raise DescriptionError(f"--lenient applies to YAML and URDF files only, not to {args.model!r}")
+            raise DescriptionError(f"--lenient applies to YAML and URDF files only, not to {short_repr(args.model)}")
         kwargs["strict"] = False
     return load(args.model, **kwargs)
 
@@ -76,13 +78,17 @@ def _looks_like_file(model: str) -> bool:
 
 
 def _looks_like_urdf(model: str) -> bool:
+    """Whether MODEL names a URDF: a ``.urdf`` path, or a file whose first bytes are XML (read
+    without blocking: a FIFO or device is not opened for reading)."""
     from pathlib import Path
 
-    path = Path(model)
-    if path.suffix.lower() == ".urdf":
+    from robodyn.description.load import read_file
+    from robodyn.errors import DescriptionError
+
+    if Path(model).suffix.lower() == ".urdf":
         return True
     try:
-        with open(path, "rb") as fh:
-            return fh.read(256).lstrip().startswith(b"<")
-    except OSError:
+        head = read_file(model, "URDF or YAML", limit=256)
+    except DescriptionError:
         return False
+    return head.lstrip().lstrip(b"\xef\xbb\xbf").lstrip().startswith(b"<")

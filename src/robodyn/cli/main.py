@@ -81,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the one top-level handler: one line, exit 1
         if args.verbose and not isinstance(exc, RobodynError):
             raise  # -v shows the traceback of unexpected errors
-        message = " ".join(str(exc).split()) or repr(exc)
+        message = _printable(" ".join(str(exc).split()) or repr(exc))
         print(f"{type(exc).__name__}: {message}", file=sys.stderr)
         return 1
 
@@ -89,8 +89,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
                   file: Any = None, line: str | None = None) -> None:
     """Warnings on the terminal as one line, ``WarningType: message`` (no source location)."""
-    text = " ".join(str(message).split())
+    text = _printable(" ".join(str(message).split()))
     print(f"{category.__name__}: {text}", file=sys.stderr if file is None else file)
+
+
+def _printable(text: str) -> str:
+    """Messages echo paths and values from the user: non-printable characters are escaped so
+    that nothing reaches the terminal as a control sequence."""
+    return text if text.isprintable() else "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 if __name__ == "__main__":  # pragma: no cover

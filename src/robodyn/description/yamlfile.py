@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
+from robodyn.description.load import short_repr
 from robodyn.description.validate import check_inertia, check_rotation, quiet_validation
 from robodyn.errors import DescriptionError
 
@@ -35,10 +36,95 @@ _ANGLE = {"rad": 1.0, "deg": math.pi / 180.0}
 _LENGTH = {"m": 1.0, "mm": 1e-3}
 _MIN_AXIS_NORM = 1e-9
 _MAX_LENGTH = 1e6  # m; larger lengths are a units error (and overflow when composed)
+#: deepest nesting of collections accepted (a robot file needs 7)
+MAX_DEPTH = 100
+#: most nodes that aliases may stand for in one document, in total (each ``*name`` counts the
+#: nodes of what it repeats, aliases inside included): a "billion laughs" stops here
+MAX_ALIAS_NODES = 100_000
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate keys in a mapping (PyYAML keeps the last one)."""
+def _anchor(name: str) -> str:
+    """An anchor name for a message, cut to 40 characters."""
+    return name if len(name) <= 40 else name[:39] + "…"
+
+
+class _TooDeep(yaml.YAMLError):
+    """Collections nested more than :data:`MAX_DEPTH` levels."""
+
+
+class _Rules:
+    """What robodyn adds to ``yaml.SafeLoader`` (a mixin placed before the PyYAML classes).
+
+    Refuses duplicate keys in a mapping (PyYAML keeps the last one), collections nested more
+    than :data:`MAX_DEPTH` levels, recursive aliases and aliases that expand to more than
+    :data:`MAX_ALIAS_NODES` nodes (counted while composing, before anything is built), and turns
+    the errors of value constructors (a date that does not exist, an integer too long to read)
+    into YAML errors with their position.
+    """
+
+    def _start_rules(self) -> None:
+        self._depth = 0
+        self._sizes: dict[int, int] = {}  # id(node) -> number of nodes once its aliases are expanded
+        self._alias_nodes = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            target = self.anchors.get(event.anchor)
+            if target is not None:  # (an undefined alias is reported by the base class)
+                size = self._sizes.get(id(target))
+                if size is None:
+                    raise yaml.composer.ComposerError(
+                        None, None,
+                        f"alias *{_anchor(event.anchor)} is used inside the node it names "
+                        "(a recursive structure)",
+                        event.start_mark,
+                    )
+                self._alias_nodes += size
+                if self._alias_nodes > MAX_ALIAS_NODES:
+                    raise yaml.composer.ComposerError(
+                        None, None,
+                        f"aliases expand to more than {MAX_ALIAS_NODES} nodes (at alias "
+                        f"*{_anchor(event.anchor)})",
+                        event.start_mark,
+                    )
+            return super().compose_node(parent, index)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _TooDeep("nested too deeply")
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        if isinstance(node, yaml.SequenceNode):
+            size = 1 + sum(self._sizes[id(c)] for c in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            size = 1 + sum(self._sizes[id(k)] + self._sizes[id(v)] for k, v in node.value)
+        else:
+            size = 1
+        self._sizes[id(node)] = size
+        return node
+
+    def construct_object(self, node: Any, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep=deep)
+        except yaml.YAMLError:
+            raise
+        except (ValueError, ArithmeticError, TypeError) as exc:
+            what = f" {short_repr(node.value)}" if isinstance(node, yaml.ScalarNode) else ""
+            raise yaml.constructor.ConstructorError(
+                None, None, f"cannot read the value{what} ({str(exc)[:200]})", node.start_mark
+            ) from None
+
+    def construct_yaml_int(self, node: Any) -> Any:
+        try:
+            return super().construct_yaml_int(node)
+        except ValueError as exc:
+            if "limit" not in str(exc):
+                raise
+            raise yaml.constructor.ConstructorError(
+                None, None, f"integer of {len(node.value)} characters is too long to read", node.start_mark
+            ) from None
 
     def construct_mapping(self, node: Any, deep: bool = False) -> Any:
         if isinstance(node, yaml.MappingNode):
@@ -48,16 +134,38 @@ class _StrictLoader(yaml.SafeLoader):
                     continue  # '<<' merges may be overridden, as YAML says
                 key = self.construct_object(key_node, deep=deep)
                 try:
-                    dup = key in seen
+                    dup = key in seen  # (a set key passes here: ``in`` hashes it as a frozenset)
+                    seen.add(key)
                 except TypeError:
                     continue  # unhashable: the base class reports it
                 if dup:
                     raise yaml.constructor.ConstructorError(
                         "while constructing a mapping", node.start_mark,
-                        f"found duplicate key {key!r}", key_node.start_mark,
+                        f"found duplicate key {short_repr(key)}", key_node.start_mark,
                     )
-                seen.add(key)
         return super().construct_mapping(node, deep=deep)
+
+
+class _StrictLoader(_Rules, yaml.SafeLoader):
+    """``yaml.SafeLoader`` (pure Python) with :class:`_Rules`."""
+
+    def __init__(self, stream: Any) -> None:
+        yaml.SafeLoader.__init__(self, stream)
+        self._start_rules()
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
+
+
+def _parse_yaml(text: str) -> Any:
+    """The plain data of one YAML document, read by :class:`_StrictLoader`.
+
+    Always PyYAML's pure-Python parser, never libyaml's (``CSafeLoader``), although that is
+    faster: the two disagree on many corner cases (tabs inside plain scalars, ``\\x85`` and
+    U+2028 line breaks, a byte-order mark inside the text, ``?`` in flow collections), so a file
+    would read differently, or not at all, depending on how PyYAML was built.
+    """
+    return yaml.load(text, Loader=_StrictLoader)
 
 
 def _type_name(v: Any) -> str:
@@ -83,16 +191,16 @@ class _Reader:
             raise self.error(where, f"expected a mapping, got {_type_name(v)}")
         for k in v:
             if k not in allowed:
-                raise self.error(where, f"unknown field {k!r}")
+                raise self.error(where, f"unknown field {short_repr(k)}")
         return v
 
     def number(self, v: Any, where: str, field: str, *, finite: bool = True) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-            raise self.error(where, f"field {field!r} must be a number, got {v!r}")
+            raise self.error(where, f"field {field!r} must be a number, got {short_repr(v)}")
         try:
             x = float(v)
         except ValueError:
-            raise self.error(where, f"field {field!r} must be a number, got {v!r}") from None
+            raise self.error(where, f"field {field!r} must be a number, got {short_repr(v)}") from None
         except OverflowError:
             raise self.error(where, f"field {field!r} is too large to be a float") from None
         if math.isnan(x) or (finite and math.isinf(x)):
@@ -101,7 +209,7 @@ class _Reader:
 
     def vector(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
         if not isinstance(v, (list, tuple)) or len(v) != n:
-            raise self.error(where, f"field {field!r} must be a list of {n} numbers, got {v!r}")
+            raise self.error(where, f"field {field!r} must be a list of {n} numbers, got {short_repr(v)}")
         return np.array([self.number(x, where, field) for x in v])
 
     def lengths(self, v: Any, n: int, where: str, field: str) -> np.ndarray:
@@ -122,7 +230,7 @@ class _Reader:
 
     def string(self, v: Any, where: str, field: str) -> str:
         if not isinstance(v, str):
-            raise self.error(where, f"field {field!r} must be a string, got {v!r}")
+            raise self.error(where, f"field {field!r} must be a string, got {short_repr(v)}")
         return v
 
     def pose(self, v: Any, where: str) -> np.ndarray:
@@ -169,20 +277,33 @@ class _Reader:
         return x * (self.angle if jtype == "R" else self.length)
 
 
+_WIDE_BOMS = ((b"\x00\x00\xfe\xff", "UTF-32"), (b"\xff\xfe\x00\x00", "UTF-32"), (b"\xfe\xff", "UTF-16"), (b"\xff\xfe", "UTF-16"))
+
+
+def _is_path(s: str) -> bool:
+    """Whether a string passed to :func:`robot_from_yaml` names a file rather than holding YAML.
+
+    One line (no line break), possible as a path, and either ending in ``.yaml``/``.yml`` or
+    naming something that exists (a file, a directory, a pipe, a dangling link: the reader then
+    says what is wrong with it).
+    """
+    from robodyn.description.load import path_problem
+
+    if "\n" in s or "\r" in s or not s or path_problem(s) is not None:
+        return False
+    return s.lower().endswith((".yaml", ".yml")) or os.path.lexists(s)
+
+
 def _load_text(path_or_text: Any) -> tuple[str, str]:
+    """The YAML text and the name used in messages (the path as given, or ``"YAML"``)."""
     from robodyn.description.load import read_file
 
-    if isinstance(path_or_text, os.PathLike) or (
-        isinstance(path_or_text, str)
-        and "\n" not in path_or_text
-        and (
-            path_or_text.lower().endswith((".yaml", ".yml"))
-            or os.path.isfile(path_or_text)
-            or os.path.isdir(path_or_text)
-        )
-    ):
+    if isinstance(path_or_text, os.PathLike) or (isinstance(path_or_text, str) and _is_path(path_or_text)):
         raw = read_file(path_or_text, "YAML")
-        src = str(Path(path_or_text))
+        src = os.fsdecode(os.fspath(path_or_text))
+        for bom, name in _WIDE_BOMS:
+            if raw.startswith(bom):
+                raise DescriptionError(f"{src}: {name} text (byte-order mark); YAML files must be UTF-8")
         if b"\x00" in raw:
             raise DescriptionError(f"{src}: not a text file (YAML expected)")
         try:
@@ -193,6 +314,12 @@ def _load_text(path_or_text: Any) -> tuple[str, str]:
                 "YAML files must be UTF-8)"
             ) from None
     if isinstance(path_or_text, str):
+        if path_or_text.lower().endswith((".yaml", ".yml")) and "\n" not in path_or_text:
+            from robodyn.description.load import path_problem
+
+            why = path_problem(path_or_text)
+            if why is not None:
+                raise DescriptionError(f"YAML: {short_repr(path_or_text)} is not a file path: {why}")
         return path_or_text, "YAML"
     raise DescriptionError(f"YAML: expected a file path or YAML text, got {type(path_or_text).__name__}")
 
@@ -203,8 +330,9 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
     Parameters
     ----------
     path_or_text : str or os.PathLike
-        A path (a ``Path``, or a one-line string naming an existing file or ending in
-        ``.yaml``/``.yml``), or the YAML text itself.
+        A path (a ``Path``, or a one-line string naming something that exists — a file, or a
+        directory, pipe or device, which are refused — or ending in ``.yaml``/``.yml``), or the
+        YAML text itself.
     strict : bool
         ``False``: inertias that describe no real rigid body load with one
         :class:`robodyn.DescriptionWarning` per link (see :meth:`robodyn.Robot.from_dh`).
@@ -217,11 +345,15 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
     Raises
     ------
     DescriptionError
-        Missing file (or a directory, or a file that is not UTF-8 text), invalid YAML (with
-        line; duplicate keys in a mapping are invalid too), values of the wrong type, lengths
-        beyond 1e6 m, unknown fields (named with where they are, e.g.
+        Missing file (or a directory, a named pipe, a device, a symbolic link loop, a file
+        larger than 64 MiB, a file that is not UTF-8 text), invalid YAML (with line; duplicate
+        keys in a mapping, collections nested more than 100 levels, recursive aliases and
+        aliases that stand for more than 100 000 nodes are invalid too), values of the wrong
+        type, lengths beyond 1e6 m, unknown fields (named with where they are, e.g.
         ``"robot.yaml: links[2]: unknown field 'mas'"``), wrong units, non-numeric or non-finite
-        numbers, impossible inertial data, or any error of the robot model itself.
+        numbers, impossible inertial data, or any error of the robot model itself. Values are
+        echoed cut to 80 characters; a one-line text that is a plain string is reported as
+        neither a mapping nor an existing file.
 
     Notes
     -----
@@ -231,15 +363,27 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
     """
     text, src = _load_text(path_or_text)
     try:
-        doc = yaml.load(text, Loader=_StrictLoader)
+        doc = _parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
+        if isinstance(exc, _TooDeep):
+            at, problem = "", "nested too deeply"  # (more than MAX_DEPTH levels)
+        elif isinstance(exc, yaml.reader.ReaderError) and isinstance(exc.character, int):
+            pos = exc.position  # a character YAML does not allow (control characters, NUL, ...)
+            line, col = text.count("\n", 0, pos) + 1, pos - (text.rfind("\n", 0, pos) + 1) + 1
+            at, problem = f" at line {line}, column {col}", f"character U+{exc.character:04X} is not allowed in YAML"
+        if len(problem) > 300:
+            problem = problem[:299] + "…"
         raise DescriptionError(f"{src}: invalid YAML{at}: {problem}") from None
-    except RecursionError:
+    except RecursionError:  # (not expected: the composer stops at MAX_DEPTH levels)
         raise DescriptionError(f"{src}: invalid YAML: nested too deeply") from None
     rd = _Reader(src)
+    if isinstance(doc, str) and src == "YAML" and "\n" not in text.strip():
+        raise rd.error(
+            "", f"expected a mapping, got the string {short_repr(doc)} (and no file of that name exists)"
+        )
     top = rd.mapping(doc, "", _TOP_KEYS) if doc is not None else {}
     if not top:
         raise rd.error("", "empty document")
@@ -251,9 +395,9 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
     angle = units.get("angle", "rad")
     length = units.get("length", "m")
     if not isinstance(angle, str) or angle not in _ANGLE:
-        raise rd.error("units", f"unknown angle unit {angle!r} (expected 'rad' or 'deg')")
+        raise rd.error("units", f"unknown angle unit {short_repr(angle)} (expected 'rad' or 'deg')")
     if not isinstance(length, str) or length not in _LENGTH:
-        raise rd.error("units", f"unknown length unit {length!r} (expected 'm' or 'mm')")
+        raise rd.error("units", f"unknown length unit {short_repr(length)} (expected 'm' or 'mm')")
     rd.angle, rd.length = _ANGLE[angle], _LENGTH[length]
 
     try:
@@ -275,7 +419,7 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool)
     dh = rd.mapping(v, "dh", _DH_KEYS)
     convention = dh.get("convention", "standard")
     if convention not in ("standard", "modified"):
-        raise rd.error("dh", f"unknown convention {convention!r} (expected 'standard' or 'modified')")
+        raise rd.error("dh", f"unknown convention {short_repr(convention)} (expected 'standard' or 'modified')")
     rows = dh.get("links")
     if not isinstance(rows, list) or not rows:
         raise rd.error("dh", "field 'links' must be a non-empty list")
@@ -288,7 +432,7 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool)
                 raise rd.error(where, f"missing field {req!r}")
         jtype = m.get("joint", "R")
         if jtype not in ("R", "P"):
-            raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
+            raise rd.error(where, f"unknown joint type {short_repr(jtype)} (expected 'R' or 'P')")
         kw: dict[str, Any] = {
             "a": rd.length_(m["a"], where, "a"),
             "alpha": rd.number(m["alpha"], where, "alpha") * rd.angle,
@@ -342,7 +486,7 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
             raise rd.error(where, "missing field 'type'")
         jtype = m["type"]
         if jtype not in ("R", "P"):
-            raise rd.error(where, f"unknown joint type {jtype!r} (expected 'R' or 'P')")
+            raise rd.error(where, f"unknown joint type {short_repr(jtype)} (expected 'R' or 'P')")
         placement = rd.pose(m["parent_pose"], f"{where}.parent_pose") if "parent_pose" in m else np.eye(4)
         axis = rd.vector(m.get("axis", [0.0, 0.0, 1.0]), 3, where, "axis")
         if not axis.any():
