@@ -12,11 +12,13 @@ from robodyn.errors import (
     SolverError,
 )
 from robodyn.description.dh import DHLink
-from robodyn.model.robot import Body, Friction, Joint, Limits, Motors, Robot
+from robodyn.model.robot import Body, Friction, Joint, Limits, LockedJoint, Motors, Robot
+from robodyn.model.protocol import Model
+from robodyn.model.io import robot_from_yaml
+from robodyn.description.yamlfile import robot_to_yaml, save_yaml
 from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
-from robodyn.description.load import load
-from robodyn.description.yamlfile import robot_from_yaml, robot_to_yaml, save_yaml
 from robodyn import models
+from robodyn.models._load import load
 
 __version__ = "0.1.0"
 
@@ -47,5 +49,5 @@ __all__ = [
     "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models",
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
-    "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction",
+    "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
 ]

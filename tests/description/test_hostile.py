@@ -26,7 +26,8 @@ import pytest
 
 import robodyn as rd
 from robodyn.cli.main import main
-from robodyn.description.load import MAX_FILE_BYTES, short_repr
+from robodyn.description.load import MAX_FILE_BYTES
+from robodyn.errors import short_repr
 from robodyn.description.urdf import _parse_document
 from robodyn.description.yamlfile import MAX_ALIAS_NODES
 

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import re
-import sys
-import types
 
 import pytest
 
 import robodyn
-from robodyn.description.load import load
+from robodyn import load
 from robodyn.description.yamlfile import robot_to_yaml
 from robodyn.errors import DescriptionError
 from robodyn.model.robot import Robot
@@ -27,11 +25,10 @@ def fake_models(monkeypatch):
         calls.append((name, params))
         return Robot.from_urdf(two_link()).replace(name=name)
 
-    mod = types.ModuleType("robodyn.models")
-    mod.available = lambda: ("planar_2r", "puma560")
-    mod.get = get
-    monkeypatch.setitem(sys.modules, "robodyn.models", mod)
-    monkeypatch.setattr(robodyn, "models", mod, raising=False)
+    import robodyn.models._load as loader
+
+    monkeypatch.setattr(loader, "available", lambda: ("planar_2r", "puma560"))
+    monkeypatch.setattr(loader, "get", get)
     return calls
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from robodyn.description.dh import DHLink, rot_x, rot_z, trans
-from robodyn.description.urdf import robot_from_urdf, rpy_to_matrix
+from robodyn.description.urdf import rpy_to_matrix
 from robodyn.errors import DescriptionError, DescriptionWarning
 from robodyn.model.robot import Robot
 from tests.description.conftest import erd_path
@@ -82,7 +82,7 @@ def test_rpy_matches_pinocchio():
 
 
 def test_basic_chain_fields():
-    r = robot_from_urdf(two_link())
+    r = Robot.from_urdf(two_link())
     assert isinstance(r, Robot)
     assert r.name == "test" and r.source == "urdf"
     assert r.joint_names == ("j1", "j2") and r.joint_types == ("R", "R")
@@ -103,8 +103,8 @@ def test_basic_chain_fields():
 def test_path_and_pathlike(tmp_path):
     p = tmp_path / "two.urdf"
     p.write_text(two_link())
-    assert robot_from_urdf(p).n == 2
-    assert robot_from_urdf(str(p)).n == 2
+    assert Robot.from_urdf(p).n == 2
+    assert Robot.from_urdf(str(p)).n == 2
     assert Robot.from_urdf("  \n" + two_link()).n == 2
 
 
@@ -115,7 +115,7 @@ def test_joint_types_axis_and_limits():
         j2=joint("j2", "prismatic", "l1", "l2", axis="1 1 0",
                  extra='<limit lower="-0.5" upper="0.25" velocity="0.1"/>'),
     )
-    r = robot_from_urdf(text)
+    r = Robot.from_urdf(text)
     assert r.joint_types == ("R", "P")
     np.testing.assert_array_equal(r.joints[0].axis, [0, 0, 1])
     np.testing.assert_allclose(r.joints[1].axis, np.array([1, 1, 0]) / math.sqrt(2), rtol=0, atol=1e-16)
@@ -128,7 +128,7 @@ def test_joint_types_axis_and_limits():
 
 def test_default_axis_is_x():
     j = '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/></joint>'
-    r = robot_from_urdf(two_link(j1=j))
+    r = Robot.from_urdf(two_link(j1=j))
     np.testing.assert_array_equal(r.joints[0].axis, [1, 0, 0])
     np.testing.assert_array_equal(r.joints[0].placement, np.eye(4))
 
@@ -136,7 +136,7 @@ def test_default_axis_is_x():
 def test_inertial_origin_rotates_inertia():
     # roll = 90 deg maps y -> z, z -> -y, so diag(1, 2, 3) becomes diag(1, 3, 2)
     body = inertial(2.0, diag=(1, 2, 3), xyz="0.1 0.2 0.3", rpy=f"{math.pi / 2} 0 0")
-    r = robot_from_urdf(two_link(l1=link("l1", body)))
+    r = Robot.from_urdf(two_link(l1=link("l1", body)))
     b = r.bodies[0]
     assert b.mass == 2.0
     np.testing.assert_array_equal(b.com, [0.1, 0.2, 0.3])
@@ -146,12 +146,12 @@ def test_inertial_origin_rotates_inertia():
     I = np.array([[1.0, 0.1, -0.05], [0.1, 1.5, 0.02], [-0.05, 0.02, 2.0]])
     body = inertial(1.0, diag=np.diag(I), rpy=" ".join(map(repr, rpy)), off=(I[0, 1], I[0, 2], I[1, 2]))
     R = Rz(rpy[2]) @ Ry(rpy[1]) @ Rx(rpy[0])
-    np.testing.assert_allclose(robot_from_urdf(two_link(l1=link("l1", body))).bodies[0].inertia,
+    np.testing.assert_allclose(Robot.from_urdf(two_link(l1=link("l1", body))).bodies[0].inertia,
                                R @ I @ R.T, atol=1e-15)
 
 
 def test_link_without_inertial_is_massless():
-    r = robot_from_urdf(two_link(l1=link("l1")))
+    r = Robot.from_urdf(two_link(l1=link("l1")))
     assert r.bodies[0].mass == 0.0
     np.testing.assert_array_equal(r.bodies[0].inertia, np.zeros((3, 3)))
 
@@ -168,7 +168,7 @@ def test_fixed_joint_merging_conserves_mass_and_inertia():
         joint("f1", "fixed", "l1", "l1b", xyz="1 0 0", rpy=f"0 0 {math.pi / 2}"),
         joint("j2", "revolute", "l1b", "l2", xyz="0 0.5 0"),
     )
-    r = robot_from_urdf(text)
+    r = Robot.from_urdf(text)
     assert r.n == 2
     b = r.bodies[0]
     assert b.mass == 3.0
@@ -188,7 +188,7 @@ def test_fixed_joints_before_first_moving_joint_go_into_placement_and_are_ignore
         joint("mount", "fixed", "world", "base", xyz="0 0 1", rpy="0 0 0.5"),
         joint("j1", "revolute", "base", "l1", xyz="0.1 0 0"),
     )
-    r = robot_from_urdf(text)
+    r = Robot.from_urdf(text)
     assert r.base_name == "world" and r.n == 1
     np.testing.assert_allclose(r.joints[0].placement, trans(0, 0, 1) @ rot_z(0.5) @ trans(0.1, 0, 0), atol=1e-15)
     assert r.bodies[0].mass == 1.0
@@ -212,30 +212,30 @@ def test_side_branches_fixed_and_movable_are_merged():
         joint("j2", "revolute", "l1", "l2", xyz="1 0 0"),
         joint("ft", "fixed", "l2", "tool", xyz="0 0 2"),
     )
-    r = robot_from_urdf(text, tip="l2")
+    r = Robot.from_urdf(text, tip="l2")
     assert r.joint_names == ("j1", "j2")
     assert r.bodies[0].mass == 21.75  # l1 + sensor + cap + the finger and its pad, locked at 0
     np.testing.assert_allclose(r.bodies[0].com, [0, 0, (0.5 * 1 + 0.25 * 2 + 20 * 1) / 21.75], atol=1e-15)
     (lj,) = r.locked
     assert (lj.name, lj.type, lj.value, lj.merged_into, lj.mass) == ("jf", "P", 0.0, "l1", 20.0)
     # locked elsewhere: the finger and its pad slide 0.1 m along the joint axis (z)
-    r3 = robot_from_urdf(text, tip="l2", lock={"jf": 0.1})
+    r3 = Robot.from_urdf(text, tip="l2", lock={"jf": 0.1})
     np.testing.assert_allclose(r3.bodies[0].com, [0, 0, (0.5 * 1 + 0.25 * 2 + 20 * 1.1) / 21.75], atol=1e-15)
     assert r.bodies[1].mass == 2.5  # the tool below the tip is rigidly attached
     np.testing.assert_array_equal(r.T_tip, np.eye(4))
     # tip reached through a fixed joint: T_tip is the tool pose in the last body frame
-    r2 = robot_from_urdf(text, tip="tool")
+    r2 = Robot.from_urdf(text, tip="tool")
     np.testing.assert_array_equal(r2.T_tip, trans(0, 0, 2))
     assert r2.tip_name == "tool" and r2.bodies[1].mass == 2.5
     # default tip: the finger branch has a moving joint, so there are two candidates
     with pytest.raises(DescriptionError, match=r"^URDF: the tree below base 'base' has several tip "
                        r"candidates \('finger', 'l2'\); pass tip= \(--tip on the command line\)$"):
-        robot_from_urdf(text)
+        Robot.from_urdf(text)
 
 
 def test_default_tip_ignores_fixed_only_branches():
     text = two_link(extra=link("cam", inertial(1.0)), fj=joint("fcam", "fixed", "l2", "cam"))
-    r = robot_from_urdf(text)
+    r = Robot.from_urdf(text)
     assert r.tip_name == "l2" and r.bodies[1].mass == 3.0
 
 
@@ -249,16 +249,16 @@ def test_base_not_root_and_tip_in_the_middle():
         joint("j2", "revolute", "l1", "l2", xyz="1 0 0"),
         joint("j3", "revolute", "l2", "l3", xyz="1 0 0"),
     )
-    r = robot_from_urdf(text, base="l1")
+    r = Robot.from_urdf(text, base="l1")
     assert r.joint_names == ("j2", "j3") and r.base_name == "l1"
     np.testing.assert_array_equal(r.masses, [2.0, 3.0])
-    r = robot_from_urdf(text, tip="l2")
+    r = Robot.from_urdf(text, tip="l2")
     assert r.joint_names == ("j1", "j2")
     np.testing.assert_array_equal(r.masses, [1.0, 5.0])  # l3 hangs on j3, locked into l2
     assert [(lj.name, lj.merged_into, lj.mass) for lj in r.locked] == [("j3", "l2", 3.0)]
     # above the base: j1 is locked (fixed base), and gravity is seen from the tilted base l1
     text = text.replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>', 1)  # j1 turns about x
-    r = robot_from_urdf(text, base="l1", lock={"j1": 0.5})
+    r = Robot.from_urdf(text, base="l1", lock={"j1": 0.5})
     assert [(lj.name, lj.value, lj.merged_into) for lj in r.locked] == [("j1", 0.5, None)]
     np.testing.assert_allclose(r.gravity, [0.0, -9.81 * math.sin(0.5), -9.81 * math.cos(0.5)], atol=1e-15)
 
@@ -284,7 +284,7 @@ def test_dh_and_urdf_twin_agree():
         joint("j2", "continuous", "l1", "l2", xyz=f"{a1} 0 0"),
         joint("ft", "fixed", "l2", "tool", xyz=f"{a2} 0 0"),
     )
-    ur = robot_from_urdf(text, tip="tool")
+    ur = Robot.from_urdf(text, tip="tool")
     for jd, ju, bd, bu in zip(dh.joints, ur.joints, dh.bodies, ur.bodies):
         np.testing.assert_array_equal(jd.placement, ju.placement)
         np.testing.assert_array_equal(jd.axis, ju.axis)
@@ -360,54 +360,54 @@ BAD = [
 @pytest.mark.parametrize("text, message", BAD, ids=range(len(BAD)))
 def test_errors(text, message):
     with pytest.raises(DescriptionError, match="^URDF: " + message + "$"):
-        robot_from_urdf(text)
+        Robot.from_urdf(text)
 
 
 def test_errors_name_the_file(tmp_path):
     p = tmp_path / "bad.urdf"
     p.write_text('<?xml version="1.0"?>\n<robot name="x">\n  <link name="a">\n</robot>\n')
     with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + r": malformed XML at line 4, column 2"):
-        robot_from_urdf(p)
+        Robot.from_urdf(p)
     p.write_text(two_link(j2=joint("j2", "revolute", "l1", "l2", xyz="1 a 0")))
     with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + r": joint 'j2': origin xyz: 'a' is not a number$"):
-        robot_from_urdf(p)
+        Robot.from_urdf(p)
 
 
 def test_base_and_tip_errors():
     text = two_link()
     with pytest.raises(DescriptionError, match=r"^URDF: base link 'nope' not found$"):
-        robot_from_urdf(text, base="nope")
+        Robot.from_urdf(text, base="nope")
     with pytest.raises(DescriptionError, match=r"^URDF: tip link 'nope' not found$"):
-        robot_from_urdf(text, tip="nope")
+        Robot.from_urdf(text, tip="nope")
     with pytest.raises(DescriptionError, match=r"^URDF: no chain connects base 'l2' to tip 'l1'$"):
-        robot_from_urdf(text, base="l2", tip="l1")
+        Robot.from_urdf(text, base="l2", tip="l1")
     with pytest.raises(DescriptionError, match=r"^URDF: no moving joint between base 'l1' and tip 'l1'$"):
-        robot_from_urdf(text, base="l1", tip="l1")
+        Robot.from_urdf(text, base="l1", tip="l1")
 
 
 def test_missing_file_and_bad_type(tmp_path):
     missing = tmp_path / "none.urdf"
     with pytest.raises(DescriptionError, match="^file not found: " + re.escape(repr(str(missing))) + "$"):
-        robot_from_urdf(missing)
+        Robot.from_urdf(missing)
     with pytest.raises(DescriptionError, match=r"^URDF: expected a file path or an XML string, got int$"):
-        robot_from_urdf(3)
+        Robot.from_urdf(3)
 
 
 def test_nameless_robot_takes_the_file_stem(tmp_path):
     text = two_link().replace('<robot name="test">', "<robot>")
-    assert robot_from_urdf(text).name == "robot"
+    assert Robot.from_urdf(text).name == "robot"
     p = tmp_path / "arm.urdf"
     p.write_text(text)
-    assert robot_from_urdf(p).name == "arm"
+    assert Robot.from_urdf(p).name == "arm"
 
 
 def test_empty_path_and_directory(tmp_path):
     with pytest.raises(DescriptionError, match=r"^URDF: empty path$"):
-        robot_from_urdf("")
+        Robot.from_urdf("")
     with pytest.raises(DescriptionError, match="^" + re.escape(str(tmp_path)) + r": is a directory \(a URDF file expected\)$"):
-        robot_from_urdf(tmp_path)
+        Robot.from_urdf(tmp_path)
     with pytest.raises(DescriptionError, match="^" + re.escape(str(tmp_path)) + r": is a directory \(a URDF file expected\)$"):
-        robot_from_urdf(str(tmp_path))
+        Robot.from_urdf(str(tmp_path))
 
 
 BAD_INERTIA = inertial(1.0, diag=(1, 1, 3))  # violates the triangle inequality
@@ -426,7 +426,7 @@ def test_physical_checks_on_links_in_the_model_warnings_outside():
         j3=joint("j3", "revolute", "l2", "l3"),
     )
     with pytest.warns(DescriptionWarning) as record:
-        r = robot_from_urdf(two_link(**base_parts), base="world", tip="l2")
+        r = Robot.from_urdf(two_link(**base_parts), base="world", tip="l2")
     assert sorted(str(w.message) for w in record) == [
         "URDF: link 'base' (fixed base, not part of the model): principal moments 1, 1, 3 violate the "
         "triangle inequality",
@@ -438,30 +438,30 @@ def test_physical_checks_on_links_in_the_model_warnings_outside():
         text = two_link(**{**base_parts, key: link(lname, BAD_INERTIA)})
         with pytest.raises(DescriptionError, match=rf"^URDF: link '{lname}': principal moments 1, 1, 3 violate "
                            r"the triangle inequality$"):
-            robot_from_urdf(text, base="world", tip="l2")
+            Robot.from_urdf(text, base="world", tip="l2")
         with pytest.warns(DescriptionWarning, match=rf"^URDF: link '{lname}': principal moments 1, 1, 3 violate "
                           r"the triangle inequality \(accepted: strict=False\)$"):
-            assert robot_from_urdf(text, base="world", tip="l2", strict=False).n == 2
+            assert Robot.from_urdf(text, base="world", tip="l2", strict=False).n == 2
     # a negative mass is an error inside the model, even with strict=False, and a warning outside
     text = two_link(**{**base_parts, "side": link("side", inertial(-1.0))})
     with pytest.raises(DescriptionError, match=r"^URDF: link 'side': mass must not be negative, got -1 kg$"):
-        robot_from_urdf(text, base="world", tip="l2", strict=False)
+        Robot.from_urdf(text, base="world", tip="l2", strict=False)
     text = two_link(**{**base_parts, "base": link("base", inertial(-1.0))})
     with pytest.warns(DescriptionWarning, match=r"^URDF: link 'base' \(fixed base, not part of the model\): "
                       r"mass must not be negative, got -1 kg$"):
-        robot_from_urdf(text, base="world", tip="l2")
+        Robot.from_urdf(text, base="world", tip="l2")
     # malformed numbers are errors anywhere
     text = two_link(**{**base_parts, "side": link("side", inertial("heavy"))})
     with pytest.raises(DescriptionError, match=r"^URDF: link 'side': inertial: mass value: 'heavy' is not a number$"):
-        robot_from_urdf(text, base="world", tip="l2")
+        Robot.from_urdf(text, base="world", tip="l2")
     text = two_link(**{**base_parts, "js": joint("js", "revolute", "l1", "side", xyz="0 x 0")})
     with pytest.raises(DescriptionError, match=r"^URDF: joint 'js': origin xyz: 'x' is not a number$"):
-        robot_from_urdf(text, base="world", tip="l2")
+        Robot.from_urdf(text, base="world", tip="l2")
 
 
 def test_names_are_data_only():
     odd = "j'); import os #"
-    r = robot_from_urdf(two_link(j1=joint(odd.replace("'", "&apos;"), "revolute", "base", "l1")))
+    r = Robot.from_urdf(two_link(j1=joint(odd.replace("'", "&apos;"), "revolute", "base", "l1")))
     assert r.joint_names[0] == odd
 
 
@@ -491,7 +491,7 @@ def _pin_model(pin, path, lock):
 def test_example_robot_data_matches_pinocchio(relative, kwargs, lock, all_bodies):
     pin = pytest.importorskip("pinocchio")
     path = erd_path(relative)
-    r = robot_from_urdf(path, **kwargs)
+    r = Robot.from_urdf(path, **kwargs)
     model = _pin_model(pin, path, lock)
     assert r.n == model.njoints - 1
     assert r.joint_names == tuple(model.names)[1:]
@@ -517,8 +517,8 @@ def test_panda_hand_holds_the_locked_fingers():
     pin = pytest.importorskip("pinocchio")
     path = erd_path("panda_description/urdf/panda.urdf")
     with pytest.raises(DescriptionError, match=r"several tip candidates \('panda_leftfinger', 'panda_rightfinger'\)"):
-        robot_from_urdf(path)
-    arm = robot_from_urdf(path, tip="panda_hand")
+        Robot.from_urdf(path)
+    arm = Robot.from_urdf(path, tip="panda_hand")
     body = arm.bodies[-1]
     assert [(lj.name, lj.value, lj.merged_into) for lj in arm.locked] == [
         ("panda_finger_joint1", 0.0, "panda_link7"), ("panda_finger_joint2", 0.0, "panda_link7")]
@@ -527,11 +527,11 @@ def test_panda_hand_holds_the_locked_fingers():
     np.testing.assert_allclose(body.com, I.lever, rtol=0, atol=1e-12)
     np.testing.assert_allclose(body.inertia, I.inertia, rtol=0, atol=1e-12)
     # the right finger mimics the left: its lock value follows, and may not contradict it
-    open_arm = robot_from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.04})
+    open_arm = Robot.from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.04})
     assert [lj.value for lj in open_arm.locked] == [0.04, 0.04]
     with pytest.raises(DescriptionError, match=r"lock: joint 'panda_finger_joint2' mimics 'panda_finger_joint1' "
                        r"\(multiplier 1, offset 0\), so its value is 0.04, not 0.02$"):
-        robot_from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.02})
+        Robot.from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.02})
 
 
 # ---------------------------------------------------------------------------- locks
@@ -549,7 +549,7 @@ LOCK_TEXT = urdf(
 
 
 def test_default_lock_is_zero_clipped_into_the_limits_and_mimics_follow():
-    r = robot_from_urdf(LOCK_TEXT, tip="l2")
+    r = Robot.from_urdf(LOCK_TEXT, tip="l2")
     assert [(lj.name, lj.value) for lj in r.locked] == [("jf", 0.01), ("jf2", -0.01)]
     assert r.bodies[1].mass == 3.0
 
@@ -565,16 +565,16 @@ def test_default_lock_is_zero_clipped_into_the_limits_and_mimics_follow():
 ])
 def test_bad_locks_are_refused(lock, message):
     with pytest.raises(DescriptionError, match="^URDF: " + re.escape(message) + "$"):
-        robot_from_urdf(LOCK_TEXT, tip="l2", lock=lock)
+        Robot.from_urdf(LOCK_TEXT, tip="l2", lock=lock)
 
 
 def test_lock_must_be_a_dict():
     with pytest.raises(DescriptionError, match=r"^lock: expected a dict of joint names to positions, got list$"):
-        robot_from_urdf(LOCK_TEXT, tip="l2", lock=["jf"])
+        Robot.from_urdf(LOCK_TEXT, tip="l2", lock=["jf"])
 
 
 def test_a_chain_joint_can_be_locked():
-    r = robot_from_urdf(LOCK_TEXT, tip="l2", lock={"j2": 0.3})
+    r = Robot.from_urdf(LOCK_TEXT, tip="l2", lock={"j2": 0.3})
     assert r.joint_names == ("j1",) and r.bodies[0].mass == 4.0
     assert [(lj.name, lj.merged_into) for lj in r.locked][0] == ("j2", "l1")
 
@@ -584,19 +584,19 @@ def test_mimic_of_a_model_joint_is_refused():
                     fj=joint("jf", "revolute", "l1", "f", extra='<mimic joint="j1"/>'))
     with pytest.raises(DescriptionError, match=r"^URDF: joint 'jf': mimics joint 'j1' of the model, so it moves "
                        r"with it; mimic joints are not supported \(lock 'j1', or choose a chain without 'jf'\)$"):
-        robot_from_urdf(text, tip="l2")
+        Robot.from_urdf(text, tip="l2")
 
 
 def test_joint_dynamics_are_read_and_applied_on_request():
     text = two_link(j1=joint("j1", "revolute", "base", "l1", extra='<dynamics damping="0.5" friction="1.5"/>'))
-    r = robot_from_urdf(text)
+    r = Robot.from_urdf(text)
     assert r.friction is None and r.declared_friction == ((0.5, 1.5), (0.0, 0.0))
     assert "not applied" in r.summary()
-    f = robot_from_urdf(text, friction=True)
+    f = Robot.from_urdf(text, friction=True)
     np.testing.assert_array_equal(f.friction.viscous, [0.5, 0.0])
     np.testing.assert_array_equal(f.friction.coulomb, [1.5, 0.0])
     with pytest.raises(DescriptionError, match=r"^URDF: joint 'j1': dynamics damping must not be negative, got -1$"):
-        robot_from_urdf(two_link(j1=joint("j1", "revolute", "base", "l1", extra='<dynamics damping="-1"/>')))
+        Robot.from_urdf(two_link(j1=joint("j1", "revolute", "base", "l1", extra='<dynamics damping="-1"/>')))
 
 
 def test_long_fixed_chains_do_not_recurse():
@@ -605,7 +605,7 @@ def test_long_fixed_chains_do_not_recurse():
     for k in range(3000):
         parts += [link(f"f{k}", inertial(0.001)), joint(f"fj{k}", "fixed", prev, f"f{k}", xyz="0 0 0.001")]
         prev = f"f{k}"
-    r = robot_from_urdf(urdf(*parts), tip="f2999")
+    r = Robot.from_urdf(urdf(*parts), tip="f2999")
     assert r.n == 1 and abs(r.masses[0] - 4.0) < 1e-9
     np.testing.assert_allclose(r.T_tip[:3, 3], [0, 0, 3.0], atol=1e-12)
 
@@ -617,16 +617,16 @@ def test_too_many_moving_joints_are_refused_quickly():
     for k in range(1, 1202):
         parts += [link(f"l{k}", inertial(1.0)), joint(f"j{k}", "revolute", f"l{k - 1}", f"l{k}", xyz="0.1 0 0")]
     t0 = time.perf_counter()
-    with pytest.raises(DescriptionError, match=r"^robot 'test': 1201 moving joints; robodyn models chains of at "
+    with pytest.raises(DescriptionError, match=r"^URDF: robot 'test': 1201 moving joints; robodyn models chains of at "
                        r"most 1000 \(lock joints or choose a shorter chain\)$"):
-        robot_from_urdf(urdf(*parts))
+        Robot.from_urdf(urdf(*parts))
     assert time.perf_counter() - t0 < 2.0
 
 
 def test_huge_inertia_is_out_of_range_not_a_linalg_error():
     text = two_link(l2=link("l2", inertial(1.0, diag=(1e308, 1e308, 1e308))))
     with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': inertia entry 1e\+308 kg·m² is out of range"):
-        robot_from_urdf(text)
+        Robot.from_urdf(text)
     text = two_link(l2=link("l2", inertial(1e300)))
     with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': mass 1e\+300 kg is out of range"):
-        robot_from_urdf(text)
+        Robot.from_urdf(text)

@@ -17,7 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robodyn.description.urdf import robot_from_urdf
+from robodyn.model.robot import Robot
+
+robot_from_urdf = Robot.from_urdf
 from robodyn.errors import DescriptionError, DescriptionWarning
 from tests._peers import pin_reduced_model
 from tests.description.conftest import _erd_root, erd_path

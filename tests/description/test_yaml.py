@@ -12,8 +12,9 @@ import pytest
 import robodyn as rd
 
 from robodyn.description.dh import DHLink, rot_x, rot_z, trans
-from robodyn.description.urdf import robot_from_urdf, rpy_to_matrix
-from robodyn.description.yamlfile import robot_from_yaml, robot_to_yaml, save_yaml
+from robodyn.description.urdf import rpy_to_matrix
+from robodyn.description.yamlfile import robot_to_yaml, save_yaml
+from robodyn.model.io import robot_from_yaml
 from robodyn.errors import DescriptionError
 from robodyn.model.robot import Robot
 from tests.description.conftest import erd_path
@@ -84,7 +85,7 @@ def test_non_dh_robot_round_trip_is_exact():
 
 
 def test_urdf_robot_round_trip_is_exact(tmp_path):
-    r = robot_from_urdf(erd_path("ur_description/urdf/ur5_robot.urdf"))
+    r = Robot.from_urdf(erd_path("ur_description/urdf/ur5_robot.urdf"))
     p = tmp_path / "ur5.yaml"
     save_yaml(r, p)
     back = robot_from_yaml(p)

@@ -41,9 +41,8 @@ def _lock_item(text: str) -> tuple[str, float]:
 
 def load_model(args: argparse.Namespace) -> Any:
     """The robot named by MODEL (and --base/--tip/--lock/--friction/--lenient)."""
-    from robodyn.description.load import load
-
     from robodyn.errors import DescriptionError, short_repr
+    from robodyn.models._load import load
 
     urdf_only = [flag for flag, given in (("--base", args.base is not None), ("--tip", args.tip is not None),
                                           ("--lock", bool(args.lock)), ("--friction", args.friction)) if given]

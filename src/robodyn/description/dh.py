@@ -8,10 +8,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from robodyn.description.validate import MAX_LENGTH, check_inertia, check_transform, quiet_validation
+from robodyn.description.records import Body, Joint, RobotRecord
+from robodyn.description.validate import MAX_LENGTH, check_inertia, check_transform
 from robodyn.errors import DescriptionError, short_repr
 
-__all__ = ["DHLink", "check_dh_row", "robot_from_dh", "rot_x", "rot_z", "trans"]
+__all__ = ["DHLink", "check_dh_row", "read_dh", "rot_x", "rot_z", "trans"]
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -201,7 +202,7 @@ def check_dh_row(L: Any, where: str, *, strict: bool = True) -> DHLink:
                   offset=vals["offset"], mass=vals["mass"], com=c, inertia=I, name=L.name, **lim)
 
 
-def robot_from_dh(
+def read_dh(
     links: Sequence[DHLink],
     *,
     convention: str = "standard",
@@ -210,8 +211,7 @@ def robot_from_dh(
     T_tip: np.ndarray | None = None,
     strict: bool = True,
 ) -> Any:
-    """Convert a DH table to a :class:`robodyn.Robot` (see :meth:`robodyn.Robot.from_dh`)."""
-    from robodyn.model.robot import Body, Joint, Robot
+    """The record of a DH table (see :meth:`robodyn.Robot.from_dh`): rows checked, frames placed."""
 
     if not isinstance(name, str):
         raise DescriptionError(f"robot name must be a string, got {short_repr(name)}")
@@ -267,17 +267,16 @@ def robot_from_dh(
         bodies.append(Body(L.mass, L.com, L.inertia).transformed(post))
         frames.append(post)
         carry = post
-    with quiet_validation():  # the rows were checked (and warned about) above
-        return Robot(
-            name=name,
-            joints=tuple(joints),
-            bodies=tuple(bodies),
-            gravity=g,
-            link_names=tuple(f"link{i + 1}" for i in range(len(links))),
-            link_frames=tuple(frames),
-            T_tip=_exact_trig_zero(carry @ T_tool),
-            dh=tuple(links),
-            dh_convention=convention,
-            source="dh",
-            strict=strict,
-        )
+    return RobotRecord(
+        name=name,
+        joints=tuple(joints),
+        bodies=tuple(bodies),
+        gravity=g,
+        link_names=tuple(f"link{i + 1}" for i in range(len(links))),
+        link_frames=tuple(frames),
+        T_tip=_exact_trig_zero(carry @ T_tool),
+        dh=tuple(links),
+        dh_convention=convention,
+        source="dh",
+        strict=strict,
+    )

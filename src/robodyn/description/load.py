@@ -1,4 +1,4 @@
-"""``robodyn.load``: a robot from a YAML or URDF file, or from a built-in model name.
+"""What ``robodyn.load`` reads: a YAML or URDF file, or URDF text, as a robot record.
 
 This module also holds what the readers share at the file boundary: reading a file without ever
 blocking on a pipe or a device (:func:`read_file`), telling a path from a document passed as a
@@ -16,7 +16,7 @@ from typing import Any
 
 from robodyn.errors import DescriptionError, short_repr
 
-__all__ = ["load"]
+__all__ = ["read_source", "read_file", "check_file"]
 
 _YAML_SUFFIXES = (".yaml", ".yml")
 _URDF_SUFFIXES = (".urdf",)
@@ -263,15 +263,15 @@ _URDF_OPTIONS = ("base", "tip", "lock", "friction", "strict")
 
 def _from_file(p: str | os.PathLike[str], kind: str, kwargs: dict[str, Any]) -> Any:
     if kind == "urdf":
-        from robodyn.description.urdf import robot_from_urdf
+        from robodyn.description.urdf import read_urdf
 
         unknown = {k: v for k, v in kwargs.items() if k not in _URDF_OPTIONS}
         _no_options(unknown, f"{p} (URDF accepts {', '.join(k + '=' for k in _URDF_OPTIONS)})")
-        return robot_from_urdf(p, **kwargs)
-    from robodyn.description.yamlfile import robot_from_yaml
+        return read_urdf(p, **kwargs)
+    from robodyn.description.yamlfile import read_yaml
 
     _no_options({k: v for k, v in kwargs.items() if k != "strict"}, f"{p} (YAML accepts strict= only)")
-    return robot_from_yaml(p, **kwargs)
+    return read_yaml(p, **kwargs)
 
 
 def _not_a_source(source: str, why: str) -> DescriptionError:
@@ -281,8 +281,10 @@ def _not_a_source(source: str, why: str) -> DescriptionError:
     )
 
 
-def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
-    """A :class:`robodyn.Robot` from a file or a built-in model name.
+def read_source(source: str | os.PathLike[str], **kwargs: Any) -> Any:
+    """The :class:`~robodyn.description.records.RobotRecord` of a file or URDF text, or
+    ``None`` when ``source`` is a plain name (maybe a built-in model: :func:`robodyn.load`
+    decides).
 
     Parameters
     ----------
@@ -290,15 +292,10 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
         * a path ending in ``.yaml``/``.yml`` (robodyn YAML, see ``docs/yaml-format.md``) or
           ``.urdf``;
         * a path to another existing file, whose content decides (``<`` first: URDF, else YAML);
-        * a URDF document as a string (starting with ``<``, after blanks and a byte-order mark);
-        * otherwise the name of a built-in model (:func:`robodyn.models.available`).
+        * a URDF document as a string (starting with ``<``, after blanks and a byte-order mark).
     **kwargs
         URDF: ``base=``, ``tip=``, ``lock=``, ``friction=``, ``strict=`` (see
-        :func:`robodyn.Robot.from_urdf`); YAML: ``strict=``; built-in model: its parameters.
-
-    Returns
-    -------
-    Robot
+        :func:`robodyn.Robot.from_urdf`); YAML: ``strict=``.
 
     Raises
     ------
@@ -308,22 +305,14 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
         regular file ..."`` for a named pipe, a device or a socket (never opened for reading),
         ``"...: too many levels of symbolic links ..."``, ``"...: not a text file ..."`` for a
         binary file, a file larger than 64 MiB, ``"empty path or model name"``, a string that
-        can be neither a path nor a name (a NUL character, too long, several lines), an unknown
-        model name (the message lists the available ones), options that the source does not
-        take, or any error of the file itself. Values are echoed shortened to 80 characters.
-
-    Examples
-    --------
-    >>> from robodyn.description.load import load
-    >>> load("no_such_robot.urdf")
-    Traceback (most recent call last):
-    ...
-    robodyn.errors.DescriptionError: file not found: 'no_such_robot.urdf'
+        can be neither a path nor a name (a NUL character, too long, several lines), options
+        that the source does not take, or any error of the file itself. Values are echoed
+        shortened to 80 characters.
     """
     if isinstance(source, str) and is_xml_text(source):
-        from robodyn.description.urdf import robot_from_urdf
+        from robodyn.description.urdf import read_urdf
 
-        return robot_from_urdf(source, **kwargs)
+        return read_urdf(source, **kwargs)
     if not isinstance(source, (str, os.PathLike)):
         raise DescriptionError(f"load: expected a path or a model name, got {type(source).__name__}")
     if isinstance(source, str):
@@ -345,13 +334,4 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
         return _from_file(source, _sniff(p, read_file(p, "URDF or YAML", limit=4096)), kwargs)
     if "\n" in source or "\r" in source:
         raise _not_a_source(source, "it has several lines and names no file")
-
-    from robodyn import models
-
-    names = list(models.available())
-    if source not in names:
-        raise DescriptionError(
-            f"unknown robot {short_repr(source)}: not a file and not a built-in model "
-            f"(available: {', '.join(names)})"
-        )
-    return models.get(source, **kwargs)
+    return None

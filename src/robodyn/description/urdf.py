@@ -1,4 +1,4 @@
-"""URDF → :class:`robodyn.Robot`: one serial chain ``base`` → ``tip`` out of a URDF tree.
+"""URDF → a robot record: one serial chain ``base`` → ``tip`` out of a URDF tree.
 
 The document is parsed with :mod:`xml.etree.ElementTree`; documents that declare a DTD or an
 entity (``<!DOCTYPE``, ``<!ENTITY``) are refused, so no entity is ever expanded and nothing is
@@ -18,10 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.description.validate import check_inertia, inertia_problem, quiet_validation, warn_description
+from robodyn.description.records import Body, Joint, LockedJoint, RobotRecord
+from robodyn.description.validate import check_inertia, inertia_problem, warn_description
 from robodyn.errors import DescriptionError, short_repr
 
-__all__ = ["robot_from_urdf", "rpy_to_matrix"]
+__all__ = ["read_urdf", "rpy_to_matrix"]
 
 _MOVING = {"revolute": "R", "continuous": "R", "prismatic": "P"}
 _KNOWN_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -593,7 +594,7 @@ def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: 
     return values
 
 
-def robot_from_urdf(
+def read_urdf(
     path_or_xml: Any,
     *,
     base: str | None = None,
@@ -602,7 +603,7 @@ def robot_from_urdf(
     friction: bool = False,
     strict: bool = True,
 ) -> Any:
-    """A :class:`robodyn.Robot` from one chain of a URDF robot.
+    """The record of one chain of a URDF robot (:meth:`robodyn.Robot.from_urdf` builds the model).
 
     Parameters
     ----------
@@ -632,9 +633,9 @@ def robot_from_urdf(
 
     Returns
     -------
-    Robot
+    RobotRecord
         One joint per moving joint on the path base → tip, in order; ``source="urdf"``;
-        ``robot.locked`` lists the locked joints with their values and merged masses.
+        ``locked`` lists the locked joints with their values and merged masses.
 
     Raises
     ------
@@ -675,8 +676,6 @@ def robot_from_urdf(
     * Limits: ``lower``/``upper`` → ``q_min``/``q_max`` (missing: unbounded; continuous joints:
       ``±inf``), ``velocity`` → ``qd_max``, ``effort`` → ``tau_max`` (missing or 0: ``inf``).
     """
-    from robodyn.model.robot import Body, Joint, LockedJoint, Robot
-
     if lock is None:
         lock = {}
     elif not isinstance(lock, dict):
@@ -824,25 +823,24 @@ def robot_from_urdf(
     declared = tuple(J.dynamics for J in moving)
     g = T_root_base[:3, :3].T @ np.array([0.0, 0.0, -9.81])
     g[np.abs(g) < 1e-15] = 0.0
-    with quiet_validation():  # the links were checked (and warned about) above
-        robot = Robot(
-            name=rname,
-            joints=tuple(rj),
-            bodies=tuple(bodies),
-            gravity=g,
-            link_names=link_names,
-            link_frames=tuple(np.eye(4) for _ in rj),
-            T_tip=poses[tip],
-            base_name=base,
-            tip_name=tip,
-            source="urdf",
-            strict=strict,
-            locked=locked,
-            declared_friction=declared,
-        )
-    if friction and any(d != (0.0, 0.0) for d in declared):
-        robot = robot.with_friction(viscous=[d[0] for d in declared], coulomb=[d[1] for d in declared])
-    return robot
+    return RobotRecord(
+        name=rname,
+        joints=tuple(rj),
+        bodies=tuple(bodies),
+        gravity=g,
+        link_names=link_names,
+        link_frames=tuple(np.eye(4) for _ in rj),
+        T_tip=poses[tip],
+        base_name=base,
+        tip_name=tip,
+        source="urdf",
+        strict=strict,
+        locked=locked,
+        declared_friction=declared,
+        friction=((tuple(d[0] for d in declared), tuple(d[1] for d in declared))
+                  if friction and any(d != (0.0, 0.0) for d in declared) else None),
+        origin=src,
+    )
 
 
 def _default_tip(P: _Parser, base: str, children: dict[str, list[_Joint]]) -> str:

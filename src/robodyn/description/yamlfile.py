@@ -7,6 +7,7 @@ Two forms: a Denavit–Hartenberg table (``dh:``) or a list of joints with expli
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from pathlib import Path
@@ -15,11 +16,11 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from robodyn.description.load import short_repr
+from robodyn.description.records import Body, Joint, RobotRecord
 from robodyn.description.validate import check_inertia, check_rotation, quiet_validation
-from robodyn.errors import DescriptionError
+from robodyn.errors import DescriptionError, short_repr
 
-__all__ = ["robot_from_yaml", "robot_to_yaml", "save_yaml"]
+__all__ = ["read_yaml", "robot_to_yaml", "save_yaml"]
 
 _TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip")
 _DH_KEYS = ("convention", "links", "tool", "tip_pose")
@@ -281,7 +282,7 @@ _WIDE_BOMS = ((b"\x00\x00\xfe\xff", "UTF-32"), (b"\xff\xfe\x00\x00", "UTF-32"), 
 
 
 def _is_path(s: str) -> bool:
-    """Whether a string passed to :func:`robot_from_yaml` names a file rather than holding YAML.
+    """Whether a string passed to :func:`read_yaml` names a file rather than holding YAML.
 
     One line (no line break), possible as a path, and either ending in ``.yaml``/``.yml`` or
     naming something that exists (a file, a directory, a pipe, a dangling link: the reader then
@@ -324,8 +325,8 @@ def _load_text(path_or_text: Any) -> tuple[str, str]:
     raise DescriptionError(f"YAML: expected a file path or YAML text, got {type(path_or_text).__name__}")
 
 
-def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
-    """A :class:`robodyn.Robot` from a robodyn YAML file or YAML text.
+def read_yaml(path_or_text: Any, *, strict: bool = True) -> RobotRecord:
+    """The record of a robodyn YAML file or YAML text (:func:`robodyn.robot_from_yaml` builds the model).
 
     Parameters
     ----------
@@ -339,8 +340,8 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
 
     Returns
     -------
-    Robot
-        ``source="yaml"``; a ``dh:`` document gives a DH robot (``robot.dh`` set).
+    RobotRecord
+        ``source="yaml"``; a ``dh:`` document gives a DH robot (``dh`` set).
 
     Raises
     ------
@@ -404,8 +405,10 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
         if "dh" in top:
             if "tip" in top or "base" in top:
                 raise rd.error("", "'base' and 'tip' belong to the joints form; use dh.tool")
-            return _dh_robot(rd, top["dh"], name, gravity, strict)
-        return _joints_robot(rd, top, name, gravity, strict)
+            record = _dh_robot(rd, top["dh"], name, gravity, strict)
+        else:
+            record = _joints_robot(rd, top, name, gravity, strict)
+        return dataclasses.replace(record, origin=src)
     except DescriptionError as exc:
         msg = str(exc)
         if not msg.startswith(f"{src}: "):
@@ -414,7 +417,7 @@ def robot_from_yaml(path_or_text: Any, *, strict: bool = True) -> Any:
 
 
 def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool) -> Any:
-    from robodyn.description.dh import DHLink, check_dh_row, robot_from_dh
+    from robodyn.description.dh import DHLink, check_dh_row, read_dh
 
     dh = rd.mapping(v, "dh", _DH_KEYS)
     convention = dh.get("convention", "standard")
@@ -463,16 +466,15 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool)
         else:
             tool = rd.pose(t, "dh.tool")
     with quiet_validation():  # the rows were checked (and warned about) above
-        robot = robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool, strict=strict)
+        record = read_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool, strict=strict)
     if dh.get("tip_pose") is not None:
         if tool is not None:
             raise rd.error("dh", "give either 'tool' or 'tip_pose', not both")
-        return robot.replace(T_tip=rd.pose(dh["tip_pose"], "dh.tip_pose"), source="yaml")
-    return robot.replace(source="yaml")
+        return dataclasses.replace(record, T_tip=rd.pose(dh["tip_pose"], "dh.tip_pose"), source="yaml")
+    return dataclasses.replace(record, source="yaml")
 
 
-def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.ndarray, strict: bool) -> Any:
-    from robodyn.model.robot import Body, Joint, Robot
+def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.ndarray, strict: bool) -> RobotRecord:
 
     rows = top["joints"]
     if not isinstance(rows, list) or not rows:
@@ -521,20 +523,19 @@ def _joints_robot(rd: _Reader, top: Mapping[str, Any], name: str, gravity: np.nd
             tip_name = rd.string(tip["name"], "tip", "name")
         T_tip = rd.pose({k: v for k, v in tip.items() if k != "name"}, "tip")
     base_name = rd.string(top.get("base", "base"), "", "base")
-    with quiet_validation():  # the links were checked (and warned about) above
-        return Robot(
-            name=name,
-            joints=tuple(joints),
-            bodies=tuple(bodies),
-            gravity=gravity,
-            link_names=tuple(link_names),
-            link_frames=tuple(frames),
-            T_tip=T_tip,
-            base_name=base_name,
-            tip_name=tip_name,
-            source="yaml",
-            strict=strict,
-        )
+    return RobotRecord(
+        name=name,
+        joints=tuple(joints),
+        bodies=tuple(bodies),
+        gravity=gravity,
+        link_names=tuple(link_names),
+        link_frames=tuple(frames),
+        T_tip=T_tip,
+        base_name=base_name,
+        tip_name=tip_name,
+        source="yaml",
+        strict=strict,
+    )
 
 
 # ---------------------------------------------------------------------------- writer
@@ -549,8 +550,8 @@ def _pose_dict(T: np.ndarray) -> dict[str, Any]:
 
 
 def _same(r1: Any, r2: Any) -> bool:
-    """Whether two robots hold bit-identical kinematic and inertial data."""
-    if r1.n != r2.n or r1.joint_names != r2.joint_names or r1.joint_types != r2.joint_types:
+    """Whether two robots (or records) hold bit-identical kinematic and inertial data."""
+    if [(j.name, j.type) for j in r1.joints] != [(j.name, j.type) for j in r2.joints]:
         return False
     eq = np.array_equal
     if not (eq(r1.T_tip, r2.T_tip) and eq(r1.gravity, r2.gravity)):
@@ -567,7 +568,7 @@ def _same(r1: Any, r2: Any) -> bool:
 
 def _dh_doc(robot: Any) -> dict[str, Any] | None:
     """The ``dh:`` block of a DH robot, or None when it would not reproduce the robot exactly."""
-    from robodyn.description.dh import _exact_trig_zero, robot_from_dh
+    from robodyn.description.dh import _exact_trig_zero, read_dh
 
     rows = []
     for L in robot.dh:
@@ -577,12 +578,12 @@ def _dh_doc(robot: Any) -> dict[str, Any] | None:
         rows.append(d)
     block: dict[str, Any] = {"convention": robot.dh_convention, "links": rows}
     try:
-        rebuilt = robot_from_dh(
-            robot.dh, convention=robot.dh_convention, gravity=robot.gravity, name=robot.name
-        )
+        with quiet_validation():
+            rebuilt = read_dh(robot.dh, convention=robot.dh_convention, gravity=robot.gravity, name=robot.name,
+                              strict=robot.strict)
     except DescriptionError:
         return None
-    if not _same(rebuilt.replace(T_tip=robot.T_tip), robot) or rebuilt.link_names != robot.link_names:
+    if not _same(dataclasses.replace(rebuilt, T_tip=robot.T_tip), robot) or rebuilt.link_names != robot.link_names:
         return None
     T_tip = np.asarray(robot.T_tip)
     if np.array_equal(rebuilt.T_tip, T_tip):
@@ -609,7 +610,7 @@ def _rigid_inverse(T: np.ndarray) -> np.ndarray:
 
 
 def robot_to_yaml(robot: Any) -> str:
-    """The robodyn YAML text of a robot (SI units), read back by :func:`robot_from_yaml` exactly.
+    """The robodyn YAML text of a robot (SI units), read back by :func:`robodyn.robot_from_yaml` exactly.
 
     Parameters
     ----------

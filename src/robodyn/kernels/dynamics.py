@@ -24,6 +24,7 @@ import numpy as np
 from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning
 from robodyn.graphs.functions import KERNELS, build_function
 from robodyn.kernels import build as _build
+from robodyn.model.protocol import register_dynamics
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
 __all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend"]
@@ -429,3 +430,6 @@ def kinematics(robot: Any, *, backend: str | None = None, threads: int | None = 
     :class:`robodyn.Robot`.
     """
     return _cached(Kinematics, robot, backend, threads)
+
+
+register_dynamics(dynamics)  # robot.dynamics() reaches the kernels without model/ importing them

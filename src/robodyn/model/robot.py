@@ -28,6 +28,15 @@ from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
+from robodyn.description.dh import read_dh
+from robodyn.description.records import Body, Joint, LockedJoint, RobotRecord, frozen_array
+from robodyn.description.urdf import read_urdf
+from robodyn.description.validate import quiet_validation
+from robodyn.description.yamlfile import read_yaml
+from robodyn.model.checks import singular_mass_joints
+from robodyn.model.protocol import dynamics_of
+from robodyn.model.summary import summary
+from robodyn.model.validate import validate_robot
 from robodyn.errors import DescriptionError, DescriptionWarning, short_repr, user_stacklevel
 
 __all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot"]
@@ -36,18 +45,6 @@ _INF = math.inf
 
 #: inside ``Robot.replace``: the singular-mass message of the source robot (not repeated)
 _quiet_singular: contextvars.ContextVar[str | None] = contextvars.ContextVar("robodyn_singular", default=None)
-
-
-def _frozen(a: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
-    """Return a read-only float64 copy of ``a`` with the given shape (DescriptionError if not)."""
-    try:
-        arr = np.array(a, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise DescriptionError(f"{what}: not a number array ({exc})") from None
-    if arr.shape != shape:
-        raise DescriptionError(f"{what}: expected shape {shape}, got {arr.shape}")
-    arr.setflags(write=False)
-    return arr
 
 
 def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
@@ -88,85 +85,6 @@ class Limits(NamedTuple):
 
 
 @dataclass(frozen=True, eq=False)
-class Body:
-    """Inertial data of one rigid body, in its body frame.
-
-    Parameters
-    ----------
-    mass : float
-        Mass in kg (> 0, or 0 for a massless body of a merged chain, see ``allow_massless``).
-    com : (3,) array
-        Centre of mass in the body frame, m.
-    inertia : (3, 3) array
-        Inertia tensor about the centre of mass, axes of the body frame, kg·m².
-    """
-
-    mass: float
-    com: np.ndarray
-    inertia: np.ndarray
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", float(self.mass))
-        object.__setattr__(self, "com", _frozen(self.com, (3,), "com"))
-        object.__setattr__(self, "inertia", _frozen(self.inertia, (3, 3), "inertia"))
-
-    def transformed(self, T: np.ndarray) -> "Body":
-        """The same body expressed in a frame ``A`` where ``T`` is the pose of the old frame in ``A``."""
-        R, p = T[:3, :3], T[:3, 3]
-        return Body(self.mass, R @ self.com + p, R @ self.inertia @ R.T)
-
-    def combined(self, other: "Body") -> "Body":
-        """The rigid union of two bodies given in the same frame (parallel-axis theorem)."""
-        m = self.mass + other.mass
-        if m <= 0.0:
-            # massless parts (published data accepted with strict=False) may still carry a
-            # rotational inertia; without mass it does not depend on the reference point
-            return Body(0.0, np.zeros(3), self.inertia + other.inertia)
-        c = (self.mass * self.com + other.mass * other.com) / m
-        inertia = np.zeros((3, 3))
-        for b in (self, other):
-            d = b.com - c
-            inertia += b.inertia + b.mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
-        return Body(m, c, 0.5 * (inertia + inertia.T))
-
-
-@dataclass(frozen=True, eq=False)
-class Joint:
-    """One 1-DoF joint and its placement.
-
-    Parameters
-    ----------
-    name : str
-        Name (data only; never enters generated code).
-    type : {"R", "P"}
-        Revolute or prismatic.
-    axis : (3,) array
-        Unit joint axis in the body frame.
-    placement : (4, 4) array
-        Pose of the joint frame (before motion) in the parent body frame.
-    q_min, q_max, qd_max, tau_max : float
-        Limits in rad or m, rad/s or m/s, N·m or N; ``inf`` where unbounded.
-    """
-
-    name: str
-    type: str
-    axis: np.ndarray
-    placement: np.ndarray
-    q_min: float = -_INF
-    q_max: float = _INF
-    qd_max: float = _INF
-    tau_max: float = _INF
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "axis", _frozen(self.axis, (3,), f"joint {self.name!r} axis"))
-        object.__setattr__(
-            self, "placement", _frozen(self.placement, (4, 4), f"joint {self.name!r} placement")
-        )
-        for f in ("q_min", "q_max", "qd_max", "tau_max"):
-            object.__setattr__(self, f, float(getattr(self, f)))
-
-
-@dataclass(frozen=True, eq=False)
 class Motors:
     """Motors on the joints: rotor inertias ``I_m`` (kg·m²), reduction ratios ``n_r`` and the
     transmission coupling matrix ``Γ`` (``θ_m = Γ q``; diagonal ``diag(n_r)`` when uncoupled)."""
@@ -204,33 +122,6 @@ class Friction:
 
 
 @dataclass(frozen=True, eq=False)
-class LockedJoint:
-    """A movable joint of a description that the model holds fixed (URDF side branches, joints
-    beyond the tip or above the base, joints the user locked).
-
-    Parameters
-    ----------
-    name : str
-        Joint name in the description.
-    type : str
-        ``"R"``, ``"P"`` (or ``"floating"``/``"planar"``, locked at their neutral pose).
-    value : float
-        Position it is locked at, rad or m.
-    merged_into : str or None
-        The model link its bodies were merged into; ``None`` for the fixed base (no effect on
-        the dynamics).
-    mass : float
-        Mass beyond this joint that was merged, kg.
-    """
-
-    name: str
-    type: str
-    value: float
-    merged_into: str | None
-    mass: float
-
-
-@dataclass(frozen=True, eq=False)
 class Robot:
     """An immutable serial manipulator (see the module docstring for the frame conventions).
 
@@ -257,8 +148,6 @@ class Robot:
     declared_friction: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
-        from robodyn.description.validate import validate_robot
-        from robodyn.model.checks import singular_mass_joints
 
         object.__setattr__(self, "joints", tuple(self.joints))
         object.__setattr__(self, "bodies", tuple(self.bodies))
@@ -272,10 +161,10 @@ class Robot:
         object.__setattr__(
             self,
             "link_frames",
-            tuple(_frozen(T, (4, 4), f"link frame {i + 1}") for i, T in enumerate(self.link_frames)),
+            tuple(frozen_array(T, (4, 4), f"link frame {i + 1}") for i, T in enumerate(self.link_frames)),
         )
-        object.__setattr__(self, "gravity", _frozen(self.gravity, (3,), f"robot {self.name!r} gravity"))
-        object.__setattr__(self, "T_tip", _frozen(self.T_tip, (4, 4), f"robot {self.name!r} tip frame"))
+        object.__setattr__(self, "gravity", frozen_array(self.gravity, (3,), f"robot {self.name!r} gravity"))
+        object.__setattr__(self, "T_tip", frozen_array(self.T_tip, (4, 4), f"robot {self.name!r} tip frame"))
         if self.dh is not None:
             object.__setattr__(self, "dh", tuple(self.dh))
         object.__setattr__(self, "strict", bool(self.strict))
@@ -334,26 +223,69 @@ class Robot:
         DescriptionError
             Naming the row (``"robot 'arm': link 3: field 'a' is NaN"``) and what is wrong.
         """
-        from robodyn.description.dh import robot_from_dh
-
-        return robot_from_dh(links, convention=convention, gravity=gravity, name=name, T_tip=T_tip,
-                             strict=strict)
+        return cls.from_record(read_dh(links, convention=convention, gravity=gravity, name=name, T_tip=T_tip,
+                                       strict=strict))
 
     @classmethod
     def from_urdf(cls, path_or_xml: Any, *, base: str | None = None, tip: str | None = None,
                   lock: dict[str, float] | None = None, friction: bool = False,
                   strict: bool = True) -> "Robot":
         """A robot from a URDF file path or XML string: the chain ``base`` → ``tip``; fixed joints
-        merged, other movable joints locked (see :func:`robodyn.description.urdf.robot_from_urdf`)."""
-        from robodyn.description.urdf import robot_from_urdf
+        merged, other movable joints locked (parameters, errors and warnings: see
+        :func:`robodyn.description.urdf.read_urdf`)."""
+        return cls.from_record(read_urdf(path_or_xml, base=base, tip=tip, lock=lock, friction=friction,
+                                         strict=strict))
 
-        return robot_from_urdf(path_or_xml, base=base, tip=tip, lock=lock, friction=friction, strict=strict)
+    @classmethod
+    def from_yaml(cls, path_or_text: Any, *, strict: bool = True) -> "Robot":
+        """A robot from a robodyn YAML file or text (see :func:`robodyn.description.yamlfile.read_yaml`)."""
+        return cls.from_record(read_yaml(path_or_text, strict=strict))
+
+    @classmethod
+    def from_record(cls, record: RobotRecord) -> "Robot":
+        """The robot of a description record (what the DH, URDF and YAML readers return).
+
+        A record the reader has checked (``record.checked``) is validated again without
+        repeating the reader's warnings; requested friction (URDF ``friction=True``) is applied.
+        """
+        fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(cls)
+                  if f.name not in ("motors", "friction")}
+        try:
+            if record.checked:
+                with quiet_validation():
+                    robot = cls(**fields)
+            else:
+                robot = cls(**fields)
+        except DescriptionError as exc:
+            origin = record.origin
+            if origin is None or str(exc).startswith(f"{origin}: "):
+                raise
+            raise DescriptionError(f"{origin}: {exc}") from None
+        if record.friction is not None:
+            viscous, coulomb = record.friction
+            robot = robot.with_friction(viscous=viscous, coulomb=coulomb)
+        return robot
 
     # ------------------------------------------------------------------ properties
     @property
     def n(self) -> int:
         """Number of joints."""
         return len(self.joints)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the generalized coordinates: the joint names (model protocol)."""
+        return self.joint_names
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Names of the inputs: one torque (or force) per joint (model protocol)."""
+        return self.joint_names
+
+    @property
+    def state_layout(self) -> tuple[tuple[str, int], ...]:
+        """The state ``x = (q, q̇)`` (model protocol)."""
+        return (("q", self.n), ("qd", self.n))
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -381,8 +313,6 @@ class Robot:
     def replace(self, **changes: Any) -> "Robot":
         """A copy with some fields changed (validated again; warnings already given for this
         robot are not repeated)."""
-        from robodyn.description.validate import quiet_validation
-
         token = _quiet_singular.set(getattr(self, "_singular_mass", None))
         try:
             with quiet_validation():
@@ -438,7 +368,7 @@ class Robot:
         I_m = _per_joint(inertia, n, f"{where}: motor inertia")
         n_r = _per_joint(ratio, n, f"{where}: motor ratio")
         G = np.diag(n_r) if coupling is None else coupling
-        return self.replace(motors=Motors(I_m, n_r, _frozen(G, (n, n), f"{where}: motor coupling")))
+        return self.replace(motors=Motors(I_m, n_r, frozen_array(G, (n, n), f"{where}: motor coupling")))
 
     def with_friction(
         self,
@@ -509,14 +439,10 @@ class Robot:
     # ------------------------------------------------------------------ uses
     def dynamics(self, **options: Any) -> Any:
         """The compiled dynamics of this robot (same as :func:`robodyn.dynamics`)."""
-        from robodyn.kernels.dynamics import dynamics
-
-        return dynamics(self, **options)
+        return dynamics_of(self, **options)
 
     def summary(self) -> str:
         """A human-readable multi-line summary: joints, types, limits, masses."""
-        from robodyn.model.summary import summary
-
         return summary(self)
 
     def __repr__(self) -> str:

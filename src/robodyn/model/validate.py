@@ -1,0 +1,144 @@
+"""Checks of a whole :class:`robodyn.Robot`, run on every construction (``replace`` included).
+
+Errors name the robot, link or joint and the field. The checks of single numbers, inertias and
+transforms that readers also use live in :mod:`robodyn.description.validate`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from robodyn.description.validate import (
+    MAX_JOINTS,
+    MAX_LENGTH,
+    check_finite,
+    check_inertia,
+    check_rotation,
+    check_transform,
+    inertia_problem,
+    is_quiet,
+)
+from robodyn.errors import DescriptionError
+
+__all__ = ["validate_robot"]
+
+
+def _check_length(v: Any, what: str) -> None:
+    big = float(np.max(np.abs(np.asarray(v, dtype=float))))
+    if big > MAX_LENGTH:
+        raise DescriptionError(
+            f"{what}: {big:g} m is out of range (more than 1e6 m; wrong units?)"
+        )
+
+
+def validate_robot(robot: Any) -> None:
+    """Validate a :class:`robodyn.Robot` on construction.
+
+    Physically impossible bodies are errors unless ``robot.strict`` is false; then each gives
+    one :class:`robodyn.DescriptionWarning` (none inside :func:`quiet_validation`).
+    """
+    rname = robot.name
+    n = len(robot.joints)
+    if n == 0:
+        raise DescriptionError(f"robot {rname!r}: has no moving joint")
+    if n > MAX_JOINTS:
+        raise DescriptionError(
+            f"robot {rname!r}: {n} moving joints; robodyn models chains of at most {MAX_JOINTS} "
+            "(lock joints or choose a shorter chain)"
+        )
+    if len(robot.bodies) != n:
+        raise DescriptionError(f"robot {rname!r}: {n} joints but {len(robot.bodies)} bodies")
+    if len(robot.link_names) != n or len(robot.link_frames) != n:
+        raise DescriptionError(f"robot {rname!r}: need one link name and frame per joint")
+    seen: set[str] = set()
+    for j in robot.joints:
+        if j.name in seen:
+            raise DescriptionError(f"robot {rname!r}: duplicate joint name {j.name!r}")
+        seen.add(j.name)
+    seen = set()
+    for name in robot.link_names:
+        if name in seen:
+            raise DescriptionError(f"robot {rname!r}: duplicate link name {name!r}")
+        seen.add(name)
+    check_finite(robot.gravity, f"robot {rname!r}: gravity")
+    check_transform(robot.T_tip, f"robot {rname!r}: the tip frame T_tip")
+    _check_length(robot.T_tip[:3, 3], f"robot {rname!r}: tip frame T_tip translation")
+    for lname, F in zip(robot.link_names, robot.link_frames):
+        check_transform(F, f"robot {rname!r}, link {lname!r}: the link frame")
+        _check_length(F[:3, 3], f"robot {rname!r}, link {lname!r}: link frame translation")
+    for i, (j, b) in enumerate(zip(robot.joints, robot.bodies)):
+        where = f"robot {rname!r}, joint {j.name!r}"
+        if j.type not in ("R", "P"):
+            raise DescriptionError(f"{where}: unknown joint type {j.type!r} (expected 'R' or 'P')")
+        check_finite(j.axis, f"{where}: axis")
+        check_finite(j.placement, f"{where}: placement")
+        check_rotation(j.placement[:3, :3], f"{where}: placement")
+        check_transform(j.placement, f"{where}: the placement")
+        _check_length(j.placement[:3, 3], f"{where}: placement translation")
+        if abs(float(np.linalg.norm(j.axis)) - 1.0) > 1e-9:
+            raise DescriptionError(f"{where}: axis must be a unit vector, got {list(j.axis)}")
+        for f in ("q_min", "q_max", "qd_max", "tau_max"):
+            if math.isnan(getattr(j, f)):
+                raise DescriptionError(f"{where}: limit {f} is NaN")
+        if j.q_min > j.q_max:
+            raise DescriptionError(f"{where}: q_min {j.q_min:g} is greater than q_max {j.q_max:g}")
+        if j.qd_max <= 0 or j.tau_max <= 0:
+            raise DescriptionError(f"{where}: qd_max and tau_max must be positive")
+        lname = robot.link_names[i]
+        check_finite(b.com, f"robot {rname!r}, link {lname!r}: com")
+        _check_length(b.com, f"robot {rname!r}, link {lname!r}: com")
+        where = f"robot {rname!r}, link {lname!r}"
+        if robot.strict or not is_quiet():
+            check_inertia(b.mass, b.inertia, where, strict=robot.strict)
+        else:
+            problem = inertia_problem(b.mass, b.inertia)
+            if problem is not None and problem[0] == "invalid":
+                raise DescriptionError(f"{where}: {problem[1]}")
+    if all(b.mass == 0.0 and not np.any(b.inertia) for b in robot.bodies):
+        raise DescriptionError(f"robot {rname!r}: all links are massless")
+    if robot.motors is not None:
+        _check_motors(robot.motors, n, f"robot {rname!r}")
+    if robot.friction is not None:
+        _check_friction(robot.friction, n, f"robot {rname!r}: friction")
+
+
+def _per_joint_values(value: Any, n: int, what: str, *, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    shape = (n,) if shape is None else shape
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise DescriptionError(f"{what}: not a number array") from None
+    if arr.shape != shape:
+        raise DescriptionError(f"{what}: expected shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DescriptionError(f"{what}: contains NaN or an infinite number")
+    return arr
+
+
+def _check_motors(m: Any, n: int, where: str) -> None:
+    """Rotor inertias ≥ 0, ratios ≠ 0, a non-singular coupling Γ (every construction checks)."""
+    I_m = _per_joint_values(m.inertia, n, f"{where}: motor inertia")
+    if np.any(I_m < 0):
+        raise DescriptionError(f"{where}: motor inertia: must not be negative, got {I_m.tolist()}")
+    ratio = _per_joint_values(m.ratio, n, f"{where}: motor ratio")
+    if np.any(ratio == 0):
+        raise DescriptionError(f"{where}: motor ratio: must not be zero, got {ratio.tolist()}")
+    G = _per_joint_values(m.coupling, n, f"{where}: motor coupling", shape=(n, n))
+    if abs(np.linalg.det(G)) < 1e-12 * max(1.0, float(np.abs(G).max())) ** n:
+        raise DescriptionError(f"{where}: motor coupling matrix is singular")
+
+
+def _check_friction(fr: Any, n: int, where: str) -> None:
+    """Friction coefficients finite and ≥ 0, Stribeck velocities > 0 (every construction checks)."""
+    for f in ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"):
+        v = _per_joint_values(getattr(fr, f), n, f"{where} {f}")
+        if f == "stribeck_velocity":
+            if np.any(v <= 0):
+                raise DescriptionError(f"{where} {f}: must be positive, got {v.tolist()}")
+        elif np.any(v < 0):
+            raise DescriptionError(f"{where} {f}: must not be negative, got {v.tolist()}")
+    if np.any(np.asarray(fr.sigma0)) or np.any(np.asarray(fr.sigma1)):
+        raise DescriptionError(f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet")
