@@ -34,12 +34,19 @@ CHAINS = {
     "talos-arm": ("talos_data/robots/talos_left_arm.urdf", None, "arm_left_6_link"),
     "kinova": ("kinova_description/robots/kinova.urdf", None, "j2s6s200_link_6"),
     "xarm7": ("xarm_description/urdf/xarm7.urdf", None, None),
+    # arms of bigger robots: everything else (legs, the other arm, head, grippers) locked, and
+    # bases that are not the root
+    "pr2-arm": ("pr2_description/urdf/pr2.urdf", "torso_lift_link", "r_wrist_roll_link"),
+    "talos-full-arm": ("talos_data/robots/talos_full_v2.urdf", "torso_2_link", "arm_left_7_link"),
+    "icub-arm": ("icub_description/robots/icub.urdf", "chest", "l_hand"),
+    "baxter-torso": ("baxter_description/urdf/baxter.urdf", "torso", "left_wrist"),
+    "ur3-gripper": ("ur_description/urdf/ur3_gripper.urdf", None, "wrist_3_link"),
 }
 
 
-def reduced_pair(rel, base, tip, lock=None):
+def reduced_pair(rel, base, tip, lock=None, strict=True):
     """(robodyn robot, Pinocchio reduced model) of one chain with the same locked joints."""
-    robot = rd.Robot.from_urdf(erd(rel), base=base, tip=tip, lock=lock)
+    robot = rd.Robot.from_urdf(erd(rel), base=base, tip=tip, lock=lock, strict=strict)
     return robot, pin_reduced_model(erd(rel), robot)
 
 
@@ -111,3 +118,14 @@ def test_base_not_root_rotates_gravity():
     # panda_joint2 tilts link 2: gravity in its frame is no longer along -z
     assert abs(robot.gravity[2]) < 9.81 - 1e-3 and np.isclose(np.linalg.norm(robot.gravity), 9.81)
     compare_dynamics(robot, model, np.random.default_rng(3))
+
+
+@pytest.mark.filterwarnings("ignore::robodyn.errors.DescriptionWarning")
+def test_lenient_chain_with_published_non_physical_links_matches_pinocchio(rng):
+    """The PR2 from its base: the locked head carries ``sensor_mount_link``, whose moments violate
+    the triangle inequality. Refused strictly; with strict=False the same numbers as Pinocchio."""
+    rel = "pr2_description/urdf/pr2.urdf"
+    with pytest.raises(rd.DescriptionError, match=r"link 'sensor_mount_link': principal moments"):
+        rd.Robot.from_urdf(erd(rel), base="base_footprint", tip="r_forearm_link")
+    robot, model = reduced_pair(rel, "base_footprint", "r_forearm_link", strict=False)
+    compare_dynamics(robot, model, rng)
