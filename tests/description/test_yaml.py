@@ -395,3 +395,35 @@ def test_documented_examples_load():
     dh_robot, joints_robot = (robot_from_yaml(b) for b in full)
     assert dh_robot.n == 2 and dh_robot.dh is not None
     assert joints_robot.joint_names == ("shoulder", "elbow") and joints_robot.tip_name == "flange"
+
+
+# ---------------------------------------------------------------------------- motors and friction
+def test_motors_and_friction_round_trip_exactly():
+    base = rd.models.puma560()
+    G = np.diag([62.6, 107.8, 53.7, 76.0, 71.9, 76.7]) + np.diag([0.0, 0.0, 0.0, 0.0, 1.2], k=1)
+    robot = base.with_motors([2e-4] * 3 + [3.3e-5] * 3, [62.6, 107.8, 53.7, 76.0, 71.9, 76.7], coupling=G)
+    robot = robot.with_friction(viscous=[1.48e-3, 8.17e-4, 1.38e-3, 7.12e-5, 8.26e-5, 3.67e-5],
+                                coulomb=0.1, static=[0.2] * 6, stribeck_velocity=0.05)
+    back = robot_from_yaml(robot_to_yaml(robot))
+    assert back.fingerprint() == robot.fingerprint()
+    np.testing.assert_array_equal(back.motors.coupling, G)
+    # uncoupled motors write no coupling matrix
+    text = robot_to_yaml(base.with_motors([1e-4] * 6, [50.0] * 6))
+    assert "coupling" not in text and robot_from_yaml(text).motors is not None
+
+
+@pytest.mark.parametrize("block, message", [
+    ("motors: {inertia: 1e-4}\n", r"motors: missing field 'ratio'"),
+    ("motors: {inertia: [0.001], ratio: 50}\n", r"motors: field 'inertia' must be a list of 2 numbers, got \[0.001\]"),
+    ("motors: {inertia: 1e-4, ratio: 50, gear: 1}\n", r"motors: unknown field 'gear'"),
+    ("motors: {inertia: -1e-4, ratio: 50}\n", r"robot 'two': motor inertia: must not be negative, got \[-0.0001, -0.0001\]"),
+    ("friction: {viscous: .nan}\n", r"friction: field 'viscous' is NaN or infinite"),
+    ("friction: {viscous: -1}\n", r"robot 'two': friction viscous: must not be negative"),
+    ("friction: {sigma0: 1}\n", r"friction: unknown field 'sigma0'"),
+])
+def test_motor_and_friction_errors_name_the_file(tmp_path, block, message):
+    p = tmp_path / "two.yaml"
+    p.write_text("name: two\njoints:\n  - {type: R, link: {mass: 1, com: [0.5, 0, 0]}}\n"
+                 "  - {type: R, parent_pose: {xyz: [1, 0, 0]}, link: {mass: 1, com: [0.5, 0, 0]}}\n" + block)
+    with pytest.raises(DescriptionError, match="^" + re.escape(str(p)) + ": " + message):
+        robot_from_yaml(p)

@@ -144,8 +144,9 @@ class LockedJoint:
 class RobotRecord:
     """Everything a description says about one robot, checked, in the model's convention.
 
-    The fields are the arguments of :class:`robodyn.Robot` (see there), plus
-    ``friction``: ``(viscous, coulomb)`` per joint to apply (URDF ``friction=True``), or None.
+    The fields are the arguments of :class:`robodyn.Robot` (see there), except that
+    ``motors`` and ``friction`` are the keyword arguments of :meth:`robodyn.Robot.with_motors`
+    and :meth:`robodyn.Robot.with_friction` (or None): the model checks and applies them.
     ``checked`` is true when the reader has already checked the data and given its warnings
     (the model then validates again without repeating them). ``origin`` names the file (or
     ``"URDF"``/``"YAML"`` for text) that errors found when the model is built are prefixed with.
@@ -166,6 +167,7 @@ class RobotRecord:
     strict: bool = True
     locked: tuple[LockedJoint, ...] = ()
     declared_friction: tuple[tuple[float, float], ...] | None = None
-    friction: tuple[Any, Any] | None = None
+    motors: dict[str, Any] | None = None
+    friction: dict[str, Any] | None = None
     checked: bool = True
     origin: str | None = None

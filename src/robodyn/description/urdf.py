@@ -837,7 +837,7 @@ def read_urdf(
         strict=strict,
         locked=locked,
         declared_friction=declared,
-        friction=((tuple(d[0] for d in declared), tuple(d[1] for d in declared))
+        friction=({"viscous": [d[0] for d in declared], "coulomb": [d[1] for d in declared]}
                   if friction and any(d != (0.0, 0.0) for d in declared) else None),
         origin=src,
     )

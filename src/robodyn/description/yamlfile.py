@@ -22,7 +22,9 @@ from robodyn.errors import DescriptionError, short_repr
 
 __all__ = ["read_yaml", "robot_to_yaml", "save_yaml"]
 
-_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip")
+_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction")
+_MOTOR_KEYS = ("inertia", "ratio", "coupling")
+_FRICTION_KEYS = ("viscous", "coulomb", "static", "stribeck_velocity")
 _DH_KEYS = ("convention", "links", "tool", "tip_pose")
 _DH_LINK_KEYS = (
     "a", "alpha", "d", "theta", "joint", "offset", "mass", "com", "inertia",
@@ -408,12 +410,44 @@ def read_yaml(path_or_text: Any, *, strict: bool = True) -> RobotRecord:
             record = _dh_robot(rd, top["dh"], name, gravity, strict)
         else:
             record = _joints_robot(rd, top, name, gravity, strict)
-        return dataclasses.replace(record, origin=src)
+        n = len(record.joints)
+        return dataclasses.replace(record, origin=src, motors=_motors(rd, top.get("motors"), n),
+                                   friction=_friction(rd, top.get("friction"), n))
     except DescriptionError as exc:
         msg = str(exc)
         if not msg.startswith(f"{src}: "):
             raise DescriptionError(f"{src}: {msg}") from None
         raise
+
+
+def _per_joint_list(rd: _Reader, v: Any, n: int, where: str, field: str) -> list[float]:
+    """One number per joint, or one number for all (SI units: never converted)."""
+    if isinstance(v, (list, tuple)):
+        return [float(x) for x in rd.vector(v, n, where, field)]
+    return [rd.number(v, where, field)] * n
+
+
+def _motors(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
+    """``motors: {inertia, ratio, coupling}`` → the arguments of ``Robot.with_motors``."""
+    if v is None:
+        return None
+    m = rd.mapping(v, "motors", _MOTOR_KEYS)
+    for req in ("inertia", "ratio"):
+        if req not in m:
+            raise rd.error("motors", f"missing field {req!r}")
+    out: dict[str, Any] = {"inertia": _per_joint_list(rd, m["inertia"], n, "motors", "inertia"),
+                           "ratio": _per_joint_list(rd, m["ratio"], n, "motors", "ratio")}
+    if m.get("coupling") is not None:
+        out["coupling"] = rd.matrix(m["coupling"], n, "motors", "coupling")
+    return out
+
+
+def _friction(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
+    """``friction: {viscous, coulomb, static, stribeck_velocity}`` → ``Robot.with_friction``."""
+    if v is None:
+        return None
+    f = rd.mapping(v, "friction", _FRICTION_KEYS)
+    return {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS if f.get(k) is not None}
 
 
 def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool) -> Any:
@@ -623,7 +657,8 @@ def robot_to_yaml(robot: Any) -> str:
     -------
     str
         YAML text. Floats are written with ``repr`` (shortest exact form), infinite limits as
-        ``.inf``. Motors and friction are not part of the format yet and are not written.
+        ``.inf``. Motors (rotor inertias, ratios, coupling) and friction coefficients are
+        written too.
     """
     doc: dict[str, Any] = {
         "name": robot.name,
@@ -657,6 +692,14 @@ def robot_to_yaml(robot: Any) -> str:
             )
         doc["joints"] = rows
         doc["tip"] = {"name": robot.tip_name, **_pose_dict(robot.T_tip)}
+    if robot.motors is not None:
+        m = robot.motors
+        doc["motors"] = {"inertia": _fl(m.inertia), "ratio": _fl(m.ratio)}
+        if not np.array_equal(m.coupling, np.diag(m.ratio)):
+            doc["motors"]["coupling"] = _fl(m.coupling)
+    if robot.friction is not None:
+        fr = robot.friction
+        doc["friction"] = {k: _fl(getattr(fr, k)) for k in _FRICTION_KEYS}
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 

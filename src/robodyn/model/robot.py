@@ -246,7 +246,8 @@ class Robot:
         """The robot of a description record (what the DH, URDF and YAML readers return).
 
         A record the reader has checked (``record.checked``) is validated again without
-        repeating the reader's warnings; requested friction (URDF ``friction=True``) is applied.
+        repeating the reader's warnings; its motors and friction are applied (and checked) by
+        :meth:`with_motors` and :meth:`with_friction`.
         """
         fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(cls)
                   if f.name not in ("motors", "friction")}
@@ -261,9 +262,15 @@ class Robot:
             if origin is None or str(exc).startswith(f"{origin}: "):
                 raise
             raise DescriptionError(f"{origin}: {exc}") from None
-        if record.friction is not None:
-            viscous, coulomb = record.friction
-            robot = robot.with_friction(viscous=viscous, coulomb=coulomb)
+        try:
+            if record.motors is not None:
+                robot = robot.with_motors(**record.motors)
+            if record.friction is not None:
+                robot = robot.with_friction(**record.friction)
+        except DescriptionError as exc:
+            if record.origin is None:
+                raise
+            raise DescriptionError(f"{record.origin}: {exc}") from None
         return robot
 
     # ------------------------------------------------------------------ properties
