@@ -20,19 +20,22 @@ from robodyn import models
 
 __version__ = "0.1.0"
 
-# The closed-form layer (SymPy, robodyn.closed_form) is imported on first use: `import robodyn` stays light.
+# The closed-form layer (SymPy, robodyn.closed_form) and the numeric analysis (robodyn.analysis)
+# are imported on first use: `import robodyn` stays light.
 _SYMBOLIC = (
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
     "standard_regressor", "base_parameters", "numeric_model",
 )
+_ANALYSIS = ("bounds", "Bounds")
 
 
 def __getattr__(name: str):
     if name in _SYMBOLIC:
         import importlib
 
-        value = getattr(importlib.import_module("robodyn.closed_form"), name)
+        module = "robodyn.analysis" if name in _ANALYSIS else "robodyn.closed_form"
+        value = getattr(importlib.import_module(module), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'robodyn' has no attribute {name!r}")

@@ -36,7 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the structure table, optionally the structural conditions, the properties check
     and the bounds k0..k7 of MODEL; return the exit status (0)."""
-    from robodyn.closed_form import bounds, structural_conditions, symbolic
+    from robodyn.analysis import bounds
+    from robodyn.closed_form import structural_conditions, symbolic
 
     source = load_symbolic_source(args)
     t0 = time.perf_counter()

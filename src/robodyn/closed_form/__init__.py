@@ -1,10 +1,12 @@
 """Closed-form (symbolic, SymPy) dynamic models and their analysis: ``rd.symbolic(robot)`` and friends.
 
+Only closed-form work lives here; numeric analysis over the kernels (the bounds k0 … k7,
+``rd.bounds``) is in :mod:`robodyn.analysis`.
+
 * :func:`symbolic` — Euler–Lagrange closed form of a :class:`robodyn.Robot` or of a
   :class:`LagrangianSystem`: M, c, g, S, Christoffel symbols, energies.
 * :meth:`SymbolicModel.structure` — which entries are zero, constant, or depend on which q_i.
 * :func:`structural_conditions` — parameter relations that make M diagonal/constant, g vanish...
-* :func:`bounds` — the constants k0 ... k7 of the bounds on ‖M‖, ‖S‖, ‖g‖.
 * :meth:`SymbolicModel.check_properties` — symmetry, positive definiteness, skew-symmetry of
   Ṁ − 2S, linearity in the dynamic parameters.
 * :func:`newton_euler` — an independent symbolic Newton–Euler derivation (a check).
@@ -19,7 +21,6 @@ from robodyn.closed_form.properties import PropertiesReport, check_properties
 from robodyn.closed_form.regressor import Regressor, base_parameters, regressor, standard_regressor
 from robodyn.closed_form.newton_euler import newton_euler, NewtonEulerModel
 from robodyn.closed_form.numeric import NumericModel, numeric_model, to_casadi
-from robodyn.closed_form.bounds import Bounds, bounds
 
 __all__ = [
     "symbolic", "SymbolicModel", "derive",
@@ -30,6 +31,5 @@ __all__ = [
     "regressor", "Regressor", "base_parameters", "standard_regressor",
     "newton_euler", "NewtonEulerModel",
     "numeric_model", "NumericModel", "to_casadi",
-    "bounds", "Bounds",
 ]
 

@@ -1,4 +1,4 @@
-"""Bounds on the dynamic terms of a serial manipulator (induced 2-norms):
+"""Bounds on the dynamic terms of a manipulator (induced 2-norms), over any numeric dynamics:
 
     k0 ≤ ‖M(q)‖ ≤ k1 + k2‖q‖ + k3‖q‖²,   ‖S(q, q̇)‖ ≤ (k4 + k5‖q‖)‖q̇‖,   ‖g(q)‖ ≤ k6 + k7‖q‖.
 
@@ -6,9 +6,13 @@ k0 is the smallest eigenvalue of M over the configurations, k1 the largest, k4 t
 ‖S(q, q̇)‖₂ over q and unit q̇ (S is linear in q̇), k6 the largest ‖g(q)‖. With revolute joints
 only, or prismatic joints within finite limits, the growth terms k2, k3, k5, k7 are zero.
 
+The numbers come from ``rd.dynamics(model)`` (compiled kernels, or CasADi's evaluator with
+``backend="casadi"``): robots, Lagrangian systems and symbolic models alike, or any object with
+batch-first ``mass_matrix``, ``coriolis_matrix`` and ``gravity``.
+
 Method: global sampling (seeded, uniform in the joint box: revolute joints over their limits or
-[−π, π], prismatic joints over their limits), then local refinement (``scipy.optimize.minimize``,
-L-BFGS-B within the box) from the best samples.
+[−π, π], prismatic joints over their limits, a system's coordinates over [−π, π]), then local
+refinement (``scipy.optimize.minimize``, L-BFGS-B within the box) from the best samples.
 
 Unbounded prismatic joints are sampled over ``q_range`` (default ±``PRISMATIC_RANGE`` = ±10 m)
 at growing radii (each sample's prismatic part is a uniform point of the box scaled by a
@@ -26,14 +30,13 @@ and the sampled minimum an upper estimate of the infimum k0.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
-from robodyn.closed_form._errors import ClosedFormArgumentError
+from robodyn.analysis.common import PRISMATIC_RANGE, check_count, check_seed, evaluator, joint_box
 
 __all__ = ["Bounds", "bounds", "PRISMATIC_RANGE"]
 
@@ -74,8 +77,13 @@ class Bounds:
         With growth terms: the largest ‖q‖ in ``q_box``, the range the bounds are claimed on
         (0 without growth terms: the constant bounds hold on the whole joint range).
     backend : str
-        ``"kernels"`` (compiled Newton–Euler kernels) or ``"symbolic"`` (CasADi from SymPy).
+        The evaluator of the numbers: ``"compiled"`` (compiled kernels) or ``"casadi"``
+        (CasADi's evaluator) of ``rd.dynamics(model)``, or ``"given"`` for a ``dynamics=``
+        object without a ``backend`` attribute.
     note : str
+        What the numbers are (sampled estimates) and, with growth terms, where they hold.
+    seconds : float
+        Wall time of the computation (not compared).
     """
 
     name: str
@@ -102,6 +110,7 @@ class Bounds:
     seconds: float = field(default=0.0, compare=False)
 
     def as_dict(self) -> dict[str, float]:
+        """``{"k0": k0, ..., "k7": k7}``."""
         return {f"k{i}": getattr(self, f"k{i}") for i in range(8)}
 
     def __str__(self) -> str:
@@ -125,25 +134,6 @@ class Bounds:
         return "\n".join(lines)
 
 
-def _evaluator(model: Any, dynamics: Any) -> tuple[Any, str, Any]:
-    """(dynamics-like object, backend name, robot limits or None)."""
-    if dynamics is not None:
-        return dynamics, "given", getattr(model, "limits", None)
-    if hasattr(model, "joints"):
-        try:
-            from robodyn.kernels.dynamics import dynamics as kernels
-
-            return kernels(model), "kernels", model.limits
-        except ImportError:  # pragma: no cover - kernels are part of robodyn
-            from robodyn.closed_form.lagrange import symbolic
-
-            return symbolic(model, params="numeric").numeric(), "symbolic", model.limits
-    from robodyn.closed_form.lagrange import SymbolicModel, symbolic
-
-    sym = model if isinstance(model, SymbolicModel) else symbolic(model)
-    return sym.numeric(), "symbolic", None
-
-
 def _envelope(r: np.ndarray, v: np.ndarray, degree: int, r_max: float) -> np.ndarray:
     """Nonnegative coefficients of the polynomial envelope ``Σ_p k_p r^p ≥ v`` on every sample
     with the least area ``∫_0^r_max Σ_p k_p r^p dr`` (a linear program)."""
@@ -163,17 +153,6 @@ def _envelope(r: np.ndarray, v: np.ndarray, degree: int, r_max: float) -> np.nda
     return k
 
 
-def _check_count(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-        raise ClosedFormArgumentError(f"bounds: {name} must be {what}, got {value!r}")
-    return int(value)
-
-
-#: default half range (m) of unbounded prismatic joints: samples reach ‖q_P‖ = R
-PRISMATIC_RANGE = 10.0
-
-
 def bounds(
     model: Any,
     *,
@@ -182,17 +161,20 @@ def bounds(
     q_range: tuple[float, float] | Any = None,
     refine: int = 4,
     dynamics: Any = None,
+    backend: str | None = None,
 ) -> Bounds:
     """The constants k0 … k7 of the bounds on ‖M‖, ‖S‖, ‖g‖ (see the module docstring).
 
     Parameters
     ----------
-    model : Robot or LagrangianSystem or SymbolicModel
-        Robots use the compiled Newton–Euler kernels; systems their CasADi functions.
+    model : Robot, LagrangianSystem, SymbolicModel or Dynamics
+        The model; its numbers come from ``rd.dynamics(model, backend=backend)`` (for a
+        system or symbolic model: the kernels of its closed form). A ``Dynamics`` (the result
+        of ``rd.dynamics``) is used as it is. Coordinates of systems are sampled as angles.
     n_samples : int
         Global samples of q (and of unit q̇ for k4), at least 1.
     seed : int
-        Seed of ``numpy.random.default_rng``.
+        Seed of ``numpy.random.default_rng``, a non-negative integer.
     q_range : (lo, hi) or (n, 2) array, optional
         Sampling range of prismatic joints without finite limits (m; default
         ``(-PRISMATIC_RANGE, PRISMATIC_RANGE)`` = ±10 m); revolute joints default to
@@ -203,7 +185,11 @@ def bounds(
         samples; with growth terms, up to ``refine`` cutting-plane rounds per envelope (the
         worst violation of the envelope is searched locally and added as a constraint).
     dynamics : object, optional
-        Anything with ``mass_matrix``, ``coriolis_matrix``, ``gravity`` (batch-first).
+        Anything with ``mass_matrix``, ``coriolis_matrix``, ``gravity`` (batch-first), used
+        instead of ``rd.dynamics(model)``.
+    backend : {"auto", "compiled", "casadi"}, optional
+        Backend of ``rd.dynamics(model)`` (default: ``$ROBODYN_BACKEND``, else compiled when a
+        C compiler is found); not with ``dynamics=``.
 
     Returns
     -------
@@ -211,41 +197,26 @@ def bounds(
 
     Raises
     ------
-    RobodynError
-        ``n_samples`` < 1, ``refine`` < 0, or a malformed ``q_range``
-        (:class:`~robodyn.closed_form._errors.ClosedFormArgumentError`, also a ``ValueError``).
+    ArgumentError
+        ``n_samples`` < 1, ``refine`` < 0, a negative or non-integer ``seed``, a malformed
+        ``q_range``, a ``model`` that is not a model, a ``dynamics`` object without the three
+        methods, ``backend`` together with ``dynamics``, or a ``backend`` that is not allowed.
+
+    Examples
+    --------
+    >>> import robodyn as rd
+    >>> b = rd.bounds(rd.models.planar_2r(), n_samples=200, backend="casadi")
+    >>> round(b.k6, 3)   # max ‖g(q)‖ at q = (π, 0): g0 ‖(m1 lc1 + m2 (l1 + lc2), m2 lc2)‖, N·m
+    35.803
     """
-    n_samples = _check_count("n_samples", n_samples, 1)
-    refine = _check_count("refine", refine, 0)
+    who = "bounds"
+    n_samples = check_count(n_samples, 1, "n_samples", who=who)
+    refine = check_count(refine, 0, "refine", who=who)
+    seed = check_seed(seed, who=who)
     t0 = time.perf_counter()
-    dyn, backend, limits = _evaluator(model, dynamics)
-    n = int(getattr(model, "n", None) or dyn.n)
-    types = tuple(getattr(model, "joint_types", None) or ("R",) * n)
-    box = np.zeros((n, 2))
-    unbounded_p = np.zeros(n, dtype=bool)
-    for i in range(n):
-        lo = float(limits.q_min[i]) if limits is not None else -math.inf
-        hi = float(limits.q_max[i]) if limits is not None else math.inf
-        if math.isfinite(lo) and math.isfinite(hi):
-            box[i] = (lo, hi)
-        elif types[i] == "R":
-            box[i] = (-math.pi, math.pi)
-        else:
-            unbounded_p[i] = True
-            box[i] = (-PRISMATIC_RANGE, PRISMATIC_RANGE)
-    if q_range is not None:
-        try:
-            qr = np.asarray(q_range, dtype=float)
-        except (TypeError, ValueError):
-            raise ClosedFormArgumentError(f"bounds: q_range must be (lo, hi) or shape ({n}, 2), got {q_range!r}") from None
-        if qr.shape == (2,):
-            box[unbounded_p] = qr
-        elif qr.shape == (n, 2):
-            box = qr.copy()
-        else:
-            raise ClosedFormArgumentError(f"bounds: q_range must be (lo, hi) or shape ({n}, 2), got shape {qr.shape}")
-        if not np.all(np.isfinite(box)) or np.any(box[:, 0] > box[:, 1]):
-            raise ClosedFormArgumentError(f"bounds: q_range must be finite with lo <= hi, got {qr.tolist()}")
+    ev = evaluator(model, dynamics=dynamics, backend=backend, who=who)
+    dyn, n = ev.dyn, ev.n
+    box, unbounded_p = joint_box(ev, q_range, who=who)
     growth = bool(unbounded_p.any())
     rng = np.random.default_rng(seed)
     Q = rng.uniform(box[:, 0], box[:, 1], size=(n_samples, n))
@@ -348,9 +319,8 @@ def bounds(
         k6, k7 = (float(x) for x in c6)
         q4 = x4[:n]
         qd4 = x4[n:] / (np.linalg.norm(x4[n:]) or 1.0)
-    name = getattr(model, "name", "model")
-    out = Bounds(name, k0, k1, k2, k3, k4, k5, k6, k7, q0, q1, q4, qd4, q6, n_samples,
-                 refinements, box, growth, backend, note=NOTE + (GROWTH_NOTE.format(r=r_max) if growth else ""),
+    out = Bounds(ev.name, k0, k1, k2, k3, k4, k5, k6, k7, q0, q1, q4, qd4, q6, n_samples,
+                 refinements, box, growth, ev.backend, note=NOTE + (GROWTH_NOTE.format(r=r_max) if growth else ""),
                  r_max=r_max if growth else 0.0, seconds=time.perf_counter() - t0)
     log.info("bounds: done (%.2f s)", out.seconds)
     return out
