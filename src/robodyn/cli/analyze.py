@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from robodyn.cli._common import add_model_argument
-from robodyn.cli.derive import load_symbolic_source
+from robodyn.cli._common import add_model_argument, load_model
 
 
 def positive_int(text: str) -> int:
@@ -39,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from robodyn.analysis import bounds
     from robodyn.closed_form import structural_conditions, symbolic
 
-    source = load_symbolic_source(args)
+    source = load_model(args)  # a Robot, or a LagrangianSystem (parallelogram)
     t0 = time.perf_counter()
     sym = symbolic(source)
     print(sym.structure())

@@ -4,20 +4,11 @@ from __future__ import annotations
 
 import argparse
 import time
-from typing import Any
 
 from robodyn.cli._common import add_model_argument, load_model
 
-_TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
-
-
-def load_symbolic_source(args: argparse.Namespace) -> Any:
-    """The Robot or LagrangianSystem named by MODEL (``parallelogram`` is a LagrangianSystem)."""
-    if args.model == "parallelogram":
-        from robodyn.models.closed_chains import parallelogram
-
-        return parallelogram()
-    return load_model(args)
+#: the terms ``--terms`` takes (as robodyn.closed_form.printing.TERMS, without importing SymPy)
+TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--numeric", action="store_true", help="fold the model's numbers into the expressions")
     p.add_argument("--latex", action="store_true", help="print LaTeX instead of plain text")
     p.add_argument("--terms", default="M,c,g",
-                   help=f"comma-separated terms to print, from {','.join(_TERMS)} (default M,c,g)")
+                   help=f"comma-separated terms to print, from {','.join(TERMS)} (default M,c,g)")
     p.add_argument("--no-simplify", action="store_true", help="keep raw expressions (common-subexpression form)")
     p.set_defaults(func=run)
 
@@ -35,14 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Derive MODEL's closed form and print the chosen terms (text or LaTeX); exit status 0."""
     from robodyn.closed_form import symbolic
+    from robodyn.closed_form._errors import check_terms
 
-    terms = tuple(t.strip() for t in args.terms.split(",") if t.strip())
-    bad = [t for t in terms if t not in _TERMS]
-    if bad:
-        from robodyn.closed_form._errors import ClosedFormArgumentError
-
-        raise ClosedFormArgumentError(f"derive: unknown term(s) {', '.join(bad)} (expected some of {', '.join(_TERMS)})")
-    source = load_symbolic_source(args)
+    terms = check_terms(tuple(t.strip() for t in args.terms.split(",") if t.strip()), TERMS, "derive --terms")
+    source = load_model(args)  # a Robot, or a LagrangianSystem (parallelogram)
     t0 = time.perf_counter()
     sym = symbolic(source, params="numeric" if args.numeric else "symbolic",
                    simplify=False if args.no_simplify else "auto")

@@ -26,7 +26,7 @@ import sympy as sp
 
 from robodyn.errors import RobodynError
 from robodyn.closed_form import trig
-from robodyn.closed_form._errors import ClosedFormArgumentError
+from robodyn.closed_form._errors import ClosedFormArgumentError, check_flag
 
 __all__ = ["GOALS", "ConditionResult", "structural_conditions"]
 
@@ -175,7 +175,7 @@ def _index(value: Any, n: int, what: str) -> int:
 
 def _options(sym: Any, goal: str, entry: Any, component: Any) -> dict:
     """Validated goal options (0-based indices)."""
-    if goal not in GOALS:
+    if not isinstance(goal, str) or goal not in GOALS:
         raise ClosedFormArgumentError(f"unknown goal {goal!r} (expected one of {', '.join(GOALS)})")
     n = sym.n
     if entry is not None and goal != "M_entry_zero":
@@ -265,8 +265,9 @@ def structural_conditions(
 
     Parameters
     ----------
-    sym : SymbolicModel
-        A model with symbolic parameters (``rd.symbolic(..., params="symbolic")``).
+    sym : SymbolicModel or Robot or LagrangianSystem
+        A model with symbolic parameters (``rd.symbolic(..., params="symbolic")``); a robot or
+        system is derived first.
     goal : {"M_diagonal", "M_constant", "M_entry_zero", "c_zero", "gravity_free", "gravity_component_zero", "gravity_decoupled"}
         The desired structure.
     entry : (int, int), optional
@@ -280,6 +281,15 @@ def structural_conditions(
     -------
     ConditionResult
 
+    Raises
+    ------
+    ClosedFormArgumentError
+        An unknown goal, ``entry``/``component`` missing, out of range or given with another
+        goal, a ``solve`` that is not a bool (an :class:`robodyn.ArgumentError`, also a
+        ``ValueError``).
+    ModelTypeError
+        ``sym`` is not a model.
+
     Examples
     --------
     >>> from robodyn.closed_form import structural_conditions, symbolic
@@ -290,7 +300,11 @@ def structural_conditions(
     >>> res.check()
     True
     """
+    from robodyn.closed_form.lagrange import as_symbolic
+
+    sym = as_symbolic(sym, "structural_conditions")
     options = _options(sym, goal, entry, component)
+    check_flag(solve, "solve", "structural_conditions")
     if not sym.simplified:
         sym = sym.substitute({}, simplify=True)
     coeffs = _coefficients(sym, goal, **options)

@@ -3,10 +3,14 @@
 Naming of the symbols (``params="symbolic"``), chosen so that the textbook forms appear:
 
 * ``m{i}``: mass of link *i*; ``g0``: magnitude of gravity (its direction stays numeric).
-* DH robots (rebuilt from ``robot.dh``): ``l{i}`` for a nonzero DH length ``a`` of row *i*
-  (standard convention; in the modified convention row *i* holds ``a_{i-1}``, named
-  ``l{i-1}``), ``d{i}`` for a nonzero constant DH offset ``d`` of a revolute joint. Twists,
-  constant angles and joint offsets stay numeric, exact (``pi/2``).
+* DH robots: the geometry and its names come from ``robot.dh`` (the description's table):
+  ``l{i}`` for a nonzero DH length ``a`` of row *i* (standard convention; in the modified
+  convention row *i* holds ``a_{i-1}``, named ``l{i-1}``), ``d{i}`` for a nonzero constant DH
+  offset ``d`` of a revolute joint. Twists, constant angles and joint offsets stay numeric,
+  exact (``pi/2``). The inertial parameters are the model's, ``robot.bodies``, expressed in
+  the DH frames: they equal the rows' ``mass``, ``com``, ``inertia`` unless the model changed
+  them (``with_payload``), and then the names stay the same (``lc2``, ``I2``) with the model's
+  numbers.
 * centre of mass of link *i*: ``lc{i}`` is the distance of the CoM from joint *i* along the
   link's x axis (standard DH: ``com = (lc_i - l_i, 0, 0)`` in DH frame *i*, which sits at the
   distal end of the link; modified DH: ``com = (lc_i, 0, 0)``); other nonzero components are
@@ -33,9 +37,10 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from robodyn.closed_form._errors import ClosedFormArgumentError
+from robodyn.closed_form._errors import ClosedFormArgumentError, ModelTypeError
 
-__all__ = ["SymBody", "SymChain", "exact", "exact_angle", "chain_from_robot", "joint_symbols"]
+__all__ = ["SymBody", "SymChain", "exact", "exact_angle", "chain_from_robot", "joint_symbols",
+           "rot_x", "rot_z", "trans", "dh_inertials"]
 
 
 def exact(x: float) -> sp.Expr:
@@ -138,24 +143,29 @@ class _Params:
         return s
 
 
-def _rz(t: sp.Expr) -> sp.Matrix:
+# SymPy equivalents of robodyn.description.dh.rot_x / rot_z / trans (4x4 homogeneous), the
+# one symbolic implementation of the DH matrices
+def rot_z(t: sp.Expr) -> sp.Matrix:
+    """4x4 rotation by ``t`` about z."""
     c, s = sp.cos(t), sp.sin(t)
     return sp.Matrix([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
 
 
-def _rx(t: sp.Expr) -> sp.Matrix:
+def rot_x(t: sp.Expr) -> sp.Matrix:
+    """4x4 rotation by ``t`` about x."""
     c, s = sp.cos(t), sp.sin(t)
     return sp.Matrix([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
 
 
-def _tr(x: sp.Expr = 0, y: sp.Expr = 0, z: sp.Expr = 0) -> sp.Matrix:
+def trans(x: sp.Expr = 0, y: sp.Expr = 0, z: sp.Expr = 0) -> sp.Matrix:
+    """4x4 translation by ``(x, y, z)``."""
     return sp.Matrix([[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]])
 
 
 def _rot_axis(axis: sp.Matrix, t: sp.Expr) -> sp.Matrix:
     """4x4 rotation by ``t`` about the unit ``axis`` (Rodrigues; the plain ``Rz`` for z)."""
     if list(axis) == [0, 0, 1]:
-        return _rz(t)
+        return rot_z(t)
     K = sp.Matrix([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     R = sp.eye(3) + sp.sin(t) * K + (1 - sp.cos(t)) * K * K
     T = sp.eye(4)
@@ -188,15 +198,15 @@ def _planar_links(robot: Any) -> list[bool]:
     if all(L.joint != "R" for L in rows):
         flat = all(abs(math.sin(L.alpha)) <= 1e-12 for L in rows)
         return [flat] * len(rows)
+    from robodyn.description.dh import rot_x as rx4, rot_z as rz4
+
     modified = robot.dh_convention == "modified"
 
     def rz(t: float) -> np.ndarray:
-        c, s_ = math.cos(t), math.sin(t)
-        return np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+        return rz4(t)[:3, :3]
 
     def rx(t: float) -> np.ndarray:
-        c, s_ = math.cos(t), math.sin(t)
-        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+        return rx4(t)[:3, :3]
 
     out = [True] * len(rows)
     for qv in (np.zeros(len(rows)), np.linspace(0.3, 1.1, len(rows))):
@@ -270,10 +280,71 @@ def _gravity(P: _Params, robot: Any) -> sp.Matrix:
     return sp.Matrix([exact_unit(v) for v in u]) * g
 
 
-def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
-    """Symbolic bodies of a serial robot (see the module docstring for the symbol names)."""
-    if params not in ("symbolic", "numeric"):
-        raise ClosedFormArgumentError(f"symbolic: params must be 'symbolic' or 'numeric', got {params!r}")
+def _snap(a: np.ndarray) -> np.ndarray:
+    """Round-off of a frame change (|x| below 1e-14 of the largest entry) set to exact zeros."""
+    a = np.array(a, dtype=float)
+    a[np.abs(a) <= 1e-14 * max(1.0, float(np.max(np.abs(a), initial=0.0)))] = 0.0
+    return a
+
+
+def dh_inertials(robot: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(com (3,), inertia (3, 3))`` of every body in its DH frame, from the model's bodies.
+
+    Where a body is exactly the one its DH row describes, the row's own numbers are returned
+    (no round-off from changing frames twice); where the model changed it (a payload merged
+    into the last link), the body is expressed in the DH frame: ``robot.link_frames[i]`` is
+    the pose of DH frame *i* in body frame *i*, so ``com_dh = Rᵀ (com − p)``,
+    ``I_dh = Rᵀ I R``.
+    """
+    from robodyn.model.robot import Body
+
+    out = []
+    for L, body, T in zip(robot.dh, robot.bodies, robot.link_frames):
+        T = np.asarray(T, dtype=float)
+        described = Body(L.mass, L.com, L.inertia).transformed(T)
+        if (described.mass == body.mass and np.array_equal(described.com, body.com)
+                and np.array_equal(described.inertia, body.inertia)):
+            out.append((np.asarray(L.com, dtype=float), np.asarray(L.inertia, dtype=float)))
+            continue
+        R, p = T[:3, :3], T[:3, 3]
+        inertia = R.T @ np.asarray(body.inertia) @ R
+        out.append((_snap(R.T @ (np.asarray(body.com) - p)), _snap(0.5 * (inertia + inertia.T))))
+    return out
+
+
+def check_params(params: Any, who: str) -> str:
+    """``params`` if it is ``"symbolic"`` or ``"numeric"``, else :class:`ClosedFormArgumentError`."""
+    if not isinstance(params, str) or params not in ("symbolic", "numeric"):
+        raise ClosedFormArgumentError(f"{who}: params must be 'symbolic' or 'numeric', got {params!r}")
+    return params
+
+
+def check_serial_robot(robot: Any, who: str) -> None:
+    """:class:`ModelTypeError` unless ``robot`` is a serial :class:`robodyn.Robot`."""
+    from robodyn.model.robot import Robot
+
+    if isinstance(robot, Robot):
+        return
+    kind = type(robot).__name__
+    if hasattr(robot, "chain") and hasattr(robot, "free_parameters"):  # a LagrangianSystem
+        raise ModelTypeError(
+            f"{who}: needs a serial Robot (a chain of joints), got the LagrangianSystem {robot.name!r}; "
+            "its closed form comes from rd.symbolic(system)")
+    raise ModelTypeError(f"{who}: expected a serial Robot, got {kind}")
+
+
+def chain_from_robot(robot: Any, *, params: str = "symbolic", who: str = "symbolic") -> SymChain:
+    """Symbolic bodies of a serial robot (see the module docstring for the symbol names).
+
+    Raises
+    ------
+    ModelTypeError
+        ``robot`` is not a :class:`robodyn.Robot` (``who`` names the caller in the message).
+    ClosedFormArgumentError
+        ``params`` is not ``"symbolic"`` or ``"numeric"``.
+    """
+    check_serial_robot(robot, who)
+    check_params(params, who)
     if _has_friction(robot):
         warnings.warn(
             f"robot {robot.name!r} has joint friction: the closed-form (symbolic) model leaves it out "
@@ -291,6 +362,7 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
     types = tuple(robot.joint_types)
     if robot.dh is not None and robot.dh_convention in ("standard", "modified"):
         modified = robot.dh_convention == "modified"
+        inertials = dh_inertials(robot)
         for i, L in enumerate(robot.dh):
             k = i + 1
             a_name = k - 1 if modified else k
@@ -304,20 +376,21 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
                 theta = exact_angle(L.theta)
                 d = q[i] + off
             if modified:
-                pre = _rx(alpha) * _tr(x=a)
+                pre = rot_x(alpha) * trans(x=a)
                 T_joint = T * pre
-                T_new = T_joint * _rz(theta) * _tr(z=d)
+                T_new = T_joint * rot_z(theta) * trans(z=d)
                 axis = T_joint[:3, 2]
                 origin = T_new[:3, 3]
                 lx, lx_value = sp.S.Zero, 0.0
             else:
                 axis = T[:3, 2]
-                T_mid = T * _rz(theta) * _tr(z=d)
+                T_mid = T * rot_z(theta) * trans(z=d)
                 origin = T[:3, 3] if L.joint == "R" else T_mid[:3, 3]
-                T_new = T_mid * _tr(x=a) * _rx(alpha)
+                T_new = T_mid * trans(x=a) * rot_x(alpha)
                 lx, lx_value = -a, -float(L.a)
-            com_local = _com_symbols(P, k, np.asarray(L.com), lx, lx_value)
-            inertia = _inertia_symbols(P, k, np.asarray(L.inertia), planar[i])
+            com_dh, inertia_dh = inertials[i]
+            com_local = _com_symbols(P, k, com_dh, lx, lx_value)
+            inertia = _inertia_symbols(P, k, inertia_dh, planar[i])
             axes.append(axis)
             R = T_new[:3, :3]
             com = T_new[:3, :3] * com_local + T_new[:3, 3]
@@ -331,7 +404,7 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic") -> SymChain:
                                   for r, row in enumerate(np.asarray(jt.placement)) for c, v in enumerate(row)])
             ax = sp.Matrix([exact_unit(v) for v in jt.axis])
             T_joint = T * Pl
-            motion = _rot_axis(ax, q[i]) if jt.type == "R" else _tr(*(ax * q[i]))
+            motion = _rot_axis(ax, q[i]) if jt.type == "R" else trans(*(ax * q[i]))
             T_new = T_joint * motion
             axis = T_joint[:3, :3] * ax
             origin = T_new[:3, 3]

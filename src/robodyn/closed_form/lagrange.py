@@ -28,15 +28,15 @@ import functools
 import logging
 import re
 import time
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import sympy as sp
 
 from robodyn.closed_form import trig
-from robodyn.closed_form._errors import ClosedFormArgumentError, ModelTypeError
-from robodyn.closed_form.kinematics import SymChain, chain_from_robot, exact
+from robodyn.closed_form._errors import ClosedFormArgumentError, ModelTypeError, check_flag, check_terms
+from robodyn.closed_form.kinematics import SymChain, chain_from_robot, check_params, exact
 
-__all__ = ["SymbolicModel", "symbolic", "derive"]
+__all__ = ["SymbolicModel", "symbolic", "derive", "as_symbolic", "CSEForm"]
 
 log = logging.getLogger(__name__)
 
@@ -194,9 +194,30 @@ class SymbolicModel:
 
     # ------------------------------------------------------------------ operations
     def substitute(self, values: Mapping[Any, Any], *, simplify: bool | None = None) -> "SymbolicModel":
-        """A new model with some parameters replaced (symbols or numbers), re-simplified."""
-        subs = {_as_symbol(k, self.params): sp.sympify(v) for k, v in values.items()}
-        simplify = self.simplified if simplify is None else simplify
+        """A new model with some parameters replaced (symbols or numbers), re-simplified.
+
+        Parameters
+        ----------
+        values : mapping
+            Parameter (symbol or name) → number or SymPy expression.
+        simplify : bool, optional
+            Canonical form of the result (default: as this model).
+
+        Raises
+        ------
+        ClosedFormArgumentError
+            A key that is not a parameter of this model (it would be ignored), a value that is
+            not a number or expression, or a ``simplify`` that is not a bool.
+        """
+        if not isinstance(values, Mapping):
+            raise ClosedFormArgumentError(f"substitute: values must be a mapping parameter -> value, got {type(values).__name__}")
+        subs = {}
+        for k, v in values.items():
+            try:
+                subs[_parameter(k, self.params, "substitute")] = sp.sympify(v)
+            except (sp.SympifyError, TypeError):
+                raise ClosedFormArgumentError(f"substitute: value of {k} must be a number or a SymPy expression, got {v!r}") from None
+        simplify = self.simplified if simplify is None else check_flag(simplify, "simplify", "substitute")
         M = self.M.xreplace(subs)
         U = sp.sympify(self.U).xreplace(subs)
         if simplify:
@@ -211,10 +232,20 @@ class SymbolicModel:
         )
 
     def numeric_values(self, values: Mapping[Any, float] | None = None) -> dict[sp.Symbol, float]:
-        """The parameter values (defaults from :attr:`values`, overridden by ``values``)."""
+        """The parameter values (defaults from :attr:`values`, overridden by ``values``).
+
+        Raises
+        ------
+        ClosedFormArgumentError
+            A key that is not a parameter of this model, or a value that is not a real number.
+        """
         out = dict(self.values)
         for k, v in (values or {}).items():
-            out[_as_symbol(k, self.params)] = float(v)
+            key = _parameter(k, self.params, "values")
+            try:
+                out[key] = float(v)
+            except (TypeError, ValueError):
+                raise ClosedFormArgumentError(f"values: value of {key} must be a real number, got {v!r}") from None
         return out
 
     def numeric_kernels(self) -> tuple[int, str, dict]:
@@ -254,29 +285,51 @@ class SymbolicModel:
 
         return regressor(self)
 
-    def cse(self, *, terms: tuple[str, ...] = ("M", "c", "g")) -> tuple[list, list[sp.Matrix]]:
-        """Common-subexpression form ``(replacements, [M, c, g])`` of the chosen terms."""
+    def cse(self, *, terms: tuple[str, ...] = ("M", "c", "g")) -> "CSEForm":
+        """Common-subexpression form of the chosen terms.
+
+        Parameters
+        ----------
+        terms : tuple of {"M", "c", "g", "S"}
+
+        Returns
+        -------
+        CSEForm
+            ``(replacements, [M, c, g])`` (a NamedTuple: unpacks as before).
+
+        Raises
+        ------
+        ClosedFormArgumentError
+            An unknown term.
+        """
+        terms = check_terms(terms, CSE_TERMS, "cse")
         t0 = time.perf_counter()
         mats = [getattr(self, t) for t in terms]
         repl, red = sp.cse([sp.Matrix(m) for m in mats], optimizations=None, order="none")
         log.info("%s: CSE of %s: %d subexpressions (%.2f s)", self.name, "/".join(terms), len(repl),
                  time.perf_counter() - t0)
-        return repl, red
+        return CSEForm(repl, red)
 
     # ------------------------------------------------------------------ output
-    def compact(self, expr: sp.Expr, *, latex: bool = False) -> tuple[sp.Expr, dict]:
-        """``expr`` with abbreviations ``c12 = cos(q1 + q2)`` ... (and their legend)."""
+    def compact(self, expr: sp.Expr, *, latex: bool = False) -> trig.Compact:
+        """``expr`` with abbreviations ``c12 = cos(q1 + q2)`` ... and their legend, a
+        :class:`robodyn.closed_form.trig.Compact` ``(expr, legend)``."""
         idx = [str(s)[1:] if str(s).startswith("q") else str(s) for s in self.q]
         return trig.compact(expr, self.coordinates, self.masses, indices=idx, latex=latex)
 
     def text(self, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
-        """Plain-text listing of the chosen terms, with abbreviations (``c12``, ``s2``, ...)."""
+        """Plain-text listing of the chosen terms, with abbreviations (``c12``, ``s2``, ...).
+
+        ``terms`` from ``M, c, g, S, christoffel, T, U``; ``numeric`` folds the values in.
+        :class:`ClosedFormArgumentError` for an unknown term or a non-bool ``numeric``."""
         from robodyn.closed_form.printing import model_text
 
         return model_text(self, terms=terms, numeric=numeric)
 
     def latex(self, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
-        """LaTeX of the chosen terms (``align*``-ready lines), with ``c_{12}`` abbreviations."""
+        """LaTeX of the chosen terms (``align*``-ready lines), with ``c_{12}`` abbreviations.
+
+        Arguments and errors as for :meth:`text`."""
         from robodyn.closed_form.printing import model_latex
 
         return model_latex(self, terms=terms, numeric=numeric)
@@ -300,13 +353,28 @@ def _param_order(s: sp.Symbol) -> tuple:
     return (_KIND_ORDER.get(name[0], 7), int(num[0]) if num else 0, name)
 
 
-def _as_symbol(k: Any, params: tuple[sp.Symbol, ...]) -> sp.Symbol:
-    if isinstance(k, sp.Basic):
+def _parameter(k: Any, params: tuple[sp.Symbol, ...], who: str) -> sp.Symbol:
+    """The parameter of ``params`` that ``k`` (a symbol or a name) stands for."""
+    if isinstance(k, sp.Symbol) and k in params:
         return k
-    for s in params:
-        if str(s) == str(k):
-            return s
-    return sp.Symbol(str(k), real=True)
+    if isinstance(k, (str, sp.Symbol)):
+        for s in params:
+            if str(s) == str(k):
+                return s
+    known = ", ".join(map(str, params)) or "none"
+    raise ClosedFormArgumentError(f"{who}: unknown parameter {str(k)!r} (parameters: {known})")
+
+
+#: terms that :meth:`SymbolicModel.cse` can take
+CSE_TERMS = ("M", "c", "g", "S")
+
+
+class CSEForm(NamedTuple):
+    """Common-subexpression form of some terms: ``replacements`` (symbol, expression) pairs and
+    the reduced matrices, in the order of the terms asked for."""
+
+    replacements: list
+    exprs: list
 
 
 # ---------------------------------------------------------------------- derivation
@@ -370,10 +438,22 @@ def symbolic(
     simplify : bool or "auto"
         Bring every entry to the canonical trigonometric form (``"auto"``: for robots with at
         most 4 joints). Without it the raw expressions are kept (use :meth:`SymbolicModel.cse`).
+        A SymbolicModel given with ``True``/``False`` is brought to that form.
 
     Returns
     -------
     SymbolicModel
+
+    Raises
+    ------
+    ModelTypeError
+        ``robot_or_system`` is not a Robot, LagrangianSystem or SymbolicModel (an
+        :class:`robodyn.ArgumentError`, also a ``TypeError``).
+    ClosedFormArgumentError
+        ``params`` or ``simplify`` has a value that is not allowed.
+    DescriptionError
+        A LagrangianSystem whose body kinematics cannot be derived (e.g. an angular velocity
+        not linear in q̇), or ``params="numeric"`` with parameters that have no value.
 
     Examples
     --------
@@ -385,23 +465,48 @@ def symbolic(
     """
     from robodyn.closed_form.system import LagrangianSystem
 
-    if params not in ("symbolic", "numeric"):
-        raise ClosedFormArgumentError(f"symbolic: params must be 'symbolic' or 'numeric', got {params!r}")
+    check_params(params, "symbolic")
+    if not (isinstance(simplify, bool) or simplify == "auto"):
+        raise ClosedFormArgumentError(f"symbolic: simplify must be True, False or 'auto', got {simplify!r}")
     if isinstance(robot_or_system, SymbolicModel):
-        if params == "numeric" and robot_or_system.values:
-            return robot_or_system.substitute({k: exact(v) for k, v in robot_or_system.values.items()})
-        return robot_or_system
+        sym = robot_or_system
+        if params == "numeric" and sym.values:
+            sym = sym.substitute({k: exact(v) for k, v in sym.values.items()},
+                                 simplify=None if simplify == "auto" else simplify)
+        elif simplify != "auto" and simplify != sym.simplified:
+            sym = sym.substitute({}, simplify=simplify)
+        return sym
     if isinstance(robot_or_system, LagrangianSystem):
         chain = robot_or_system.chain(params=params)
-    elif hasattr(robot_or_system, "joints") and hasattr(robot_or_system, "bodies"):
-        chain = chain_from_robot(robot_or_system, params=params)
     else:
-        raise ModelTypeError(
-            f"symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got {type(robot_or_system).__name__}"
-        )
+        from robodyn.model.robot import Robot
+
+        if not isinstance(robot_or_system, Robot):
+            raise ModelTypeError(
+                f"symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got {type(robot_or_system).__name__}"
+            )
+        chain = chain_from_robot(robot_or_system, params=params)
     if simplify == "auto":
         simplify = len(chain.q) <= AUTO_SIMPLIFY_MAX_DOF
     log.info("%s: deriving the symbolic model (n=%d, params=%s, simplify=%s)", chain.name,
              len(chain.q), params, simplify)
     return derive(chain, simplify=bool(simplify), source=robot_or_system)
 
+
+def as_symbolic(model: Any, who: str) -> SymbolicModel:
+    """``model`` itself if it is a :class:`SymbolicModel`, else ``symbolic(model)`` for a
+    Robot or LagrangianSystem.
+
+    Raises
+    ------
+    ModelTypeError
+        For anything else (``who`` names the caller in the message).
+    """
+    if isinstance(model, SymbolicModel):
+        return model
+    from robodyn.closed_form.system import LagrangianSystem
+    from robodyn.model.robot import Robot
+
+    if isinstance(model, (Robot, LagrangianSystem)):
+        return symbolic(model)
+    raise ModelTypeError(f"{who}: expected a SymbolicModel, Robot or LagrangianSystem, got {type(model).__name__}")

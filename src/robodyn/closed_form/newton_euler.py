@@ -28,6 +28,7 @@ from typing import Any
 import sympy as sp
 
 from robodyn.closed_form import trig
+from robodyn.closed_form._errors import ModelTypeError, check_flag
 from robodyn.closed_form.kinematics import SymChain, chain_from_robot, joint_symbols
 
 __all__ = ["NewtonEulerModel", "newton_euler", "rnea", "barycentric_inertials", "standard_inertials"]
@@ -87,7 +88,8 @@ def rnea(chain: SymChain, inertials: list, qd: Any = None, qdd: Any = None) -> s
     qd = sp.Matrix(qd_s if qd is None else qd)
     qdd = sp.Matrix(qdd_s if qdd is None else qdd)
     if not chain.serial:
-        raise ValueError("Newton–Euler needs a serial robot (a LagrangianSystem has no joint structure)")
+        raise ModelTypeError(f"rnea: {chain.name!r} is not a serial chain (a LagrangianSystem has no joint "
+                             "structure); Newton–Euler needs a serial Robot")
     w = sp.zeros(3, 1)
     wd = sp.zeros(3, 1)
     a = -chain.gravity
@@ -133,17 +135,34 @@ def newton_euler(robot: Any, *, params: str = "symbolic", simplify: bool = True)
     Parameters
     ----------
     robot : Robot
+        A serial robot (a LagrangianSystem has no joints to recurse over: use
+        :func:`robodyn.symbolic`).
     params : {"symbolic", "numeric"}
-        As for :func:`robodyn.closed_form` (same symbol names).
+        As for :func:`robodyn.symbolic` (same symbol names).
     simplify : bool
         Canonical trigonometric form of every entry.
 
     Returns
     -------
     NewtonEulerModel
+
+    Raises
+    ------
+    ModelTypeError
+        ``robot`` is not a :class:`robodyn.Robot` (e.g. the parallelogram, a LagrangianSystem);
+        an :class:`robodyn.ArgumentError`.
+    ClosedFormArgumentError
+        ``params`` or ``simplify`` has a value that is not allowed.
+
+    Examples
+    --------
+    >>> import robodyn as rd
+    >>> rd.newton_euler(rd.models.planar_2r()).M[1, 1]
+    I2 + lc2**2*m2
     """
     t0 = time.perf_counter()
-    chain = chain_from_robot(robot, params=params)
+    chain = chain_from_robot(robot, params=params, who="newton_euler")
+    check_flag(simplify, "simplify", "newton_euler")
     n = len(chain.q)
     q, qd, qdd = (sp.Matrix(v) for v in joint_symbols(n))
     tau = rnea(chain, standard_inertials(chain), qd, qdd)

@@ -11,9 +11,12 @@ from typing import Any
 
 import sympy as sp
 
-__all__ = ["model_text", "model_latex", "entries"]
+from robodyn.closed_form._errors import ClosedFormArgumentError, check_flag, check_terms
 
-_TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
+__all__ = ["model_text", "model_latex", "entries", "TERMS"]
+
+#: the terms that can be printed
+TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
 
 
 def entries(sym: Any, term: str) -> list[tuple[str, str, sp.Expr]]:
@@ -33,7 +36,7 @@ def entries(sym: Any, term: str) -> list[tuple[str, str, sp.Expr]]:
                 for i in range(n) for j in range(n) for k in range(j, n) if C[i, j, k] != 0]
     if term in ("T", "U"):
         return [(term, term, getattr(sym, term))]
-    raise ValueError(f"unknown term {term!r} (expected one of {', '.join(_TERMS)})")
+    raise ClosedFormArgumentError(f"unknown term {term!r} (expected one of {', '.join(TERMS)})")
 
 
 def _numeric(sym: Any, e: sp.Expr) -> sp.Expr:
@@ -52,6 +55,8 @@ def _latex_names(sym: Any) -> dict:
 
 def model_text(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
     """The model as plain text (one line per entry, a legend of abbreviations at the end)."""
+    terms = check_terms(terms, TERMS, "text")
+    check_flag(numeric, "numeric", "text")
     head = f"{sym.name}: M(q) qdd + c(q, qd) + g(q) = u   (n = {sym.n})"
     lines = [head]
     if sym.params and not numeric:
@@ -97,6 +102,8 @@ def _cse_text(sym: Any, terms: tuple[str, ...], numeric: bool) -> str:
 
 def model_latex(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
     """The model as LaTeX: ``M = \\begin{pmatrix}...`` lines, and the abbreviations used."""
+    terms = check_terms(terms, TERMS, "latex")
+    check_flag(numeric, "numeric", "latex")
     names = _latex_names(sym)
     lines = []
     legend: dict[sp.Symbol, sp.Expr] = {}

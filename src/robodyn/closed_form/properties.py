@@ -111,11 +111,42 @@ def _numeric_properties(sym: Any, n_samples: int, seed: int) -> PropertiesReport
 
 def check_properties(sym: Any, *, n_samples: int = 200, seed: int = 0, regressor: bool = True,
                      base: bool = True) -> PropertiesReport:
-    """Check the properties of a :class:`robodyn.closed_form.SymbolicModel` (see the module doc).
+    """Check the properties of a symbolic model (see the module doc).
 
     Simplified models are checked symbolically (exact zero tests); raw ones (large robots)
-    numerically on CasADi functions at ``n_samples`` random (q, q̇).
+    numerically on CasADi functions at ``n_samples`` random (q, q̇) (at most 50).
+
+    Parameters
+    ----------
+    sym : SymbolicModel or Robot or LagrangianSystem
+        A robot or system is derived first (``rd.symbolic(model)``).
+    n_samples : int
+        Random configurations for the numeric positive-definiteness test, at least 1.
+    seed : int
+        Seed of ``numpy.random.default_rng``, a non-negative integer.
+    regressor, base : bool
+        Also check τ = Y π, and compute the base parameters.
+
+    Returns
+    -------
+    PropertiesReport
+
+    Raises
+    ------
+    ClosedFormArgumentError
+        ``n_samples`` < 1, a negative or non-integer ``seed``, non-bool flags.
+    ModelTypeError
+        ``sym`` is not a model.
     """
+    from robodyn.closed_form._errors import check_count, check_flag
+    from robodyn.closed_form.lagrange import as_symbolic
+
+    who = "check_properties"
+    sym = as_symbolic(sym, who)
+    n_samples = check_count(n_samples, 1, "n_samples", who)
+    seed = check_count(seed, 0, "seed", who)
+    check_flag(regressor, "regressor", who)
+    check_flag(base, "base", who)
     n = sym.n
     if not sym.simplified:
         return _numeric_properties(sym, min(n_samples, 50), seed)

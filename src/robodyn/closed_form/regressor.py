@@ -17,13 +17,24 @@ combination β = π_B + K π_D of the others (K = R11⁻¹ R12, rounded to exact
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import sympy as sp
 
-__all__ = ["Regressor", "regressor", "standard_regressor", "base_parameters"]
+from robodyn.closed_form._errors import ClosedFormArgumentError, check_count, check_flag
+
+__all__ = ["Regressor", "BaseParameters", "regressor", "standard_regressor", "base_parameters"]
+
+
+class BaseParameters(NamedTuple):
+    """The base (identifiable) parameters: ``beta``, r combinations of π, and the rank ``r``
+    (unpacks as the pair ``(beta, rank)``)."""
+
+    beta: list
+    rank: int
 
 
 @dataclass(frozen=True)
@@ -49,13 +60,32 @@ class Regressor:
     def tau(self) -> sp.Matrix:
         return self.Y * sp.Matrix(self.pi)
 
-    def base_parameters(self, **kwargs: Any) -> tuple[list[sp.Expr], int]:
+    def base_parameters(self, **kwargs: Any) -> BaseParameters:
         """``(β, rank)``; see :func:`base_parameters`."""
         return base_parameters(self, **kwargs)
 
 
 def regressor(sym: Any) -> Regressor:
-    """Regressor in the dynamic coefficients (monomials of the parameters) of a symbolic model."""
+    """Regressor in the dynamic coefficients (monomials of the parameters) of a symbolic model.
+
+    Parameters
+    ----------
+    sym : SymbolicModel or Robot or LagrangianSystem
+        A model with symbolic parameters; a robot or system is derived first
+        (``rd.symbolic(model)``).
+
+    Returns
+    -------
+    Regressor
+
+    Raises
+    ------
+    ModelTypeError
+        ``sym`` is not a model.
+    """
+    from robodyn.closed_form.lagrange import as_symbolic
+
+    sym = as_symbolic(sym, "regressor")
     params = set(sym.params)
     variables = tuple(sym.q) + tuple(sym.qd) + tuple(sym.qdd)
     cols: dict[sp.Expr, list[sp.Expr]] = {}
@@ -75,12 +105,21 @@ def regressor(sym: Any) -> Regressor:
 
 
 def standard_regressor(robot: Any, *, simplify: bool = True) -> Regressor:
-    """Regressor of a serial robot in the standard parameters (10 per link, see the module doc)."""
+    """Regressor of a serial robot in the standard parameters (10 per link, see the module doc).
+
+    Raises
+    ------
+    ModelTypeError
+        ``robot`` is not a serial :class:`robodyn.Robot` (e.g. a LagrangianSystem).
+    ClosedFormArgumentError
+        ``simplify`` is not a bool.
+    """
     from robodyn.closed_form import trig
     from robodyn.closed_form.kinematics import chain_from_robot, joint_symbols
     from robodyn.closed_form.newton_euler import barycentric_inertials, rnea
 
-    chain = chain_from_robot(robot, params="symbolic")
+    chain = chain_from_robot(robot, params="symbolic", who="standard_regressor")
+    check_flag(simplify, "simplify", "standard_regressor")
     inert, pi = barycentric_inertials(chain)
     n = len(chain.q)
     q, qd, qdd = joint_symbols(n)
@@ -98,31 +137,43 @@ def base_parameters(
     n_samples: int = 60,
     seed: int = 0,
     tol: float = 1e-8,
-) -> tuple[list[sp.Expr], int]:
+) -> BaseParameters:
     """The base (identifiable) parameter combinations β and the rank of the regressor.
 
     Parameters
     ----------
-    reg : Regressor or SymbolicModel
-        A regressor (:func:`regressor`, :func:`standard_regressor`); a symbolic model stands for
-        its monomial regressor ``regressor(sym)``.
+    reg : Regressor or SymbolicModel or Robot or LagrangianSystem
+        A regressor (:func:`regressor`, :func:`standard_regressor`); a model stands for its
+        monomial regressor ``regressor(model)``.
     n_samples : int
-        Random (q, q̇, q̈) samples stacked.
+        Random (q, q̇, q̈) samples stacked, at least 1.
     seed : int
+        Seed of ``numpy.random.default_rng``, a non-negative integer.
     tol : float
-        Relative tolerance on the diagonal of R for the rank.
+        Relative tolerance on the diagonal of R for the rank, in (0, 1).
 
     Returns
     -------
-    (list of sympy.Expr, int)
-        β (r combinations of π) and r.
+    BaseParameters
+        β (r combinations of π) and r; unpacks as ``beta, r = ...``.
+
+    Raises
+    ------
+    ModelTypeError
+        ``reg`` is neither a Regressor nor a model.
+    ClosedFormArgumentError
+        ``n_samples``, ``seed`` or ``tol`` out of range.
     """
     from scipy.linalg import qr
 
+    n_samples = check_count(n_samples, 1, "n_samples", "base_parameters")
+    seed = check_count(seed, 0, "seed", "base_parameters")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol < 1) or math.isnan(tol):
+        raise ClosedFormArgumentError(f"base_parameters: tol must be a number in (0, 1), got {tol!r}")
     if not isinstance(reg, Regressor):
-        if not hasattr(reg, "tau"):
-            raise TypeError(f"base_parameters: expected a Regressor or SymbolicModel, got {type(reg).__name__}")
-        reg = regressor(reg)
+        from robodyn.closed_form.lagrange import as_symbolic
+
+        reg = regressor(as_symbolic(reg, "base_parameters"))
     rng = np.random.default_rng(seed)
     extra = [s for s in reg.Y.free_symbols if s not in set(reg.variables)]
     vals = []
@@ -153,4 +204,4 @@ def base_parameters(
             if abs(k) > 1e-9:
                 e = e + sp.nsimplify(round(k, 9), rational=True) * reg.pi[jdx]
         beta.append(e)
-    return beta, r
+    return BaseParameters(beta, r)

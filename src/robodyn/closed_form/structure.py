@@ -155,7 +155,25 @@ class _Probe:
 
 
 def structure(sym: Any) -> Structure:
-    """The dependency report of a :class:`robodyn.closed_form.SymbolicModel` (see :class:`Structure`)."""
+    """The dependency report of a symbolic model (see :class:`Structure`).
+
+    Parameters
+    ----------
+    sym : SymbolicModel or Robot or LagrangianSystem
+        A robot or system is derived first (``rd.symbolic(model)``).
+
+    Returns
+    -------
+    Structure
+
+    Raises
+    ------
+    ModelTypeError
+        ``sym`` is not a model.
+    """
+    from robodyn.closed_form.lagrange import as_symbolic
+
+    sym = as_symbolic(sym, "structure")
     n = sym.n
     if sym.simplified:
         info = lambda name, e: _exact_info(sym, name, e)  # noqa: E731

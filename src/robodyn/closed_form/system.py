@@ -16,8 +16,7 @@ import sympy as sp
 
 from robodyn.errors import DescriptionError
 from robodyn.closed_form import trig
-from robodyn.closed_form._errors import ClosedFormArgumentError
-from robodyn.closed_form.kinematics import SymBody, SymChain, exact
+from robodyn.closed_form.kinematics import SymBody, SymChain, check_params, exact
 
 __all__ = ["SystemBody", "LagrangianSystem", "auto_latex"]
 
@@ -355,8 +354,7 @@ class LagrangianSystem:
 
     def chain(self, *, params: str = "symbolic") -> SymChain:
         """The symbolic bodies (in world axes) for the Euler–Lagrange derivation."""
-        if params not in ("symbolic", "numeric"):
-            raise ClosedFormArgumentError(f"system {self.name!r}: params must be 'symbolic' or 'numeric', got {params!r}")
+        check_params(params, f"system {self.name!r}")
         n = self.n
         qdv = sp.Matrix(self.qd)
         subs = {}
@@ -422,10 +420,20 @@ class LagrangianSystem:
         )
 
     def with_values(self, **values: float) -> "LagrangianSystem":
-        """The same system with other parameter values (by name)."""
+        """The same system with other parameter values (by name).
+
+        Raises
+        ------
+        DescriptionError
+            An unknown parameter name, or a value that is not a real number.
+        """
         vals = dict(self.values)
         for k, v in values.items():
-            vals[self._sym(k)] = float(v)
+            key = self._sym(k)
+            try:
+                vals[key] = float(v)
+            except (TypeError, ValueError):
+                raise DescriptionError(f"system {self.name!r}: value of parameter {k!r} must be a number, got {v!r}") from None
         return LagrangianSystem(
             self.q, self.bodies, gravity=self.gravity, name=self.name, values=vals, qd=self.qd,
             potential=self.potential, nonzero=tuple(self.nonzero), latex_names=self.latex_names,

@@ -16,7 +16,7 @@ A frequency vector is normalised so that its last nonzero entry is positive (``c
 
 from __future__ import annotations
 
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, NamedTuple, Sequence
 
 import sympy as sp
 
@@ -27,6 +27,7 @@ __all__ = [
     "canonical",
     "is_zero",
     "compact",
+    "Compact",
     "abbreviation",
     "tidy",
 ]
@@ -322,6 +323,14 @@ def abbreviation(key: Key, indices: Sequence[str], kind: str = "c", *, latex: bo
     return f"{kind}_{{({body})}}" if latex else f"{kind}({body})"
 
 
+class Compact(NamedTuple):
+    """An expression with abbreviations: ``expr`` in the abbreviation symbols (``c12``) and
+    ``legend``, the map abbreviation symbol → ``cos(...)``/``sin(...)``."""
+
+    expr: sp.Expr
+    legend: dict
+
+
 def compact(
     expr: sp.Expr,
     angles: Sequence[sp.Symbol],
@@ -329,11 +338,11 @@ def compact(
     *,
     indices: Sequence[str] | None = None,
     latex: bool = False,
-) -> tuple[sp.Expr, dict[sp.Symbol, sp.Expr]]:
+) -> Compact:
     """``expr`` with ``cos``/``sin`` of angle sums replaced by abbreviation symbols.
 
-    Returns the compact expression and the map abbreviation symbol → ``cos(...)``/``sin(...)``.
-    Terms are collected by ``groups`` (the masses) so that ``m2*(l1**2 + 2*l1*lc2*c2 + ...)``
+    Returns the compact expression and the map abbreviation symbol → ``cos(...)``/``sin(...)``
+    (a :class:`Compact`, which unpacks as that pair). Terms are collected by ``groups`` (the masses) so that ``m2*(l1**2 + 2*l1*lc2*c2 + ...)``
     appears as in the textbooks.
     """
     if indices is None:
@@ -341,7 +350,7 @@ def compact(
     try:
         tp = to_trigpoly(expr, angles).expanded()
     except NotTrigPolynomial:
-        return expr, {}
+        return Compact(expr, {})
     legend: dict[sp.Symbol, sp.Expr] = {}
 
     def make(kind: str) -> Callable[[Key], sp.Expr]:
@@ -359,7 +368,7 @@ def compact(
         out = sp.factor_terms(out)
     else:
         out = tidy(out)
-    return out, legend
+    return Compact(out, legend)
 
 
 def dependence(expr: sp.Expr, variables: Iterable[sp.Symbol]) -> tuple[sp.Symbol, ...]:

@@ -7,6 +7,7 @@ distances ``lc_i``. The arm moves in a vertical plane, gravity along −y.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import sympy as sp
@@ -43,6 +44,12 @@ def parallelogram(**params: Any) -> LagrangianSystem:
     LagrangianSystem
         Coordinates ``q1`` (absolute angle of links 1 and 3) and ``q2`` (links 2 and 4).
 
+    Raises
+    ------
+    DescriptionError
+        An unknown parameter, a value that is not a finite number, or one the system refuses
+        (a mass that is not positive).
+
     Notes
     -----
     CoM positions: ``p_c1 = lc1 (c1, s1)``, ``p_c2 = lc2 (c2, s2)``,
@@ -71,13 +78,21 @@ def parallelogram(**params: Any) -> LagrangianSystem:
     >>> sym.M[0, 1]
     (-l1*lc4*m4 + l2*lc3*m3)*cos(q1 - q2)
     """
-    for k in params:
+    numbers = {}
+    for k, v in params.items():
         if k not in PARALLELOGRAM_DEFAULTS:
             raise DescriptionError(
                 f"model 'parallelogram': unknown parameter {k!r} (parameters: {', '.join(PARALLELOGRAM_DEFAULTS)})"
             )
+        try:
+            x = float(v)
+        except (TypeError, ValueError, OverflowError):
+            x = math.nan
+        if isinstance(v, (bool, str, bytes)) or not math.isfinite(x):
+            raise DescriptionError(f"model 'parallelogram': parameter {k!r} must be a finite number, got {v!r}")
+        numbers[k] = sp.Rational(repr(x))
     sym = {k: sp.Symbol(k, real=True) for k in PARALLELOGRAM_DEFAULTS}
-    val = {k: (sp.Rational(repr(float(params[k]))) if k in params else sym[k]) for k in sym}
+    val = {k: numbers.get(k, sym[k]) for k in sym}
     q1, q2 = sp.symbols("q1 q2", real=True)
     c1, s1, c2, s2 = sp.cos(q1), sp.sin(q1), sp.cos(q2), sp.sin(q2)
     m1, m2, m3, m4 = (val[f"m{i}"] for i in range(1, 5))

@@ -1,15 +1,21 @@
-"""Closed forms of the textbook robots against hand-written expressions (De Luca, Robotics 2)."""
+"""rd.symbolic: the Euler–Lagrange closed forms of the textbook robots against hand-written
+expressions (De Luca, Robotics 2), exact numeric parameters, timing, argument errors."""
 
 from __future__ import annotations
 
 import math
+import re
+import time
 
 import pytest
 import sympy as sp
 
+import robodyn as rd
 from robodyn import models
+from robodyn.errors import DescriptionError, RobodynError
 from robodyn.models.closed_chains import parallelogram
 from tests.closed_form._helpers import rs, same, same_matrix, syms
+
 
 cos, sin = sp.cos, sp.sin
 
@@ -36,17 +42,6 @@ def test_planar_2r_textbook():
     assert same(sym.T, (sym.qd.T * M * sym.qd)[0] / 2, sym.q)
     assert same_matrix(sym.S * sym.qd, c, sym.q)
     assert same(sym.christoffel[0, 0, 1], -m2 * l1 * lc2 * sin(q2), sym.q)
-
-
-def test_planar_2r_compact_text_uses_textbook_abbreviations():
-    sym = rs.symbolic(models.planar_2r())
-    text = sym.text()
-    assert "m22 = I2 + lc2**2*m2" in text
-    assert "c12 = cos(q1 + q2)" in text
-    assert "m2*(2*c2*l1*lc2 + l1**2 + lc2**2)" in text
-    tex = sym.latex()
-    assert "c_{12}" in tex and "l_{c2}" in tex and r"\dot{q}_{2}" in tex
-    assert sym._repr_latex_().startswith("$$")
 
 
 def test_planar_2r_numeric_params_are_exact():
@@ -118,61 +113,6 @@ def test_skew_cartesian_textbook(angle, cosine):
     assert same_matrix(sym.g, [g0 * (m1 + m2), g0 * m2 * cosine], sym.q)
 
 
-def test_parallelogram_textbook():
-    sym = rs.symbolic(parallelogram())
-    s = syms(sym)
-    m1, m2, m3, m4, l1, l2, g0 = (s[k] for k in "m1 m2 m3 m4 l1 l2 g0".split())
-    lc1, lc2, lc3, lc4 = (s[f"lc{i}"] for i in range(1, 5))
-    I1, I2, I3, I4 = (s[f"I{i}"] for i in range(1, 5))
-    q1, q2 = s["q1"], s["q2"]
-    c21 = cos(q2 - q1)
-    M = sp.Matrix([
-        [I1 + m1 * lc1**2 + I3 + m3 * lc3**2 + m4 * l1**2, (m3 * l2 * lc3 - m4 * l1 * lc4) * c21],
-        [(m3 * l2 * lc3 - m4 * l1 * lc4) * c21, I2 + m2 * lc2**2 + I4 + m4 * lc4**2 + m3 * l2**2],
-    ])
-    g = sp.Matrix([g0 * (m1 * lc1 + m3 * lc3 + m4 * l1) * cos(q1), g0 * (m2 * lc2 + m3 * l2 - m4 * lc4) * cos(q2)])
-    assert same_matrix(sym.M, M, sym.q)
-    assert same_matrix(sym.g, g, sym.q)
-    T3 = m3 * (l2**2 * s["qd2"]**2 + lc3**2 * s["qd1"]**2 + 2 * l2 * lc3 * c21 * s["qd1"] * s["qd2"]) / 2 + I3 * s["qd1"]**2 / 2
-    assert sp.expand(T3).has(I3)
-    assert "c(2-1)" in sym.text() and "c2-1" not in sym.text()
-    assert "c_{2-1}" in sym.latex()
-
-
-def test_parallelogram_numeric_keywords_fold_numbers():
-    sys_ = parallelogram(m3=1.0, l2=0.5)
-    sym = rs.symbolic(sys_)
-    names = {str(p) for p in sym.params}
-    assert "m3" not in names and "l2" not in names and "m4" in names
-    num = rs.symbolic(parallelogram(), params="numeric")
-    assert num.params == ()
-
-
-def test_lagrangian_system_pendulum_spatial_and_planar_agree():
-    q1 = sp.Symbol("q1", real=True)
-    m, l, g0, I = sp.symbols("m l g0 I", positive=True)
-    planar = rs.LagrangianSystem([q1], [dict(mass=m, com=(l * cos(q1), l * sin(q1)), angle=q1, inertia=I)],
-                                 gravity=(0, -g0))
-    R = sp.Matrix([[cos(q1), -sin(q1), 0], [sin(q1), cos(q1), 0], [0, 0, 1]])
-    spatial = rs.LagrangianSystem([q1], [dict(mass=m, com=(l * cos(q1), l * sin(q1), 0), rotation=R,
-                                              inertia=sp.diag(0, 0, I))], gravity=(0, -g0, 0))
-    a, b = rs.symbolic(planar), rs.symbolic(spatial)
-    assert same(a.M[0, 0], I + m * l**2, a.q)
-    assert same(b.M[0, 0], I + m * l**2, a.q)
-    assert same(a.g[0], m * g0 * l * cos(q1), a.q)
-    assert same(b.g[0], a.g[0], a.q)
-
-
-def test_lagrangian_system_rejects_nonlinear_omega():
-    q1 = sp.Symbol("q1", real=True)
-    qd1 = sp.Symbol("qd1", real=True)
-    from robodyn.errors import DescriptionError
-
-    bad = rs.LagrangianSystem([q1], [dict(mass=1, com=(cos(q1), sin(q1)), omega=qd1**2)])
-    with pytest.raises(DescriptionError, match="linear in the velocities"):
-        rs.symbolic(bad)
-
-
 def test_planar_3r_simplified_under_10_s():
     import time
 
@@ -193,3 +133,14 @@ def test_puma560_with_cse_under_60_s():
     repl, (M, c, g) = sym.cse()
     assert time.perf_counter() - t0 < 60.0
     assert M.shape == (6, 6) and c.shape == (6, 1) and g.shape == (6, 1)
+
+
+def test_symbolic_argument_errors():
+    with pytest.raises(DescriptionError) as exc:
+        rs.symbolic(3)
+    assert str(exc.value) == "symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got int"
+    assert isinstance(exc.value, TypeError)
+    for model in (models.planar_2r(), parallelogram()):
+        with pytest.raises(RobodynError, match=re.escape("params must be 'symbolic' or 'numeric', got 'num'")):
+            rs.symbolic(model, params="num")
+

@@ -1,0 +1,26 @@
+"""robodyn analyze MODEL."""
+
+from __future__ import annotations
+
+import pytest
+
+from robodyn.cli.main import main
+
+
+def test_cli_refuses_bad_samples(capsys):
+    from robodyn.cli.main import main
+
+    for v in ("0", "-5"):
+        with pytest.raises(SystemExit) as exc:
+            main(["analyze", "planar_2r", "--samples", v])
+        assert exc.value.code == 2
+        assert f"argument --samples: must be at least 1, got {v}" in capsys.readouterr().err
+
+
+def test_analyze_structure_conditions_properties_bounds(capsys):
+    assert main(["analyze", "planar_2r", "--samples", "200", "--conditions"]) == 0
+    out = capsys.readouterr().out
+    assert "m11(q2)" in out and "k0 =" in out and "k6 =" in out and "skew-symmetric" in out
+    assert main(["analyze", "parallelogram", "--samples", "100", "--no-properties", "--conditions"]) == 0
+    out = capsys.readouterr().out
+    assert "always holds" in out

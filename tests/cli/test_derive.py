@@ -1,0 +1,19 @@
+"""robodyn derive MODEL."""
+
+from __future__ import annotations
+
+import pytest
+
+from robodyn.cli.main import main
+
+
+def test_derive_text_latex_numeric(capsys):
+    assert main(["derive", "planar_2r"]) == 0
+    out = capsys.readouterr().out
+    assert "m22 = I2 + lc2**2*m2" in out and "c12 = cos(q1 + q2)" in out
+    # vector entries are indexed (c[1]) so that they never read like the abbreviation c1 = cos(q1)
+    assert "c[1] = -l1*lc2*m2*qd2*s2*(2*qd1 + qd2)" in out and "g[2] = c12*g0*lc2*m2" in out
+    assert main(["derive", "parallelogram", "--latex"]) == 0
+    assert "l_{c3}" in capsys.readouterr().out
+    assert main(["derive", "planar_2r", "--numeric", "--terms", "M,S"]) == 0
+    assert "S[1,2]" in capsys.readouterr().out

@@ -1,0 +1,20 @@
+"""Text and LaTeX output of symbolic models."""
+
+from __future__ import annotations
+
+import pytest
+
+from robodyn import models
+from tests.closed_form._helpers import rs
+
+
+def test_planar_2r_compact_text_uses_textbook_abbreviations():
+    sym = rs.symbolic(models.planar_2r())
+    text = sym.text()
+    assert "m22 = I2 + lc2**2*m2" in text
+    assert "c12 = cos(q1 + q2)" in text
+    assert "m2*(2*c2*l1*lc2 + l1**2 + lc2**2)" in text
+    tex = sym.latex()
+    assert "c_{12}" in tex and "l_{c2}" in tex and r"\dot{q}_{2}" in tex
+    assert sym._repr_latex_().startswith("$$")
+
