@@ -101,3 +101,66 @@ def test_bounds_refuses_bad_n_samples(bad):
     with pytest.raises(RobodynError, match=re.escape(f"bounds: n_samples must be a positive integer, got {bad!r}")):
         bounds(models.planar_2r(), n_samples=bad, backend="casadi")
 
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(refine=-1), "bounds: refine must be a non-negative integer, got -1"),
+    (dict(seed=-1), "bounds: seed must be a non-negative integer, got -1"),
+    (dict(seed=1.5), "bounds: seed must be a non-negative integer, got 1.5"),
+    (dict(q_range=(1.0,)), "bounds: q_range must be (lo, hi) or shape (2, 2), got shape (1,)"),
+    (dict(q_range="wide"), "bounds: q_range must be (lo, hi) or shape (2, 2), got 'wide'"),
+    (dict(q_range=[[0, 1], [2, 1]]), "bounds: q_range must be finite with lo <= hi, got [[0.0, 1.0], [2.0, 1.0]]"),
+    (dict(backend="gpu"), "backend must be 'auto', 'compiled' or 'casadi' (or None), got 'gpu'"),
+])
+def test_bounds_option_errors(kw, msg):
+    with pytest.raises(ArgumentError) as exc:
+        bounds(models.planar_2r(), n_samples=10, **kw)
+    assert msg in str(exc.value) and isinstance(exc.value, ValueError)
+
+
+def test_bounds_model_and_dynamics_errors():
+    with pytest.raises(ArgumentError) as exc:
+        bounds("planar_2r")
+    assert str(exc.value) == ("bounds: model must be a Robot, LagrangianSystem, SymbolicModel or the result of "
+                              "rd.dynamics, got str 'planar_2r'")
+    with pytest.raises(ArgumentError, match="bounds: dynamics must have batch-first mass_matrix, coriolis_matrix, "
+                                            "gravity; object has no mass_matrix, coriolis_matrix, gravity"):
+        bounds(models.planar_2r(), dynamics=object())
+    dyn = rd.dynamics(models.planar_2r(), backend="casadi")
+    with pytest.raises(ArgumentError, match=re.escape("bounds: backend= applies when robodyn builds the kernels, "
+                                                      "not to a given dynamics object (its backend is 'casadi')")):
+        bounds(models.planar_2r(), dynamics=dyn, backend="casadi")
+
+
+def test_bounds_on_a_dynamics_object_a_system_and_a_symbolic_model():
+    robot = models.planar_2r()
+    dyn = rd.dynamics(robot, backend="casadi")
+    ref = bounds(robot, n_samples=100, refine=1, backend="casadi")
+    on_dyn = bounds(dyn, n_samples=100, refine=1)
+    assert on_dyn.as_dict() == ref.as_dict() and np.array_equal(on_dyn.q_k4, ref.q_k4)
+    assert on_dyn.backend == "casadi" and on_dyn.name == "planar_2r"
+    sym = rs.symbolic(robot)  # the closed form's kernels, the robot's joint box
+    on_sym = bounds(sym, n_samples=100, refine=1, backend="casadi")
+    assert on_sym.k0 == pytest.approx(ref.k0, rel=1e-10) and on_sym.k6 == pytest.approx(ref.k6, rel=1e-10)
+
+    class Plain:  # any object with the three methods; no backend attribute
+        mass_matrix, coriolis_matrix, gravity, n = dyn.mass_matrix, dyn.coriolis_matrix, dyn.gravity, 2
+
+    assert bounds(robot, n_samples=100, refine=1, dynamics=Plain()).backend == "given"
+    from robodyn.models.closed_chains import parallelogram
+
+    par = bounds(parallelogram(), n_samples=200, backend="casadi")
+    # the default numbers satisfy the decoupling condition: M = diag(0.72, 0.4975), S = 0
+    assert par.k0 == pytest.approx(0.4975, rel=1e-12) and par.k1 == pytest.approx(0.72, rel=1e-12)
+    assert par.k4 == pytest.approx(0.0, abs=1e-12) and not par.growth and par.name == "parallelogram"
+
+
+def test_rd_bounds_is_the_analysis_function_and_needs_no_sympy():
+    import subprocess
+    import sys
+
+    assert rd.bounds is bounds and rd.Bounds is bounds.__globals__["Bounds"]
+    code = ("import sys, robodyn as rd; b = rd.bounds(rd.models.pendulum(), n_samples=20, backend='casadi'); "
+            "print(type(b).__module__, 'sympy' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.stdout.split() == ["robodyn.analysis.bounds", "False"], proc.stderr

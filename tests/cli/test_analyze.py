@@ -24,3 +24,10 @@ def test_analyze_structure_conditions_properties_bounds(capsys):
     assert main(["analyze", "parallelogram", "--samples", "100", "--no-properties", "--conditions"]) == 0
     out = capsys.readouterr().out
     assert "always holds" in out
+
+
+def test_analyze_errors_are_one_line(capsys):
+    assert main(["analyze", "pendulum", "--seed", "-1", "--no-properties"]) == 1
+    assert capsys.readouterr().err == "ArgumentError: bounds: seed must be a non-negative integer, got -1\n"
+    assert main(["analyze", "parallelogram", "--tip", "t"]) == 1
+    assert capsys.readouterr().err == "DescriptionError: --tip applies to URDF files only, not to 'parallelogram'\n"

@@ -17,3 +17,15 @@ def test_derive_text_latex_numeric(capsys):
     assert "l_{c3}" in capsys.readouterr().out
     assert main(["derive", "planar_2r", "--numeric", "--terms", "M,S"]) == 0
     assert "S[1,2]" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["derive", "planar_2r", "--terms", "M,Q"],
+     "ClosedFormArgumentError: derive --terms: unknown term(s) 'Q' (expected some of M, c, g, S, christoffel, T, U)\n"),
+    (["derive", "planar_2r", "--terms", ","], "ClosedFormArgumentError: derive --terms: no terms (expected some of M, c, g, S, christoffel, T, U)\n"),
+    # a Lagrangian system is loaded like any model: URDF options are refused, not ignored
+    (["derive", "parallelogram", "--base", "b"], "DescriptionError: --base applies to URDF files only, not to 'parallelogram'\n"),
+])
+def test_derive_errors_are_one_line(argv, message, capsys):
+    assert main(argv) == 1
+    assert capsys.readouterr().err == message

@@ -116,3 +116,15 @@ def test_condition_argument_errors(kw, msg):
         rd.structural_conditions(sym, goal, **kw)
     assert isinstance(exc.value, ValueError) and msg in str(exc.value)
 
+
+
+def test_conditions_take_models_and_check_solve():
+    res = rd.structural_conditions(parallelogram(), "M_diagonal")  # a system stands for its closed form
+    assert res.possible and res.check()
+    with pytest.raises(rd.ArgumentError, match="structural_conditions: solve must be True or False, got 'yes'"):
+        rd.structural_conditions(parallelogram(), "M_diagonal", solve="yes")
+    with pytest.raises(rd.ArgumentError, match=r"unknown goal \['M_diagonal'\]"):
+        rd.structural_conditions(parallelogram(), ["M_diagonal"])
+    with pytest.raises(rd.ArgumentError,
+                       match="structural_conditions: expected a SymbolicModel, Robot or LagrangianSystem, got NoneType"):
+        rd.structural_conditions(None, "M_diagonal")

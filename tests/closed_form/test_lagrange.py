@@ -144,3 +144,53 @@ def test_symbolic_argument_errors():
         with pytest.raises(RobodynError, match=re.escape("params must be 'symbolic' or 'numeric', got 'num'")):
             rs.symbolic(model, params="num")
 
+
+
+# ---------------------------------------------------------------- options
+def test_symbolic_rejects_bad_simplify_and_non_models():
+    robot = models.planar_2r()
+    with pytest.raises(rd.ArgumentError, match=re.escape("symbolic: simplify must be True, False or 'auto', got 'yes'")):
+        rs.symbolic(robot, simplify="yes")
+    with pytest.raises(rd.ArgumentError, match=re.escape("symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got str")):
+        rs.symbolic("planar_2r")
+    from robodyn.closed_form._errors import ClosedFormArgumentError
+
+    assert issubclass(ClosedFormArgumentError, rd.ArgumentError) and issubclass(ClosedFormArgumentError, ValueError)
+
+
+def test_symbolic_of_a_symbolic_model_applies_the_options():
+    sym = rs.symbolic(models.planar_2r())
+    assert rs.symbolic(sym) is sym
+    raw = rs.symbolic(sym, simplify=False)
+    assert not raw.simplified and raw.params == sym.params
+    assert rs.symbolic(raw, simplify=True).simplified
+    num = rs.symbolic(sym, params="numeric")
+    assert num.params == () and num.M[1, 1] == sp.Rational(8, 100) + sp.Rational(3, 2) * sp.Rational(16, 100)
+
+
+def test_substitute_and_values_refuse_unknown_parameters():
+    sym = rs.symbolic(models.planar_2r())
+    msg = "unknown parameter 'x' (parameters: m1, m2, l1, lc1, lc2, I1, I2, g0)"
+    with pytest.raises(rd.ArgumentError, match=re.escape("substitute: " + msg)):
+        sym.substitute({"x": 1})
+    with pytest.raises(rd.ArgumentError, match=re.escape("substitute: unknown parameter 'q1'")):
+        sym.substitute({sym.q[0]: 0})  # a coordinate is not a parameter
+    with pytest.raises(rd.ArgumentError, match=re.escape("values: " + msg)):
+        sym.numeric_values({"x": 1.0})
+    with pytest.raises(rd.ArgumentError, match=re.escape("values: value of m1 must be a real number, got 'heavy'")):
+        sym.numeric_values({"m1": "heavy"})
+    with pytest.raises(rd.ArgumentError, match=re.escape("substitute: simplify must be True or False, got 'no'")):
+        sym.substitute({"m1": 2}, simplify="no")
+    assert sym.substitute({"m1": 2}).M[0, 0].has(sp.Symbol("m1", real=True)) is False
+    assert sym.numeric_values({"m1": 2.0})[syms(sym)["m1"]] == 2.0
+
+
+def test_cse_is_a_named_tuple_and_checks_its_terms():
+    sym = rs.symbolic(models.planar_2r(), simplify=False)
+    form = sym.cse(terms=("M", "g"))
+    repl, (M, g) = form
+    assert form.replacements is repl and M.shape == (2, 2) and g.shape == (2, 1)
+    with pytest.raises(rd.ArgumentError, match=re.escape("cse: unknown term(s) 'T' (expected some of M, c, g, S)")):
+        sym.cse(terms=("T",))
+    with pytest.raises(rd.ArgumentError, match=re.escape("cse: no terms (expected some of M, c, g, S)")):
+        sym.cse(terms=())

@@ -18,3 +18,25 @@ def test_planar_2r_compact_text_uses_textbook_abbreviations():
     assert "c_{12}" in tex and "l_{c2}" in tex and r"\dot{q}_{2}" in tex
     assert sym._repr_latex_().startswith("$$")
 
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(terms=("M", "Q")), "unknown term(s) 'Q' (expected some of M, c, g, S, christoffel, T, U)"),
+    (dict(terms=()), "no terms (expected some of M, c, g, S, christoffel, T, U)"),
+    (dict(numeric="yes"), "numeric must be True or False, got 'yes'"),
+])
+def test_text_and_latex_check_their_options(kw, msg):
+    import robodyn as rd
+
+    sym = rs.symbolic(models.pendulum())
+    for method in ("text", "latex"):
+        with pytest.raises(rd.ArgumentError) as exc:
+            getattr(sym, method)(**kw)
+        assert str(exc.value) == f"{method}: {msg}"
+
+
+def test_cli_terms_are_the_printable_terms():
+    from robodyn.cli.derive import TERMS
+    from robodyn.closed_form.printing import TERMS as PRINTABLE
+
+    assert TERMS == PRINTABLE

@@ -30,3 +30,26 @@ def test_mdot_minus_2s_skew_and_alternative_not_skew_2r():
     W2 = sp.Matrix(sym.Mdot) - 2 * Sp
     assert not same(W2[0, 1] + W2[1, 0], 0, sym.q)
 
+
+
+def test_properties_of_a_raw_model_are_checked_numerically():
+    """Unsimplified models (the large robots) take the numeric path: same verdicts."""
+    rep = rs.symbolic(models.planar_2r(), simplify=False).check_properties(n_samples=10)
+    assert rep.symmetric and rep.positive_definite_numeric and rep.skew_symmetric
+    assert rep.alternative_valid and not rep.alternative_skew and rep.n_samples == 10
+    assert rep.min_eigenvalue == pytest.approx(rs.symbolic(models.planar_2r()).check_properties(
+        n_samples=10, regressor=False).min_eigenvalue, rel=1e-12)
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(n_samples=0), "check_properties: n_samples must be a positive integer, got 0"),
+    (dict(n_samples=2.0), "check_properties: n_samples must be a positive integer, got 2.0"),
+    (dict(seed=-3), "check_properties: seed must be a non-negative integer, got -3"),
+    (dict(regressor="no"), "check_properties: regressor must be True or False, got 'no'"),
+])
+def test_properties_option_errors(kw, msg):
+    import robodyn as rd
+
+    with pytest.raises(rd.ArgumentError) as exc:
+        rs.symbolic(models.pendulum()).check_properties(**kw)
+    assert str(exc.value) == msg

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -40,3 +42,33 @@ def test_standard_regressor_numeric_tau_matches_kernels(rng):
         tau = np.asarray(f(*x, *[chain_vals[s] for s in extra]), dtype=float).ravel()
         assert np.allclose(tau, dyn.inverse_dynamics(x[:2], x[2:4], x[4:]), atol=1e-10)
 
+
+
+def test_regressor_functions_check_their_arguments():
+    import robodyn as rd
+    from robodyn.models.closed_chains import parallelogram
+
+    sym = rs.symbolic(models.planar_2r())
+    with pytest.raises(rd.ArgumentError, match="regressor: expected a SymbolicModel, Robot or LagrangianSystem, got int"):
+        rs.regressor(3)
+    with pytest.raises(rd.ArgumentError, match="base_parameters: expected a SymbolicModel, Robot or LagrangianSystem, got str"):
+        rs.base_parameters("2r")
+    with pytest.raises(rd.ArgumentError, match="standard_regressor: needs a serial Robot"):
+        rs.standard_regressor(parallelogram())
+    with pytest.raises(rd.ArgumentError, match="standard_regressor: simplify must be True or False, got 1"):
+        rs.standard_regressor(models.pendulum(), simplify=1)
+    for kw, msg in ((dict(n_samples=0), "n_samples must be a positive integer, got 0"),
+                    (dict(seed=-1), "seed must be a non-negative integer, got -1"),
+                    (dict(tol=0.0), "tol must be a number in (0, 1), got 0.0"),
+                    (dict(tol=float("nan")), "tol must be a number in (0, 1), got nan")):
+        with pytest.raises(rd.ArgumentError, match=re.escape("base_parameters: " + msg)):
+            rs.base_parameters(sym, **kw)
+
+
+def test_base_parameters_is_a_named_tuple_and_takes_models():
+    sym = rs.symbolic(models.planar_2r())
+    res = rs.base_parameters(sym)
+    beta, r = res
+    assert res.rank == r == 5 and res.beta == beta
+    assert rs.base_parameters(models.planar_2r()).rank == 5  # a robot stands for its closed form
+    assert rs.regressor(models.planar_2r()).pi == rs.regressor(sym).pi

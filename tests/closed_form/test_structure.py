@@ -53,3 +53,12 @@ def test_numeric_structure_probe_matches_exact_2r():
     assert probe.matrix_labels() == exact.matrix_labels()
     assert [e.depends_on for e in probe.entries()] == [e.depends_on for e in exact.entries()]
 
+
+
+def test_structure_takes_models_and_refuses_others():
+    import robodyn as rd
+    from robodyn.closed_form.structure import structure
+
+    assert structure(models.planar_2r()).matrix_labels() == _labels("planar_2r")
+    with pytest.raises(rd.ArgumentError, match="structure: expected a SymbolicModel, Robot or LagrangianSystem, got list"):
+        structure([])

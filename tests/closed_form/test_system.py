@@ -114,3 +114,11 @@ def test_lagrangian_system_rejects_nonlinear_omega():
     with pytest.raises(DescriptionError, match="linear in the velocities"):
         rs.symbolic(bad)
 
+
+
+def test_with_values_refuses_non_numbers():
+    with pytest.raises(DescriptionError) as exc:
+        parallelogram().with_values(m1="heavy")
+    assert str(exc.value) == "system 'parallelogram': value of parameter 'm1' must be a number, got 'heavy'"
+    with pytest.raises(rd.ArgumentError, match="system 'parallelogram': params must be 'symbolic' or 'numeric', got 'x'"):
+        parallelogram().chain(params="x")

@@ -41,3 +41,16 @@ def test_parallelogram_numeric_keywords_fold_numbers():
     num = rs.symbolic(parallelogram(), params="numeric")
     assert num.params == ()
 
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(m5=1.0), "model 'parallelogram': unknown parameter 'm5' (parameters: m1, m2, m3, m4, l1, l2,"),
+    (dict(m1="heavy"), "model 'parallelogram': parameter 'm1' must be a finite number, got 'heavy'"),
+    (dict(l1=float("nan")), "model 'parallelogram': parameter 'l1' must be a finite number, got nan"),
+    (dict(lc1=True), "model 'parallelogram': parameter 'lc1' must be a finite number, got True"),
+    (dict(m2=-1.0), "system 'parallelogram' body link2 field 'mass': the mass must be positive, got -1"),
+])
+def test_parallelogram_parameter_errors(kw, msg):
+    with pytest.raises(DescriptionError) as exc:
+        parallelogram(**kw)
+    assert msg in str(exc.value)

@@ -159,7 +159,7 @@ def joint_box(ev: Evaluator, q_range: Any, *, who: str) -> tuple[np.ndarray, np.
 def check_count(value: Any, minimum: int, what: str, *, who: str) -> int:
     """``value`` as an int ``>= minimum`` (bools and floats refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        kind = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        kind = {0: "a non-negative integer", 1: "a positive integer"}.get(minimum, f"an integer >= {minimum}")
         raise ArgumentError(f"{who}: {what} must be {kind}, got {value!r}")
     return int(value)
 
