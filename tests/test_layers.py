@@ -1,8 +1,8 @@
 """The package's layers: module-level imports only go up the data flow.
 
-descriptions → model → graphs → kernels → closed_form → cli. Imports inside functions (lazy,
-e.g. ``Robot.dynamics()``) are allowed; module-level ones are checked here. SymPy is imported
-only by the closed-form layer, so ``import robodyn`` stays light.
+descriptions → model → graphs → kernels → closed_form → analysis → report → cli. Imports inside
+functions (lazy, e.g. ``Robot.dynamics()``) are allowed; module-level ones are checked here.
+SymPy is imported only by the closed-form layer, so ``import robodyn`` stays light.
 """
 
 from __future__ import annotations
@@ -16,15 +16,17 @@ SRC = Path(__file__).resolve().parent.parent / "src" / "robodyn"
 
 # layer -> robodyn layers its modules must not import at module level
 FORBIDDEN = {
-    "errors": {"description", "model", "models", "graphs", "kernels", "closed_form", "cli"},
-    "description": {"graphs", "kernels", "closed_form", "cli"},
-    "model": {"graphs", "kernels", "closed_form", "cli"},
-    "models": {"graphs", "kernels", "closed_form", "cli"},
-    "graphs": {"kernels", "closed_form", "cli"},
-    "kernels": {"closed_form", "cli"},
-    "closed_form": {"cli"},
+    "errors": {"description", "model", "models", "graphs", "kernels", "closed_form", "analysis", "report", "cli"},
+    "description": {"graphs", "kernels", "closed_form", "analysis", "report", "cli"},
+    "model": {"graphs", "kernels", "closed_form", "analysis", "report", "cli"},
+    "models": {"graphs", "kernels", "closed_form", "analysis", "report", "cli"},
+    "graphs": {"kernels", "closed_form", "analysis", "report", "cli"},
+    "kernels": {"closed_form", "analysis", "report", "cli"},
+    "closed_form": {"analysis", "report", "cli"},
+    "analysis": {"report", "cli"},
+    "report": {"cli"},
 }
-NO_SYMPY = {"errors", "description", "model", "models", "graphs", "kernels"}
+NO_SYMPY = {"errors", "description", "model", "models", "graphs", "kernels", "analysis", "report"}
 
 
 def module_level_imports(path: Path) -> set[str]:

@@ -40,3 +40,21 @@ def test_cli_terms_are_the_printable_terms():
     from robodyn.closed_form.printing import TERMS as PRINTABLE
 
     assert TERMS == PRINTABLE
+
+
+def test_model_listing_is_the_text_as_data():
+    import robodyn as rd
+    from robodyn.closed_form.printing import model_listing
+
+    sym = rs.symbolic(models.planar_2r())
+    listing = model_listing(sym, terms=("M", "g"))
+    assert listing.head == "planar_2r: M(q) qdd + c(q, qd) + g(q) = u   (n = 2)"
+    assert [title for title, _ in listing.groups] == ["M(q) (symmetric; upper triangle)", "g(q)"]
+    m22 = listing.groups[0][1][2]
+    assert (m22.name, m22.latex_name, str(m22.expr)) == ("m22", "m_{22}", "I2 + lc2**2*m2")
+    assert listing.legend_text() == "where c1 = cos(q1), c2 = cos(q2), c12 = cos(q1 + q2)"
+    names = {str(k): v for k, v in listing.latex_names.items()}
+    assert names["c12"] == "c_{12}" and names["lc2"] == "l_{c2}" and names["qd1"] == r"\dot{q}_{1}"
+    assert model_listing(sym, numeric=True).parameters == ()
+    with pytest.raises(rd.ArgumentError, match="listing: 'planar_2r' is not simplified; list it with sym.text()"):
+        model_listing(rs.symbolic(models.planar_2r(), simplify=False))

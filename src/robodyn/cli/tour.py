@@ -1,16 +1,25 @@
-"""``robodyn tour``: the main job — the built-in robots and their dynamics, end to end."""
+"""``robodyn tour``: the main job — the built-in robots and their dynamics, end to end.
+
+The tour computes everything first and collects it in a :class:`robodyn.report.Report`, then
+prints the report's text; with ``--out DIR`` it also writes ``DIR/report.html`` (self-contained,
+formulas as MathML) and ``DIR/report.md``.
+"""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``tour`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("tour", help="a tour of the built-in robots and their dynamic models")
     p.add_argument("--backend", choices=("auto", "compiled", "casadi"), default="auto",
                    help="kernel backend: compiled C (auto, when a compiler is found) or CasADi's evaluator")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="also write the report as DIR/report.html and DIR/report.md (DIR is created)")
     p.set_defaults(func=run)
 
 
@@ -18,46 +27,82 @@ def _fmt(a: np.ndarray) -> str:
     return np.array2string(np.asarray(a), precision=4, suppress_small=True, max_line_width=100)
 
 
-def run(args: argparse.Namespace) -> int:
-    import robodyn as rd
+def _matrix_rows(A: np.ndarray) -> list[tuple[Any, ...]]:
+    return [(str(i + 1), *row) for i, row in enumerate(np.asarray(A))]
 
-    print("robodyn tour — the built-in robots\n")
+
+def tour_report(backend: str | None = None) -> Any:
+    """Compute the tour and return its :class:`robodyn.report.Report` (nothing is printed).
+
+    Parameters
+    ----------
+    backend : {"compiled", "casadi"}, optional
+        Kernel backend (default: as ``rd.dynamics``).
+    """
+    import robodyn as rd
+    from robodyn.closed_form.printing import model_listing
+    from robodyn.report import Report
+    from robodyn.report.results import add_conditions, add_listing, add_structure, conditions_title, structure_title
+
+    report = Report("robodyn tour — the built-in robots")
+    zoo = report.section()
     for name in rd.models.available():
-        print(rd.models.get(name).summary())
-        print()
+        zoo.preformatted(rd.models.get(name).summary())
 
     robot = rd.models.planar_2r()
-    dyn = rd.dynamics(robot, backend=None if args.backend == "auto" else args.backend)
-    q = np.array([0.3, 0.6])
-    qd = np.array([0.5, -0.4])
-    qdd = np.array([1.0, 2.0])
-    print("Planar 2R dynamic model  M(q) q̈ + c(q, q̇) + g(q) = τ   (Newton–Euler kernels)")
-    print(f"  q = {_fmt(q)} rad, q̇ = {_fmt(qd)} rad/s, q̈ = {_fmt(qdd)} rad/s²")
+    dyn = rd.dynamics(robot, backend=backend)
+    q, qd, qdd = np.array([0.3, 0.6]), np.array([0.5, -0.4]), np.array([1.0, 2.0])
     M = dyn.mass_matrix(q)
-    print("  M(q) [kg·m²] =\n    " + _fmt(M).replace("\n", "\n    "))
-    print(f"  c(q, q̇) [N·m] = {_fmt(dyn.coriolis(q, qd))}")
-    print(f"  g(q) [N·m] = {_fmt(dyn.gravity(q))}")
+    c, g = dyn.coriolis(q, qd), dyn.gravity(q)
     tau = dyn.inverse_dynamics(q, qd, qdd)
-    print(f"  τ = M q̈ + c + g [N·m] = {_fmt(tau)}")
-    print(f"  forward dynamics q̈(q, q̇, τ) = {_fmt(dyn.forward_dynamics(q, qd, tau))} (recovers q̈)")
+    qdd_fd = dyn.forward_dynamics(q, qd, tau)
     S = dyn.coriolis_matrix(q, qd)
-    print("  S(q, q̇) (Christoffel, c = S q̇) =\n    " + _fmt(S).replace("\n", "\n    "))
-    print(f"  M symmetric positive definite: eigenvalues {_fmt(np.linalg.eigvalsh(M))}")
-    print(f"  kernels: {dyn.backend}")
+    two = report.section("Planar 2R dynamic model  M(q) q̈ + c(q, q̇) + g(q) = τ   (Newton–Euler kernels)")
+    two.table(("joint", "q", "q̇", "q̈", "c(q, q̇)", "g(q)", "τ", "q̈ from τ"),
+              [(str(i + 1), q[i], qd[i], qdd[i], c[i], g[i], tau[i], qdd_fd[i]) for i in range(robot.n)],
+              units=("", "rad", "rad/s", "rad/s²", "N·m", "N·m", "N·m", "rad/s²"), decimals=4,
+              caption="at a sample state: τ = M q̈ + c + g; forward dynamics q̈(q, q̇, τ) recovers q̈")
+    two.table(("", "1", "2"), _matrix_rows(M), caption="M(q) [kg·m²]", decimals=4)
+    two.table(("", "1", "2"), _matrix_rows(S), caption="S(q, q̇) (Christoffel, c = S q̇) [kg·m²/s]", decimals=4)
+    two.paragraph(f"M symmetric positive definite: eigenvalues {_fmt(np.linalg.eigvalsh(M))}")
+    two.paragraph(f"kernels: {dyn.backend}")
 
-    print("\nThe same model in closed form (SymPy, Euler–Lagrange):")
     sym = rd.symbolic(robot)
-    print("  " + sym.text().replace("\n", "\n  "))
-    print("\n" + str(sym.structure()))
+    add_listing(report.section("The same model in closed form (SymPy, Euler–Lagrange)"), model_listing(sym))
+    st = sym.structure()
+    add_structure(report.section(structure_title(st)), st)
 
-    print("\nThe parallelogram arm (closed chain, minimal coordinates):")
     par = rd.models.parallelogram()
     psym = rd.symbolic(par)
-    print("  m12 = " + str(psym.M[0, 1]))
-    print(rd.structural_conditions(psym, "M_diagonal"))
-    pdyn = rd.dynamics(par, backend=None if args.backend == "auto" else args.backend)
-    qp = np.array([0.4, 1.9])
-    print(f"  its default numbers satisfy it: M(q) at q = {_fmt(qp)} (compiled from the closed form) =")
-    print("    " + _fmt(pdyn.mass_matrix(qp)).replace("\n", "\n    "))
-    print(f"  c(q, q̇) at q̇ = (1, -1): {_fmt(pdyn.coriolis(qp, np.array([1.0, -1.0])))}, g(q) = {_fmt(pdyn.gravity(qp))}")
+    cond = rd.structural_conditions(psym, "M_diagonal")
+    verification = cond.verify()
+    pdyn = rd.dynamics(par, backend=backend)
+    qp, qdp = np.array([0.4, 1.9]), np.array([1.0, -1.0])
+    Mp, cp, gp = pdyn.mass_matrix(qp), pdyn.coriolis(qp, qdp), pdyn.gravity(qp)
+    arm = report.section("The parallelogram arm (closed chain, minimal coordinates)")
+    import sympy as sp
+
+    m12 = sp.Symbol("m12")
+    arm.formula(psym.M[0, 1], lhs=m12, names={**psym.latex_names, m12: "m_{12}"})
+    arm.paragraph(conditions_title(cond) + ":")
+    add_conditions(arm, cond, verification)
+    arm.paragraph(f"its default numbers satisfy it: at q = {_fmt(qp)} rad, q̇ = {_fmt(qdp)} rad/s "
+                  "(kernels compiled from the closed form)")
+    arm.table(("", "1", "2"), _matrix_rows(Mp), caption="M(q) [kg·m²]", decimals=4)
+    arm.table(("coordinate", "c(q, q̇)", "g(q)"), [(str(i + 1), cp[i], gp[i]) for i in range(par.n)],
+              units=("", "N·m", "N·m"), decimals=4)
+    return report
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute the tour, print its report; write HTML and Markdown with ``--out``; exit status 0."""
+    from robodyn.report.document import check_folder
+
+    if args.out is not None:
+        check_folder(args.out)  # fail before computing, not after
+    report = tour_report(None if args.backend == "auto" else args.backend)
+    print(report.text())
+    if args.out is not None:
+        files = report.write(args.out)
+        print(f"\nreport written: {files.html}, {files.markdown}")
     return 0

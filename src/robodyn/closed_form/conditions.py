@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import sympy as sp
 
@@ -28,12 +28,27 @@ from robodyn.errors import RobodynError
 from robodyn.closed_form import trig
 from robodyn.closed_form._errors import ClosedFormArgumentError, check_flag
 
-__all__ = ["GOALS", "ConditionResult", "structural_conditions"]
+__all__ = ["GOALS", "ConditionResult", "Verification", "structural_conditions"]
 
 GOALS = (
     "M_diagonal", "M_constant", "M_entry_zero", "c_zero",
     "gravity_free", "gravity_component_zero", "gravity_decoupled",
 )
+
+
+class Verification(NamedTuple):
+    """A solution checked by substitution: whether the goal holds, and the model's structure then."""
+
+    checked: bool
+    structure: Any
+
+    def text(self) -> str:
+        """``"with it (checked by substitution: yes): M diagonal yes, ..."``."""
+        yn = {True: "yes", False: "no"}
+        st = self.structure
+        return (f"with it (checked by substitution: {yn[self.checked]}): M diagonal {yn[st.M_diagonal]}, "
+                f"M constant {yn[st.M_constant]}, c = 0 {yn[st.c_zero]}, g = 0 {yn[st.g_zero]}, "
+                f"g decoupled {yn[st.g_decoupled]}")
 
 
 @dataclass
@@ -90,6 +105,17 @@ class ConditionResult:
             return self.model
         return self.model.substitute(self.substitution(solution))
 
+    def verify(self, solution: int | dict | None = 0) -> "Verification":
+        """Substitute a solution, check the goal symbolically and take the structure of the
+        result (the last line of ``str(result)``); computed on each call.
+
+        Raises
+        ------
+        RobodynError
+            If there is no solved form (impossible goal, nothing solved).
+        """
+        return Verification(self.check(solution), self.apply(solution).structure())
+
     def check(self, solution: int | dict | None = 0) -> bool:
         """Substitute a solution and verify symbolically that the goal holds."""
         if not self.possible:
@@ -118,13 +144,7 @@ class ConditionResult:
         for sol, why in self.rejected[:3]:
             lines.append("  rejected: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in sol.items()) + f" ({why})")
         if self.solutions:
-            st = self.apply().structure()
-            yn = {True: "yes", False: "no"}
-            lines.append(
-                f"  with it (checked by substitution: {yn[self.check()]}): M diagonal {yn[st.M_diagonal]}, "
-                f"M constant {yn[st.M_constant]}, c = 0 {yn[st.c_zero]}, g = 0 {yn[st.g_zero]}, "
-                f"g decoupled {yn[st.g_decoupled]}"
-            )
+            lines.append("  " + self.verify().text())
         return "\n".join(lines)
 
 

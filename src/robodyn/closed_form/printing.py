@@ -7,13 +7,14 @@ Models that are not simplified (large robots) are printed in common-subexpressio
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import sympy as sp
 
 from robodyn.closed_form._errors import ClosedFormArgumentError, check_flag, check_terms
 
-__all__ = ["model_text", "model_latex", "entries", "TERMS"]
+__all__ = ["model_text", "model_latex", "model_listing", "Listing", "ListingEntry", "entries", "TERMS"]
 
 #: the terms that can be printed
 TERMS = ("M", "c", "g", "S", "christoffel", "T", "U")
@@ -28,8 +29,8 @@ def entries(sym: Any, term: str) -> list[tuple[str, str, sp.Expr]]:
         return [(f"S[{i + 1},{j + 1}]", f"S_{{{i + 1}{j + 1}}}", sym.S[i, j]) for i in range(n) for j in range(n)]
     if term in ("c", "g"):
         mat = getattr(sym, term)
-        # c[i], g[i] in text: "c1" is the abbreviation of cos(q1)
-        return [(f"{term}[{i + 1}]", f"{term}_{{{i + 1}}}", mat[i]) for i in range(n)]
+        # c[i], g[i] ([c]_{i} in LaTeX): "c1" (c_{1}) is the abbreviation of cos(q1)
+        return [(f"{term}[{i + 1}]", f"[{term}]_{{{i + 1}}}", mat[i]) for i in range(n)]
     if term == "christoffel":
         C = sym.christoffel
         return [(f"c[{i + 1},{j + 1},{k + 1}]", f"c_{{{i + 1}{j + 1}{k + 1}}}", C[i, j, k])
@@ -53,32 +54,103 @@ def _latex_names(sym: Any) -> dict:
     return names
 
 
-def model_text(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
-    """The model as plain text (one line per entry, a legend of abbreviations at the end)."""
-    terms = check_terms(terms, TERMS, "text")
-    check_flag(numeric, "numeric", "text")
-    head = f"{sym.name}: M(q) qdd + c(q, qd) + g(q) = u   (n = {sym.n})"
-    lines = [head]
-    if sym.params and not numeric:
-        lines.append("parameters: " + ", ".join(str(p) for p in sym.params))
+#: headings of the terms in listings
+TITLES = {"M": "M(q) (symmetric; upper triangle)", "c": "c(q, qd)", "g": "g(q)", "S": "S(q, qd)",
+          "christoffel": "Christoffel symbols c_ijk (nonzero, j <= k)", "T": "kinetic energy", "U": "potential energy"}
+
+
+@dataclass(frozen=True)
+class ListingEntry:
+    """One entry of a listing: its text name (``m11``, ``c[1]``), LaTeX name (``m_{11}``) and
+    compact expression (in the abbreviation symbols ``c12``, ...)."""
+
+    name: str
+    latex_name: str
+    expr: sp.Expr
+
+
+@dataclass(frozen=True)
+class Listing:
+    """A simplified model laid out for printing: what :func:`model_text` prints, as data.
+
+    Attributes
+    ----------
+    head : str
+        ``"<name>: M(q) qdd + c(q, qd) + g(q) = u   (n = <n>)"``.
+    parameters : tuple of sympy.Symbol
+        The parameters (empty with ``numeric``).
+    groups : tuple of (str, tuple of ListingEntry)
+        Each term's heading and entries.
+    legend : tuple of (sympy.Symbol, sympy.Expr)
+        The abbreviations used (``c12`` → ``cos(q1 + q2)``), shortest first.
+    latex_names : dict
+        LaTeX names of every symbol in the entries (parameters, q, q̇, q̈, abbreviations).
+    """
+
+    head: str
+    parameters: tuple
+    groups: tuple
+    legend: tuple
+    latex_names: dict
+
+    def legend_text(self) -> str:
+        """``"where c1 = cos(q1), ..."`` ("" without abbreviations)."""
+        return "where " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in self.legend) if self.legend else ""
+
+
+def model_listing(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False,
+                  who: str = "listing") -> Listing:
+    """The entries of the chosen terms of a simplified model, with abbreviations (see :class:`Listing`).
+
+    Raises
+    ------
+    ClosedFormArgumentError
+        An unknown term, a non-bool ``numeric``, or a model that is not simplified (large models
+        are listed in common-subexpression form by :func:`model_text`).
+    """
+    terms = check_terms(terms, TERMS, who)
+    check_flag(numeric, "numeric", who)
     if not sym.simplified:
-        return "\n".join(lines + [_cse_text(sym, terms, numeric)])
+        raise ClosedFormArgumentError(f"{who}: {sym.name!r} is not simplified; list it with sym.text() (CSE form)")
+    head = f"{sym.name}: M(q) qdd + c(q, qd) + g(q) = u   (n = {sym.n})"
     legend: dict[sp.Symbol, sp.Expr] = {}
-    titles = {"M": "M(q) (symmetric; upper triangle)", "c": "c(q, qd)", "g": "g(q)", "S": "S(q, qd)",
-              "christoffel": "Christoffel symbols c_ijk (nonzero, j <= k)", "T": "kinetic energy", "U": "potential energy"}
+    groups = []
     for term in terms:
-        lines.append(titles.get(term, term) + ":")
-        for name, _, e in entries(sym, term):
+        out = []
+        for name, latex_name, e in entries(sym, term):
             if numeric:
                 e = sym.simp(sp.nsimplify(e.xreplace({k: sp.Rational(repr(v)) for k, v in sym.values.items()})))
             ce, leg = sym.compact(e)
             legend.update(leg)
             if numeric:
                 ce = sp.N(ce, 6)
-            lines.append(f"  {name} = {sp.sstr(ce)}")
-    if legend:
-        items = sorted(legend.items(), key=lambda kv: (len(str(kv[0])), str(kv[0])))
-        lines.append("where " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in items))
+            out.append(ListingEntry(name, latex_name, ce))
+        groups.append((TITLES.get(term, term), tuple(out)))
+    items = tuple(sorted(legend.items(), key=lambda kv: (len(str(kv[0])), str(kv[0]))))
+    names = _latex_names(sym)
+    for k, v in items:  # the LaTeX name of each abbreviation: c12 -> c_{12}
+        names[k] = str(sym.compact(v, latex=True).expr)
+    return Listing(head, () if numeric else tuple(sym.params), tuple(groups), items, names)
+
+
+def model_text(sym: Any, *, terms: tuple[str, ...] = ("M", "c", "g"), numeric: bool = False) -> str:
+    """The model as plain text (one line per entry, a legend of abbreviations at the end)."""
+    terms = check_terms(terms, TERMS, "text")
+    check_flag(numeric, "numeric", "text")
+    if not sym.simplified:
+        lines = [f"{sym.name}: M(q) qdd + c(q, qd) + g(q) = u   (n = {sym.n})"]
+        if sym.params and not numeric:
+            lines.append("parameters: " + ", ".join(str(p) for p in sym.params))
+        return "\n".join(lines + [_cse_text(sym, terms, numeric)])
+    listing = model_listing(sym, terms=terms, numeric=numeric, who="text")
+    lines = [listing.head]
+    if listing.parameters:
+        lines.append("parameters: " + ", ".join(str(p) for p in listing.parameters))
+    for title, items in listing.groups:
+        lines.append(title + ":")
+        lines += [f"  {e.name} = {sp.sstr(e.expr)}" for e in items]
+    if listing.legend:
+        lines.append(listing.legend_text())
     return "\n".join(lines)
 
 

@@ -1,0 +1,85 @@
+"""The Report model: blocks, validation, number formatting, writing files."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from robodyn.errors import ArgumentError
+from robodyn.report import Figure, Formula, Report, Table, format_number
+from tests.report._sample import sample_report, tiny_png
+
+
+@pytest.mark.parametrize("x, decimals, text", [
+    (0.32, 4, "0.32"), (1.0, 4, "1"), (-0.00001, 4, "0"), (31.77432, 4, "31.7743"), (2, None, "2"),
+    (1 / 3, None, "0.333333"), (1.5e-9, None, "1.5e-09"), (math.inf, 2, "inf"), (-math.inf, None, "-inf"),
+    (math.nan, 3, "nan"), (np.float32(0.25), 2, "0.25"), (np.int64(7), 1, "7"),
+])
+def test_format_number(x, decimals, text):
+    assert format_number(x, decimals) == text
+
+
+def test_table_data_and_columns():
+    t = Table(("joint", "q", "note"), ((1, 0.5, "a"), (2, None, "b")), ("", "rad", ""), decimals=2)
+    assert t.labels == ("joint", "q [rad]", "note")
+    assert t.numeric_columns() == (True, True, False)
+    assert [t.cell(c) for c in t.rows[1]] == ["2", "", "b"]
+
+
+@pytest.mark.parametrize("make, msg", [
+    (lambda: Table(("a", "b"), ((1,),)), "report: table row 1 has 1 entries for 2 columns"),
+    (lambda: Table(("a",), ((1,),), ("kg", "m")), "report: a table with 1 columns needs 1 units, got 2"),
+    (lambda: Table(("a",), ((object(),),)), "report: table row 1: a cell must be a number, a string or None"),
+    (lambda: Table(("a",), ((True,),)), "report: table row 1: a cell must be a number, a string or None, got True"),
+    (lambda: Table(("a",), ("x",)), "report: table row 1 must be a sequence, got 'x'"),
+    (lambda: Table((), ()), "report: a table needs at least one column"),
+    (lambda: Table("ab", ()), "report: a table's header must be a sequence of strings, got 'ab'"),
+    (lambda: Table(("a",), ((1,),), decimals=-1), "report: decimals must be an integer in 0..15 or None, got -1"),
+    (lambda: Formula(3), "report: a formula must be a SymPy expression or a LaTeX string, got 3"),
+    (lambda: Formula("x^2", lhs=sp.Symbol("y")), "report: a LaTeX formula takes no lhs"),
+    (lambda: Formula(sp.Symbol("x"), lhs="y"), "report: a formula's lhs must be a SymPy expression, got 'y'"),
+    (lambda: Figure(b"GIF89a"), "report: a figure must be PNG bytes, got b'GIF89a'"),
+    (lambda: Report(3), "report: the report title must be a string, got 3"),
+    (lambda: Report("r").section("s").add("text"), "report: not a report block: 'text'"),
+    (lambda: Report("r").section("s").paragraph(1.5), "report: a paragraph must be a string, got 1.5"),
+])
+def test_block_validation(make, msg):
+    with pytest.raises(ArgumentError) as exc:
+        make()
+    assert str(exc.value).startswith(msg)
+
+
+def test_formula_sides_text_and_latex():
+    x, y = sp.symbols("x1 y", real=True)
+    f = Formula(sp.Eq(y, 2 * x, evaluate=False), names={x: r"\xi_{1}"}, label="solved:")
+    assert f.sides() == (y, 2 * x) and f.text() == "solved: y = 2*x1" and f.latex() == r"y = 2 \xi_{1}"
+    assert Formula(x**2).text() == "x1**2" and Formula(r"\alpha").latex() == r"\alpha"
+
+
+def test_sections_collect_blocks_in_order():
+    r = sample_report()
+    assert [s.title for s in r.sections] == ["", "Model of a_pendulum | one link"]
+    kinds = [type(b).__name__ for b in r.sections[1].blocks]
+    assert kinds == ["Paragraph", "Preformatted", "Table", "Formula", "Formula", "Formula", "Formula", "Figure"]
+    assert repr(r) == "Report(title='Pendulum & friends <test>', sections=2)"
+    assert r.sections[1].blocks[-1].png == tiny_png()
+
+
+def test_write_creates_the_folder_and_both_files(tmp_path):
+    r = sample_report()
+    files = r.write(tmp_path / "new" / "dir")
+    assert files.html == tmp_path / "new" / "dir" / "report.html" and files.markdown.name == "report.md"
+    assert files.html.read_text(encoding="utf-8") == r.html()
+    assert files.markdown.read_text(encoding="utf-8") == r.markdown()
+
+
+def test_write_errors_are_robodyn_errors(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(ArgumentError, match="report: cannot create the folder '.*file/sub': Not a directory"):
+        sample_report().write(blocker / "sub")
+    with pytest.raises(ArgumentError, match="report: cannot create the folder '.*file': File exists"):
+        sample_report().write(blocker)
