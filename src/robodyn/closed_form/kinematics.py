@@ -40,7 +40,7 @@ import sympy as sp
 from robodyn.closed_form._errors import ClosedFormArgumentError, ModelTypeError
 
 __all__ = ["SymBody", "SymChain", "exact", "exact_angle", "chain_from_robot", "joint_symbols",
-           "rot_x", "rot_z", "trans", "dh_inertials"]
+           "rot_x", "rot_z", "trans", "dh_inertials", "find_parameter"]
 
 
 def exact(x: float) -> sp.Expr:
@@ -73,6 +73,24 @@ def exact_unit(x: float) -> sp.Expr:
         if abs(abs(x) - float(cand)) < 1e-12:
             return cand if x > 0 else -cand
     return exact(x)
+
+
+def find_parameter(k: Any, params: Any, where: str, error: type = ClosedFormArgumentError) -> sp.Symbol:
+    """The symbol of ``params`` that ``k`` (a symbol, or a symbol's name) stands for.
+
+    Raises
+    ------
+    error
+        ``"<where>: unknown parameter 'x' (parameters: m1, ...)"`` when there is none.
+    """
+    if isinstance(k, sp.Symbol) and k in params:
+        return k
+    key = k.name if isinstance(k, sp.Symbol) else k
+    for s in params:
+        if isinstance(key, str) and s.name == key:
+            return s
+    known = ", ".join(map(str, params)) or "none"
+    raise error(f"{where}: unknown parameter {str(key)!r} (parameters: {known})")
 
 
 def joint_symbols(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:

@@ -34,7 +34,7 @@ import sympy as sp
 
 from robodyn.closed_form import trig
 from robodyn.closed_form._errors import ClosedFormArgumentError, ModelTypeError, check_flag, check_terms
-from robodyn.closed_form.kinematics import SymChain, chain_from_robot, check_params, exact
+from robodyn.closed_form.kinematics import SymChain, chain_from_robot, check_params, exact, find_parameter
 
 __all__ = ["SymbolicModel", "symbolic", "derive", "as_symbolic", "CSEForm"]
 
@@ -214,7 +214,7 @@ class SymbolicModel:
         subs = {}
         for k, v in values.items():
             try:
-                subs[_parameter(k, self.params, "substitute")] = sp.sympify(v)
+                subs[find_parameter(k, self.params, "substitute")] = sp.sympify(v)
             except (sp.SympifyError, TypeError):
                 raise ClosedFormArgumentError(f"substitute: value of {k} must be a number or a SymPy expression, got {v!r}") from None
         simplify = self.simplified if simplify is None else check_flag(simplify, "simplify", "substitute")
@@ -241,7 +241,7 @@ class SymbolicModel:
         """
         out = dict(self.values)
         for k, v in (values or {}).items():
-            key = _parameter(k, self.params, "values")
+            key = find_parameter(k, self.params, "values")
             try:
                 out[key] = float(v)
             except (TypeError, ValueError):
@@ -351,18 +351,6 @@ def _param_order(s: sp.Symbol) -> tuple:
     name = str(s)
     num = re.findall(r"\d+", name)
     return (_KIND_ORDER.get(name[0], 7), int(num[0]) if num else 0, name)
-
-
-def _parameter(k: Any, params: tuple[sp.Symbol, ...], who: str) -> sp.Symbol:
-    """The parameter of ``params`` that ``k`` (a symbol or a name) stands for."""
-    if isinstance(k, sp.Symbol) and k in params:
-        return k
-    if isinstance(k, (str, sp.Symbol)):
-        for s in params:
-            if str(s) == str(k):
-                return s
-    known = ", ".join(map(str, params)) or "none"
-    raise ClosedFormArgumentError(f"{who}: unknown parameter {str(k)!r} (parameters: {known})")
 
 
 #: terms that :meth:`SymbolicModel.cse` can take

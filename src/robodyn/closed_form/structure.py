@@ -29,6 +29,12 @@ class EntryInfo:
     velocities: tuple[str, ...] = ()
 
     @property
+    def dependencies(self) -> str:
+        """``"q2; qd1, qd2"``: the joint variables, then the velocities (``"-"`` for none)."""
+        dep = ", ".join(self.depends_on) or "-"
+        return dep + ("; " + ", ".join(self.velocities) if self.velocities else "")
+
+    @property
     def label(self) -> str:
         """Textbook notation: ``m11(q2)``, ``m22``, ``0``."""
         if self.kind == "zero":
@@ -96,11 +102,7 @@ class Structure:
         for row in labels:
             lines.append("  [ " + "  ".join(s.ljust(width) for s in row) + " ]")
         lines.append(f"{'entry':<8}{'kind':<10}depends on")
-        for e in self.entries():
-            dep = ", ".join(e.depends_on) or "-"
-            if e.velocities:
-                dep += "; " + ", ".join(e.velocities)
-            lines.append(f"{e.name:<8}{e.kind:<10}{dep}")
+        lines += [f"{e.name:<8}{e.kind:<10}{e.dependencies}" for e in self.entries()]
         lines.append(self.summary())
         return "\n".join(lines)
 

@@ -16,7 +16,7 @@ import sympy as sp
 
 from robodyn.errors import DescriptionError
 from robodyn.closed_form import trig
-from robodyn.closed_form.kinematics import SymBody, SymChain, check_params, exact
+from robodyn.closed_form.kinematics import SymBody, SymChain, check_params, exact, find_parameter
 
 __all__ = ["SystemBody", "LagrangianSystem", "auto_latex"]
 
@@ -325,15 +325,7 @@ class LagrangianSystem:
 
     def _sym(self, k: Any) -> sp.Symbol:
         """The parameter symbol of a name or symbol (matched by name)."""
-        params = self.free_parameters()
-        if isinstance(k, sp.Symbol) and k in params:
-            return k
-        key = k.name if isinstance(k, sp.Symbol) else k
-        for s in params:
-            if str(s) == str(key):
-                return s
-        known = ", ".join(map(str, params)) or "none"
-        raise DescriptionError(f"system {self.name!r}: unknown parameter {str(key)!r} (parameters: {known})")
+        return find_parameter(k, self.free_parameters(), f"system {self.name!r}", DescriptionError)
 
     def free_parameters(self) -> tuple[sp.Symbol, ...]:
         """All parameter symbols (not coordinates or velocities)."""

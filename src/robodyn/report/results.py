@@ -42,13 +42,7 @@ def add_structure(section: Section, st: Any) -> Section:
     labels = st.matrix_labels()
     width = max(len(s) for row in labels for s in row)
     section.preformatted("M =\n" + "\n".join("  [ " + "  ".join(s.ljust(width) for s in row) + " ]" for row in labels))
-    rows = []
-    for e in st.entries():
-        dep = ", ".join(e.depends_on) or "-"
-        if e.velocities:
-            dep += "; " + ", ".join(e.velocities)
-        rows.append((e.name, e.kind, dep))
-    section.table(("entry", "kind", "depends on"), rows)
+    section.table(("entry", "kind", "depends on"), [(e.name, e.kind, e.dependencies) for e in st.entries()])
     section.paragraph(st.summary())
     return section
 
