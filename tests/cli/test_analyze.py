@@ -1,10 +1,15 @@
-"""robodyn analyze MODEL."""
+"""robodyn analyze MODEL (the bounds on CasADi's evaluator: the output is checked, not the compiler)."""
 
 from __future__ import annotations
 
 import pytest
 
 from robodyn.cli.main import main
+
+
+@pytest.fixture(autouse=True)
+def _evaluator(monkeypatch):
+    monkeypatch.setenv("ROBODYN_BACKEND", "casadi")
 
 
 def test_cli_refuses_bad_samples(capsys):
