@@ -194,3 +194,12 @@ def test_cse_is_a_named_tuple_and_checks_its_terms():
         sym.cse(terms=("T",))
     with pytest.raises(rd.ArgumentError, match=re.escape("cse: no terms (expected some of M, c, g, S)")):
         sym.cse(terms=())
+
+
+def test_numeric_params_of_a_symbolic_model_need_every_value():
+    sym = rs.symbolic(models.planar_2r())
+    m9 = sp.Symbol("m9", real=True)
+    partial = sym.substitute({"m1": m9})  # m9 has no value
+    with pytest.raises(rd.ArgumentError, match=re.escape("symbolic: params='numeric' needs a value for every "
+                                                         "parameter of 'planar_2r'; none for m9")):
+        rs.symbolic(partial, params="numeric")

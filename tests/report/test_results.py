@@ -48,10 +48,11 @@ def test_structure_section():
 def test_conditions_sections():
     psym = rs.symbolic(parallelogram())
     res = rs.structural_conditions(psym, "M_diagonal")
-    ver = res.verify()
+    ver = res.verification  # computed with the result, shown by str() and the report
     assert ver.checked and ver.structure.M_diagonal and ver.text() in str(res)
+    assert res.verify() == (ver.checked, res.verify().structure) and res.verify().text() == ver.text()
     r = Report("r")
-    section = add_conditions(r.section(conditions_title(res)), res, ver)
+    section = add_conditions(r.section(conditions_title(res)), res)
     assert section.title == "parallelogram: conditions for M_diagonal"
     texts = [b.text() if isinstance(b, Formula) else b.text for b in section.blocks]
     assert texts == ["l1*lc4*m4 = l2*lc3*m3", "solved: lc3 = l1*lc4*m4/(l2*m3)", ver.text()]

@@ -79,6 +79,10 @@ class ConditionResult:
         link lengths ``l{i}`` (declared nonzero) > 0, ``g0`` > 0, principal moments
         (``I{i}``, ``I{i}xx``, ``I{i}yy``, ``I{i}zz``) and motor inertias ``Bm{i}`` ≥ 0; CoM
         parameters (``lc{i}``, ``c{i}x`` ...) take any sign (a CoM beyond the joint is physical).
+    verification : Verification or None
+        The first solution substituted and checked, with the model's structure then (computed
+        by :func:`structural_conditions` when there is a solution; None otherwise). ``str``
+        shows it and computes nothing.
     """
 
     goal: str
@@ -91,6 +95,7 @@ class ConditionResult:
     options: dict = field(default_factory=dict)
     reason: str = ""
     rejected: list = field(default_factory=list)
+    verification: Any = None
 
     def substitution(self, solution: int | dict | None = 0) -> dict:
         if isinstance(solution, dict):
@@ -143,8 +148,8 @@ class ConditionResult:
             lines.append("  solved: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in s.items()))
         for sol, why in self.rejected[:3]:
             lines.append("  rejected: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in sol.items()) + f" ({why})")
-        if self.solutions:
-            lines.append("  " + self.verify().text())
+        if self.verification is not None:
+            lines.append("  " + self.verification.text())
         return "\n".join(lines)
 
 
@@ -369,7 +374,10 @@ def structural_conditions(
         if rejected and not kept:
             possible = False
             reason = "every solution is unphysical: " + "; ".join(w for _, w in rejected[:3])
-    return ConditionResult(goal, sym, relations, solutions, False, possible, coeffs, options, reason, rejected)
+    result = ConditionResult(goal, sym, relations, solutions, False, possible, coeffs, options, reason, rejected)
+    if possible and solutions:
+        result.verification = result.verify()
+    return result
 
 
 _MOMENT = re.compile(r"I\d+(xx|yy|zz)?|Bm\d+")

@@ -378,7 +378,7 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic", who: str = "symbol
     T = sp.eye(4)
     axes: list[sp.Matrix] = []
     types = tuple(robot.joint_types)
-    if robot.dh is not None and robot.dh_convention in ("standard", "modified"):
+    if robot.dh is not None and len(robot.dh) == n and robot.dh_convention in ("standard", "modified"):
         modified = robot.dh_convention == "modified"
         inertials = dh_inertials(robot)
         for i, L in enumerate(robot.dh):

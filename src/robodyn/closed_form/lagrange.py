@@ -438,7 +438,8 @@ def symbolic(
         ``robot_or_system`` is not a Robot, LagrangianSystem or SymbolicModel (an
         :class:`robodyn.ArgumentError`, also a ``TypeError``).
     ClosedFormArgumentError
-        ``params`` or ``simplify`` has a value that is not allowed.
+        ``params`` or ``simplify`` has a value that is not allowed, or ``params="numeric"``
+        for a SymbolicModel with parameters that have no value.
     DescriptionError
         A LagrangianSystem whose body kinematics cannot be derived (e.g. an angular velocity
         not linear in q̇), or ``params="numeric"`` with parameters that have no value.
@@ -458,6 +459,10 @@ def symbolic(
         raise ClosedFormArgumentError(f"symbolic: simplify must be True, False or 'auto', got {simplify!r}")
     if isinstance(robot_or_system, SymbolicModel):
         sym = robot_or_system
+        missing = [str(p) for p in sym.params if p not in sym.values]
+        if params == "numeric" and missing:
+            raise ClosedFormArgumentError(f"symbolic: params='numeric' needs a value for every parameter of "
+                                          f"{sym.name!r}; none for {', '.join(missing)}")
         if params == "numeric" and sym.values:
             sym = sym.substitute({k: exact(v) for k, v in sym.values.items()},
                                  simplify=None if simplify == "auto" else simplify)

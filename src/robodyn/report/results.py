@@ -55,11 +55,11 @@ def conditions_title(res: Any) -> str:
     return head
 
 
-def add_conditions(section: Section, res: Any, verification: Any = None) -> Section:
+def add_conditions(section: Section, res: Any) -> Section:
     """Append a :class:`robodyn.closed_form.conditions.ConditionResult` to ``section`` (title it
     with :func:`conditions_title`): whether it always holds or is impossible, the relations and
-    solutions as formulas, rejected solutions, and, when given, the ``verification``
-    (:meth:`ConditionResult.verify`, computed by the caller)."""
+    solutions as formulas, rejected solutions, and the result's ``verification`` (the solution
+    checked by substitution) when it has one."""
     import sympy as sp
 
     names = dict(getattr(res.model, "latex_names", {}))
@@ -78,6 +78,6 @@ def add_conditions(section: Section, res: Any, verification: Any = None) -> Sect
             section.formula(sp.Eq(k, v, evaluate=False), names=names, label="solved:")
     for sol, why in res.rejected[:3]:
         section.paragraph("rejected: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in sol.items()) + f" ({why})")
-    if verification is not None:
-        section.paragraph(verification.text())
+    if res.verification is not None:
+        section.paragraph(res.verification.text())
     return section
