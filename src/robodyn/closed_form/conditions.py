@@ -20,20 +20,35 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import sympy as sp
 
 from robodyn.errors import RobodynError
 from robodyn.closed_form import trig
-from robodyn.closed_form._errors import ClosedFormArgumentError
+from robodyn.closed_form._errors import ClosedFormArgumentError, check_flag
 
-__all__ = ["GOALS", "ConditionResult", "structural_conditions"]
+__all__ = ["GOALS", "ConditionResult", "Verification", "structural_conditions"]
 
 GOALS = (
     "M_diagonal", "M_constant", "M_entry_zero", "c_zero",
     "gravity_free", "gravity_component_zero", "gravity_decoupled",
 )
+
+
+class Verification(NamedTuple):
+    """A solution checked by substitution: whether the goal holds, and the model's structure then."""
+
+    checked: bool
+    structure: Any
+
+    def text(self) -> str:
+        """``"with it (checked by substitution: yes): M diagonal yes, ..."``."""
+        yn = {True: "yes", False: "no"}
+        st = self.structure
+        return (f"with it (checked by substitution: {yn[self.checked]}): M diagonal {yn[st.M_diagonal]}, "
+                f"M constant {yn[st.M_constant]}, c = 0 {yn[st.c_zero]}, g = 0 {yn[st.g_zero]}, "
+                f"g decoupled {yn[st.g_decoupled]}")
 
 
 @dataclass
@@ -64,6 +79,10 @@ class ConditionResult:
         link lengths ``l{i}`` (declared nonzero) > 0, ``g0`` > 0, principal moments
         (``I{i}``, ``I{i}xx``, ``I{i}yy``, ``I{i}zz``) and motor inertias ``Bm{i}`` ≥ 0; CoM
         parameters (``lc{i}``, ``c{i}x`` ...) take any sign (a CoM beyond the joint is physical).
+    verification : Verification or None
+        The first solution substituted and checked, with the model's structure then (computed
+        by :func:`structural_conditions` when there is a solution; None otherwise). ``str``
+        shows it and computes nothing.
     """
 
     goal: str
@@ -76,6 +95,7 @@ class ConditionResult:
     options: dict = field(default_factory=dict)
     reason: str = ""
     rejected: list = field(default_factory=list)
+    verification: Any = None
 
     def substitution(self, solution: int | dict | None = 0) -> dict:
         if isinstance(solution, dict):
@@ -89,6 +109,17 @@ class ConditionResult:
         if self.always:
             return self.model
         return self.model.substitute(self.substitution(solution))
+
+    def verify(self, solution: int | dict | None = 0) -> "Verification":
+        """Substitute a solution, check the goal symbolically and take the structure of the
+        result (the last line of ``str(result)``); computed on each call.
+
+        Raises
+        ------
+        RobodynError
+            If there is no solved form (impossible goal, nothing solved).
+        """
+        return Verification(self.check(solution), self.apply(solution).structure())
 
     def check(self, solution: int | dict | None = 0) -> bool:
         """Substitute a solution and verify symbolically that the goal holds."""
@@ -117,14 +148,8 @@ class ConditionResult:
             lines.append("  solved: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in s.items()))
         for sol, why in self.rejected[:3]:
             lines.append("  rejected: " + ", ".join(f"{k} = {sp.sstr(v)}" for k, v in sol.items()) + f" ({why})")
-        if self.solutions:
-            st = self.apply().structure()
-            yn = {True: "yes", False: "no"}
-            lines.append(
-                f"  with it (checked by substitution: {yn[self.check()]}): M diagonal {yn[st.M_diagonal]}, "
-                f"M constant {yn[st.M_constant]}, c = 0 {yn[st.c_zero]}, g = 0 {yn[st.g_zero]}, "
-                f"g decoupled {yn[st.g_decoupled]}"
-            )
+        if self.verification is not None:
+            lines.append("  " + self.verification.text())
         return "\n".join(lines)
 
 
@@ -175,7 +200,7 @@ def _index(value: Any, n: int, what: str) -> int:
 
 def _options(sym: Any, goal: str, entry: Any, component: Any) -> dict:
     """Validated goal options (0-based indices)."""
-    if goal not in GOALS:
+    if not isinstance(goal, str) or goal not in GOALS:
         raise ClosedFormArgumentError(f"unknown goal {goal!r} (expected one of {', '.join(GOALS)})")
     n = sym.n
     if entry is not None and goal != "M_entry_zero":
@@ -265,8 +290,9 @@ def structural_conditions(
 
     Parameters
     ----------
-    sym : SymbolicModel
-        A model with symbolic parameters (``rd.symbolic(..., params="symbolic")``).
+    sym : SymbolicModel or Robot or LagrangianSystem
+        A model with symbolic parameters (``rd.symbolic(..., params="symbolic")``); a robot or
+        system is derived first.
     goal : {"M_diagonal", "M_constant", "M_entry_zero", "c_zero", "gravity_free", "gravity_component_zero", "gravity_decoupled"}
         The desired structure.
     entry : (int, int), optional
@@ -280,6 +306,15 @@ def structural_conditions(
     -------
     ConditionResult
 
+    Raises
+    ------
+    ClosedFormArgumentError
+        An unknown goal, ``entry``/``component`` missing, out of range or given with another
+        goal, a ``solve`` that is not a bool (an :class:`robodyn.ArgumentError`, also a
+        ``ValueError``).
+    ModelTypeError
+        ``sym`` is not a model.
+
     Examples
     --------
     >>> from robodyn.closed_form import structural_conditions, symbolic
@@ -290,7 +325,11 @@ def structural_conditions(
     >>> res.check()
     True
     """
+    from robodyn.closed_form.lagrange import as_symbolic
+
+    sym = as_symbolic(sym, "structural_conditions")
     options = _options(sym, goal, entry, component)
+    check_flag(solve, "solve", "structural_conditions")
     if not sym.simplified:
         sym = sym.substitute({}, simplify=True)
     coeffs = _coefficients(sym, goal, **options)
@@ -335,7 +374,10 @@ def structural_conditions(
         if rejected and not kept:
             possible = False
             reason = "every solution is unphysical: " + "; ".join(w for _, w in rejected[:3])
-    return ConditionResult(goal, sym, relations, solutions, False, possible, coeffs, options, reason, rejected)
+    result = ConditionResult(goal, sym, relations, solutions, False, possible, coeffs, options, reason, rejected)
+    if possible and solutions:
+        result.verification = result.verify()
+    return result
 
 
 _MOMENT = re.compile(r"I\d+(xx|yy|zz)?|Bm\d+")
