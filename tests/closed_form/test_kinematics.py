@@ -77,10 +77,9 @@ def test_payload_with_offset_and_inertia_on_a_twisted_chain():
     assert {"l2", "lc2", "lc3", "d1"} <= names and not any(nm.startswith("c3x") for nm in names)
 
 
-def test_with_payload_keeps_the_names_once_the_model_keeps_robot_dh():
+def test_with_payload_keeps_the_dh_names():
     loaded = models.planar_2r().with_payload(1.0)
-    if loaded.dh is None:
-        pytest.skip("Robot.with_payload drops robot.dh (the model change that keeps it is pending)")
+    assert loaded.dh is not None
     assert {str(p) for p in rs.symbolic(loaded).params} == {"m1", "m2", "l1", "lc1", "lc2", "I1", "I2", "g0"}
     assert {str(p): v for p, v in rs.symbolic(loaded).values.items()}["m2"] == 2.5
 

@@ -76,9 +76,10 @@ def test_dh_round_trip_is_exact(convention, tool):
 
 
 def test_non_dh_robot_round_trip_is_exact():
-    # with_payload drops the DH table; the link frames are not the identity any more
+    # with_payload keeps the DH table as provenance of the geometry, but its rows no longer give
+    # the last body: the joints form is written (the link frames are not the identity)
     r = random_dh_robot("standard", tool=True).with_payload(0.7, com=(0.0, 0.01, 0.03))
-    assert r.dh is None
+    assert r.dh is not None
     text = robot_to_yaml(r)
     assert "joints:" in text and "frame:" in text
     assert_exact(r, robot_from_yaml(text))

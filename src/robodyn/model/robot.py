@@ -354,7 +354,7 @@ class Robot:
         payload = Body(mass, com, inertia).transformed(np.asarray(self.T_tip))
         bodies = list(self.bodies)
         bodies[-1] = bodies[-1].combined(payload)
-        return self.replace(bodies=tuple(bodies), dh=None, dh_convention=None)
+        return self.replace(bodies=tuple(bodies))  # robot.dh stays: the geometry's provenance
 
     def with_gravity(self, gravity: Sequence[float]) -> "Robot":
         """A new robot with another gravity vector (m/s², base frame)."""
