@@ -122,15 +122,15 @@ def test_argument_errors_are_robodyn_errors_and_value_errors():
         rd.dynamics(ROBOT, threads=0)
 
 
-KERNELS = (
-    "inverse_dynamics, mass_matrix, coriolis, gravity, coriolis_matrix, forward_dynamics, kinetic_energy, "
-    "potential_energy"
-)
-
-
 def test_unknown_kernel_names():
+    """The message lists every kernel of the registry, dynamics first, in registry order."""
+    from robodyn.graphs.registry import REGISTRY
+
     dyn = rd.dynamics(ROBOT, backend="casadi")
-    listing = rf"the kernels are {KERNELS}, fk, link_poses, jacobian$"
+    names = list(REGISTRY)
+    assert names[:3] == ["inverse_dynamics", "rigid_inverse_dynamics", "friction_torque"]
+    assert names[-3:] == ["fk", "link_poses", "jacobian"]
+    listing = rf"the kernels are {', '.join(names)}$"
     for call in (dyn.kernel, dyn.function, lambda nm: dyn.build((nm,))):
         with pytest.raises(rd.ArgumentError, match=rf"^no kernel 'no_such' for Robot 'planar_2r': {listing}"):
             call("no_such")
@@ -139,6 +139,18 @@ def test_unknown_kernel_names():
 
 
 def test_a_system_has_no_kinematic_kernels():
+    from robodyn.graphs.registry import REGISTRY
+
     dyn = rd.dynamics(rd.models.parallelogram(), backend="casadi")
-    with pytest.raises(rd.ArgumentError, match=rf"^no kernel 'fk' for LagrangianSystem 'parallelogram': the kernels are {KERNELS}$"):
+    listing = ", ".join(nm for nm, spec in REGISTRY.items() if spec.group == "dynamics")
+    assert "fk" not in listing and "forward_dynamics_derivatives" in listing
+    with pytest.raises(rd.ArgumentError, match=rf"^no kernel 'fk' for LagrangianSystem 'parallelogram': the kernels are {listing}$"):
         dyn.kernel("fk")
+    assert not hasattr(dyn, "fk")
+
+
+@pytest.mark.parametrize("value", [0, -1e-3, float("nan"), float("inf"), "1e-3", True, [1e-3]])
+def test_bad_smoothing(value):
+    message = f"smoothing must be None (exact sgn) or a positive finite velocity ε in rad/s or m/s, got {value!r}"
+    with pytest.raises(rd.ArgumentError, match=f"^{re.escape(message)}$"):
+        rd.dynamics(ROBOT, smoothing=value)

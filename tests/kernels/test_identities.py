@@ -139,11 +139,11 @@ def test_aba_graph_agrees_with_ldlt_kernel(robot, rng):
     """The two forward-dynamics algorithms (ABA, CRBA + LDLᵀ) give the same q̈."""
     import casadi as ca
 
-    from robodyn.graphs.functions import forward_dynamics_expr
+    from robodyn.graphs.forward import aba
 
     n = robot.n
     q, qd, tau = (ca.SX.sym(s, n) for s in ("q", "qd", "tau"))
-    f = ca.Function("f", [q, qd, tau], [forward_dynamics_expr(robot, q, qd, tau, algorithm="aba")])
+    f = ca.Function("f", [q, qd, tau], [aba(robot, q, qd, tau)])
     dyn = rd.dynamics(robot)
     Q, V, T = states(rng, n, k=3)
     for k in range(3):

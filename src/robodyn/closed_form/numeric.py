@@ -1,33 +1,38 @@
-"""Symbolic models → numeric CasADi functions (so a LagrangianSystem can be simulated/optimized).
+"""Symbolic models → SX terms for the kernel registry (so a LagrangianSystem has the kernels of a robot).
 
 :func:`to_casadi` converts SymPy expressions to CasADi ``SX`` with a small walker of its own
 (shared subexpressions stay shared); :func:`to_sx` assembles a SymPy matrix (or list) into one
 ``SX`` matrix; :func:`casadi_terms` turns a whole model into ``SX`` graphs (M, c, g, S, T, U).
 On top of those:
 
-* :func:`numeric_model` builds the functions ``M(q)``, ``c(q, qd)``, ``g(q)``, ``S(q, qd)``,
-  ``tau(q, qd, qdd)``, ``qdd(q, qd, tau)`` (forward dynamics ``M⁻¹ (τ − c − g)``), and
-  :class:`NumericModel` evaluates them batch-first on NumPy arrays;
-* :func:`numeric_kernels` gives the kernel protocol of ``rd.dynamics``:
-  ``(n, fingerprint, {kernel name: factory})``, the factories building ``casadi.Function``
-  objects of the same form as the compiled Newton–Euler kernels (``rd_<kernel>``, inputs
-  ``q``, ``qd``, ``qdd``, ``tau``, one dense output ``out``, matrices row-major).
+* :class:`ClosedFormTerms` gives the terms of a closed form through the protocol of
+  :class:`robodyn.graphs.terms.ModelTerms`, and :func:`numeric_kernels` (``sym.numeric_kernels()``,
+  ``system.numeric_kernels()``) makes them: ``rd.dynamics(system)`` builds the kernels of
+  :mod:`robodyn.graphs.registry` from them with the same builders as a robot's (forward dynamics
+  by the same LDLᵀ solve, derivatives by the same AD);
+* :func:`numeric_model` (``sym.numeric()``, ``rd.numeric_model``) gives a :class:`NumericModel`:
+  those registry kernels on CasADi's evaluator (no compiler), with the ``casadi.Function`` s of
+  M, c, g, S, τ and q̈ in :attr:`NumericModel.functions`. There is no evaluator here: numbers
+  cross NumPy ↔ CasADi in :mod:`robodyn.kernels.evaluate` only.
 """
 
 from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import casadi as ca
-import numpy as np
 import sympy as sp
 
-from robodyn.errors import RobodynError, ShapeError
+from robodyn.errors import RobodynError
+from robodyn.graphs.terms import Dims
+from robodyn.kernels.dynamics import SystemDynamics
 
-__all__ = ["to_casadi", "to_sx", "casadi_terms", "CasadiTerms", "NumericModel", "numeric_model",
-           "numeric_kernels", "fingerprint"]
+__all__ = ["to_casadi", "to_sx", "casadi_terms", "CasadiTerms", "ClosedFormTerms", "NumericModel",
+           "numeric_model", "numeric_kernels", "fingerprint"]
 
 _UNARY = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.exp: ca.exp, sp.log: ca.log,
@@ -89,73 +94,6 @@ def to_casadi(exprs: Sequence[sp.Expr], symbols: Mapping[sp.Symbol, Any]) -> lis
         return out
 
     return [walk(sp.sympify(e)) for e in exprs]
-
-
-class NumericModel:
-    """CasADi functions of a symbolic model, evaluated batch-first.
-
-    Attributes
-    ----------
-    functions : dict of casadi.Function
-        ``"M"``, ``"c"``, ``"g"``, ``"S"``, ``"tau"``, ``"qdd"`` (inputs ``q``, ``qd``, ``qdd``,
-        ``tau`` column vectors; matrix outputs ``(n, n)``).
-    n : int
-    """
-
-    def __init__(self, name: str, n: int, functions: dict[str, ca.Function]):
-        self.name = name
-        self.n = n
-        self.functions = functions
-
-    def _call(self, fname: str, *args: Any) -> np.ndarray:
-        f = self.functions[fname]
-        arrs = [np.asarray(a, dtype=float) for a in args]
-        for a in arrs:
-            if a.ndim == 0 or a.shape[-1] != self.n:
-                raise ShapeError(f"{self.name}.{fname}: expected arrays of shape (..., {self.n}), got {a.shape}")
-        batch = np.broadcast_shapes(*[a.shape[:-1] for a in arrs])
-        flat = [np.broadcast_to(a, batch + (self.n,)).reshape(-1, self.n) for a in arrs]
-        N = flat[0].shape[0]
-        out_shape = f.size_out(0)
-        if N == 0:
-            res = np.zeros((0,) + out_shape)
-        elif N == 1:
-            res = np.asarray(f(*[x[0] for x in flat]), dtype=float)[None]
-        else:
-            fm = f.map(N)
-            res = np.asarray(fm(*[x.T for x in flat]), dtype=float)  # (rows, cols * N)
-            r, c = out_shape
-            res = res.reshape(r, N, c).transpose(1, 0, 2)
-        if out_shape[1] == 1:
-            return res[..., 0].reshape(batch + (out_shape[0],))
-        return res.reshape(batch + out_shape)
-
-    def mass_matrix(self, q: Any) -> np.ndarray:
-        """M(q), ``(..., n, n)``."""
-        return self._call("M", q)
-
-    def coriolis(self, q: Any, qd: Any) -> np.ndarray:
-        """c(q, q̇), ``(..., n)``."""
-        return self._call("c", q, qd)
-
-    def coriolis_matrix(self, q: Any, qd: Any) -> np.ndarray:
-        """S(q, q̇) (Christoffel), ``(..., n, n)``."""
-        return self._call("S", q, qd)
-
-    def gravity(self, q: Any) -> np.ndarray:
-        """g(q), ``(..., n)``."""
-        return self._call("g", q)
-
-    def inverse_dynamics(self, q: Any, qd: Any, qdd: Any) -> np.ndarray:
-        """τ = M q̈ + c + g, ``(..., n)``."""
-        return self._call("tau", q, qd, qdd)
-
-    def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> np.ndarray:
-        """q̈ = M⁻¹ (τ − c − g), ``(..., n)``."""
-        return self._call("qdd", q, qd, tau)
-
-    def __repr__(self) -> str:
-        return f"NumericModel(name={self.name!r}, n={self.n})"
 
 
 def to_sx(exprs: Any, symbols: Mapping[sp.Symbol, Any]) -> ca.SX:
@@ -233,8 +171,185 @@ def casadi_terms(sym: Any, values: Mapping[Any, float] | None = None, *,
     return CasadiTerms(n, q, qd, qdd, tau, M, c, g, S, T, U)
 
 
+def fingerprint(sym: Any, table: Mapping[sp.Symbol, float]) -> str:
+    """Hex SHA-256 of everything the kernels are computed from: the coordinate and velocity
+    names, M(q) and U(q), the parameter values (exact float ``repr``) and the sources that derive
+    c, g, S from them and convert them to SX (:func:`source_hash`). Any change of an expression,
+    a value or that code changes it."""
+    h = hashlib.sha256()
+    h.update(b"robodyn.closed_form.kernels/2\0" + source_hash().encode())
+    h.update(repr((sym.n, [str(s) for s in sym.q], [str(s) for s in sym.qd])).encode())
+    h.update(b"\0M\0" + sp.srepr(sp.ImmutableMatrix(sym.M)).encode())
+    h.update(b"\0U\0" + sp.srepr(sp.sympify(sym.U)).encode())
+    items = sorted((sp.srepr(k), repr(float(v))) for k, v in table.items())
+    h.update(b"\0values\0" + repr(items).encode())
+    return h.hexdigest()
+
+
+#: the closed-form modules that shape the terms beyond M and U: c, g, S (lagrange) and SX (here)
+TERM_SOURCES = ("lagrange.py", "numeric.py")
+
+
+@lru_cache(maxsize=None)
+def source_hash() -> str:
+    """SHA-256 of :data:`TERM_SOURCES` (part of every closed-form fingerprint)."""
+    folder = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in TERM_SOURCES:
+        h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+class ClosedFormTerms:
+    """The terms of a :class:`SymbolicModel` at fixed parameter values, as SX graphs.
+
+    Implements :class:`robodyn.graphs.terms.ModelTerms` (no kinematics, no extensions: a closed
+    form has neither end effector nor motors and friction). The SymPy → SX conversion runs once,
+    on the first graph asked for.
+
+    Parameters
+    ----------
+    sym : SymbolicModel
+    table : mapping
+        Parameter symbol → value (every parameter of ``sym``).
+    """
+
+    kinematics = False
+    extensions: tuple = ()
+
+    def __init__(self, sym: Any, table: Mapping[sp.Symbol, float]) -> None:
+        self.name = sym.name
+        self.dims = Dims(sym.n, sym.n)
+        self.fingerprint = fingerprint(sym, table)
+        self._sym, self._table = sym, dict(table)
+        self._fns: dict[str, ca.Function] | None = None
+
+    def _f(self, key: str) -> ca.Function:
+        if self._fns is None:
+            t = casadi_terms(self._sym, table=self._table)
+            q, qd = t.q, t.qd
+            self._fns = {
+                "M": ca.Function("M", [q], [t.M]), "c": ca.Function("c", [q, qd], [t.c]),
+                "g": ca.Function("g", [q], [t.g]), "S": ca.Function("S", [q, qd], [t.S]),
+                "U": ca.Function("U", [q], [t.U]),
+            }
+        return self._fns[key]
+
+    def mass_matrix(self, q: ca.SX) -> ca.SX:
+        """``M(q)`` ``(n, n)`` of the closed form."""
+        return self._f("M")(q)
+
+    def rigid_torque(self, q: ca.SX, qd: ca.SX | None, qdd: ca.SX | None, *, gravity: bool = True) -> ca.SX:
+        """``M(q) q̈ + c(q, q̇) (+ g(q))`` ``(n, 1)``; ``None`` for ``qd``/``qdd`` means zero."""
+        tau = ca.SX(self.dims.n, 1)
+        if qdd is not None:
+            tau = tau + ca.mtimes(self.mass_matrix(q), qdd)
+        if qd is not None:
+            tau = tau + self._f("c")(q, qd)
+        if gravity:
+            tau = tau + self._f("g")(q)
+        return tau
+
+    def coriolis_matrix(self, q: ca.SX, qd: ca.SX) -> ca.SX:
+        """``S(q, q̇)`` ``(n, n)`` from the Christoffel symbols of the closed form."""
+        return self._f("S")(q, qd)
+
+    def kinetic_energy(self, q: ca.SX, qd: ca.SX) -> ca.SX:
+        """``T = ½ q̇ᵀ M(q) q̇``."""
+        return 0.5 * ca.dot(qd, ca.mtimes(self.mass_matrix(q), qd))
+
+    def potential_energy(self, q: ca.SX) -> ca.SX:
+        """``U(q)`` of the closed form."""
+        return self._f("U")(q)
+
+    def __repr__(self) -> str:
+        return f"ClosedFormTerms(name={self.name!r}, n={self.dims.n})"
+
+
+def numeric_kernels(sym: Any, values: Mapping[Any, float] | None = None) -> ClosedFormTerms:
+    """The terms ``rd.dynamics`` builds a closed form's kernels from (``sym.numeric_kernels()``).
+
+    Parameters
+    ----------
+    sym : SymbolicModel
+    values : mapping, optional
+        Numbers of parameters (symbol or name → value), overriding ``sym.values``.
+
+    Returns
+    -------
+    ClosedFormTerms
+        With ``dims``, ``fingerprint`` (the kernel cache key) and the SX graphs of M, c, g, S,
+        T, U; every kernel of the registry but the kinematic ones is built from them.
+
+    Raises
+    ------
+    RobodynError
+        If some parameter has no value (checked here, before any graph is built).
+    """
+    return ClosedFormTerms(sym, _values_table(sym, values))
+
+
+class NumericModel(SystemDynamics):
+    """The registry kernels of a symbolic model on CasADi's evaluator, batch-first.
+
+    The methods of :class:`robodyn.kernels.dynamics.SystemDynamics` (``mass_matrix``,
+    ``coriolis``, ``coriolis_matrix``, ``gravity``, ``inverse_dynamics``, ``forward_dynamics``,
+    the energies and the derivatives), evaluated by CasADi's in-process evaluator: nothing is
+    compiled. ``rd.dynamics(sym)`` gives the same kernels compiled.
+
+    Parameters
+    ----------
+    sym : SymbolicModel
+    values : mapping, optional
+        Numbers of parameters (symbol or name → value), overriding ``sym.values``.
+
+    Attributes
+    ----------
+    name : str
+    n : int
+    functions : dict of casadi.Function
+        ``"M"``, ``"c"``, ``"g"``, ``"S"``, ``"tau"``, ``"qdd"``: the registry kernels
+        ``mass_matrix``, ``coriolis``, ``gravity``, ``coriolis_matrix``, ``inverse_dynamics``,
+        ``forward_dynamics`` with inputs ``q``, ``qd``, ``qdd``, ``tau`` ``(n, 1)`` and one output
+        named like the key, matrices ``(n, n)``.
+
+    Raises
+    ------
+    RobodynError
+        If some parameter has no value.
+    """
+
+    #: key of :attr:`functions` → registry kernel
+    FUNCTIONS = {"M": "mass_matrix", "c": "coriolis", "g": "gravity", "S": "coriolis_matrix",
+                 "tau": "inverse_dynamics", "qdd": "forward_dynamics"}
+
+    def __init__(self, sym: Any, values: Mapping[Any, float] | None = None) -> None:
+        super().__init__(sym, backend="casadi", terms=numeric_kernels(sym, values))
+        self.name = sym.name
+        self._named: dict[str, ca.Function] | None = None
+
+    @property
+    def functions(self) -> dict[str, ca.Function]:
+        """The ``casadi.Function`` s of M, c, g, S, τ, q̈ (see the class docstring)."""
+        if self._named is None:
+            named = {}
+            for key, kernel in self.FUNCTIONS.items():
+                f = self.function(kernel)
+                ins = [ca.SX.sym(f.name_in(k), f.size1_in(k)) for k in range(f.n_in())]
+                out = f(*ins)
+                if f.size1_out(0) == self.n * self.n:
+                    out = ca.reshape(out, self.n, self.n).T  # row-major column -> matrix
+                named[key] = ca.Function(key, ins, [out], f.name_in(), [key])
+            self._named = named
+        return self._named
+
+    def __repr__(self) -> str:
+        return f"NumericModel(name={self.name!r}, n={self.n})"
+
+
 def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> NumericModel:
-    """CasADi functions of a :class:`robodyn.closed_form.SymbolicModel`.
+    """The registry kernels of a :class:`robodyn.closed_form.SymbolicModel` on CasADi's
+    evaluator (``sym.numeric()``); see :class:`NumericModel`.
 
     Parameters
     ----------
@@ -247,103 +362,4 @@ def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> Numeri
     RobodynError
         If some parameter has no value.
     """
-    t = casadi_terms(sym, values)
-    q, qd, qdd, tau, M, c, g, S = t.q, t.qd, t.qdd, t.tau, t.M, t.c, t.g, t.S
-    fs = {
-        "M": ca.Function("M", [q], [M], ["q"], ["M"]),
-        "c": ca.Function("c", [q, qd], [c], ["q", "qd"], ["c"]),
-        "g": ca.Function("g", [q], [g], ["q"], ["g"]),
-        "S": ca.Function("S", [q, qd], [S], ["q", "qd"], ["S"]),
-        "tau": ca.Function("tau", [q, qd, qdd], [ca.mtimes(M, qdd) + c + g], ["q", "qd", "qdd"], ["tau"]),
-        "qdd": ca.Function("qdd", [q, qd, tau], [ca.solve(M, tau - c - g)], ["q", "qd", "tau"], ["qdd"]),
-    }
-    return NumericModel(sym.name, sym.n, fs)
-
-
-#: kernel name → inputs, as in :data:`robodyn.graphs.functions.KERNELS`
-KERNEL_INPUTS: dict[str, tuple[str, ...]] = {
-    "inverse_dynamics": ("q", "qd", "qdd"),
-    "mass_matrix": ("q",),
-    "coriolis": ("q", "qd"),
-    "gravity": ("q",),
-    "coriolis_matrix": ("q", "qd"),
-    "forward_dynamics": ("q", "qd", "tau"),
-    "kinetic_energy": ("q", "qd"),
-    "potential_energy": ("q",),
-}
-
-
-def _rowmajor(X: ca.SX) -> ca.SX:
-    return ca.reshape(X.T, X.numel(), 1)
-
-
-def _kernel_out(t: CasadiTerms, name: str) -> ca.SX:
-    from robodyn.graphs.forward import ldlt_solve
-
-    if name == "inverse_dynamics":
-        return ca.mtimes(t.M, t.qdd) + t.c + t.g
-    if name == "mass_matrix":
-        return _rowmajor(t.M)
-    if name == "coriolis":
-        return t.c
-    if name == "gravity":
-        return t.g
-    if name == "coriolis_matrix":
-        return _rowmajor(t.S)
-    if name == "forward_dynamics":
-        return ldlt_solve(t.M, t.tau - t.c - t.g)
-    if name == "kinetic_energy":
-        return t.T
-    if name == "potential_energy":
-        return t.U
-    raise RobodynError(f"unknown kernel {name!r}")  # pragma: no cover - names are fixed
-
-
-def fingerprint(sym: Any, table: Mapping[sp.Symbol, float]) -> str:
-    """Hex SHA-256 of everything the kernels are computed from: the coordinate and velocity
-    names, M(q) and U(q) (c, g, S, T follow from them) and the parameter values (exact float
-    ``repr``). Any change of an expression or of a value changes it."""
-    h = hashlib.sha256()
-    h.update(b"robodyn.closed_form.kernels/1\0")
-    h.update(repr((sym.n, [str(s) for s in sym.q], [str(s) for s in sym.qd])).encode())
-    h.update(b"\0M\0" + sp.srepr(sp.ImmutableMatrix(sym.M)).encode())
-    h.update(b"\0U\0" + sp.srepr(sp.sympify(sym.U)).encode())
-    items = sorted((sp.srepr(k), repr(float(v))) for k, v in table.items())
-    h.update(b"\0values\0" + repr(items).encode())
-    return h.hexdigest()
-
-
-def numeric_kernels(sym: Any, values: Mapping[Any, float] | None = None) -> tuple[int, str, dict]:
-    """The kernel protocol of ``rd.dynamics``: ``(n, fingerprint, {name: factory})``.
-
-    Each factory (zero arguments) returns the ``casadi.Function`` ``rd_<name>`` with the inputs
-    of :data:`KERNEL_INPUTS` (``(n, 1)`` SX columns named ``q``, ``qd``, ``qdd``, ``tau``) and
-    one dense column output ``out`` (matrices flattened row-major; forward dynamics by an
-    unrolled LDLᵀ solve). The SX graphs are built once, on the first factory call.
-
-    Raises
-    ------
-    RobodynError
-        If some parameter has no value (checked here, before any factory is called).
-    """
-    table = _values_table(sym, values)
-    fp = fingerprint(sym, table)
-    built: dict[str, CasadiTerms] = {}
-
-    def terms() -> CasadiTerms:
-        if "t" not in built:
-            built["t"] = casadi_terms(sym, table=table)
-        return built["t"]
-
-    def factory(name: str) -> Any:
-        def make() -> ca.Function:
-            t = terms()
-            out = ca.densify(ca.reshape(_kernel_out(t, name), -1, 1))
-            if hasattr(ca, "cse"):
-                out = ca.cse(out)
-            ins = KERNEL_INPUTS[name]
-            return ca.Function(f"rd_{name}", [getattr(t, k) for k in ins], [out], list(ins), ["out"])
-
-        return make
-
-    return sym.n, fp, {name: factory(name) for name in KERNEL_INPUTS}
+    return NumericModel(sym, values)

@@ -10,7 +10,7 @@ import numpy as np
 from robodyn.graphs.kinematics import joint_transforms
 from robodyn.graphs.spatial import SX, SpatialInertia, const, cross_force, cross_motion, motion_subspace6
 
-__all__ = ["aba"]
+__all__ = ["aba", "ldlt_solve"]
 
 
 def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = None) -> SX:
@@ -68,8 +68,9 @@ def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = Non
 def ldlt_solve(M: SX, b: SX) -> SX:
     """``M⁻¹ b`` for a symmetric positive definite ``M`` by an unrolled LDLᵀ factorization.
 
-    No pivoting is needed (M is SPD). Structural zeros of ``M`` (e.g. a block-diagonal mass
-    matrix) are kept out of the graph.
+    ``b`` is ``(n, 1)`` or ``(n, k)``: the factorization is built once for all ``k`` columns
+    (``ldlt_solve(M, I)`` is ``M⁻¹``). No pivoting is needed (M is SPD). Structural zeros of
+    ``M`` (e.g. a block-diagonal mass matrix) are kept out of the graph.
     """
     n = M.shape[0]
     L = [[SX(1, 1)] * n for _ in range(n)]
@@ -84,16 +85,19 @@ def ldlt_solve(M: SX, b: SX) -> SX:
             for k in range(j):
                 s = s - L[i][k] * L[j][k] * D[k]
             L[i][j] = s / d
-    y = [SX(1, 1)] * n
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s
-    x = [SX(1, 1)] * n
-    for i in range(n - 1, -1, -1):
-        s = y[i] / D[i]
-        for k in range(i + 1, n):
-            s = s - L[k][i] * x[k]
-        x[i] = s
-    return ca.vertcat(*x)
+    columns = []
+    for c in range(b.shape[1]):
+        y = [SX(1, 1)] * n
+        for i in range(n):
+            s = b[i, c]
+            for k in range(i):
+                s = s - L[i][k] * y[k]
+            y[i] = s
+        x = [SX(1, 1)] * n
+        for i in range(n - 1, -1, -1):
+            s = y[i] / D[i]
+            for k in range(i + 1, n):
+                s = s - L[k][i] * x[k]
+            x[i] = s
+        columns.append(ca.vertcat(*x))
+    return ca.horzcat(*columns)

@@ -1,9 +1,11 @@
 """CasADi graph → C source → shared library, compiled once and cached on disk.
 
 The generated file holds CasADi's code for one function plus a fixed batch driver
-(``rd_single``, ``rd_batch``) written here. Only identifiers chosen by robodyn appear in
-the source and on the compiler command line; the cache key is a SHA-256 of the source,
-the compiler's identity, the flags and the machine. Libraries are written to a temporary
+(``rd_single``, ``rd_batch`` and the Python-object entries ``rd_py_call``, ``rd_py_batch``)
+written here for any number of inputs and outputs. Only identifiers chosen by robodyn appear in
+the source and on the compiler command line; the cache key is a SHA-256 of the model's
+fingerprint, the sources that build graphs (:func:`code_sources`), the compiler's identity, the
+flags and the machine. Libraries are written to a temporary
 file in the cache folder and renamed into place, so concurrent processes never load a
 half-written file; beside each library an integrity record (size and SHA-256) is checked
 before the library is loaded, so a file damaged on disk is rebuilt, never loaded. A cache
@@ -36,7 +38,7 @@ import casadi as ca
 from robodyn.errors import KernelBuildError, KernelCacheWarning
 
 __all__ = [
-    "compiler", "cache_dir", "c_source", "kernel_library", "compile_library", "find_library", "is_cached",
+    "compiler", "cache_dir", "c_source", "code_sources", "code_version", "kernel_library", "compile_library", "find_library", "is_cached",
     "check_library", "library_name", "library_path", "record_path", "CFLAGS",
 ]
 
@@ -51,12 +53,14 @@ _DRIVER = r"""
 #include <string.h>
 
 #define RD_NIN {n_in}
-#define RD_NOUT {out_size}
+#define RD_NOUT {n_out}
 /* status codes: 0 evaluated; 1 the CasADi function failed; -1 no memory for work arrays;
-   RD_NONFINITE the output holds inf/NaN although every input of the sample is finite */
+   RD_NONFINITE an output holds inf/NaN although every input of the sample is finite */
 #define RD_NONFINITE 2
 
-static const long long rd_in_size[3] = {{{sizes}}};
+/* doubles per sample of each input and each output */
+static const long long rd_in_size[RD_NIN] = {{{in_sizes}}};
+static const long long rd_out_size[RD_NOUT] = {{{out_sizes}}};
 
 /* 1 when all n doubles are finite. Branch-free on the IEEE-754 bits: the exponent field plus
    one carries into the sign bit only when the field is all ones (inf, NaN). Four accumulators:
@@ -75,28 +79,29 @@ static int rd_all_finite(const double* x, long long n) {{
   return !((a0 | a1 | a2 | a3) >> 63);
 }}
 
-/* Called after each evaluation: the n outputs are scanned (cheap); only when one is not finite
+/* Called after each evaluation: the outputs are scanned (cheap); only when one is not finite
    are the inputs looked at (non-finite inputs may propagate: the caller's choice). */
-static int rd_check(const double* const* in, const double* out) {{
-  int k;
-  if (rd_all_finite(out, RD_NOUT)) return 0;
+static int rd_check(const double* const* in, double* const* out) {{
+  int k, finite = 1;
+  for (k = 0; k < RD_NOUT; ++k) finite &= rd_all_finite(out[k], rd_out_size[k]);
+  if (finite) return 0;
   for (k = 0; k < RD_NIN; ++k) if (!rd_all_finite(in[k], rd_in_size[k])) return 0;
   return RD_NONFINITE;
 }}
 
-static int rd_eval(const double** in, double* out, casadi_int* iw, casadi_real* w,
+static int rd_eval(const double* const* in, double* const* out, casadi_int* iw, casadi_real* w,
                    const casadi_real** arg, casadi_real** res) {{
   int k;
   for (k = 0; k < RD_NIN; ++k) arg[k] = in[k];
-  res[0] = out;
+  for (k = 0; k < RD_NOUT; ++k) res[k] = out[k];
   return {fn}(arg, res, iw, w, 0);
 }}
 
+/* One sample: in[RD_NIN] inputs, out[RD_NOUT] outputs. Returns a status code. */
+CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out);
+
 #ifdef RD_WITH_PYTHON
-/* Single call straight from Python objects (buffer protocol): no pointer extraction in Python.
-   Returns 0 on success, -1 when an argument is not a C-contiguous float64 buffer of the right
-   size, or the status of rd_single (the caller then takes the general path, which reports a
-   failure). Called with the GIL held (ctypes.PyDLL). */
+/* The Python-object entries (buffer protocol): no pointer extraction in Python. */
 static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {{
   if (PyObject_GetBuffer(o, b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (out ? PyBUF_WRITABLE : 0))) {{
     PyErr_Clear(); return -1;
@@ -106,31 +111,27 @@ static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {{
   return 0;
 }}
 
-CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out);
-
-static int rd_single_objects(PyObject* const* objs, PyObject* o) {{
-  static const Py_ssize_t size[3] = {{{sizes}}};
-  Py_buffer b[4];
-  const double* p[3] = {{0, 0, 0}};
+/* kernel(in_1, ..., in_NIN, out_1, ..., out_NOUT) -> True when evaluated, False when the
+   arguments need the general path (or the evaluation failed: the general path evaluates again
+   and raises the error). Inputs: one sample each (1-d); outputs: one sample each. Called with
+   the GIL held (ctypes.PyDLL); one sample is too little work to release it. */
+static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
+  Py_buffer b[RD_NIN + RD_NOUT];
+  const double* in[RD_NIN];
+  double* out[RD_NOUT];
   int k, got = 0, status = -1;
-  for (k = 0; k < RD_NIN; ++k) {{
-    if (rd_buf(objs[k], &b[k], size[k], 0)) goto done;
-    p[k] = (const double*)b[k].buf; got = k + 1;
+  (void)self;
+  if (nargs != RD_NIN + RD_NOUT) {{ Py_RETURN_FALSE; }}
+  for (k = 0; k < RD_NIN + RD_NOUT; ++k) {{
+    int is_out = k >= RD_NIN;
+    if (rd_buf(args[k], &b[k], is_out ? rd_out_size[k - RD_NIN] : rd_in_size[k], is_out)) goto done;
+    got = k + 1;
+    if (is_out) out[k - RD_NIN] = (double*)b[k].buf; else in[k] = (const double*)b[k].buf;
   }}
-  if (rd_buf(o, &b[3], {out_size}, 1)) goto done;
-  status = rd_single(p[0], p[1], p[2], (double*)b[3].buf);
-  PyBuffer_Release(&b[3]);
+  status = rd_single(in, out);
 done:
   for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
-  return status;
-}}
-
-/* kernel(a0, ..., out) -> True when evaluated, False when the arguments need the general path
-   (or the evaluation failed: the general path evaluates again and raises the error) */
-static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
-  (void)self;
-  if (nargs != RD_NIN + 1) {{ Py_RETURN_FALSE; }}
-  if (rd_single_objects(args, args[RD_NIN]) == 0) {{ Py_RETURN_TRUE; }}
+  if (status == 0) {{ Py_RETURN_TRUE; }}
   Py_RETURN_FALSE;
 }}
 
@@ -141,38 +142,42 @@ static PyMethodDef rd_py_def = {{"rd_call", (PyCFunction)(void (*)(void))rd_py_c
 CASADI_SYMBOL_EXPORT PyObject* rd_py_function(void) {{ return PyCFunction_New(&rd_py_def, NULL); }}
 
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
-                                  long long out_size, double* out, int n_threads, long long* first_bad);
+                                  double* const* out, int n_threads, long long* first_bad);
 
-/* batch(a0, ..., out, n, threads) -> True when evaluated, False otherwise (arguments that need
-   the general path, or a failed evaluation: the general path evaluates again and raises). Each
-   input is a C-contiguous float64 buffer of one sample (broadcast) or of n samples; the GIL is
-   released while the samples are evaluated. */
+/* batch(in_1, ..., in_NIN, out_1, ..., out_NOUT, n, threads) -> True when evaluated, False
+   otherwise (arguments that need the general path, or a failed evaluation: the general path
+   evaluates again and raises). Each input is a C-contiguous float64 buffer of one sample
+   (broadcast) or of n samples, each output one of n samples; the GIL is released while the
+   samples are evaluated. */
 static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
-  static const Py_ssize_t size[3] = {{{sizes}}};
-  Py_buffer b[4];
-  const double* p[3] = {{0, 0, 0}};
-  long long stride[3] = {{0, 0, 0}};
+  Py_buffer b[RD_NIN + RD_NOUT];
+  const double* in[RD_NIN];
+  double* out[RD_NOUT];
+  long long stride[RD_NIN];
   long long n, first_bad = -1;
   int k, got = 0, ok = 0, threads, status = 0;
   (void)self;
-  if (nargs != RD_NIN + 3) {{ Py_RETURN_FALSE; }}
-  n = PyLong_AsLongLong(args[RD_NIN + 1]);
-  threads = (int)PyLong_AsLong(args[RD_NIN + 2]);
+  if (nargs != RD_NIN + RD_NOUT + 2) {{ Py_RETURN_FALSE; }}
+  n = PyLong_AsLongLong(args[RD_NIN + RD_NOUT]);
+  threads = (int)PyLong_AsLong(args[RD_NIN + RD_NOUT + 1]);
   if (PyErr_Occurred()) {{ PyErr_Clear(); Py_RETURN_FALSE; }}
   for (k = 0; k < RD_NIN; ++k) {{
     if (PyObject_GetBuffer(args[k], &b[k], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT)) {{ PyErr_Clear(); goto done; }}
     got = k + 1;
     if (!b[k].format || b[k].format[0] != 'd' || b[k].format[1] != 0) goto done;
-    if (b[k].len == size[k] * (Py_ssize_t)sizeof(double)) stride[k] = 0;
-    else if (b[k].len == n * size[k] * (Py_ssize_t)sizeof(double)) stride[k] = size[k];
+    if (b[k].len == rd_in_size[k] * (Py_ssize_t)sizeof(double)) stride[k] = 0;
+    else if (b[k].len == n * rd_in_size[k] * (Py_ssize_t)sizeof(double)) stride[k] = rd_in_size[k];
     else goto done;
-    p[k] = (const double*)b[k].buf;
+    in[k] = (const double*)b[k].buf;
   }}
-  if (rd_buf(args[RD_NIN], &b[3], n * {out_size}, 1)) goto done;
+  for (k = 0; k < RD_NOUT; ++k) {{
+    if (rd_buf(args[RD_NIN + k], &b[RD_NIN + k], n * rd_out_size[k], 1)) goto done;
+    got = RD_NIN + k + 1;
+    out[k] = (double*)b[RD_NIN + k].buf;
+  }}
   Py_BEGIN_ALLOW_THREADS
-  status = rd_batch(n, p, stride, {out_size}, (double*)b[3].buf, threads, &first_bad);
+  status = rd_batch(n, in, stride, out, threads, &first_bad);
   Py_END_ALLOW_THREADS
-  PyBuffer_Release(&b[3]);
   ok = status == 0;
 done:
   for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
@@ -186,18 +191,15 @@ static PyMethodDef rd_py_batch_def = {{"rd_batch", (PyCFunction)(void (*)(void))
 CASADI_SYMBOL_EXPORT PyObject* rd_py_batch_function(void) {{ return PyCFunction_New(&rd_py_batch_def, NULL); }}
 #endif
 
-CASADI_SYMBOL_EXPORT int rd_single(const double* a0, const double* a1, const double* a2, double* out) {{
+CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out) {{
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  const double* in[4];
   {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   {{
-    const casadi_real* arg[sz_arg > 4 ? sz_arg : 4];
-    casadi_real* res[sz_res > 1 ? sz_res : 1];
+    const casadi_real* arg[sz_arg > RD_NIN ? sz_arg : RD_NIN];
+    casadi_real* res[sz_res > RD_NOUT ? sz_res : RD_NOUT];
     casadi_int iw[sz_iw > 0 ? sz_iw : 1];
     casadi_real w[sz_w > 0 ? sz_w : 1];
-    int status;
-    in[0] = a0; in[1] = a1; in[2] = a2; in[3] = 0;
-    status = rd_eval(in, out, iw, w, arg, res);
+    int status = rd_eval(in, out, iw, w, arg, res);
     return status ? status : rd_check(in, out);
   }}
 }}
@@ -206,8 +208,7 @@ typedef struct {{
   long long start, stop;
   const double* const* in;
   const long long* stride;
-  long long out_size;
-  double* out;
+  double* const* out;
   int status;
   long long bad;  /* first sample of the job that failed (status != 0) */
 }} rd_job;
@@ -217,17 +218,18 @@ static void* rd_worker(void* p) {{
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   long long i;
   int k, status;
-  const double* in[RD_NIN > 0 ? RD_NIN : 1];
+  const double* in[RD_NIN];
+  double* out[RD_NOUT];
   const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
   {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > RD_NIN ? sz_arg : RD_NIN));
-  res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > 1 ? sz_res : 1));
+  res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > RD_NOUT ? sz_res : RD_NOUT));
   iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
   w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
   if (!arg || !res || !iw || !w) {{ job->status = -1; job->bad = job->start; goto done; }}
   for (i = job->start; i < job->stop; ++i) {{
-    double* out = job->out + i * job->out_size;
     for (k = 0; k < RD_NIN; ++k) in[k] = job->in[k] + i * job->stride[k];
+    for (k = 0; k < RD_NOUT; ++k) out[k] = job->out[k] + i * rd_out_size[k];
     status = rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
     if (status) {{ job->status = status; job->bad = i; break; }}  /* the caller raises: stop here */
   }}
@@ -236,10 +238,12 @@ done:
   return 0;
 }}
 
-/* Evaluates n samples; returns the status of the first failing sample (0 when none failed)
-   and stores its index in *first_bad (samples after a failure may be left unevaluated). */
+/* Evaluates n samples: input k of sample i at in[k] + i * stride[k] (stride 0 broadcasts one
+   sample), output k at out[k] + i * rd_out_size[k]. Returns the status of the first failing
+   sample (0 when none failed) and stores its index in *first_bad (samples after a failure may
+   be left unevaluated). */
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
-                                  long long out_size, double* out, int n_threads, long long* first_bad) {{
+                                  double* const* out, int n_threads, long long* first_bad) {{
   rd_job jobs[64];
   pthread_t threads[64];
   int t;
@@ -249,8 +253,8 @@ CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const lo
   for (t = 0; t < n_threads; ++t) {{
     jobs[t].start = n * t / n_threads;
     jobs[t].stop = n * (t + 1) / n_threads;
-    jobs[t].in = in; jobs[t].stride = stride;
-    jobs[t].out_size = out_size; jobs[t].out = out; jobs[t].status = 0; jobs[t].bad = -1;
+    jobs[t].in = in; jobs[t].stride = stride; jobs[t].out = out;
+    jobs[t].status = 0; jobs[t].bad = -1;
   }}
   if (n_threads == 1) {{
     rd_worker(&jobs[0]);
@@ -296,15 +300,24 @@ def cache_dir() -> Path:
 
 
 def c_source(fn: ca.Function) -> str:
-    """C source of ``fn`` with the batch driver appended."""
+    """C source of ``fn`` with the batch driver appended (any number of inputs and outputs).
+
+    Raises
+    ------
+    KernelBuildError
+        ``fn`` has no input or no output (a kernel has at least one of each).
+    """
+    if fn.n_in() < 1 or fn.n_out() < 1:
+        raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
     cg = ca.CodeGenerator(
         "rd_kernel.c",
         {"with_header": False, "casadi_real": "double", "casadi_int": "long long int", "verbose": False},
     )
     cg.add(fn)
-    sizes = [fn.size1_in(k) for k in range(fn.n_in())] + [0] * (3 - fn.n_in())
     driver = _DRIVER.format(
-        fn=fn.name(), n_in=fn.n_in(), sizes=", ".join(str(s) for s in sizes), out_size=fn.nnz_out(0)
+        fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(),
+        in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
+        out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
     header = "#ifdef RD_WITH_PYTHON\n#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#endif\n"
     return header + cg.dump() + driver
@@ -321,13 +334,22 @@ def _machine_tag() -> str:
     return f"{sys.platform}-{platform.machine()}"
 
 
+def code_sources() -> list[Path]:
+    """The robodyn sources that shape generated code: every module of ``graphs/`` (the registry
+    included) and ``extensions/``, the model modules that feed the graphs (``model/``) and this
+    driver. Closed-form models add theirs to their fingerprint (``closed_form.numeric``)."""
+    root = Path(__file__).resolve().parent.parent
+    files = [p for folder in ("graphs", "extensions", "model") for p in (root / folder).rglob("*.py")]
+    return sorted(files) + [Path(__file__).resolve()]
+
+
 @lru_cache(maxsize=None)
 def code_version() -> str:
-    """Hash of the robodyn sources that shape generated code (graphs and this driver)."""
+    """Hash of :func:`code_sources` (their paths relative to the package, and their bytes)."""
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
-    for path in sorted((root / "graphs").glob("*.py")) + [root / "model" / "robot.py", Path(__file__).resolve()]:
-        h.update(path.read_bytes())
+    for path in code_sources():
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
 

@@ -1,7 +1,7 @@
 """``rd.dynamics(robot)`` and ``rd.kinematics(robot)``: the robot's kernels, built on demand.
 
-Kernels are generated from :mod:`robodyn.graphs.functions`, compiled on first use and kept
-per robot. Set ``backend="casadi"`` (or ``ROBODYN_BACKEND=casadi``) to skip the compiler.
+The kernels are those of :mod:`robodyn.graphs.registry` (one method each), generated from the
+model's terms, compiled on first use and kept per model. Set ``backend="casadi"`` (or ``ROBODYN_BACKEND=casadi``) to skip the compiler.
 Without a compiler, or without any writable folder for the compiled libraries, ``"auto"``
 falls back to CasADi's evaluator after one warning.
 """
@@ -9,6 +9,7 @@ falls back to CasADi's evaluator after one warning.
 from __future__ import annotations
 
 import functools
+import hashlib
 import logging
 import os
 import threading
@@ -22,7 +23,9 @@ import casadi as ca
 import numpy as np
 
 from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning
-from robodyn.graphs.functions import KERNELS, build_function
+from robodyn.extensions.base import check_smoothing
+from robodyn.graphs.registry import REGISTRY, KernelSpec, build_function
+from robodyn.graphs.terms import RigidBodyTerms
 from robodyn.kernels import build as _build
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
@@ -77,17 +80,21 @@ def resolve_backend(backend: str | None) -> str:
 
 
 class _KernelSet:
-    """Lazily built kernels of one model.
+    """Lazily built kernels of one model, the kernels of :data:`robodyn.graphs.registry.REGISTRY`.
 
-    The model is a :class:`robodyn.Robot` (graphs from :mod:`robodyn.graphs.functions`) or any
-    object with ``numeric_kernels() -> (n, fingerprint, {name: factory})`` — a
-    :class:`robodyn.LagrangianSystem` or :class:`robodyn.SymbolicModel` — whose factories build
-    ``casadi.Function`` objects of the same form.
+    The model is a :class:`robodyn.Robot` (terms from :class:`robodyn.graphs.terms.RigidBodyTerms`)
+    or any object with ``numeric_kernels()`` returning its terms (:class:`robodyn.graphs.terms.ModelTerms`)
+    — a :class:`robodyn.LagrangianSystem` or :class:`robodyn.SymbolicModel`, whose closed form
+    gives them (:mod:`robodyn.closed_form.numeric`). The same registry builders make the graphs
+    of both.
     """
 
-    _names: tuple[str, ...] = ()
+    _groups: tuple[str, ...] = ()
 
-    def __init__(self, model: Any, *, backend: str | None = None, threads: int | None = None) -> None:
+    def __init__(
+        self, model: Any, *, backend: str | None = None, threads: int | None = None,
+        smoothing: float | None = None, terms: Any = None,
+    ) -> None:
         from robodyn.model.robot import Robot
 
         self.model = model
@@ -99,20 +106,23 @@ class _KernelSet:
         else:
             threads = check_threads(threads)
         self.threads = threads
+        #: ε of the smooth sgn(q̇) of non-smooth extension terms (None: exact sgn)
+        self.smoothing = check_smoothing(smoothing)
         self._kernels: dict[str, Kernel] = {}
         self._functions: dict[str, ca.Function] = {}
         self._klock = threading.Lock()  # guards _klocks
         self._klocks: dict[str, threading.Lock] = {}  # one per kernel: build() compiles in parallel
         self._flock = threading.RLock()  # graph construction, one at a time
-        if isinstance(model, Robot):
-            self.robot = model
-            self.n = model.n
-            self.fingerprint = model.fingerprint()
-            self._factories = {name: (lambda name=name: build_function(model, name)) for name in KERNELS}
-        else:
-            self.robot = None
-            self.n, self.fingerprint, self._factories = model.numeric_kernels()
-        self.kernel_names = tuple(nm for nm in KERNELS if nm in self._factories)
+        self.robot = model if isinstance(model, Robot) else None
+        if terms is None:
+            terms = RigidBodyTerms(model) if self.robot is not None else model.numeric_kernels()
+        #: the model's terms, from which every kernel's graph is built
+        self.terms = terms
+        self.n = terms.dims.n
+        self.fingerprint = terms.fingerprint
+        if self.smoothing is not None:  # other graphs: another cache key
+            self.fingerprint = hashlib.sha256(f"{terms.fingerprint}\0smoothing={self.smoothing!r}".encode()).hexdigest()
+        self.kernel_names = tuple(nm for nm, spec in REGISTRY.items() if terms.kinematics or spec.group != "kinematics")
 
     def _check_name(self, name: object) -> str:
         if not isinstance(name, str) or name not in self.kernel_names:
@@ -123,7 +133,11 @@ class _KernelSet:
         return name
 
     def function(self, name: str) -> ca.Function:
-        """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation).
+        """The ``casadi.Function`` ``rd_<name>`` of kernel ``name`` (for AD and optimisation).
+
+        Inputs are ``(size, 1)`` columns named after their signals, outputs dense columns named
+        after the kernel's outputs (matrices row-major); friction in it is smoothed when this
+        kernel set was made with ``smoothing=ε``.
 
         Raises
         ------
@@ -135,7 +149,7 @@ class _KernelSet:
             with self._flock:
                 fn = self._functions.get(name)
                 if fn is None:
-                    fn = self._factories[self._check_name(name)]()
+                    fn = build_function(self.terms, self._check_name(name), smoothing=self.smoothing)
                     self._functions[name] = fn
         return fn
 
@@ -159,21 +173,27 @@ class _KernelSet:
             k = self._kernels.get(name)
             if k is None:
                 t0 = time.perf_counter()
-                spec = KERNELS[name]
-                shape = spec.shape(self.n)
-                args = (name, spec.inputs, (self.n,) * len(spec.inputs), shape)
+                spec = REGISTRY[name]
+                dims = self.terms.dims
+                args = (
+                    name, spec.inputs, spec.input_sizes_for(dims), [o.name for o in spec.outputs],
+                    spec.output_shapes_for(dims),
+                )
+                options = dict(threads=self.threads, result_type=spec.result_type, nonfinite_cause=spec.nonfinite_cause)
                 libs = self._libraries(name) if self.backend == "compiled" else None
                 if libs is not None:
-                    k = Kernel(*args, backend="compiled", libs=libs, threads=self.threads)
+                    k = Kernel(*args, backend="compiled", libs=libs, **options)
                 else:
-                    k = Kernel(*args, backend="casadi", fn=self.function(name), threads=self.threads)
+                    k = Kernel(*args, backend="casadi", fn=self.function(name), **options)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
                 method = getattr(type(self), name, None)
-                if method is not None:
+                if method is not None and k._fast is not None:
                     # later calls of dyn.<name>(...) skip one Python frame: a closure with the
-                    # method's exact signature and docstring, bound on the instance
-                    self.__dict__[name] = functools.update_wrapper(_bound(k), method)
+                    # method's signature (less self) and docstring, set on the instance
+                    call = functools.update_wrapper(_fast_call(spec, k), method)
+                    del call.__wrapped__  # its own signature is the bound method's
+                    self.__dict__[name] = call
         return k
 
     def _libraries(self, name: str) -> Any:
@@ -194,14 +214,18 @@ class _KernelSet:
             return None
 
     def build(self, names: tuple[str, ...] | None = None, *, workers: int | None = None) -> "_KernelSet":
-        """Build (compile or load from the cache) the named kernels, all by default, in parallel.
+        """Build (compile or load from the cache) the named kernels, by default those of this
+        object's methods, in parallel.
 
         Raises
         ------
         ArgumentError
             A name is not one of :attr:`kernel_names`.
         """
-        names = self._names if names is None else tuple(self._check_name(nm) for nm in names)
+        if names is None:
+            names = tuple(nm for nm in self.kernel_names if REGISTRY[nm].group in self._groups)
+        else:
+            names = tuple(self._check_name(nm) for nm in names)
         if self.backend == "compiled":
             missing = [nm for nm in names if not _build.is_cached(f"rd_{nm}", self.fingerprint)]
         else:
@@ -213,111 +237,94 @@ class _KernelSet:
         return self
 
 
-def _bound(k: Kernel) -> Any:
-    """A fast callable for kernel ``k`` with the signature of its method (``out=`` included)."""
-    fast, shape = k._fast, k.out_shape
-    names = k.in_names
-    if fast is None:
-        return k
-    if names == ("q",):
-        def call1(q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-            if out is None:
-                res = np.empty(shape)
-                if fast(q, res):
-                    return res
-            return k(q, out=out)
-        return call1
-    if names == ("q", "qd"):
-        def call2(q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-            if out is None:
-                res = np.empty(shape)
-                if fast(q, qd, res):
-                    return res
-            return k(q, qd, out=out)
-        return call2
-    if names == ("q", "qd", "qdd"):
-        def call3(q: Any, qd: Any, qdd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-            if out is None:
-                res = np.empty(shape)
-                if fast(q, qd, qdd, res):
-                    return res
-            return k(q, qd, qdd, out=out)
-        return call3
-    if names == ("q", "qd", "tau"):
-        def call3t(q: Any, qd: Any, tau: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-            if out is None:
-                res = np.empty(shape)
-                if fast(q, qd, tau, res):
-                    return res
-            return k(q, qd, tau, out=out)
-        return call3t
-    return k
+# ---------------------------------------------------------------------------- methods from the registry
+# The methods of Dynamics, Kinematics and SystemDynamics are made from the registry: one per
+# kernel, with the kernel's inputs as parameters (keywords work), ``out=`` and the docstring of
+# its spec. The code is generated from registry identifiers only (checked there: lower-case
+# names of the signal vocabulary), so that the signature is a real one and the per-call cost
+# stays one Python frame.
+
+def _compile(source: str, name: str, namespace: dict[str, Any]) -> Any:
+    exec(compile(source, f"<robodyn.kernels.dynamics: {name}>", "exec"), namespace)  # noqa: S102
+    return namespace[name]
+
+
+def _method(spec: KernelSpec) -> Any:
+    """The method ``dyn.<kernel>(*inputs, out=None)`` of one registry kernel."""
+    params = ", ".join(spec.inputs)
+    source = (
+        f"def {spec.name}(self, {params}, *, out=None):\n"
+        f"    return self.kernel({spec.name!r})({params}, out=out)\n"
+    )
+    method = _compile(source, spec.name, {})
+    method.__doc__ = spec.docstring()
+    method.__module__ = __name__
+    return method
+
+
+@functools.lru_cache(maxsize=None)
+def _fast_call_maker(inputs: tuple[str, ...], n_out: int) -> Any:
+    """A maker of fast closures for kernels of these inputs and number of outputs."""
+    params = ", ".join(inputs)
+    results = ", ".join(f"r{k}" for k in range(n_out))
+    shapes = ", ".join(f"s{k}" for k in range(n_out))
+    empties = "; ".join(f"r{k} = empty(s{k})" for k in range(n_out))
+    ret = "r0" if n_out == 1 else f"result({results})"
+    source = (
+        f"def make(k, fast, empty, shapes, result):\n"
+        f"    {shapes}, = shapes\n"
+        f"    def call({params}, *, out=None):\n"
+        f"        if out is None:\n"
+        f"            {empties}\n"
+        f"            if fast({params}, {results}):\n"
+        f"                return {ret}\n"
+        f"        return k({params}, out=out)\n"
+        f"    return call\n"
+    )
+    return _compile(source, "make", {})
+
+
+def _fast_call(spec: KernelSpec, k: Kernel) -> Any:
+    """A closure for a compiled kernel: straight to its C entry for single samples of float64
+    C-contiguous vectors, else through :class:`Kernel` (checks, batches, errors)."""
+    make = _fast_call_maker(spec.inputs, k.n_out)
+    return make(k, k._fast, np.empty, k.out_shapes, k.result_type)
+
+
+def _install_methods(cls: type, group: str) -> None:
+    for spec in REGISTRY.values():
+        if spec.group == group:
+            setattr(cls, spec.name, _method(spec))
 
 
 class _DynamicsMethods:
-    """The dynamic-model methods shared by robots and Lagrangian systems."""
+    """The dynamic-model methods shared by robots and Lagrangian systems (made from the registry)."""
 
     kernel: Any
 
-    def inverse_dynamics(self, q: Any, qd: Any, qdd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Joint torques ``τ = (M + B_m) q̈ + c + g + τ_friction`` (Newton–Euler), ``(..., n)``."""
-        return self.kernel("inverse_dynamics")(q, qd, qdd, out=out)
-
-    def mass_matrix(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Mass matrix ``M(q) (+ B_m)`` (composite rigid body), ``(..., n, n)``."""
-        return self.kernel("mass_matrix")(q, out=out)
-
-    def coriolis(self, q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Coriolis and centrifugal vector ``c(q, q̇)``, ``(..., n)``."""
-        return self.kernel("coriolis")(q, qd, out=out)
-
-    def coriolis_matrix(self, q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Christoffel factorization ``S(q, q̇)`` with ``c = S q̇``, ``(..., n, n)``."""
-        return self.kernel("coriolis_matrix")(q, qd, out=out)
-
-    def gravity(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Gravity vector ``g(q) = (∂U/∂q)ᵀ``, ``(..., n)``."""
-        return self.kernel("gravity")(q, out=out)
-
-    def forward_dynamics(self, q: Any, qd: Any, tau: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Joint accelerations ``q̈ = (M + B_m)⁻¹ (τ − τ_friction − c − g)`` (CRBA + LDLᵀ), ``(..., n)``."""
-        return self.kernel("forward_dynamics")(q, qd, tau, out=out)
-
-    def kinetic_energy(self, q: Any, qd: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Kinetic energy ``T = ½ q̇ᵀ M q̇``, ``(...)``."""
-        return self.kernel("kinetic_energy")(q, qd, out=out)
-
-    def potential_energy(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Gravitational potential energy ``U(q)`` (zero at the base origin), ``(...)``."""
-        return self.kernel("potential_energy")(q, out=out)
-
 
 class Kinematics(_KernelSet):
-    """Forward kinematics and the geometric Jacobian of a robot (see ``rd.kinematics``)."""
+    """Forward kinematics and the geometric Jacobian of a robot (see ``rd.kinematics``).
 
-    _names = ("fk", "link_poses", "jacobian")
+    Its methods are the kinematics kernels of the registry: ``fk``, ``link_poses``, ``jacobian``.
+    """
 
-    def fk(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """End-effector pose ``T_base_tip`` ``(..., 4, 4)`` for ``q`` ``(..., n)``."""
-        return self.kernel("fk")(q, out=out)
-
-    def link_poses(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Pose of every link frame in the base frame, ``(..., n, 4, 4)``."""
-        return self.kernel("link_poses")(q, out=out)
-
-    def jacobian(self, q: Any, *, out: np.ndarray | None = None) -> np.ndarray:
-        """Geometric Jacobian of the end effector ``(..., 6, n)``: linear rows first, base frame."""
-        return self.kernel("jacobian")(q, out=out)
+    _groups = ("kinematics",)
 
 
 class Dynamics(Kinematics, _DynamicsMethods):
-    """The numeric dynamic model ``M(q) q̈ + c(q, q̇) + g(q) = τ`` of a robot.
+    """The numeric dynamic model ``(M(q) + B_m) q̈ + c(q, q̇) + g(q) + τ_f(q̇) = τ`` of a robot.
 
-    Every method takes batch-first arrays: ``q``, ``qd``, ``qdd``, ``tau`` of shape ``(n,)`` or
-    ``(..., n)``; batch axes broadcast (a single ``q`` against many ``qd``). Unbatched input
-    gives unbatched output; ``out=`` takes a preallocated C-contiguous float64 result. Terms
-    from motors (``B_m``) and friction are included when the robot has them (``coriolis``,
-    ``gravity``, ``coriolis_matrix`` are the rigid-body terms).
+    One method per kernel of the registry (:data:`robodyn.graphs.registry.REGISTRY`), each taking
+    batch-first arrays: ``q``, ``qd``, ``qdd``, ``tau`` of shape ``(n,)`` or ``(..., n)``; batch
+    axes broadcast (a single ``q`` against many ``qd``). Unbatched input gives unbatched output;
+    ``out=`` takes a preallocated C-contiguous float64 result (for kernels with several outputs,
+    one array per output). Kernels with several outputs return a named tuple of arrays. Motor
+    inertia ``B_m`` and friction ``τ_f`` are included where the robot has them in
+    ``inverse_dynamics``, ``mass_matrix``, ``forward_dynamics``, ``kinetic_energy`` and the
+    derivatives; ``rigid_inverse_dynamics``, ``coriolis``, ``gravity``, ``coriolis_matrix`` are the
+    rigid-body terms and ``friction_torque`` the friction alone. Friction takes the exact
+    ``sgn(q̇)`` unless ``smoothing=ε`` was given (``tanh(q̇/ε)``).
 
     Every method raises :class:`robodyn.ShapeError` for arrays of the wrong shape (ragged,
     complex and object input included) and :class:`robodyn.NumericalError` when its result
@@ -326,10 +333,7 @@ class Dynamics(Kinematics, _DynamicsMethods):
     to the result without an error. After an error the contents of ``out=`` are unspecified.
     """
 
-    _names = (
-        "inverse_dynamics", "mass_matrix", "coriolis", "gravity", "coriolis_matrix",
-        "forward_dynamics", "kinetic_energy", "potential_energy", "fk", "link_poses", "jacobian",
-    )
+    _groups = ("dynamics", "kinematics")
 
     def __repr__(self) -> str:
         return f"Dynamics({self.model!r}, backend={self.backend!r})"
@@ -337,21 +341,23 @@ class Dynamics(Kinematics, _DynamicsMethods):
 
 class SystemDynamics(_KernelSet, _DynamicsMethods):
     """Numeric kernels of a Lagrangian system or symbolic model: the methods of
-    :class:`Dynamics` without the kinematics (the model has no end effector)."""
+    :class:`Dynamics` without the kinematics (the model has no end effector), computed by the
+    same registry builders from the terms of its closed form."""
 
-    _names = (
-        "inverse_dynamics", "mass_matrix", "coriolis", "gravity", "coriolis_matrix",
-        "forward_dynamics", "kinetic_energy", "potential_energy",
-    )
+    _groups = ("dynamics",)
 
     def __repr__(self) -> str:
         return f"SystemDynamics({self.model!r}, backend={self.backend!r})"
 
 
+_install_methods(Kinematics, "kinematics")
+_install_methods(_DynamicsMethods, "dynamics")
+
+
 _cache: "weakref.WeakKeyDictionary[Any, dict[tuple, _KernelSet]]" = weakref.WeakKeyDictionary()
 
 
-def _cached(cls: type, robot: Any, backend: str | None, threads: int | None) -> Any:
+def _cached(cls: type, robot: Any, backend: str | None, threads: int | None, smoothing: float | None = None) -> Any:
     from robodyn.model.robot import Robot
 
     if not isinstance(robot, Robot):
@@ -366,17 +372,20 @@ def _cached(cls: type, robot: Any, backend: str | None, threads: int | None) -> 
     choice = backend_choice(backend)
     if threads is not None:
         threads = check_threads(threads)
+    smoothing = check_smoothing(smoothing)
     per_robot = _cache.setdefault(robot, {})
-    key = (cls, choice, resolve_backend(choice), threads)
+    key = (cls, choice, resolve_backend(choice), threads, smoothing)
     obj = per_robot.get(key)
     if obj is None:
-        obj = cls(robot, backend=choice, threads=threads)
+        obj = cls(robot, backend=choice, threads=threads, smoothing=smoothing)
         per_robot[key] = obj
     return obj
 
 
-def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = None) -> Dynamics:
-    """The numeric dynamics of ``robot`` (cached per robot).
+def dynamics(
+    robot: Any, *, backend: str | None = None, threads: int | None = None, smoothing: float | None = None
+) -> Dynamics:
+    """The numeric dynamics of ``robot`` (cached per robot and options).
 
     Parameters
     ----------
@@ -390,6 +399,10 @@ def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = No
     threads : int, optional
         Threads (>= 1) used for batches of 2048 samples and more (default ``$ROBODYN_THREADS``
         or the CPU count).
+    smoothing : float, optional
+        ε > 0 (rad/s or m/s): every kernel replaces ``sgn(q̇)`` in the non-smooth friction terms
+        (Coulomb, Stribeck) by ``tanh(q̇/ε)``, smooth for AD and IPOPT (``dyn.function(name)``).
+        ``None`` (default): the exact ``sgn``. No effect on a model without such terms.
 
     Returns
     -------
@@ -399,8 +412,8 @@ def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = No
     Raises
     ------
     ArgumentError
-        ``robot`` is not a model, or ``backend``/``threads`` (or their environment variables)
-        have values that are not allowed.
+        ``robot`` is not a model, or ``backend``/``threads``/``smoothing`` (or the environment
+        variables) have values that are not allowed.
     KernelBuildError
         ``backend="compiled"`` without a C compiler; later, from the methods, when a kernel
         cannot be compiled or loaded.
@@ -418,8 +431,11 @@ def dynamics(robot: Any, *, backend: str | None = None, threads: int | None = No
     >>> dyn = rd.dynamics(rd.models.planar_2r())
     >>> dyn.mass_matrix([0.0, 0.0]).shape
     (2, 2)
+    >>> d = dyn.inverse_dynamics_derivatives([0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    >>> d.dtau_dq.shape, d.M.shape
+    ((2, 2), (2, 2))
     """
-    return _cached(Dynamics, robot, backend, threads)
+    return _cached(Dynamics, robot, backend, threads, smoothing)
 
 
 def kinematics(robot: Any, *, backend: str | None = None, threads: int | None = None) -> Kinematics:

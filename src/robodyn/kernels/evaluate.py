@@ -1,6 +1,6 @@
 """The only NumPy ↔ CasADi boundary: evaluate one kernel on batch-first arrays.
 
-A :class:`Kernel` wraps one ``casadi.Function`` (inputs ``(n,)`` vectors, one dense output)
+A :class:`Kernel` wraps one ``casadi.Function`` (inputs vectors, any number of dense outputs)
 and evaluates it either through the compiled shared library (``backend="compiled"``) or in
 CasADi's in-process evaluator (``backend="casadi"``, batched with ``Function.map``). Both
 give the same numbers, and both raise :class:`robodyn.NumericalError` when a result holds
@@ -15,7 +15,7 @@ import logging
 import math
 import operator
 import os
-from typing import Sequence
+from typing import Any, Sequence
 
 import casadi as ca
 import numpy as np
@@ -64,19 +64,28 @@ def default_threads() -> int:
 
 
 class Kernel:
-    """One kernel evaluated on NumPy arrays.
+    """One kernel evaluated on NumPy arrays: any number of inputs and outputs.
 
     Parameters
     ----------
-    fn : casadi.Function
-        Inputs are ``(n, 1)`` column vectors named after signals; one dense output.
-    out_shape : tuple of int
-        Per-sample output shape, e.g. ``(n, n)`` (the output is row-major).
+    name : str
+        Kernel name (in messages).
+    in_names, in_sizes : sequence
+        Input signal names and their per-sample sizes (inputs are vectors).
+    out_names, out_shapes : sequence
+        Output names and their per-sample shapes, e.g. ``(n, n)`` (stored row-major).
     backend : {"compiled", "casadi"}
-    lib : ctypes.CDLL, optional
+    fn : casadi.Function, optional
+        The kernel's function (required for ``"casadi"``): inputs ``(size, 1)`` columns, dense
+        column outputs.
+    libs : (ctypes.CDLL, ctypes.PyDLL), optional
         The compiled library (required for ``"compiled"``).
     threads : int, optional
         Threads for large batches (default :func:`default_threads`).
+    result_type : type, optional
+        NamedTuple class of the results of a kernel with several outputs (default: a tuple).
+    nonfinite_cause : str, optional
+        The likely cause named in a :class:`robodyn.NumericalError`.
     """
 
     def __init__(
@@ -84,20 +93,29 @@ class Kernel:
         name: str,
         in_names: Sequence[str],
         in_sizes: Sequence[int],
-        out_shape: tuple[int, ...],
+        out_names: Sequence[str],
+        out_shapes: Sequence[tuple[int, ...]],
         *,
         backend: str,
         fn: ca.Function | None = None,
         libs: tuple[ctypes.CDLL, ctypes.PyDLL] | None = None,
         threads: int | None = None,
+        result_type: type | None = None,
+        nonfinite_cause: str = "the computation overflows (or divides by zero) at these inputs: are they too large?",
     ) -> None:
         self.fn = fn
         self.name = name
         self.n_in = len(in_names)
         self.in_names = tuple(in_names)
         self.in_size = tuple(int(s) for s in in_sizes)
-        self.out_shape = tuple(out_shape)
-        self.out_size = int(np.prod(out_shape)) if out_shape else 1
+        self.out_names = tuple(out_names)
+        self.out_shapes = tuple(tuple(int(d) for d in s) for s in out_shapes)
+        self.n_out = len(self.out_shapes)
+        self.out_sizes = tuple(math.prod(s) for s in self.out_shapes)
+        #: per-sample shape of the one output (``None`` for a kernel with several)
+        self.out_shape = self.out_shapes[0] if self.n_out == 1 else None
+        self.result_type = result_type if result_type is not None else tuple
+        self.nonfinite_cause = nonfinite_cause
         self.backend = backend
         self.threads = default_threads() if threads is None else check_threads(threads)
         self._mapped: dict[int, ca.Function] = {}
@@ -108,12 +126,12 @@ class Kernel:
             lib, pylib = libs
             self._libs = libs
             single = lib.rd_single
-            single.argtypes = [ctypes.c_void_p] * 4
+            single.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
             single.restype = ctypes.c_int
             batch = lib.rd_batch
             batch.argtypes = [
-                ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_longlong,
-                ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_longlong),
+                ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
+                ctypes.POINTER(ctypes.c_longlong),
             ]
             batch.restype = ctypes.c_int
             self._single = single
@@ -122,11 +140,11 @@ class Kernel:
                 make = pylib.rd_py_function
                 make.argtypes = []
                 make.restype = ctypes.py_object
-                self._fast = make()  # a builtin (METH_FASTCALL) taking (*inputs, out) -> bool
+                self._fast = make()  # a builtin (METH_FASTCALL) taking (*inputs, *outputs) -> bool
                 make_batch = pylib.rd_py_batch_function
                 make_batch.argtypes = []
                 make_batch.restype = ctypes.py_object
-                self._fast_batch = make_batch()  # (*inputs, out, n, threads) -> bool
+                self._fast_batch = make_batch()  # (*inputs, *outputs, n, threads) -> bool
         elif backend == "casadi":
             if fn is None:
                 raise ArgumentError("the casadi backend needs the function (fn=)")
@@ -156,8 +174,13 @@ class Kernel:
         return arr
 
     # ------------------------------------------------------------------ evaluation
-    def __call__(self, *args: object, out: np.ndarray | None = None) -> np.ndarray:
-        """Evaluate on arrays of shape ``(n_k,)`` or ``(..., n_k)``; batch axes broadcast.
+    def __call__(self, *args: object, out: Any = None) -> Any:
+        """Evaluate on arrays of shape ``(size_k,)`` or ``(..., size_k)``; batch axes broadcast.
+
+        Returns one array for a kernel with one output, else a :attr:`result_type` tuple of
+        arrays, each of shape ``batch + output shape``. ``out`` takes a preallocated result: one
+        writeable C-contiguous float64 array, or for several outputs a sequence of such arrays
+        (one per output, in order — e.g. an earlier result), filled and returned.
 
         Raises
         ------
@@ -171,56 +194,74 @@ class Kernel:
         fast = self._fast
         if fast is not None and out is None:
             # single sample of float64 C-contiguous vectors: straight to C (checked there)
-            res = np.empty(self.out_shape)
-            if fast(*args, res):
-                return res
+            if self.n_out == 1:
+                res = np.empty(self.out_shape)
+                if fast(*args, res):
+                    return res
+            else:
+                outs = [np.empty(s) for s in self.out_shapes]
+                if fast(*args, *outs):
+                    return self.result_type(*outs)
         if len(args) != self.n_in:
             raise TypeError(f"{self.name}() takes {self.n_in} arrays ({', '.join(self.in_names)})")
         arrays = [self._as_input(a, k) for k, a in enumerate(args)]
         if all(a.ndim == 1 for a in arrays):
-            return self._eval_single(arrays, out)
-        try:
-            batch_shape = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
-        except ValueError:
-            shapes = ", ".join(f"{nm}{a.shape}" for nm, a in zip(self.in_names, arrays))
-            raise ShapeError(f"{self.name}: batch axes do not broadcast: {shapes}") from None
-        return self._eval_batch(arrays, batch_shape, out)
+            batch_shape: tuple[int, ...] | None = None
+        else:
+            try:
+                batch_shape = tuple(np.broadcast_shapes(*(a.shape[:-1] for a in arrays)))
+            except ValueError:
+                shapes = ", ".join(f"{nm}{a.shape}" for nm, a in zip(self.in_names, arrays))
+                raise ShapeError(f"{self.name}: batch axes do not broadcast: {shapes}") from None
+        outs = self._outputs(out, () if batch_shape is None else batch_shape)
+        if batch_shape is None:
+            self._eval_single(arrays, outs)
+        else:
+            self._eval_batch(arrays, batch_shape, outs)
+        return outs[0] if self.n_out == 1 else self.result_type(*outs)
 
-    def _check_out(self, out: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
+    def _outputs(self, out: Any, batch_shape: tuple[int, ...]) -> list[np.ndarray]:
+        """The arrays results go to: ``out`` checked, or new ones."""
+        shapes = [batch_shape + s for s in self.out_shapes]
         if out is None:
-            return np.empty(shape)
-        if (
-            not isinstance(out, np.ndarray) or out.shape != shape or out.dtype != np.float64
-            or not out.flags.c_contiguous or not out.flags.writeable
-        ):
-            raise ShapeError(f"{self.name}: out must be a writeable C-contiguous float64 array of shape {shape}")
-        return out
+            return [np.empty(s) for s in shapes]
+        if self.n_out == 1:
+            given = [out]
+        else:
+            if isinstance(out, np.ndarray) or not isinstance(out, Sequence) or len(out) != self.n_out:
+                raise ShapeError(
+                    f"{self.name}: out must be a sequence of {self.n_out} arrays ({', '.join(self.out_names)}) of "
+                    f"shapes {', '.join(map(str, shapes))}, got {type(out).__name__}"
+                )
+            given = list(out)
+        for o, s, nm in zip(given, shapes, self.out_names):
+            if (
+                not isinstance(o, np.ndarray) or o.shape != s or o.dtype != np.float64
+                or not o.flags.c_contiguous or not o.flags.writeable
+            ):
+                what = "out" if self.n_out == 1 else f"out[{self.out_names.index(nm)}] ({nm})"
+                raise ShapeError(f"{self.name}: {what} must be a writeable C-contiguous float64 array of shape {s}")
+        return given
 
-    def _eval_single(self, arrays: list[np.ndarray], out: np.ndarray | None) -> np.ndarray:
-        res = self._check_out(out, self.out_shape)
+    def _eval_single(self, arrays: list[np.ndarray], outs: list[np.ndarray]) -> None:
         if self.backend == "compiled":
             ptrs = [np.ascontiguousarray(a) for a in arrays]
-            if self._fast is not None and self._fast(*ptrs, res):
-                return res
-            p = [a.ctypes.data for a in ptrs] + [None] * (3 - len(ptrs))
-            status = self._single(p[0], p[1], p[2], res.ctypes.data)
+            if self._fast is not None and self._fast(*ptrs, *outs):
+                return
+            status = self._single(_pointers(ptrs), _pointers(outs))
             if status != _OK:
-                self._raise_failure(status, ptrs, res, None, None)
+                self._raise_failure(status, ptrs, outs, None, None)
         else:
-            val = self.fn.call([ca.DM(a) for a in arrays])[0]
-            res[...] = np.asarray(val).reshape(self.out_shape)
-            if not np.isfinite(res).all() and all(np.isfinite(a).all() for a in arrays):
-                self._raise_failure(_NONFINITE, arrays, res, None, None)
-        return res
+            vals = self.fn.call([ca.DM(a) for a in arrays])
+            for o, v in zip(outs, vals):
+                o[...] = np.asarray(v).reshape(o.shape)
+            if not all(np.isfinite(o).all() for o in outs) and all(np.isfinite(a).all() for a in arrays):
+                self._raise_failure(_NONFINITE, arrays, outs, None, None)
 
-    def _eval_batch(
-        self, arrays: list[np.ndarray], batch_shape: tuple[int, ...], out: np.ndarray | None
-    ) -> np.ndarray:
-        batch_shape = tuple(batch_shape)
+    def _eval_batch(self, arrays: list[np.ndarray], batch_shape: tuple[int, ...], outs: list[np.ndarray]) -> None:
         n_samples = math.prod(batch_shape)
-        res = self._check_out(out, batch_shape + self.out_shape)
         if n_samples == 0:
-            return res
+            return
         flat = []
         strides = []
         for a, size in zip(arrays, self.in_size):
@@ -234,21 +275,20 @@ class Kernel:
                 b = np.broadcast_to(a, batch_shape + (size,)).reshape(n_samples, size)
                 flat.append(np.ascontiguousarray(b))
                 strides.append(size)
+        outs2 = [o.reshape(n_samples, size) for o, size in zip(outs, self.out_sizes)]  # views
         if self.backend == "compiled":
             threads = self.threads if n_samples >= _PARALLEL_MIN else 1
-            if self._fast_batch is not None and self._fast_batch(*flat, res, n_samples, threads):
-                return res
-            ptr_arr = (ctypes.c_void_p * max(1, len(flat)))(*[f.ctypes.data for f in flat])
-            stride_arr = (ctypes.c_longlong * max(1, len(flat)))(*strides)
+            if self._fast_batch is not None and self._fast_batch(*flat, *outs, n_samples, threads):
+                return
+            stride_arr = (ctypes.c_longlong * len(flat))(*strides)
             first_bad = ctypes.c_longlong(-1)
             status = self._batch(
-                n_samples, ptr_arr, stride_arr, self.out_size, res.ctypes.data, threads, ctypes.byref(first_bad)
+                n_samples, _pointers(flat), stride_arr, _pointers(outs), threads, ctypes.byref(first_bad)
             )
             if status != _OK:
                 i = max(0, first_bad.value)
                 sample = [f[i] if s else f for f, s in zip(flat, strides)]
-                out_i = res.reshape(n_samples, self.out_size)[i]
-                self._raise_failure(status, sample, out_i, i, batch_shape)
+                self._raise_failure(status, sample, [o[i] for o in outs2], i, batch_shape)
         else:
             mapped = self._mapped.get(n_samples)
             if mapped is None:
@@ -259,23 +299,23 @@ class Kernel:
                 ca.DM(np.broadcast_to(f, (n_samples, f.shape[-1])).T) if s == 0 else ca.DM(f.T)
                 for f, s in zip(flat, strides)
             ]
-            val = np.asarray(mapped.call(ins)[0])  # (out_size, n_samples)
-            res2 = res.reshape(n_samples, self.out_size)
-            res2[...] = val.T
-            if not np.isfinite(res2).all():
-                bad = ~np.isfinite(res2).all(axis=1)
+            for o, v in zip(outs2, mapped.call(ins)):
+                o[...] = np.asarray(v).T  # (out_size, n_samples) -> (n_samples, out_size)
+            bad = np.zeros(n_samples, bool)
+            for o in outs2:
+                bad |= ~np.isfinite(o).all(axis=1)
+            if bad.any():
                 for f, s in zip(flat, strides):  # a sample with a non-finite input may propagate it
                     finite = np.isfinite(f).all(axis=-1)
                     bad &= finite if s else bool(finite)
                 if bad.any():
                     i = int(np.argmax(bad))
                     sample = [f[i] if s else f for f, s in zip(flat, strides)]
-                    self._raise_failure(_NONFINITE, sample, res2[i], i, batch_shape)
-        return res
+                    self._raise_failure(_NONFINITE, sample, [o[i] for o in outs2], i, batch_shape)
 
     # ------------------------------------------------------------------ failures
     def _raise_failure(
-        self, status: int, sample: Sequence[np.ndarray], out: np.ndarray, index: int | None,
+        self, status: int, sample: Sequence[np.ndarray], outs: Sequence[np.ndarray], index: int | None,
         batch_shape: tuple[int, ...] | None,
     ) -> None:
         """Raise the error of a failed evaluation of one sample (``index`` into the flat batch)."""
@@ -288,21 +328,23 @@ class Kernel:
         if status != _NONFINITE:
             raise RobodynError(f"{self.name}: the compiled kernel failed (status {status}){where}")
         inputs = ", ".join(f"{nm} = {np.asarray(a).tolist()}" for nm, a in zip(self.in_names, sample))
-        flat = np.asarray(out).reshape(-1)
-        bad = np.flatnonzero(~np.isfinite(flat))
-        shape = self.out_shape if len(self.out_shape) > 1 else None  # matrices: [row, column]
-        entries = ", ".join(
-            f"[{', '.join(str(int(i)) for i in np.unravel_index(j, shape)) if shape else j}] = {flat[j]}"
-            for j in bad[:4]
-        ) + (", ..." if len(bad) > 4 else "")
-        if self.name == "forward_dynamics":
-            cause = (
-                "the mass matrix M(q) is singular at this q (e.g. a joint that moves no mass), or the "
-                "numbers overflow"
-            )
-        else:
-            cause = "the computation overflows (or divides by zero) at these inputs: are they too large?"
+        parts = []
+        for nm, o, shape in zip(self.out_names, outs, self.out_shapes):
+            flat = np.asarray(o).reshape(-1)
+            bad = np.flatnonzero(~np.isfinite(flat))
+            if not len(bad):
+                continue
+            entries = ", ".join(
+                f"[{', '.join(str(int(i)) for i in np.unravel_index(j, shape)) if len(shape) > 1 else j}] = {flat[j]}"
+                for j in bad[:4]
+            ) + (", ..." if len(bad) > 4 else "")
+            parts.append(f"output entries {entries}" if self.n_out == 1 else f"output {nm} entries {entries}")
         raise NumericalError(
-            f"{self.name}: non-finite result (inf/NaN) from finite inputs{where}, at {inputs}; output "
-            f"entries {entries}: {cause}"
+            f"{self.name}: non-finite result (inf/NaN) from finite inputs{where}, at {inputs}; "
+            f"{'; '.join(parts)}: {self.nonfinite_cause}"
         )
+
+
+def _pointers(arrays: Sequence[np.ndarray]) -> ctypes.Array:
+    """A C array of the data pointers of ``arrays`` (for the ctypes entries)."""
+    return (ctypes.c_void_p * len(arrays))(*[a.ctypes.data for a in arrays])
