@@ -137,3 +137,29 @@ def test_from_urdf_matches_pinocchio(name, rng):
             close(dyn.mass_matrix(q), ref["M"])
             close(dyn.forward_dynamics(q, qd, tau), ref["qdd"], 1e-8)
             close(dyn.coriolis_matrix(q, qd), ref["S"])
+
+
+# derivatives: computeRNEADerivatives / computeABADerivatives, on CasADi's evaluator (the same
+# graphs compile: tests/kernels/test_derivatives.py checks compiled = in-process)
+@pytest.fixture(scope="module", params=["ur5", "panda"])
+def pin_twin(request):
+    rel, lock = ROBOTS[request.param]
+    model = pin_model(rel, lock=lock)
+    return model, rd.dynamics(robot_from_pin(model, request.param), backend="casadi")
+
+
+def test_derivatives_match_pinocchio(pin_twin, rng):
+    """(∂τ/∂q, ∂τ/∂q̇, M) and (∂q̈/∂q, ∂q̈/∂q̇, M⁻¹) to 1e-8 relative, per entry."""
+    from tests._peers import pinocchio
+
+    pin = pinocchio()
+    model, dyn = pin_twin
+    data = model.createData()
+    for _ in range(3):
+        q, qd, qdd, tau = random_state(rng, model.nv)
+        d = dyn.inverse_dynamics_derivatives(q, qd, qdd)
+        for ours, ref in zip(d, pin.computeRNEADerivatives(model, data, q, qd, qdd)):
+            close(ours, ref, 1e-8)
+        d = dyn.forward_dynamics_derivatives(q, qd, tau)
+        for ours, ref in zip(d, pin.computeABADerivatives(model, data, q, qd, tau)):
+            close(ours, ref, 1e-8)

@@ -189,7 +189,6 @@ class KernelSpec:
             result.__doc__ = f"The outputs of ``{self.name}``: " + ", ".join(
                 f"``{o.name}`` {shape_text(o.shape)}" for o in self.outputs
             ) + "."
-            globals()[typename] = result  # importable by name: results pickle
             object.__setattr__(self, "_result_type", result)
         else:
             object.__setattr__(self, "_result_type", None)
@@ -403,6 +402,11 @@ def _specs() -> list[KernelSpec]:
 
 #: every kernel, in the order listed to users (dynamics first, then kinematics)
 REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _specs()}
+
+for _spec in REGISTRY.values():  # result types importable by name (results pickle)
+    if _spec.result_type is not None:
+        globals()[_spec.result_type.__name__] = _spec.result_type
+del _spec
 
 
 def kernel_names(groups: Sequence[str] = ("dynamics", "kinematics")) -> tuple[str, ...]:

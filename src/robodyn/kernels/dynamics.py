@@ -29,7 +29,7 @@ from robodyn.graphs.terms import RigidBodyTerms
 from robodyn.kernels import build as _build
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
-__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend"]
+__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
 
 log = logging.getLogger(__name__)
 
@@ -174,17 +174,9 @@ class _KernelSet:
             if k is None:
                 t0 = time.perf_counter()
                 spec = REGISTRY[name]
-                dims = self.terms.dims
-                args = (
-                    name, spec.inputs, spec.input_sizes_for(dims), [o.name for o in spec.outputs],
-                    spec.output_shapes_for(dims),
-                )
-                options = dict(threads=self.threads, result_type=spec.result_type, nonfinite_cause=spec.nonfinite_cause)
                 libs = self._libraries(name) if self.backend == "compiled" else None
-                if libs is not None:
-                    k = Kernel(*args, backend="compiled", libs=libs, **options)
-                else:
-                    k = Kernel(*args, backend="casadi", fn=self.function(name), **options)
+                fn = None if libs is not None else self.function(name)
+                k = make_kernel(spec, self.terms.dims, libs=libs, fn=fn, threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
                 method = getattr(type(self), name, None)
@@ -235,6 +227,18 @@ class _KernelSet:
         with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
             list(ex.map(self.kernel, names))
         return self
+
+
+def make_kernel(
+    spec: KernelSpec, dims: Any, *, libs: Any = None, fn: ca.Function | None = None, threads: int | None = None
+) -> Kernel:
+    """The evaluator of one kernel spec for a model of sizes ``dims``: compiled when ``libs``
+    (the loaded library) is given, else on CasADi's evaluator with ``fn``."""
+    return Kernel(
+        spec.name, spec.inputs, spec.input_sizes_for(dims), [o.name for o in spec.outputs],
+        spec.output_shapes_for(dims), backend="compiled" if libs is not None else "casadi", libs=libs, fn=fn,
+        threads=threads, result_type=spec.result_type, nonfinite_cause=spec.nonfinite_cause,
+    )
 
 
 # ---------------------------------------------------------------------------- methods from the registry
