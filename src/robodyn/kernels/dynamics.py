@@ -27,6 +27,7 @@ from robodyn.extensions.base import check_smoothing
 from robodyn.graphs.registry import REGISTRY, KernelSpec, build_function
 from robodyn.graphs.terms import RigidBodyTerms
 from robodyn.kernels import build as _build
+from robodyn.model.protocol import register_dynamics
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
 __all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
@@ -449,3 +450,6 @@ def kinematics(robot: Any, *, backend: str | None = None, threads: int | None = 
     :class:`robodyn.Robot`.
     """
     return _cached(Kinematics, robot, backend, threads)
+
+
+register_dynamics(dynamics)  # robot.dynamics() reaches the kernels without model/ importing them
