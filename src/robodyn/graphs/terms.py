@@ -91,7 +91,7 @@ class RigidBodyTerms:
     def __init__(self, robot: Any) -> None:
         self.robot = robot
         self.name = robot.name
-        self.dims = Dims(robot.n, robot.n)
+        self.dims = Dims(robot.n, len(robot.inputs))
         self.fingerprint = robot.fingerprint()
         self.extensions = terms_of(robot)
 
