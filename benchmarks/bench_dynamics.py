@@ -4,7 +4,8 @@ Run:  .venv/bin/pip install -e ".[bench]" && .venv/bin/python benchmarks/bench_d
 
 For the Panda (7 joints, fingers removed) and the UR5 of example-robot-data it prints, per
 sample, the median over repeats of: robodyn batched (10^5 samples, 1 and 2 threads), robodyn
-single call from Python, Pinocchio called in a Python loop, Pinocchio's ``rneaInParallel`` /
+single call from Python, Pinocchio called in a Python loop (for the derivative kernels
+``computeRNEADerivatives`` / ``computeABADerivatives``), Pinocchio's ``rneaInParallel`` /
 ``abaInParallel`` (ModelPool, same thread counts) and MuJoCo's ``mj_inverse`` / ``mj_forward``
 in a Python loop (on the same URDF, visual and collision geometry stripped). Then the ratios.
 Also the kernel build time (empty cache) and the load time from the cache. The implementations
@@ -104,7 +105,8 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
 
     dyn1 = rd.dynamics(robot, threads=1)
     dyn2 = rd.dynamics(robot, threads=2)
-    dyn1.build(("inverse_dynamics", "mass_matrix", "forward_dynamics"))
+    dyn1.build(("inverse_dynamics", "mass_matrix", "forward_dynamics", "inverse_dynamics_derivatives",
+                "forward_dynamics_derivatives"))
     pin, model = pin_setup(path, lock)
     data = model.createData()
     pool = pin.ModelPool(model, 2)
@@ -116,6 +118,8 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
         ("inverse_dynamics", (Q, V, A), pin.rnea, getattr(pin, "rneaInParallel", None)),
         ("mass_matrix", (Q,), pin.crba, None),
         ("forward_dynamics", (Q, V, A), pin.aba, getattr(pin, "abaInParallel", None)),
+        ("inverse_dynamics_derivatives", (Q, V, A), pin.computeRNEADerivatives, None),
+        ("forward_dynamics_derivatives", (Q, V, A), pin.computeABADerivatives, None),
     ):
         f1, f2 = getattr(dyn1, algo), getattr(dyn2, algo)
         single = [a[0] for a in args]
@@ -168,7 +172,7 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
             cases.append((label, mj_loop, n_loop))
         for (label, _, count), t in zip(cases, interleaved_medians([c[1] for c in cases], repeats)):
             rows.append((algo, label, t / count, ""))
-        if mj is None and algo != "mass_matrix":
+        if mj is None and algo in ("inverse_dynamics", "forward_dynamics"):
             rows.append((algo, "MuJoCo", None, mj_note))
     return rows
 
