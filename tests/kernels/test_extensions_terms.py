@@ -1,5 +1,7 @@
 """Motor inertia and static friction inside the kernels (the lecture's extended model): the
-total inverse dynamics is the rigid one plus B_m q̈ plus the friction torque, each a kernel."""
+total inverse dynamics is the rigid one plus B_m q̈ plus the friction torque, each a kernel.
+Graphs are checked on CasADi's evaluator (the compiled driver: test_driver.py, test_identities.py),
+but for the Stribeck level, compiled as before."""
 
 from __future__ import annotations
 
@@ -31,10 +33,10 @@ def puma():
     return rigid, robot, Gamma.T @ np.diag(I_m) @ Gamma, Fv, Fc
 
 
-def test_motors_and_friction_enter_inverse_and_forward_dynamics(puma, rng, backend):
+def test_motors_and_friction_enter_inverse_and_forward_dynamics(puma, rng):
     rigid, robot, B_m, Fv, Fc = puma
     n = rigid.n
-    d0, d1 = rd.dynamics(rigid, backend=backend), rd.dynamics(robot, backend=backend)
+    d0, d1 = rd.dynamics(rigid, backend="casadi"), rd.dynamics(robot, backend="casadi")
     q, qd, qdd = (rng.uniform(-1, 1, size=(3, n)) for _ in range(3))
     friction = Fv * qd + Fc * np.sign(qd)
     expected = d0.inverse_dynamics(q, qd, qdd) + qdd @ B_m.T + friction
@@ -56,7 +58,7 @@ def test_motors_and_friction_enter_inverse_and_forward_dynamics(puma, rng, backe
 
 
 def test_no_friction_gives_exact_zeros(rng):
-    dyn = rd.dynamics(rd.models.planar_2r())
+    dyn = rd.dynamics(rd.models.planar_2r(), backend="casadi")
     np.testing.assert_array_equal(dyn.friction_torque(rng.normal(size=(4, 2))), 0.0)
     q, qd, qdd = rng.normal(size=(3, 2))
     np.testing.assert_array_equal(dyn.rigid_inverse_dynamics(q, qd, qdd), dyn.inverse_dynamics(q, qd, qdd))
@@ -77,7 +79,7 @@ def test_time_scaling_law_with_friction_apart(puma, rng):
     """τ at q̇/k, q̈/k² = (τ − g − τ_f(q̇))/k² + g + τ_f(q̇/k): friction does not scale as 1/k²,
     so it must be taken out with its own kernel (the law without it is wrong here)."""
     _, robot, *_ = puma
-    dyn = rd.dynamics(robot)
+    dyn = rd.dynamics(robot, backend="casadi")
     q, qd, qdd = (rng.uniform(-1, 1, size=(5, 6)) for _ in range(3))
     tau = dyn.inverse_dynamics(q, qd, qdd)
     g, f = dyn.gravity(q), dyn.friction_torque(qd)

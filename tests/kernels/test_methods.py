@@ -56,11 +56,10 @@ def test_shape_texts():
 
 
 @pytest.fixture(scope="module")
-def fresh(tmp_path_factory):
-    """A Dynamics of its own (fast paths installed by the tests), compiled into a module cache."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("ROBODYN_CACHE_DIR", str(tmp_path_factory.mktemp("methods_cache")))
-        yield rd.Dynamics(rd.models.planar_2r())
+def fresh():
+    """A Dynamics of its own, not the cached one of rd.dynamics: its fast paths are installed by
+    the tests (its libraries come from the kernel cache like every other test's)."""
+    return rd.Dynamics(rd.models.planar_2r())
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))

@@ -144,3 +144,17 @@ def test_matrix_entries_are_named_by_row_and_column(backend):
     dyn = rd.dynamics(PLANAR_2R, backend=backend)
     with pytest.raises(rd.NumericalError, match=rf"^coriolis_matrix: .*; output entries \[0, 0\] = ({NONFINITE})"):
         dyn.coriolis_matrix([0.3, 0.4], [1.7e308, 1.7e308])
+
+
+def test_several_outputs_name_the_output_and_the_cause(singular, backend):
+    """A kernel with several outputs names the output whose entries are not finite."""
+    dyn = rd.dynamics(singular, backend=backend)
+    message = (
+        r"^forward_dynamics_derivatives: non-finite result \(inf/NaN\) from finite inputs, at q = \[0\.1, 0\.2\], "
+        rf"qd = \[0\.0, 0\.0\], tau = \[1\.0, 1\.0\]; (.*; )?output M_inv entries \[1, 1\] = ({NONFINITE}).*: {SINGULAR_CAUSE}"
+    )
+    for _ in range(2):
+        with pytest.raises(rd.NumericalError, match=message):
+            dyn.forward_dynamics_derivatives([0.1, 0.2], [0.0, 0.0], [1.0, 1.0])
+    with pytest.raises(rd.NumericalError, match=r"in sample 1 of a batch of shape \(2,\)"):
+        dyn.forward_dynamics_derivatives([[NAN, 0.0], [0.1, 0.2]], [0.0, 0.0], [1.0, 1.0])
