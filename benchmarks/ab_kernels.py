@@ -16,12 +16,10 @@ import importlib
 import io
 import os
 import re
-import statistics
 import subprocess
 import sys
 import tarfile
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +27,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_dynamics import interleaved_medians  # noqa: E402
 from tests._peers import erd  # noqa: E402  (locates example-robot-data)
 
 ROBOTS = {
@@ -50,18 +50,6 @@ def old_package(ref: str, folder: Path) -> object:
         path.write_text(word.sub("robodyn_old", text.replace("import robodyn\n", "import robodyn_old\n")))
     sys.path.insert(0, str(folder))
     return importlib.import_module("robodyn_old")
-
-
-def interleaved(fns: list, repeats: int) -> list[float]:
-    for fn in fns:
-        fn()
-    times: list[list[float]] = [[] for _ in fns]
-    for _ in range(repeats):
-        for k, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            times[k].append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -104,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
                 cases.append((tag, "batched, 1 thread", lambda f=f: f(*batch), args.batch))
             np.testing.assert_allclose(getattr(dyns["old"], name)(*batch), getattr(dyns["new"], name)(*batch),
                                        rtol=1e-12, atol=1e-12)
-            times = interleaved([c[2] for c in cases], args.repeats)
+            times = interleaved_medians([c[2] for c in cases], args.repeats)
             per = {(c[0], c[1]): t / c[3] for c, t in zip(cases, times)}
             for label in ("single call, one state", "batched, 1 thread"):
                 o, w = per[("old", label)], per[("new", label)]

@@ -64,28 +64,21 @@ def dyn(request):
     return rd.dynamics(ROBOTS[request.param](np.random.default_rng(7)), backend="casadi")
 
 
-def test_inverse_dynamics_derivatives_are_its_jacobians(dyn, rng):
+@pytest.mark.parametrize("kernel, tol", [("inverse_dynamics", TOL), ("forward_dynamics", 1e-6)])
+def test_derivative_kernels_are_the_jacobians_of_their_kernel(dyn, kernel, tol, rng):
+    """Each output k of ``<kernel>_derivatives`` is ∂<kernel>/∂(input k): (q, q̇, q̈) or (q, q̇, τ)."""
+    f = getattr(dyn, kernel)
     for _ in range(2):
-        q, qdd = rng.uniform(-2, 2, size=(2, dyn.n))
-        qd = away_from_rest(rng, dyn.n)
-        d = dyn.inverse_dynamics_derivatives(q, qd, qdd)
-        args = [q, qd, qdd]
-        close(d.dtau_dq, fd_jacobian(dyn.inverse_dynamics, args, 0))
-        close(d.dtau_dqd, fd_jacobian(dyn.inverse_dynamics, args, 1))
-        close(d.M, fd_jacobian(dyn.inverse_dynamics, args, 2))
-        np.testing.assert_allclose(d.M, dyn.mass_matrix(q), rtol=1e-13, atol=1e-13)
-
-
-def test_forward_dynamics_derivatives_are_its_jacobians(dyn, rng):
-    for _ in range(2):
-        q, tau = rng.uniform(-2, 2, size=(2, dyn.n))
-        qd = away_from_rest(rng, dyn.n)
-        d = dyn.forward_dynamics_derivatives(q, qd, tau)
-        args = [q, qd, tau]
-        close(d.dqdd_dq, fd_jacobian(dyn.forward_dynamics, args, 0), 1e-6)
-        close(d.dqdd_dqd, fd_jacobian(dyn.forward_dynamics, args, 1), 1e-6)
-        close(d.M_inv, fd_jacobian(dyn.forward_dynamics, args, 2), 1e-6)
-        close(d.M_inv, np.linalg.inv(dyn.mass_matrix(q)), 1e-10)
+        q, x = rng.uniform(-2, 2, size=(2, dyn.n))
+        args = [q, away_from_rest(rng, dyn.n), x]
+        d = getattr(dyn, kernel + "_derivatives")(*args)
+        for k, jac in enumerate(d):
+            close(jac, fd_jacobian(f, args, k), tol)
+    M = dyn.mass_matrix(q)
+    if kernel == "inverse_dynamics":
+        np.testing.assert_allclose(d.M, M, rtol=1e-13, atol=1e-13)
+    else:
+        close(d.M_inv, np.linalg.inv(M), 1e-10)
 
 
 def test_the_two_derivative_kernels_are_consistent(dyn, rng):

@@ -348,18 +348,6 @@ class NumericModel(SystemDynamics):
 
 
 def numeric_model(sym: Any, values: Mapping[Any, float] | None = None) -> NumericModel:
-    """The registry kernels of a :class:`robodyn.closed_form.SymbolicModel` on CasADi's
-    evaluator (``sym.numeric()``); see :class:`NumericModel`.
-
-    Parameters
-    ----------
-    sym : SymbolicModel
-    values : mapping, optional
-        Numbers of parameters (symbol or name → value), overriding ``sym.values``.
-
-    Raises
-    ------
-    RobodynError
-        If some parameter has no value.
-    """
+    """``NumericModel(sym, values)``: the registry kernels of a :class:`robodyn.closed_form.SymbolicModel`
+    on CasADi's evaluator (``sym.numeric()``); parameters and errors as for :class:`NumericModel`."""
     return NumericModel(sym, values)

@@ -268,6 +268,12 @@ _FRICTION_NOTE = (
 )
 
 
+_FRICTION_SLOPE_NOTE = (
+    "Friction enters {}: with the exact ``sgn`` its jump at ``q̇ = 0`` counts as slope 0; with "
+    "``smoothing=ε`` the slope of ``tanh(q̇/ε)``."
+)
+
+
 def _specs() -> list[KernelSpec]:
     def per_joint(name: str, doc: str) -> tuple[Output, ...]:
         return (Output(name, ("n",), _TAU, doc),)
@@ -358,8 +364,7 @@ def _specs() -> list[KernelSpec]:
             "Derivatives of the inverse dynamics ``(∂τ/∂q, ∂τ/∂q̇, M + B_m)`` (as Pinocchio's "
             "``computeRNEADerivatives``).",
             "CasADi AD of the Newton–Euler graph; M from the CRBA",
-            "Friction enters ∂τ/∂q̇: with the exact ``sgn`` its jump at ``q̇ = 0`` counts as slope 0; "
-            "with ``smoothing=ε`` the slope of ``tanh(q̇/ε)``.",
+            _FRICTION_SLOPE_NOTE.format("∂τ/∂q̇"),
         ),
         KernelSpec(
             "forward_dynamics_derivatives", ("q", "qd", "tau"),
@@ -373,8 +378,7 @@ def _specs() -> list[KernelSpec]:
             "``computeABADerivatives``).",
             "implicit function theorem on the inverse dynamics: −(M + B_m)⁻¹ ∂τ/∂(q, q̇) at q̈ = FD(q, q̇, τ), "
             "one LDLᵀ factorization",
-            "Friction enters ∂q̈/∂q̇: with the exact ``sgn`` its jump at ``q̇ = 0`` counts as slope 0; "
-            "with ``smoothing=ε`` the slope of ``tanh(q̇/ε)``.",
+            _FRICTION_SLOPE_NOTE.format("∂q̈/∂q̇"),
             nonfinite_cause=SINGULAR_MASS,
         ),
         KernelSpec(
