@@ -223,7 +223,7 @@ class KernelSpec:
                 f"    Preallocated result, shape {shape_text(o.shape)} (the batch shape of the inputs): a",
                 "    writeable C-contiguous float64 array, filled and returned.",
                 "", "Returns", "-------",
-                f"{o.name} : ndarray, shape {shape_text(o.shape)}", f"    {o.doc}, {o.unit}.",
+                f"{o.name} : ndarray, shape {shape_text(o.shape)}", f"    {_meaning(o)}",
             ]
         else:
             fields = ", ".join(o.name for o in self.outputs)
@@ -238,7 +238,7 @@ class KernelSpec:
                 "",
             ]
             for o in self.outputs:
-                lines += [f"    {o.name} : ndarray, shape {shape_text(o.shape)}", f"        {o.doc}, {o.unit}."]
+                lines += [f"    {o.name} : ndarray, shape {shape_text(o.shape)}", f"        {_meaning(o)}"]
         lines += [
             "", "Raises", "------", "ShapeError",
             "    An argument is not an array of real numbers of its shape, the batch axes do not",
@@ -251,6 +251,10 @@ class KernelSpec:
         if self.notes:
             lines += ["", self.notes]
         return "\n".join(_wrap(line) for line in lines)
+
+
+def _meaning(o: Output) -> str:
+    return f"{o.doc}, {o.unit}." if o.unit else f"{o.doc}."
 
 
 def _wrap(line: str, width: int = 96) -> str:

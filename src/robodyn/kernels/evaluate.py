@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from robodyn.errors import ArgumentError, NumericalError, RobodynError, ShapeError
+from robodyn.graphs.registry import OVERFLOW
 
 __all__ = ["Kernel", "default_threads", "check_threads"]
 
@@ -101,7 +102,7 @@ class Kernel:
         libs: tuple[ctypes.CDLL, ctypes.PyDLL] | None = None,
         threads: int | None = None,
         result_type: type | None = None,
-        nonfinite_cause: str = "the computation overflows (or divides by zero) at these inputs: are they too large?",
+        nonfinite_cause: str = OVERFLOW,
     ) -> None:
         self.fn = fn
         self.name = name
