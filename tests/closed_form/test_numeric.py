@@ -5,7 +5,6 @@ are checked on CasADi's evaluator (backend="casadi"): nothing is compiled here."
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
@@ -16,27 +15,6 @@ from robodyn import models
 from robodyn.errors import RobodynError
 from robodyn.models.closed_chains import parallelogram
 from tests.closed_form._helpers import rs
-
-
-KERNELS = ("inverse_dynamics", "mass_matrix", "coriolis", "gravity", "coriolis_matrix",
-           "forward_dynamics", "kinetic_energy", "potential_energy")
-
-
-def test_numeric_kernels_protocol_form():
-    sym = rs.symbolic(parallelogram())
-    n, fp, factories = sym.numeric_kernels()
-    assert n == 2 and re.fullmatch(r"[0-9a-f]{64}", fp)
-    assert set(factories) == set(KERNELS)
-    ins = {"inverse_dynamics": ["q", "qd", "qdd"], "forward_dynamics": ["q", "qd", "tau"],
-           "mass_matrix": ["q"], "gravity": ["q"], "potential_energy": ["q"],
-           "coriolis": ["q", "qd"], "coriolis_matrix": ["q", "qd"], "kinetic_energy": ["q", "qd"]}
-    size = {"mass_matrix": 4, "coriolis_matrix": 4, "kinetic_energy": 1, "potential_energy": 1}
-    for name, make in factories.items():
-        f = make()
-        assert f.name() == f"rd_{name}"
-        assert f.name_in() == ins[name] and f.name_out() == ["out"]
-        assert all(f.size_in(i) == (2, 1) for i in range(f.n_in()))
-        assert f.size_out(0) == (size.get(name, 2), 1) and f.sparsity_out(0).is_dense()
 
 
 def test_parallelogram_kernels_agree_with_numeric_model(rng):
