@@ -1,8 +1,17 @@
-"""The package's layers: module-level imports only go up the data flow.
+"""The package's layers: every import goes up the data flow, function-level imports included.
 
-descriptions → model → graphs → kernels → closed_form → analysis → report → cli. Imports inside
-functions (lazy, e.g. ``Robot.dynamics()``) are allowed; module-level ones are checked here.
-SymPy is imported only by the closed-form layer, so ``import robodyn`` stays light.
+errors → description → model → extensions → models → graphs → kernels → closed_form → catalog →
+analysis → uses → report → plots → cli. A module may import its own layer and the layers before
+it, never a later one; there are no exemptions. Two placements are by file, not by folder:
+
+* ``models/closed_chains.py`` builds ``LagrangianSystem`` models (SymPy): closed_form layer;
+* the catalog of built-in models (``models/__init__.py``, which lists rigid robots and closed
+  chains alike) and ``rd.load`` (``models/_load.py``, which resolves its names) sit above
+  closed_form, because they reach both; the rigid built-ins (textbook, PUMA 560, Stanford arm)
+  stay low, beside the model they build.
+
+SymPy is imported at module level only by the closed-form layer, so ``import robodyn`` (and
+``robodyn show``) stay light.
 """
 
 from __future__ import annotations
@@ -14,52 +23,74 @@ import pytest
 
 SRC = Path(__file__).resolve().parent.parent / "src" / "robodyn"
 
-# layer -> robodyn layers its modules must not import at module level
-FORBIDDEN = {
-    "errors": {"description", "model", "models", "graphs", "kernels", "closed_form", "analysis", "report", "cli"},
-    "description": {"graphs", "kernels", "closed_form", "analysis", "report", "cli"},
-    "model": {"graphs", "kernels", "closed_form", "analysis", "report", "cli"},
-    "models": {"graphs", "kernels", "closed_form", "analysis", "report", "cli"},
-    "graphs": {"kernels", "closed_form", "analysis", "report", "cli"},
-    "kernels": {"closed_form", "analysis", "report", "cli"},
-    "closed_form": {"analysis", "report", "cli"},
-    "analysis": {"report", "cli"},
-    "report": {"cli"},
-}
-NO_SYMPY = {"errors", "description", "model", "models", "graphs", "kernels", "analysis", "report"}
+ORDER = ("errors", "description", "model", "extensions", "models", "graphs", "kernels", "closed_form",
+         "catalog", "analysis", "uses", "report", "plots", "cli")
+# files whose layer is not their folder's (see the module docstring)
+FILE_LAYERS = {"models/closed_chains.py": "closed_form", "models/__init__.py": "catalog",
+               "models/_load.py": "catalog"}
+NO_SYMPY = set(ORDER) - {"closed_form"}
 
 
-def module_level_imports(path: Path) -> set[str]:
+def layer_of_file(rel: str) -> str:
+    if rel in FILE_LAYERS:
+        return FILE_LAYERS[rel]
+    parts = rel.split("/")
+    return parts[0] if len(parts) > 1 else parts[0].removesuffix(".py")
+
+
+def layer_of_module(module: str) -> str | None:
+    """The layer of ``robodyn.<...>`` (None for the top-level package itself)."""
+    parts = module.split(".")[1:]
+    if not parts:
+        return None
+    for rel in ("/".join(parts) + ".py", "/".join(parts) + "/__init__.py"):
+        if rel in FILE_LAYERS:
+            return FILE_LAYERS[rel]
+    return layer_of_file("/".join(parts) + (".py" if len(parts) == 1 else ""))
+
+
+def imports(path: Path) -> list[tuple[int, str, bool]]:
+    """Every ``(line, module, at module level)`` that a file imports, function bodies included."""
     tree = ast.parse(path.read_text())
-    names: set[str] = set()
-    for node in tree.body:  # module level only
+    top = {id(node) for node in tree.body}
+    out = []
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
+            out += [(node.lineno, a.name, id(node) in top) for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.add(node.module)
-    return names
+            out.append((node.lineno, node.module, id(node) in top))
+            if node.module == "robodyn":  # from robodyn import models
+                out += [(node.lineno, f"robodyn.{a.name}", id(node) in top) for a in node.names]
+    return out
 
 
-# modules that belong to another layer than their folder (imported lazily by their package)
-LAYER_OVERRIDES = {"models/closed_chains.py": "closed_form"}  # a LagrangianSystem model
+FILES = sorted(p for p in SRC.rglob("*.py") if p.relative_to(SRC).as_posix() != "__init__.py")
 
 
-def layer_of(path: Path) -> str:
-    rel = path.relative_to(SRC)
-    if rel.as_posix() in LAYER_OVERRIDES:
-        return LAYER_OVERRIDES[rel.as_posix()]
-    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
-
-
-FILES = sorted(p for p in SRC.rglob("*.py") if layer_of(p) in FORBIDDEN)
+def test_every_package_file_has_a_layer():
+    for p in SRC.rglob("*.py"):
+        rel = p.relative_to(SRC).as_posix()
+        assert rel == "__init__.py" or layer_of_file(rel) in ORDER, f"{rel}: no layer (add it to ORDER)"
 
 
 @pytest.mark.parametrize("path", FILES, ids=[str(p.relative_to(SRC)) for p in FILES])
-def test_module_level_imports_follow_the_layers(path):
-    layer = layer_of(path)
-    for name in module_level_imports(path):
-        parts = name.split(".")
-        if parts[0] == "robodyn" and len(parts) > 1:
-            assert parts[1] not in FORBIDDEN[layer], f"{path.relative_to(SRC)} imports {name}"
-        if layer in NO_SYMPY:
-            assert parts[0] != "sympy", f"{path.relative_to(SRC)} imports SymPy at module level"
+def test_imports_follow_the_layers(path):
+    rel = path.relative_to(SRC).as_posix()
+    layer = layer_of_file(rel)
+    for line, module, at_top in imports(path):
+        if module.startswith("robodyn."):
+            target = layer_of_module(module)
+            if target in ORDER:
+                assert ORDER.index(target) <= ORDER.index(layer), (
+                    f"{rel}:{line} ({layer}) imports {module} ({target}), a later layer")
+        if layer in NO_SYMPY and at_top:
+            assert module.split(".")[0] != "sympy", f"{rel}:{line} imports SymPy at module level"
+
+
+def test_the_checker_sees_function_level_imports(tmp_path):
+    p = tmp_path / "m.py"
+    p.write_text("import os\n\ndef f():\n    from robodyn.kernels.dynamics import dynamics\n")
+    assert (4, "robodyn.kernels.dynamics", False) in imports(p)
+    assert layer_of_module("robodyn.kernels.dynamics") == "kernels"
+    assert layer_of_module("robodyn.models.closed_chains") == "closed_form"
+    assert layer_of_module("robodyn.models") == "catalog"
