@@ -17,7 +17,7 @@ import numpy as np
 
 from robodyn.errors import DescriptionError
 
-__all__ = ["Body", "Joint", "LockedJoint", "RobotRecord", "frozen_array"]
+__all__ = ["Body", "Joint", "LockedJoint", "RobotData", "RobotRecord", "frozen_array"]
 
 _INF = math.inf
 
@@ -141,16 +141,9 @@ class LockedJoint:
 
 
 @dataclass(frozen=True, eq=False)
-class RobotRecord:
-    """Everything a description says about one robot, checked, in the model's convention.
-
-    The fields are the arguments of :class:`robodyn.Robot` (see there), except that
-    ``motors`` and ``friction`` are the keyword arguments of :meth:`robodyn.Robot.with_motors`
-    and :meth:`robodyn.Robot.with_friction` (or None): the model checks and applies them.
-    ``checked`` is true when the reader has already checked the data and given its warnings
-    (the model then validates again without repeating them). ``origin`` names the file (or
-    ``"URDF"``/``"YAML"`` for text) that errors found when the model is built are prefixed with.
-    """
+class RobotData:
+    """The fields a description and a model of one serial robot share (see :class:`robodyn.Robot`
+    for their meaning): the chain, its frames and its provenance."""
 
     name: str
     joints: tuple[Joint, ...]
@@ -167,6 +160,20 @@ class RobotRecord:
     strict: bool = True
     locked: tuple[LockedJoint, ...] = ()
     declared_friction: tuple[tuple[float, float], ...] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class RobotRecord(RobotData):
+    """Everything a description says about one robot, checked, in the model's convention.
+
+    The fields of :class:`RobotData`, plus ``motors`` and ``friction``: the keyword arguments
+    of :meth:`robodyn.Robot.with_motors` and :meth:`robodyn.Robot.with_friction` (or None),
+    which the model checks and applies. ``checked`` is true when the reader has already checked
+    the data and given its warnings (the model then validates again without repeating them).
+    ``origin`` names the file (or ``"URDF"``/``"YAML"`` for text) that errors found when the
+    model is built are prefixed with.
+    """
+
     motors: dict[str, Any] | None = None
     friction: dict[str, Any] | None = None
     checked: bool = True

@@ -23,13 +23,13 @@ import contextvars
 import dataclasses
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
 from robodyn.description.dh import read_dh
-from robodyn.description.records import Body, Joint, LockedJoint, RobotRecord, frozen_array
+from robodyn.description.records import Body, Joint, LockedJoint, RobotData, RobotRecord, frozen_array
 from robodyn.description.urdf import read_urdf
 from robodyn.description.validate import quiet_validation
 from robodyn.description.yamlfile import read_yaml
@@ -122,30 +122,17 @@ class Friction:
 
 
 @dataclass(frozen=True, eq=False)
-class Robot:
+class Robot(RobotData):
     """An immutable serial manipulator (see the module docstring for the frame conventions).
 
     Build one with :meth:`from_dh`, :meth:`from_urdf`, :func:`robodyn.load` or a built-in model;
-    the constructor only stores and checks.
+    the constructor only stores and checks. Its fields are those of
+    :class:`robodyn.description.records.RobotData` (the chain, frames, provenance: ``dh``,
+    ``locked``, ``declared_friction``, ``strict``), plus ``motors`` and ``friction``.
     """
 
-    name: str
-    joints: tuple[Joint, ...]
-    bodies: tuple[Body, ...]
-    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.81]))
-    link_names: tuple[str, ...] | None = None
-    link_frames: tuple[np.ndarray, ...] | None = None
-    T_tip: np.ndarray = field(default_factory=lambda: np.eye(4))
-    base_name: str = "base"
-    tip_name: str = "tool"
     motors: Motors | None = None
     friction: Friction | None = None
-    dh: tuple[Any, ...] | None = None
-    dh_convention: str | None = None
-    source: str | None = None
-    strict: bool = True
-    locked: tuple[LockedJoint, ...] = ()
-    declared_friction: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
 
@@ -249,8 +236,7 @@ class Robot:
         repeating the reader's warnings; its motors and friction are applied (and checked) by
         :meth:`with_motors` and :meth:`with_friction`.
         """
-        fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(cls)
-                  if f.name not in ("motors", "friction")}
+        fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(RobotData)}
         try:
             if record.checked:
                 with quiet_validation():

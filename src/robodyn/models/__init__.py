@@ -34,17 +34,12 @@ def parallelogram(**params: Any) -> Any:
 
     return build(**params)
 
+
 __all__ = [
     "available",
     "get",
     "parameters",
-    "cartesian_2p",
-    "skew_cartesian_2p",
-    "pr",
-    "planar_2r",
-    "planar_3r",
-    "spatial_3r",
-    "pendulum",
+    *_textbook.__all__,
     "puma560",
     "stanford_arm",
     "parallelogram",
