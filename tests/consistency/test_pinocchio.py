@@ -80,6 +80,9 @@ def random_dh_chain(rng, n):
 
 @pytest.mark.parametrize("convention", ["standard", "modified"])
 @pytest.mark.parametrize("seed", [1, 2, 3])
+# the graphs are checked on CasADi's evaluator by default; compiled = in-process is checked in
+# tests/kernels, and compiling six random chains here (about 30 s) is left to the slow run
+@pytest.mark.parametrize("backend", ["casadi", pytest.param("compiled", marks=pytest.mark.slow)])
 def test_random_dh_chain_matches_pinocchio(convention, seed, backend):
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 7))
@@ -120,7 +123,7 @@ def test_from_urdf_matches_pinocchio(name, rng):
     robot = rd.Robot.from_urdf(erd(rel), tip=tip)
     model = pin_model(rel, lock=lock)
     assert robot.n == model.nv
-    dyn = rd.dynamics(robot)
+    dyn = rd.dynamics(robot, backend="casadi")  # the reader end to end; compiled: test above
     for _ in range(3):
         q, qd, qdd, tau = random_state(rng, robot.n)
         ref = pin_terms(model, q, qd, qdd, tau)

@@ -35,9 +35,12 @@ def template(tmp_path_factory) -> Path:
 
 
 @pytest.fixture
-def cache(template, tmp_path) -> Path:
+def cache(template, tmp_path, monkeypatch) -> Path:
     folder = tmp_path / "cache"
     shutil.copytree(template, folder)
+    # a fresh record of folders: an earlier test of this process may have fallen back to a
+    # private folder that holds intact copies of these libraries (they would be found there)
+    monkeypatch.setattr(build, "_folders", build._Folders())
     return folder
 
 

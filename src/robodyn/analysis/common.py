@@ -83,6 +83,7 @@ def evaluator(model: Any, *, dynamics: Any = None, backend: str | None = None, w
         ``model`` is not a model, ``dynamics`` lacks a method, ``backend`` is given with a
         ready dynamics object (it would be ignored), or ``backend`` is not allowed.
     """
+    from robodyn.model.protocol import ClosedFormSource
     from robodyn.model.robot import Robot
 
     if dynamics is None and not isinstance(model, Robot) and _is_dynamics(model):
@@ -96,7 +97,7 @@ def evaluator(model: Any, *, dynamics: Any = None, backend: str | None = None, w
             raise ArgumentError(f"{who}: backend= applies when robodyn builds the kernels, not to a given "
                                 f"dynamics object (its backend is {getattr(dynamics, 'backend', 'its own')!r})")
         dyn = dynamics
-    elif isinstance(model, Robot) or hasattr(model, "numeric_kernels"):
+    elif isinstance(model, (Robot, ClosedFormSource)):
         from robodyn.kernels.dynamics import dynamics as make
 
         dyn = make(model, backend=backend)
@@ -105,7 +106,7 @@ def evaluator(model: Any, *, dynamics: Any = None, backend: str | None = None, w
                             f"of rd.dynamics, got {type(model).__name__} {short_repr(model)}")
     n = int(getattr(dyn, "n", None) or getattr(model, "n", 0))
     # a symbolic model derived from a robot keeps the robot's joints and limits
-    source = model if hasattr(model, "joints") else getattr(model, "source", None)
+    source = model if isinstance(model, Robot) else getattr(model, "source", None)
     robot = source if isinstance(source, Robot) and source.n == n else None
     types = tuple(robot.joint_types) if robot is not None else ("R",) * n
     return Evaluator(dyn, n, types, robot.limits if robot is not None else None,

@@ -344,7 +344,9 @@ def check_serial_robot(robot: Any, who: str) -> None:
     if isinstance(robot, Robot):
         return
     kind = type(robot).__name__
-    if hasattr(robot, "chain") and hasattr(robot, "free_parameters"):  # a LagrangianSystem
+    from robodyn.closed_form.system import LagrangianSystem
+
+    if isinstance(robot, LagrangianSystem):
         raise ModelTypeError(
             f"{who}: needs a serial Robot (a chain of joints), got the LagrangianSystem {robot.name!r}; "
             "its closed form comes from rd.symbolic(system)")

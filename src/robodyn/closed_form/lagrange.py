@@ -248,9 +248,10 @@ class SymbolicModel:
                 raise ClosedFormArgumentError(f"values: value of {key} must be a real number, got {v!r}") from None
         return out
 
-    def numeric_kernels(self) -> tuple[int, str, dict]:
-        """The numeric-kernel protocol of ``rd.dynamics``: ``(n, fingerprint, {name: factory})``
-        at this model's :attr:`values` (see :func:`robodyn.closed_form.numeric.numeric_kernels`).
+    def numeric_kernels(self) -> Any:
+        """The terms ``rd.dynamics`` builds this model's kernels from: a
+        :class:`robodyn.closed_form.numeric.ClosedFormTerms` at :attr:`values` (with
+        ``fingerprint``; see :func:`robodyn.closed_form.numeric.numeric_kernels`).
 
         Raises
         ------

@@ -307,6 +307,26 @@ class LagrangianSystem:
     def n(self) -> int:
         return len(self.q)
 
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the generalized coordinates (model protocol)."""
+        return tuple(str(s) for s in self.q)
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Names of the inputs: one generalized force per coordinate (model protocol)."""
+        return tuple(f"u_{s}" for s in self.q)
+
+    @property
+    def state_layout(self) -> tuple[tuple[str, int], ...]:
+        """The state ``x = (q, q̇)`` (model protocol)."""
+        return (("q", self.n), ("qd", self.n))
+
+    def fingerprint(self) -> str:
+        """SHA-256 of everything its kernels are computed from (model protocol; derives the closed
+        form on first use, as the kernels do)."""
+        return self.numeric_kernels().fingerprint
+
     def summary(self) -> str:
         """A human-readable summary: coordinates, bodies (masses with their values), gravity."""
         coords = ", ".join(str(s) for s in self.q)
@@ -439,9 +459,10 @@ class LagrangianSystem:
             self._symbolic_cache = symbolic(self)
         return self._symbolic_cache
 
-    def numeric_kernels(self) -> tuple[int, str, dict]:
-        """The numeric-kernel protocol of ``rd.dynamics``: ``(n, fingerprint, {name: factory})``
-        of the closed form at :attr:`values` (see :func:`robodyn.closed_form.numeric.numeric_kernels`).
+    def numeric_kernels(self) -> Any:
+        """The terms ``rd.dynamics`` builds this system's kernels from: a
+        :class:`robodyn.closed_form.numeric.ClosedFormTerms` of the closed form at :attr:`values`
+        (with ``fingerprint``; see :func:`robodyn.closed_form.numeric.numeric_kernels`).
 
         Raises
         ------

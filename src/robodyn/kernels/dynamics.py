@@ -27,7 +27,7 @@ from robodyn.extensions.base import check_smoothing
 from robodyn.graphs.registry import REGISTRY, KernelSpec, build_function
 from robodyn.graphs.terms import RigidBodyTerms
 from robodyn.kernels import build as _build
-from robodyn.model.protocol import register_dynamics
+from robodyn.model.protocol import ClosedFormSource, register_dynamics
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
 __all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
@@ -366,7 +366,7 @@ def _cached(cls: type, robot: Any, backend: str | None, threads: int | None, smo
     from robodyn.model.robot import Robot
 
     if not isinstance(robot, Robot):
-        if cls is Dynamics and hasattr(robot, "numeric_kernels"):
+        if cls is Dynamics and isinstance(robot, ClosedFormSource):
             cls = SystemDynamics
         else:
             what = "a robodyn.Robot" if cls is Kinematics else "a robodyn.Robot, LagrangianSystem or SymbolicModel"

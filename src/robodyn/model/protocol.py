@@ -23,7 +23,7 @@ from typing import Any, Callable, Protocol, runtime_checkable
 
 from robodyn.errors import RobodynError
 
-__all__ = ["Model", "register_dynamics", "dynamics_of"]
+__all__ = ["Model", "ClosedFormSource", "register_dynamics", "dynamics_of"]
 
 
 @runtime_checkable
@@ -45,6 +45,17 @@ class Model(Protocol):
     def state_layout(self) -> tuple[tuple[str, int], ...]: ...
 
     def fingerprint(self) -> str: ...
+
+
+@runtime_checkable
+class ClosedFormSource(Protocol):
+    """A model given by its closed form (a :class:`robodyn.LagrangianSystem` or a
+    :class:`robodyn.SymbolicModel`): ``numeric_kernels()`` returns the SX terms (M, c, g, S,
+    T, U and the fingerprint) that the kernel registry builds every kernel from."""
+
+    name: str
+
+    def numeric_kernels(self) -> Any: ...
 
 
 _factory: list[Callable[..., Any]] = []
