@@ -69,3 +69,50 @@ def test_toolbox_puma560_loads_leniently_and_matches_rne():
         warnings.simplefilter("error")
         heavier = robot.with_payload(1.0)
     assert not heavier.strict
+
+
+def test_builtin_puma560_with_drives_matches_the_toolbox_rne():
+    """Motors (J_m G²), viscous (G² B) and asymmetric Coulomb (|G| T_c±) friction, joints 1 and 3
+    with negative gear ratios: robodyn's inverse dynamics equals the toolbox's full ``rne``."""
+    p = rtb.models.DH.Puma560()
+    robot = rd.models.puma560(drives=True)
+    np.testing.assert_array_equal(robot.motors.ratio, [L.G for L in p.links])
+    dyn = rd.dynamics(robot, backend="casadi")
+    rigid = rd.models.puma560()
+    rng = np.random.default_rng(11)
+    for k in range(6):
+        q, qdd = rng.uniform(-1.5, 1.5, 6), rng.uniform(-1.5, 1.5, 6)
+        # every sign pattern of the velocities, away from zero (the Coulomb switch)
+        qd = rng.uniform(0.2, 1.5, 6) * rng.choice([-1.0, 1.0], 6)
+        ref = p.rne(q, qd, qdd)
+        # the built-in's links 1 and 3 carry physically corrected data (see its docstring); the
+        # toolbox's own numbers give the same drive terms: compare the difference to the rigid arm
+        drive_ref = ref - rigid_rtb_puma().rne(q, qd, qdd)
+        drive = dyn.inverse_dynamics(q, qd, qdd) - rd.dynamics(rigid, backend="casadi").inverse_dynamics(q, qd, qdd)
+        close(drive, drive_ref)
+    # and the exact data (toolbox rows, strict=False) with the same drives: the whole rne
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rd.DescriptionWarning)
+        exact = rd.Robot.from_dh(dh_rows(p), name="puma", strict=False)
+    exact = exact.replace(motors=robot.motors, friction=robot.friction)
+    edyn = rd.dynamics(exact, backend="casadi")
+    for _ in range(4):
+        q, qdd = rng.uniform(-1.5, 1.5, 6), rng.uniform(-1.5, 1.5, 6)
+        qd = rng.uniform(0.2, 1.5, 6) * rng.choice([-1.0, 1.0], 6)
+        close(edyn.inverse_dynamics(q, qd, qdd), p.rne(q, qd, qdd))
+        close(edyn.friction_torque(qd), -np.array([L.friction(v) for L, v in zip(p.links, qd)]))
+
+
+def test_asymmetric_coulomb_levels_follow_the_joint_velocity():
+    robot = rd.models.planar_2r().with_friction(coulomb=[[0.5, 0.2], [0.3, 0.3]], viscous=0.1)
+    dyn = rd.dynamics(robot, backend="casadi")
+    np.testing.assert_allclose(dyn.friction_torque([1.0, 2.0]), [0.6, 0.5])
+    np.testing.assert_allclose(dyn.friction_torque([-1.0, -2.0]), [-0.3, -0.5])
+    np.testing.assert_array_equal(dyn.friction_torque([0.0, 0.0]), [0.0, 0.0])
+    smooth = rd.dynamics(robot, backend="casadi", smoothing=1e-3)
+    np.testing.assert_allclose(smooth.friction_torque([1.0, -2.0]), [0.6, -0.5], rtol=1e-12)
+    with pytest.raises(rd.DescriptionError, match=r"coulomb: expected a number, 2 numbers or 2 pairs "
+                       r"\(F_C\+, F_C-\), got shape \(2, 3\)"):
+        rd.models.planar_2r().with_friction(coulomb=np.ones((2, 3)))
+    with pytest.raises(rd.DescriptionError, match=r"friction coulomb: must not be negative"):
+        rd.models.planar_2r().with_friction(coulomb=[[0.5, -0.2], [0.3, 0.3]])

@@ -594,7 +594,7 @@ def test_joint_dynamics_are_read_and_applied_on_request():
     assert "not applied" in r.summary()
     f = Robot.from_urdf(text, friction=True)
     np.testing.assert_array_equal(f.friction.viscous, [0.5, 0.0])
-    np.testing.assert_array_equal(f.friction.coulomb, [1.5, 0.0])
+    np.testing.assert_array_equal(f.friction.coulomb, [[1.5, 1.5], [0.0, 0.0]])  # (q̇ > 0, q̇ < 0)
     with pytest.raises(DescriptionError, match=r"^URDF: joint 'j1': dynamics damping must not be negative, got -1$"):
         Robot.from_urdf(two_link(j1=joint("j1", "revolute", "base", "l1", extra='<dynamics damping="-1"/>')))
 

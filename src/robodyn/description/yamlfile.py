@@ -447,7 +447,19 @@ def _friction(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
     if v is None:
         return None
     f = rd.mapping(v, "friction", _FRICTION_KEYS)
-    return {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS if f.get(k) is not None}
+    out = {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS
+           if f.get(k) is not None and not (k == "coulomb" and _pairs(f[k]))}
+    if f.get("coulomb") is not None and _pairs(f["coulomb"]):
+        c = f["coulomb"]
+        if len(c) != n:
+            raise rd.error("friction", f"field 'coulomb' must give {n} pairs (F_C+, F_C-), got {len(c)}")
+        out["coulomb"] = [[float(x) for x in rd.vector(pair, 2, "friction", "coulomb")] for pair in c]
+    return out
+
+
+def _pairs(v: Any) -> bool:
+    """Whether a ``coulomb`` value is a list of per-joint pairs (asymmetric levels)."""
+    return isinstance(v, (list, tuple)) and any(isinstance(x, (list, tuple)) for x in v)
 
 
 def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool) -> Any:
@@ -700,6 +712,9 @@ def robot_to_yaml(robot: Any) -> str:
     if robot.friction is not None:
         fr = robot.friction
         doc["friction"] = {k: _fl(getattr(fr, k)) for k in _FRICTION_KEYS}
+        C = np.asarray(fr.coulomb)
+        if np.array_equal(C[:, 0], C[:, 1]):
+            doc["friction"]["coulomb"] = _fl(C[:, 0])
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 

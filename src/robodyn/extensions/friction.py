@@ -2,7 +2,10 @@
 
 Per joint ``i`` (all coefficients ≥ 0, zero where absent)
 
-    τ_f,i(q̇_i) = F_V,i q̇_i + (F_C,i + (F_S,i − F_C,i) e^{−(q̇_i / v_s,i)²}) sgn(q̇_i),
+    τ_f,i(q̇_i) = F_V,i q̇_i + (F_C,i(s) + (F_S,i − F_C,i(s)) e^{−(q̇_i / v_s,i)²}) s,   s = sgn(q̇_i),
+
+with the Coulomb level ``F_C(s) = ½(F_C+ + F_C−) + ½(F_C+ − F_C−) s``: F_C+ for q̇ > 0 and F_C−
+for q̇ < 0 (asymmetric levels, both magnitudes; equal for symmetric friction),
 
 the torque the actuator supplies to overcome friction (it adds to τ, the lecture's
 ``F_V q̇ + F_C sgn(q̇)`` moved to the left-hand side). The Stribeck part is present only where a
@@ -41,8 +44,8 @@ class StaticFriction(JointSpaceTerm):
     ----------
     viscous : array_like (n,)
         F_V, N·m·s/rad (R) or N·s/m (P).
-    coulomb : array_like (n,)
-        F_C, N·m or N.
+    coulomb : array_like (n,) or (n, 2)
+        F_C, N·m or N: one level, or ``(F_C+, F_C−)`` for q̇ > 0 and q̇ < 0.
     static : array_like (n,)
         F_S, the level at rest of the Stribeck curve, N·m or N (0: no Stribeck part).
     stribeck_velocity : array_like (n,)
@@ -56,6 +59,8 @@ class StaticFriction(JointSpaceTerm):
             np.array(a, dtype=float) for a in (viscous, coulomb, static, stribeck_velocity)
         )
         self.n = self.viscous.shape[0]
+        if self.coulomb.ndim == 1:
+            self.coulomb = np.stack([self.coulomb, self.coulomb], axis=1)
         for a in (self.viscous, self.coulomb, self.static, self.stribeck_velocity):
             a.flags.writeable = False
 
@@ -71,12 +76,17 @@ class StaticFriction(JointSpaceTerm):
             t = ca.SX(1, 1)
             if self.viscous[i] != 0.0:
                 t = t + float(self.viscous[i]) * qd[i]
-            level = ca.SX(1, 1) + float(self.coulomb[i])
-            if self.static[i] > 0.0:
-                vs = float(self.stribeck_velocity[i])
-                level = level + float(self.static[i] - self.coulomb[i]) * ca.exp(-((qd[i] / vs) ** 2))
-            if self.coulomb[i] != 0.0 or self.static[i] > 0.0:
-                t = t + level * sgn(qd[i], smoothing)
+            up, down = (float(c) for c in self.coulomb[i])
+            if up != 0.0 or down != 0.0 or self.static[i] > 0.0:
+                s = sgn(qd[i], smoothing)
+                # F_C(s): F_C+ at s = 1, F_C− at s = −1 (a constant when they are equal)
+                level = ca.SX(1, 1) + 0.5 * (up + down)
+                if up != down:
+                    level = level + 0.5 * (up - down) * s
+                if self.static[i] > 0.0:
+                    vs = float(self.stribeck_velocity[i])
+                    level = level + (float(self.static[i]) - level) * ca.exp(-((qd[i] / vs) ** 2))
+                t = t + level * s
             terms.append(t)
         return ca.vertcat(*terms)
 

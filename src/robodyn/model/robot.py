@@ -61,6 +61,22 @@ def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
     return arr
 
 
+def _coulomb_levels(value: Any, n: int, what: str) -> np.ndarray:
+    """Coulomb levels ``(n, 2)`` (q̇ > 0, q̇ < 0) from one number, ``(n,)`` or ``(n, 2)``."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise DescriptionError(f"{what}: expected a number, {n} numbers or {n} pairs, got {short_repr(value)}") from None
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape == (n,):
+        arr = np.stack([arr, arr], axis=1)
+    if arr.shape != (n, 2):
+        raise DescriptionError(
+            f"{what}: expected a number, {n} numbers or {n} pairs (F_C+, F_C-), got shape {arr.shape}")
+    return arr
+
+
 def _freeze_fields(obj: Any, names: tuple[str, ...], what: str) -> None:
     """Replace array fields of a frozen dataclass by read-only float64 copies."""
     for f in names:
@@ -106,7 +122,8 @@ class Motors:
 class Friction:
     """Joint friction coefficients, each ``(n,)`` (zero where absent).
 
-    ``viscous`` F_V (N·m·s/rad), ``coulomb`` F_C (N·m), Stribeck: ``static`` F_S (N·m) and
+    ``viscous`` F_V (N·m·s/rad), ``coulomb`` ``(n, 2)``: the levels F_C+ (q̇ > 0) and F_C−
+    (q̇ < 0) (N·m, magnitudes; equal for symmetric friction), Stribeck: ``static`` F_S (N·m) and
     ``stribeck_velocity`` v_s (rad/s). The LuGre model adds ``sigma0``, ``sigma1``.
     """
 
@@ -373,17 +390,32 @@ class Robot(RobotData):
         sigma0: Sequence[float] | float | None = None,
         sigma1: Sequence[float] | float | None = None,
     ) -> "Robot":
-        """A new robot with joint friction (coefficients per joint or one for all).
+        """A new robot with joint friction (coefficients per joint or one for all), link side.
 
-        ``viscous`` F_V (N·m·s/rad or N·s/m), ``coulomb`` F_C (N·m or N), Stribeck: ``static``
-        F_S and ``stribeck_velocity`` v_s (rad/s or m/s), all ≥ 0 (v_s > 0).
+        Parameters
+        ----------
+        viscous : float or (n,) array
+            F_V ≥ 0, N·m·s/rad (R) or N·s/m (P).
+        coulomb : float, (n,) or (n, 2) array
+            Coulomb levels ≥ 0, N·m or N: one per joint, or ``(F_C+, F_C−)`` per joint, the
+            magnitudes for q̇ > 0 and q̇ < 0 (asymmetric friction, as the Robotics Toolbox's
+            ``Tc``). The friction torque is ``+F_C+`` for q̇ > 0 and ``−F_C−`` for q̇ < 0, by the
+            sign of the *joint* velocity. Motor-side data convert as ``F_V = n_r² B`` and
+            ``F_C± = |n_r| |T_c±|``: the absolute value of the gear ratio, also for negative
+            ratios (the PUMA 560's joints 1 and 3), as the toolbox does.
+        static : float or (n,) array
+            F_S, the Stribeck level at rest, N·m or N (0: no Stribeck part; else ≥ both Coulomb
+            levels).
+        stribeck_velocity : float or (n,) array
+            v_s > 0, rad/s or m/s (default 1).
 
         Raises
         ------
         DescriptionError
-            For negative or non-finite coefficients, and for the LuGre parameters ``sigma0``
-            and ``sigma1``: the dynamic friction model is not implemented yet, and a parameter
-            that the model cannot use is refused rather than ignored.
+            For negative or non-finite coefficients, a static level below a Coulomb level, and
+            the LuGre parameters ``sigma0`` and ``sigma1``: the dynamic friction model is not
+            implemented yet, and a parameter that the model cannot use is refused rather than
+            ignored.
         """
         n = self.n
         where = f"robot {self.name!r}: friction"
@@ -398,7 +430,7 @@ class Robot(RobotData):
 
         fr = Friction(
             vec(viscous, "viscous"),
-            vec(coulomb, "coulomb"),
+            _coulomb_levels(0.0 if coulomb is None else coulomb, n, f"{where} coulomb"),
             vec(static, "static"),
             vec(stribeck_velocity, "stribeck_velocity", 1.0),
             np.zeros(n),

@@ -104,7 +104,10 @@ def summary(robot: Any) -> str:
         lines.append(f"  motors: rotor inertia {_list(robot.motors.inertia)} kg·m², ratios {_list(robot.motors.ratio)}")
     if robot.friction is not None:
         fr = robot.friction
-        lines.append(f"  friction: viscous {_list(fr.viscous)}, coulomb {_list(fr.coulomb)}"
+        C = np.asarray(fr.coulomb)
+        coulomb = _list(C[:, 0]) if np.array_equal(C[:, 0], C[:, 1]) else (
+            "[" + ", ".join(f"({a:.4g}, {b:.4g})" for a, b in C) + "] (q̇ > 0, q̇ < 0)")
+        lines.append(f"  friction: viscous {_list(fr.viscous)}, coulomb {coulomb}"
                      + (f", static {_list(fr.static)}, Stribeck velocity {_list(fr.stribeck_velocity)}"
                         if np.any(fr.static) else ""))
     return "\n".join(lines)

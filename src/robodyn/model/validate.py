@@ -134,11 +134,18 @@ def _check_motors(m: Any, n: int, where: str) -> None:
 def _check_friction(fr: Any, n: int, where: str) -> None:
     """Friction coefficients finite and ≥ 0, Stribeck velocities > 0 (every construction checks)."""
     for f in ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"):
-        v = _per_joint_values(getattr(fr, f), n, f"{where} {f}")
+        v = _per_joint_values(getattr(fr, f), n, f"{where} {f}", shape=(n, 2) if f == "coulomb" else None)
         if f == "stribeck_velocity":
             if np.any(v <= 0):
                 raise DescriptionError(f"{where} {f}: must be positive, got {v.tolist()}")
         elif np.any(v < 0):
             raise DescriptionError(f"{where} {f}: must not be negative, got {v.tolist()}")
+    static, coulomb = np.asarray(fr.static), np.asarray(fr.coulomb)
+    low = (static > 0) & (static < coulomb.max(axis=1))
+    if np.any(low):
+        i = int(np.flatnonzero(low)[0])
+        raise DescriptionError(
+            f"{where}: joint {i + 1}: the static level F_S {static[i]:g} is below its Coulomb level "
+            f"{coulomb[i].max():g} (the Stribeck curve falls from F_S at rest to F_C)")
     if np.any(np.asarray(fr.sigma0)) or np.any(np.asarray(fr.sigma1)):
         raise DescriptionError(f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet")

@@ -12,10 +12,14 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import numpy as np
+
 from robodyn.description.dh import DHLink
+from robodyn.errors import DescriptionError, short_repr
 from robodyn.model.robot import Robot
 
-__all__ = ["puma560", "PUMA560_MOTOR_INERTIA", "PUMA560_GEAR_RATIO"]
+__all__ = ["puma560", "PUMA560_MOTOR_INERTIA", "PUMA560_GEAR_RATIO", "PUMA560_MOTOR_VISCOUS",
+           "PUMA560_MOTOR_COULOMB"]
 
 _DEG = math.pi / 180.0
 _INCH = 0.0254
@@ -31,6 +35,18 @@ PUMA560_MOTOR_INERTIA: tuple[float, ...] = (200e-6, 200e-6, 200e-6, 33e-6, 33e-6
 #: Armstrong-Hélouvry (1994). The wrist transmission of the real arm is coupled (joints 5 and 6);
 #: these are the diagonal ratios only.
 PUMA560_GEAR_RATIO: tuple[float, ...] = (-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686)
+
+#: Viscous friction of the six motors, motor side, N·m·s/rad (``B``). Source: Robotics Toolbox for
+#: Python, ``Puma560``, from Corke & Armstrong-Hélouvry (1994). Joint side: ``n_r² B``.
+PUMA560_MOTOR_VISCOUS: tuple[float, ...] = (1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6)
+
+#: Coulomb friction of the six motors, motor side, N·m: ``(T_c+, T_c−)`` for positive and negative
+#: joint velocity (``Tc``; ``T_c−`` is negative: it acts against the motion). Same source. Joint
+#: side: ``|n_r| |T_c±|``, by the sign of the joint velocity also for negative ratios.
+PUMA560_MOTOR_COULOMB: tuple[tuple[float, float], ...] = (
+    (0.395, -0.435), (0.126, -0.071), (0.132, -0.105), (11.2e-3, -16.9e-3), (9.26e-3, -14.5e-3),
+    (3.96e-3, -10.5e-3),
+)
 
 # Link 1 has no mass in the source table (Armstrong et al. found no value: its centre of mass is on
 # the axis of joint 1, so its mass enters neither M, c nor g). robodyn requires a positive mass;
@@ -79,8 +95,9 @@ def puma560(
     q_max: Sequence[float] = _Q_MAX,
     gravity: Sequence[float] = (0.0, 0.0, -9.81),
     name: str = "puma560",
+    drives: bool = False,
 ) -> Robot:
-    """The Unimation PUMA 560 six-axis arm (standard DH), without motors.
+    """The Unimation PUMA 560 six-axis arm (standard DH), rigid or with its drives.
 
     Parameters
     ----------
@@ -110,6 +127,13 @@ def puma560(
         Gravity acceleration in the base frame, m/s².
     name : str
         Robot name.
+    drives : bool
+        ``True``: the published drives too — rotor inertias :data:`PUMA560_MOTOR_INERTIA` and
+        gear ratios :data:`PUMA560_GEAR_RATIO` (``B_m = I_m n_r²``), viscous friction
+        ``n_r² B`` and asymmetric Coulomb friction ``|n_r| |T_c±|`` at the joints
+        (:data:`PUMA560_MOTOR_VISCOUS`, :data:`PUMA560_MOTOR_COULOMB`), as the Robotics
+        Toolbox's ``Puma560`` carries them: its ``rne`` is reproduced. ``False`` (default): the
+        rigid-body arm.
 
     Returns
     -------
@@ -149,8 +173,9 @@ def puma560(
     flat in the x-z plane of DH frame 3). The entries of ``M(q)`` change by at most
     ``0.0075 kg·m²``.
 
-    The motor data (rotor inertias and gear ratios) are in :data:`PUMA560_MOTOR_INERTIA` and
-    :data:`PUMA560_GEAR_RATIO`; add them with ``robot.with_motors(...)``.
+    The drive data (rotor inertias, gear ratios, motor friction) are in the module's constants;
+    ``drives=True`` adds them. The real wrist transmission is coupled; these are the diagonal
+    ratios, as in the toolbox.
 
     References
     ----------
@@ -180,4 +205,13 @@ def puma560(
                inertia=inertias[i], q_min=q_min[i], q_max=q_max[i], name=f"joint{i + 1}")
         for i in range(6)
     ]
-    return Robot.from_dh(links, gravity=gravity, name=name)
+    if not isinstance(drives, bool):
+        raise DescriptionError(f"model 'puma560': drives must be True or False, got {short_repr(drives)}")
+    robot = Robot.from_dh(links, gravity=gravity, name=name)
+    if not drives:
+        return robot
+    ratio = np.array(PUMA560_GEAR_RATIO)
+    return robot.with_motors(PUMA560_MOTOR_INERTIA, ratio).with_friction(
+        viscous=ratio**2 * np.array(PUMA560_MOTOR_VISCOUS),
+        coulomb=np.abs(ratio)[:, None] * np.abs(np.array(PUMA560_MOTOR_COULOMB)),
+    )
