@@ -14,6 +14,7 @@ from robodyn.errors import (
 from robodyn.description.dh import DHLink
 from robodyn.model.robot import Body, Friction, Joint, Limits, LockedJoint, Motors, Robot
 from robodyn.model.protocol import Model
+from robodyn.model.elastic import ElasticJointRobot
 from robodyn.model.io import robot_from_yaml
 from robodyn.description.yamlfile import robot_to_yaml, save_yaml
 from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
@@ -53,4 +54,5 @@ __all__ = [
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
+    "ElasticJointRobot",
 ]

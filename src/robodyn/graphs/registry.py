@@ -461,3 +461,94 @@ def build_function(terms: ModelTerms, spec: KernelSpec | str, *, smoothing: floa
     if hasattr(ca, "cse"):
         flat = ca.cse(flat)
     return ca.Function(f"rd_{spec.name}", syms, flat, list(spec.inputs), [o.name for o in spec.outputs])
+
+
+# ---------------------------------------------------------------------------- elastic joints
+def _elastic_specs() -> list[KernelSpec]:
+    """The kernels of an :class:`robodyn.ElasticJointRobot`: n = 2N coordinates ``(q, θ)``,
+    n_u = N motor torques (the builds call :class:`robodyn.graphs.elastic.ElasticTerms`)."""
+    gen = "N·m or N (per coordinate kind)"
+    notes = ("Coordinates ``(q, θ)``: the N link positions, then the N motor positions after the "
+             "reduction (θ_i = θ_m,i / n_r,i); rows and columns of every output follow that order.")
+
+    def vec(name: str, doc: str) -> tuple[Output, ...]:
+        return (Output(name, ("n",), gen, doc),)
+
+    return [
+        KernelSpec(
+            "mass_matrix", ("q",), (Output("M", ("n", "n"), "kg·m², kg·m or kg", "Mass matrix blockdiag(M(q), B_m)"),),
+            lambda m, q: m.terms.mass_matrix(q),
+            "Mass matrix ``blockdiag(M(q), B_m)`` of the 2N coordinates (links, then motors), symmetric.",
+            "composite rigid body for M(q), the constant diagonal B_m", notes,
+        ),
+        KernelSpec(
+            "coriolis", ("q", "qd"), vec("c", "Coriolis and centrifugal torques (zero on the motor rows)"),
+            lambda m, q, qd: m.terms.coriolis(q, qd),
+            "Coriolis and centrifugal vector ``(c(q, q̇), 0)`` of the 2N coordinates.",
+            "Newton–Euler of the links with q̈ = 0, g = 0", notes,
+        ),
+        KernelSpec(
+            "gravity", ("q",), vec("g", "Gravity torques (zero on the motor rows)"),
+            lambda m, q: m.terms.gravity(q),
+            "Gravity vector ``(g(q), 0)`` of the 2N coordinates; the elastic torque is NOT included "
+            "(it is ``elastic_torque``).",
+            "Newton–Euler of the links with q̇ = q̈ = 0",
+            notes + " ``gravity + elastic_torque`` at ``q̇ = θ̇ = 0`` is ``(∂U/∂(q, θ))ᵀ`` of "
+            "``potential_energy``.",
+        ),
+        KernelSpec(
+            "elastic_torque", ("q", "qd"),
+            vec("tau_e", "Elastic (and damping) torques of the transmissions"),
+            lambda m, q, qd: m.terms.elastic_torque(q, qd),
+            "Transmission torques ``(e, −e)``, ``e = K (q − θ) + D (q̇ − θ̇)``, of the 2N coordinates.",
+            "diagonal K and D",
+            notes,
+        ),
+        KernelSpec(
+            "coriolis_matrix", ("q", "qd"),
+            (Output("S", ("n", "n"), "kg·m²/s (per joint kinds)", "Factorization matrix blockdiag(S(q, q̇), 0)"),),
+            lambda m, q, qd: m.terms.coriolis_matrix(q, qd),
+            "Christoffel factorization ``blockdiag(S(q, q̇), 0)`` with ``c = S q̇`` and ``Ṁ − 2S`` skew-symmetric.",
+            "Christoffel symbols by AD of the links' CRBA graph", notes,
+        ),
+        KernelSpec(
+            "inverse_dynamics", ("q", "qd", "qdd"),
+            vec("tau", "Generalized forces of the 2N coordinates"),
+            lambda m, q, qd, qdd: m.terms.inverse_dynamics(q, qd, qdd),
+            "Generalized forces ``blockdiag(M(q), B_m) q̈ + (c, 0) + (g, 0) + (e, −e)`` of the 2N "
+            "coordinates, ``e = K (q − θ) + D (q̇ − θ̇)``; along a motion of the model the link rows "
+            "are zero and the motor rows are the motor torques τ.",
+            "Newton–Euler of the links, + B_m θ̈, + the transmission torques",
+            notes + " A trajectory ``(q, θ)`` whose link rows are not zero is not a motion of the "
+            "model: no input acts on the links.",
+        ),
+        KernelSpec(
+            "forward_dynamics", ("q", "qd", "tau"),
+            (Output("qdd", ("n",), "rad/s² or m/s²", "Accelerations of the 2N coordinates"),),
+            lambda m, q, qd, tau: m.terms.forward_dynamics(q, qd, tau),
+            "Accelerations ``q̈ = M(q)⁻¹ (−c − g − e)``, ``θ̈ = B_m⁻¹ (τ + e)`` of the 2N coordinates "
+            "under the N motor torques ``tau`` (``e = K (q − θ) + D (q̇ − θ̇)``).",
+            "CRBA + unrolled LDLᵀ solve for the links, B_m⁻¹ for the motors",
+            notes + " ``tau`` has N = n_u entries: the motor torques after the reduction, acting on θ.",
+            input_sizes={"tau": "n_u"},
+            nonfinite_cause=SINGULAR_MASS,
+        ),
+        KernelSpec(
+            "kinetic_energy", ("q", "qd"), (Output("T", (), "J", "Kinetic energy"),),
+            lambda m, q, qd: m.terms.kinetic_energy(q, qd),
+            "Kinetic energy ``T = ½ q̇ᵀ M(q) q̇ + ½ θ̇ᵀ B_m θ̇``.",
+            "spatial velocities and inertias of the bodies, + ½ θ̇ᵀ B_m θ̇", notes,
+        ),
+        KernelSpec(
+            "potential_energy", ("q",), (Output("U", (), "J", "Gravitational and elastic potential energy"),),
+            lambda m, q: m.terms.potential_energy(q),
+            "Potential energy ``U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)`` (U_g zero at the base origin).",
+            "body poses, + the spring energy", notes,
+        ),
+    ]
+
+
+#: the kernels of an elastic-joint robot (:class:`robodyn.ElasticJointRobot`): the names of the
+#: rigid kernels they correspond to, for the 2N coordinates ``(q, θ)`` and the N inputs
+ELASTIC_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _elastic_specs()}
+__all__ += ["ELASTIC_REGISTRY"]

@@ -24,13 +24,14 @@ import numpy as np
 
 from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning
 from robodyn.extensions.base import check_smoothing
-from robodyn.graphs.registry import REGISTRY, KernelSpec, build_function
+from robodyn.graphs.elastic import ElasticTerms
+from robodyn.graphs.registry import ELASTIC_REGISTRY, REGISTRY, KernelSpec, build_function
 from robodyn.graphs.terms import RigidBodyTerms
 from robodyn.kernels import build as _build
 from robodyn.model.protocol import ClosedFormSource, register_dynamics
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
-__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
+__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "ElasticDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
 
 log = logging.getLogger(__name__)
 
@@ -91,11 +92,14 @@ class _KernelSet:
     """
 
     _groups: tuple[str, ...] = ()
+    #: the kernel specs of this kind of model (the elastic-joint robot has its own)
+    _registry: dict[str, KernelSpec] = REGISTRY
 
     def __init__(
         self, model: Any, *, backend: str | None = None, threads: int | None = None,
         smoothing: float | None = None, terms: Any = None,
     ) -> None:
+        from robodyn.model.elastic import ElasticJointRobot
         from robodyn.model.robot import Robot
 
         self.model = model
@@ -116,14 +120,19 @@ class _KernelSet:
         self._flock = threading.RLock()  # graph construction, one at a time
         self.robot = model if isinstance(model, Robot) else None
         if terms is None:
-            terms = RigidBodyTerms(model) if self.robot is not None else model.numeric_kernels()
+            if self.robot is not None:
+                terms = RigidBodyTerms(model)
+            elif isinstance(model, ElasticJointRobot):
+                terms = ElasticTerms(model)
+            else:
+                terms = model.numeric_kernels()
         #: the model's terms, from which every kernel's graph is built
         self.terms = terms
         self.n = terms.dims.n
         self.fingerprint = terms.fingerprint
         if self.smoothing is not None:  # other graphs: another cache key
             self.fingerprint = hashlib.sha256(f"{terms.fingerprint}\0smoothing={self.smoothing!r}".encode()).hexdigest()
-        self.kernel_names = tuple(nm for nm, spec in REGISTRY.items() if terms.kinematics or spec.group != "kinematics")
+        self.kernel_names = tuple(nm for nm, spec in self._registry.items() if terms.kinematics or spec.group != "kinematics")
 
     def _check_name(self, name: object) -> str:
         if not isinstance(name, str) or name not in self.kernel_names:
@@ -150,7 +159,7 @@ class _KernelSet:
             with self._flock:
                 fn = self._functions.get(name)
                 if fn is None:
-                    fn = build_function(self.terms, self._check_name(name), smoothing=self.smoothing)
+                    fn = build_function(self.terms, self._registry[self._check_name(name)], smoothing=self.smoothing)
                     self._functions[name] = fn
         return fn
 
@@ -174,7 +183,7 @@ class _KernelSet:
             k = self._kernels.get(name)
             if k is None:
                 t0 = time.perf_counter()
-                spec = REGISTRY[name]
+                spec = self._registry[name]
                 libs = self._libraries(name) if self.backend == "compiled" else None
                 fn = None if libs is not None else self.function(name)
                 k = make_kernel(spec, self.terms.dims, libs=libs, fn=fn, threads=self.threads)
@@ -216,7 +225,7 @@ class _KernelSet:
             A name is not one of :attr:`kernel_names`.
         """
         if names is None:
-            names = tuple(nm for nm in self.kernel_names if REGISTRY[nm].group in self._groups)
+            names = tuple(nm for nm in self.kernel_names if self._registry[nm].group in self._groups)
         else:
             names = tuple(self._check_name(nm) for nm in names)
         if self.backend == "compiled":
@@ -296,8 +305,8 @@ def _fast_call(spec: KernelSpec, k: Kernel) -> Any:
     return make(k, k._fast, np.empty, k.out_shapes, k.result_type)
 
 
-def _install_methods(cls: type, group: str) -> None:
-    for spec in REGISTRY.values():
+def _install_methods(cls: type, group: str, registry: dict[str, KernelSpec] = REGISTRY) -> None:
+    for spec in registry.values():
         if spec.group == group:
             setattr(cls, spec.name, _method(spec))
 
@@ -355,18 +364,43 @@ class SystemDynamics(_KernelSet, _DynamicsMethods):
         return f"SystemDynamics({self.model!r}, backend={self.backend!r})"
 
 
+class ElasticDynamics(_KernelSet):
+    """Numeric kernels of an :class:`robodyn.ElasticJointRobot`: n = 2N coordinates ``(q, θ)``
+    (links, then motors after the reduction), N motor-torque inputs.
+
+    Its methods are the kernels of :data:`robodyn.graphs.registry.ELASTIC_REGISTRY`:
+    ``mass_matrix`` ``blockdiag(M(q), B_m)``, ``coriolis`` ``(c, 0)``, ``gravity`` ``(g, 0)``
+    (gravity only), ``elastic_torque`` ``(e, −e)`` with ``e = K (q − θ) + D (q̇ − θ̇)``,
+    ``coriolis_matrix``, ``inverse_dynamics`` (generalized forces of the 2N coordinates: the
+    sum of the four), ``forward_dynamics(q, qd, tau)`` with ``q``, ``qd`` of size 2N and ``tau``
+    of size N, ``kinetic_energy`` (with ``½ θ̇ᵀ B_m θ̇``) and ``potential_energy`` (with
+    ``½ (q − θ)ᵀ K (q − θ)``). Shapes, batches, ``out=`` and errors as for :class:`Dynamics`.
+    No kinematics kernels: take ``rd.kinematics(elastic.robot)`` with the link positions.
+    """
+
+    _groups = ("dynamics",)
+    _registry = ELASTIC_REGISTRY
+
+    def __repr__(self) -> str:
+        return f"ElasticDynamics({self.model!r}, backend={self.backend!r})"
+
+
 _install_methods(Kinematics, "kinematics")
 _install_methods(_DynamicsMethods, "dynamics")
+_install_methods(ElasticDynamics, "dynamics", ELASTIC_REGISTRY)
 
 
 _cache: "weakref.WeakKeyDictionary[Any, dict[tuple, _KernelSet]]" = weakref.WeakKeyDictionary()
 
 
 def _cached(cls: type, robot: Any, backend: str | None, threads: int | None, smoothing: float | None = None) -> Any:
+    from robodyn.model.elastic import ElasticJointRobot
     from robodyn.model.robot import Robot
 
     if not isinstance(robot, Robot):
-        if cls is Dynamics and isinstance(robot, ClosedFormSource):
+        if cls is Dynamics and isinstance(robot, ElasticJointRobot):
+            cls = ElasticDynamics
+        elif cls is Dynamics and isinstance(robot, ClosedFormSource):
             cls = SystemDynamics
         else:
             what = "a robodyn.Robot" if cls is Kinematics else "a robodyn.Robot, LagrangianSystem or SymbolicModel"
@@ -394,9 +428,10 @@ def dynamics(
 
     Parameters
     ----------
-    robot : Robot, LagrangianSystem or SymbolicModel
+    robot : Robot, LagrangianSystem, SymbolicModel or ElasticJointRobot
         A Lagrangian system (e.g. the parallelogram) or symbolic model gets the same kernels
-        from its closed form (:class:`SystemDynamics`: no kinematics).
+        from its closed form (:class:`SystemDynamics`: no kinematics); an elastic-joint robot
+        gets the kernels of its 2N coordinates (:class:`ElasticDynamics`).
     backend : {"auto", "compiled", "casadi"}, optional
         ``auto`` (default: ``$ROBODYN_BACKEND``, else auto) compiles with the system C compiler
         when there is one and a folder can hold the libraries, else uses CasADi's evaluator
@@ -411,7 +446,7 @@ def dynamics(
 
     Returns
     -------
-    Dynamics or SystemDynamics
+    Dynamics, SystemDynamics or ElasticDynamics
         The same object for the same model and options.
 
     Raises

@@ -1,0 +1,129 @@
+"""The terms of a robot with elastic joints as SX graphs of its 2N coordinates ``x = (q, θ)``.
+
+Every graph takes the 2N columns ``q2 = (q, θ)``, ``qd2 = (q̇, θ̇)``, ``qdd2 = (q̈, θ̈)`` (and
+the N motor torques ``τ``) and returns the 2N-model quantity:
+
+    mass matrix      M_2N = blockdiag(M(q), B_m)
+    Coriolis         c_2N = (c(q, q̇), 0)
+    gravity          g_2N = (g(q), 0)                     (gravity only)
+    elastic torque   e_2N = (e, −e),  e = K (q − θ) + D (q̇ − θ̇)
+    inverse dyn.     M_2N q̈_2N + c_2N + g_2N + e_2N       (= (0, τ) along a physical motion)
+    forward dyn.     q̈ = M(q)⁻¹ (−c − g − e),  θ̈ = B_m⁻¹ (τ + e)
+    energies         T = ½ q̇ᵀ M q̇ + ½ θ̇ᵀ B_m θ̇,  U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)
+
+The rigid-body parts come from :class:`robodyn.graphs.terms.RigidBodyTerms` of the links.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from robodyn.graphs.forward import ldlt_solve
+from robodyn.graphs.spatial import SX, const
+from robodyn.graphs.terms import Dims, RigidBodyTerms
+from robodyn.model.elastic import ElasticJointRobot
+
+__all__ = ["ElasticTerms"]
+
+
+class ElasticTerms:
+    """The terms of an :class:`robodyn.ElasticJointRobot` (numbers folded in).
+
+    Implements :class:`robodyn.graphs.terms.ModelTerms` for the 2N coordinates (``dims =
+    Dims(2N, N)``, no kinematics, no extensions) plus the elastic kernels' own graphs.
+
+    Parameters
+    ----------
+    model : ElasticJointRobot
+    """
+
+    kinematics = False
+    extensions = ()
+
+    def __init__(self, model: ElasticJointRobot) -> None:
+        self.model = model
+        self.name = model.name
+        self.N = N = model.n_links
+        self.dims = Dims(2 * N, N)
+        self.fingerprint = model.fingerprint()
+        self.links = RigidBodyTerms(model.robot)
+        self._K = np.diag(model.stiffness)
+        self._B = np.diag(model.motor_inertia)
+        self._D = np.diag(model.damping) if model.has_damping else None
+
+    # ------------------------------------------------------------------ helpers
+    def _split(self, x: SX | None) -> tuple[SX | None, SX | None]:
+        if x is None:
+            return None, None
+        return x[: self.N], x[self.N:]
+
+    def _e(self, q2: SX, qd2: SX | None) -> SX:
+        """``e = K (q − θ) + D (q̇ − θ̇)`` ``(N, 1)``, the torque the transmission puts on the motors."""
+        q, th = self._split(q2)
+        e = const(self._K) @ (q - th)
+        if self._D is not None and qd2 is not None:
+            qd, thd = self._split(qd2)
+            e = e + const(self._D) @ (qd - thd)
+        return e
+
+    # ------------------------------------------------------------------ the 2N terms
+    def mass_matrix(self, q2: SX) -> SX:
+        """``blockdiag(M(q), B_m)`` ``(2N, 2N)``."""
+        return ca.diagcat(self.links.mass_matrix(q2[: self.N]), const(self._B))
+
+    def coriolis(self, q2: SX, qd2: SX) -> SX:
+        """``(c(q, q̇), 0)`` ``(2N, 1)``."""
+        c = self.links.rigid_torque(q2[: self.N], qd2[: self.N], None, gravity=False)
+        return ca.vertcat(c, SX(self.N, 1))
+
+    def gravity(self, q2: SX) -> SX:
+        """``(g(q), 0)`` ``(2N, 1)``."""
+        return ca.vertcat(self.links.rigid_torque(q2[: self.N], None, None), SX(self.N, 1))
+
+    def elastic_torque(self, q2: SX, qd2: SX) -> SX:
+        """``(e, −e)`` ``(2N, 1)``, ``e = K (q − θ) + D (q̇ − θ̇)``."""
+        e = self._e(q2, qd2)
+        return ca.vertcat(e, -e)
+
+    def rigid_torque(self, q2: SX, qd2: SX | None, qdd2: SX | None, *, gravity: bool = True) -> SX:
+        """``M_2N q̈_2N + c_2N (+ g_2N)`` ``(2N, 1)``, without the elastic torque."""
+        q, _ = self._split(q2)
+        qd, _ = self._split(qd2)
+        qdd, thdd = self._split(qdd2)
+        links = self.links.rigid_torque(q, qd, qdd, gravity=gravity)
+        motors = SX(self.N, 1) if thdd is None else const(self._B) @ thdd
+        return ca.vertcat(links, motors)
+
+    def inverse_dynamics(self, q2: SX, qd2: SX, qdd2: SX) -> SX:
+        """``M_2N q̈_2N + c_2N + g_2N + e_2N`` ``(2N, 1)``: zero on the link rows, τ on the motor
+        rows, along a motion of the model."""
+        return self.rigid_torque(q2, qd2, qdd2) + self.elastic_torque(q2, qd2)
+
+    def forward_dynamics(self, q2: SX, qd2: SX, tau: SX) -> SX:
+        """``(M(q)⁻¹ (−c − g − e), B_m⁻¹ (τ + e))`` ``(2N, 1)`` (unrolled LDLᵀ for M(q))."""
+        q, _ = self._split(q2)
+        qd, _ = self._split(qd2)
+        e = self._e(q2, qd2)
+        qdd = ldlt_solve(self.links.mass_matrix(q), -self.links.rigid_torque(q, qd, None) - e)
+        thdd = (tau + e) / const(np.diag(self._B).reshape(-1, 1))
+        return ca.vertcat(qdd, thdd)
+
+    def coriolis_matrix(self, q2: SX, qd2: SX) -> SX:
+        """``blockdiag(S(q, q̇), 0)`` ``(2N, 2N)`` (B_m is constant)."""
+        S = self.links.coriolis_matrix(q2[: self.N], qd2[: self.N])
+        return ca.diagcat(S, SX(self.N, self.N))
+
+    def kinetic_energy(self, q2: SX, qd2: SX) -> SX:
+        """``½ q̇ᵀ M(q) q̇ + ½ θ̇ᵀ B_m θ̇`` ``(1, 1)``."""
+        qd, thd = self._split(qd2)
+        return self.links.kinetic_energy(q2[: self.N], qd) + 0.5 * ca.dot(thd, const(self._B) @ thd)
+
+    def potential_energy(self, q2: SX) -> SX:
+        """``U_g(q) + ½ (q − θ)ᵀ K (q − θ)`` ``(1, 1)``."""
+        q, th = self._split(q2)
+        d = q - th
+        return self.links.potential_energy(q) + 0.5 * ca.dot(d, const(self._K) @ d)
+
+    def __repr__(self) -> str:
+        return f"ElasticTerms({self.model!r})"
