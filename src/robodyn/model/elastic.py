@@ -223,7 +223,7 @@ class ElasticJointRobot:
         """A multi-line summary: the links' robot, then K, B_m and D per joint."""
         r = self.robot
         lines = [
-            f"Elastic-joint robot {self.name!r}: N = {r.n} joints, n = {self.n} coordinates "
+            f"{self.name}: elastic-joint robot, N = {r.n} joints, n = {self.n} coordinates "
             f"(q links, θ motors), {r.n} motor torque inputs",
             f"{'joint':<12} {'type':<4} {'K':>12} {'B_m':>12} {'D':>12}",
         ]

@@ -1,4 +1,6 @@
-"""Built-in robot models: ``robodyn.models.NAME(**params)`` returns a :class:`robodyn.Robot`.
+"""Built-in robot models: ``robodyn.models.NAME(**params)`` returns a :class:`robodyn.Robot`
+(the parallelogram a ``LagrangianSystem``, ``flexible_joint`` and ``planar_2r_elastic`` an
+:class:`robodyn.ElasticJointRobot`).
 
 Every model is a function of keyword parameters only, each with a default, a unit and a source
 (see its docstring). :func:`available` lists the names; :func:`get` builds one by name.
@@ -20,6 +22,7 @@ from typing import Any, Callable
 
 from robodyn.errors import DescriptionError
 from robodyn.model.robot import Robot
+from robodyn.models import elastic as _elastic
 from robodyn.models import puma560 as _puma560
 from robodyn.models import stanford as _stanford
 from robodyn.models import textbook as _textbook
@@ -43,6 +46,8 @@ __all__ = [
     "puma560",
     "stanford_arm",
     "parallelogram",
+    "flexible_joint",
+    "planar_2r_elastic",
     "PUMA560_MOTOR_INERTIA",
     "PUMA560_GEAR_RATIO",
     "STANFORD_MOTOR_INERTIA",
@@ -76,6 +81,8 @@ spatial_3r = _checked(_textbook.spatial_3r)
 pendulum = _checked(_textbook.pendulum)
 puma560 = _checked(_puma560.puma560)
 stanford_arm = _checked(_stanford.stanford_arm)
+flexible_joint = _checked(_elastic.flexible_joint)
+planar_2r_elastic = _checked(_elastic.planar_2r_elastic)
 
 _MODELS: dict[str, Callable[..., Any]] = {
     f.__name__: f
@@ -83,6 +90,7 @@ _MODELS: dict[str, Callable[..., Any]] = {
         cartesian_2p, skew_cartesian_2p, pr, planar_2r, planar_3r, spatial_3r, pendulum,
         puma560, stanford_arm,
         parallelogram,  # a closed chain in minimal coordinates: returns a LagrangianSystem
+        flexible_joint, planar_2r_elastic,  # elastic joints: return an ElasticJointRobot
     )
 }
 
