@@ -179,7 +179,7 @@ def test_stiff_joints_track_the_rigid_robot_with_motor_inertia(arm):
         errors.append(np.max(np.abs(sol.y[:2] - ref.y[:2])))
     assert errors[0] > errors[1] > errors[2]
     assert errors[2] < 1e-3
-    assert errors[1] / errors[2] > 5.0 and errors[0] / errors[1] > 5.0  # about 1/K
+    assert 8.0 < errors[0] / errors[1] < 12.0 and 8.0 < errors[1] / errors[2] < 12.0  # first order in 1/K
 
 
 # --------------------------------------------------------------------------- backends

@@ -57,7 +57,7 @@ def rtb():
 
 
 def test_available_lists_every_model_in_order():
-    assert models.available() == EXPECTED + ("parallelogram",)  # the closed chain is a LagrangianSystem
+    assert models.available() == EXPECTED + ("parallelogram", "flexible_joint", "planar_2r_elastic")  # a closed chain, elastic joints
     for name in EXPECTED:
         assert callable(getattr(models, name))
 
@@ -129,7 +129,8 @@ def test_unknown_model_message():
         models.get("puma600")
     assert str(info.value) == (
         "unknown model 'puma600' (available: cartesian_2p, skew_cartesian_2p, pr, planar_2r, "
-        "planar_3r, spatial_3r, pendulum, puma560, stanford_arm, parallelogram)"
+        "planar_3r, spatial_3r, pendulum, puma560, stanford_arm, parallelogram, flexible_joint, "
+        "planar_2r_elastic)"
     )
     with pytest.raises(rd.DescriptionError, match="unknown model"):
         models.parameters("nope")
