@@ -52,8 +52,20 @@ def compare(robot, model, rng, backend, n_states=3):
         close(dyn.jacobian(q), J)
 
 
-@pytest.mark.parametrize("name", sorted(ROBOTS))
+# every robot on CasADi's evaluator; compiled: the benchmark robots by default, the others slow
+_URDF_CASES = [(name, "casadi") for name in sorted(ROBOTS)] + [
+    (name, "compiled") if name in ("panda", "ur5") else pytest.param(name, "compiled", marks=pytest.mark.slow)
+    for name in sorted(ROBOTS)
+]
+
+
+@pytest.mark.parametrize("name, backend", _URDF_CASES)
 def test_urdf_robot_matches_pinocchio(name, rng, backend):
+    if backend == "compiled":
+        from robodyn.kernels.build import compiler
+
+        if compiler() is None:
+            pytest.skip("no C compiler")
     rel, lock = ROBOTS[name]
     model = pin_model(rel, lock=lock)
     compare(robot_from_pin(model, name), model, rng, backend)

@@ -54,6 +54,8 @@ def inertia_problem(mass: float, inertia: Any) -> tuple[str, str] | None:
     if mass > MAX_MASS:
         return "invalid", f"mass {mass:g} kg is out of range (more than {MAX_MASS:g} kg; wrong units?)"
     I = np.asarray(inertia, dtype=float)
+    if mass == 0.0 and not I.any():
+        return None  # a massless link without inertia (the common virtual link): always fine
     if not np.all(np.isfinite(I)):
         return "invalid", "inertia contains NaN or an infinite number"
     big = float(np.max(np.abs(I)))
@@ -65,7 +67,10 @@ def inertia_problem(mass: float, inertia: Any) -> tuple[str, str] | None:
         return "invalid", "inertia tensor is not symmetric"
     if mass == 0.0 and np.any(I != 0.0):
         return "physical", "zero mass with a non-zero inertia tensor"
-    eig = np.linalg.eigvalsh(0.5 * (I + I.T) / scale) * scale  # scaled: no overflow
+    if I[0, 1] == I[0, 2] == I[1, 2] == 0.0 and I[1, 0] == I[2, 0] == I[2, 1] == 0.0:
+        eig = np.sort(np.diag(I))  # principal axes already: no eigensolver (large files)
+    else:
+        eig = np.linalg.eigvalsh(0.5 * (I + I.T) / scale) * scale  # scaled: no overflow
     if eig[0] < -_TOL * scale:
         return "physical", f"inertia tensor is not positive semi-definite (smallest eigenvalue {eig[0]:.6g})"
     a, b, c = eig
