@@ -282,7 +282,7 @@ def check_folder(folder: str | Path) -> Path:
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ArgumentError(f"report: cannot create the folder {short_repr(str(path))}: {exc.strerror or exc}") from None
+        raise ArgumentError(f"report: cannot create the folder {str(path)!r}: {exc.strerror or exc}") from None
     return path
 
 
@@ -357,7 +357,7 @@ class Report:
             try:
                 path.write_text(text, encoding="utf-8")
             except OSError as exc:
-                raise ArgumentError(f"report: cannot write {short_repr(str(path))}: {exc.strerror or exc}") from None
+                raise ArgumentError(f"report: cannot write {str(path)!r}: {exc.strerror or exc}") from None
         return ReportFiles(html, md)
 
     def __repr__(self) -> str:
