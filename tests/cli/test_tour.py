@@ -38,6 +38,10 @@ EXPECTED_IN_ORDER = [
     "  M(q) [kg·m²]\n          1       2\n  1  3.8104  0.8152\n  2  0.8152    0.32\n",
     "  S(q, q̇) (Christoffel, c = S q̇) [kg·m²/s]\n          1        2\n  1  0.1355  -0.0339\n  2  0.1694        0\n",
     "  M symmetric positive definite: eigenvalues [0.139  3.9914]\n  kernels: casadi\n",
+    "\nAdding dynamic terms to the 2R: motors, friction, elastic joints\n",
+    "  + motors (B_m = I_m n_r²)       4.8104         0.64   38.2965    5.8387\n"
+    "  + friction                      4.8104         0.64   39.5465    5.2187\n",
+    "a deflection of [0.0159 0.0037] rad, with τ = g(q) = [31.7743  3.6588] N·m\n",
     "\nThe same model in closed form (SymPy, Euler–Lagrange)\n  planar_2r: M(q) qdd + c(q, qd) + g(q) = u   (n = 2)\n",
     "    m11 = I1 + I2 + lc1**2*m1 + m2*(2*c2*l1*lc2 + l1**2 + lc2**2)\n",
     "    c[1] = -l1*lc2*m2*qd2*s2*(2*qd1 + qd2)\n",
@@ -73,10 +77,11 @@ def test_tour_writes_html_and_markdown(tour_out):
     assert root.findtext("body/h1") == "robodyn tour — the built-in robots"
     titles = [s.findtext("h2") for s in root.findall("body/section")]
     assert titles == [None, "Planar 2R dynamic model  M(q) q̈ + c(q, q̇) + g(q) = τ   (Newton–Euler kernels)",
+                      "Adding dynamic terms to the 2R: motors, friction, elastic joints",
                       "The same model in closed form (SymPy, Euler–Lagrange)",
                       "planar_2r: structure of M(q), c(q, qd), g(q)",
                       "The parallelogram arm (closed chain, minimal coordinates)"]
-    assert len(root.findall(".//math")) == 7 + 3 and len(root.findall(".//table")) == 3 + 1 + 2
+    assert len(root.findall(".//math")) == 7 + 3 and len(root.findall(".//table")) == 3 + 1 + 1 + 2
     assert len(root.findall("body/section")[0].findall("pre")) == len(rd.models.available())
     assert "http" not in page.replace("http-equiv", "")
     md = (out / "report.md").read_text(encoding="utf-8")

@@ -66,6 +66,8 @@ def tour_report(backend: str | None = None) -> Any:
     two.table(("", "1", "2"), _matrix_rows(S), caption="S(q, q̇) (Christoffel, c = S q̇) [kg·m²/s]", decimals=4)
     two.paragraph(f"M symmetric positive definite: eigenvalues {_fmt(np.linalg.eigvalsh(M))}")
     two.paragraph(f"kernels: {dyn.backend}")
+    _adding_terms(report.section("Adding dynamic terms to the 2R: motors, friction, elastic joints"),
+                  robot, tau, q, qd, qdd, backend)
 
     sym = rd.symbolic(robot)
     add_listing(report.section("The same model in closed form (SymPy, Euler–Lagrange)"), model_listing(sym))
@@ -91,6 +93,45 @@ def tour_report(backend: str | None = None) -> Any:
     arm.table(("coordinate", "c(q, q̇)", "g(q)"), [(str(i + 1), cp[i], gp[i]) for i in range(par.n)],
               units=("", "N·m", "N·m"), decimals=4)
     return report
+
+
+# illustrative drive data for the tour's 2R (not a real robot): rotor inertias, gear ratios,
+# link-side viscous and asymmetric Coulomb friction, joint stiffness
+_TOUR_ROTOR_INERTIA = (1.0e-4, 0.5e-4)  # kg·m²
+_TOUR_RATIO = (100.0, 80.0)
+_TOUR_VISCOUS = (0.5, 0.3)  # N·m·s/rad
+_TOUR_COULOMB = ((1.0, 1.2), (0.6, 0.5))  # N·m, (q̇ > 0, q̇ < 0)
+_TOUR_STIFFNESS = (2000.0, 1000.0)  # N·m/rad
+
+
+def _adding_terms(sec: Any, robot: Any, tau: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                  backend: str | None) -> None:
+    """The lecture's "adding dynamic terms" on the 2R at the tour's sample state."""
+    import robodyn as rd
+
+    motors = robot.with_motors(_TOUR_ROTOR_INERTIA, _TOUR_RATIO)
+    both = motors.with_friction(viscous=_TOUR_VISCOUS, coulomb=_TOUR_COULOMB)
+    rows = []
+    for label, model in (("rigid", robot), ("+ motors (B_m = I_m n_r²)", motors), ("+ friction", both)):
+        d = rd.dynamics(model, backend=backend)
+        t = d.inverse_dynamics(q, qd, qdd)
+        rows.append((label, d.mass_matrix(q)[0, 0], d.mass_matrix(q)[1, 1], t[0], t[1]))
+    sec.table(("model", "M11", "M22", "τ1", "τ2"), rows, units=("", "kg·m²", "kg·m²", "N·m", "N·m"),
+              decimals=4, caption="the same motion: rotor inertia adds I_m n_r² to the diagonal of M "
+              "(and nothing to c); friction F_V q̇ + F_C± adds a velocity-only torque")
+    Bm = np.asarray(_TOUR_ROTOR_INERTIA) * np.asarray(_TOUR_RATIO) ** 2
+    elastic = rd.ElasticJointRobot(robot, _TOUR_STIFFNESS, Bm)
+    K = np.asarray(_TOUR_STIFFNESS)
+    g = rd.dynamics(robot, backend=backend).gravity(q)
+    sec.paragraph(
+        f"elastic joints (K = {_fmt(K)} N·m/rad, B_m = {_fmt(Bm)} kg·m², 2N = {elastic.n} coordinates): "
+        f"held at rest at q, the motors stand at θ = q + K⁻¹ g(q) = {_fmt(q + g / K)} rad, a deflection of "
+        f"{_fmt(g / K)} rad, with τ = g(q) = {_fmt(g)} N·m")
+    ed = rd.dynamics(elastic, backend=backend)
+    x_q = np.concatenate([q, q + g / K])
+    residual = ed.inverse_dynamics(x_q, np.zeros(4), np.zeros(4))
+    sec.paragraph(f"check: the 2N inverse dynamics at that rest state gives (link rows, motor rows) = "
+                  f"{_fmt(residual)} N·m (zero on the links, g(q) on the motors)")
 
 
 def run(args: argparse.Namespace) -> int:
