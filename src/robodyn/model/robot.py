@@ -50,6 +50,8 @@ _quiet_singular: contextvars.ContextVar[str | None] = contextvars.ContextVar("ro
 def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
     """One number per joint (a scalar is repeated), float64; the values are checked by
     :func:`robodyn.description.validate.validate_robot` when the robot is built."""
+    if np.iscomplexobj(value) or isinstance(value, (str, bytes)):
+        raise DescriptionError(f"{what}: expected a number or {n} numbers, got {short_repr(value)}")
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -63,6 +65,8 @@ def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
 
 def _coulomb_levels(value: Any, n: int, what: str) -> np.ndarray:
     """Coulomb levels ``(n, 2)`` (q̇ > 0, q̇ < 0) from one number, ``(n,)`` or ``(n, 2)``."""
+    if np.iscomplexobj(value) or isinstance(value, (str, bytes)):
+        raise DescriptionError(f"{what}: expected a number, {n} numbers or {n} pairs, got {short_repr(value)}")
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
