@@ -11,6 +11,7 @@ extension torques (friction) are a kernel of their own, so that laws that treat 
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from robodyn.errors import RobodynError
 from robodyn.graphs.forward import ldlt_solve
@@ -41,6 +42,19 @@ class JointSpaceModel:
             raise RobodynError(f"{terms.name}: extension terms with internal states have no kernels yet")
         inertias = [B for B in (t.inertia() for t in terms.extensions) if B is not None]
         self.added_inertia = sum(inertias[1:], inertias[0]) if inertias else None
+
+    def transmission(self) -> np.ndarray:
+        """``Γ`` ``(n, n)`` of the motors (``θ_m = Γ q``), the identity without motors (direct drive)."""
+        maps = [t.input_map() for t in self.terms.extensions if t.input_map() is not None]
+        return np.asarray(maps[0]).T if maps else np.eye(self.n)
+
+    def motor_side(self, X: SX, *, matrix: bool) -> SX:
+        """Link-side ``X`` in motor coordinates: ``Γ⁻ᵀ X Γ⁻¹`` for a matrix, ``Γ⁻ᵀ X`` for torques."""
+        G = self.transmission()
+        if np.array_equal(G, np.eye(self.n)):
+            return X
+        Ginv_T = const(np.linalg.inv(G).T)
+        return Ginv_T @ X @ Ginv_T.T if matrix else Ginv_T @ X
 
     def mass_matrix(self, q: SX) -> SX:
         """``M(q) + B`` ``(n, n)``."""

@@ -358,6 +358,25 @@ def _specs() -> list[KernelSpec]:
             "body poses",
         ),
         KernelSpec(
+            "motor_mass_matrix", ("q",),
+            (matrix("M_m", "kg·m² (motor side)", "Inertia seen in motor coordinates"),),
+            lambda m, q: m.motor_side(m.mass_matrix(q), matrix=True),
+            "Inertia in motor coordinates ``θ_m = Γ q``: ``Γ⁻ᵀ (M(q) + B_m) Γ⁻¹``; for uncoupled gears "
+            "``I_m + m_ii(q)/n_ri²`` on the diagonal and ``m_ij/(n_ri n_rj)`` off it (the lecture's "
+            "motor-side model).",
+            "CRBA (+ B_m), transformed by the constant Γ⁻¹",
+            "Without motors Γ = I (direct drive): the link-side mass matrix.",
+        ),
+        KernelSpec(
+            "motor_inverse_dynamics", ("q", "qd", "qdd"),
+            (Output("tau_m", ("n",), "N·m (motor side, before the gears)", "Motor torques"),),
+            lambda m, q, qd, qdd: m.motor_side(m.inverse_dynamics(q, qd, qdd), matrix=False),
+            "Motor torques before the gears ``τ_m = Γ⁻ᵀ τ`` for the link motion (q, q̇, q̈), friction and "
+            "rotor inertia included (``τ = Γᵀ τ_m``).",
+            "Newton–Euler (+ B_m q̈ + τ_f), transformed by the constant Γ⁻ᵀ",
+            "Without motors Γ = I: the link-side torques.",
+        ),
+        KernelSpec(
             "inverse_dynamics_derivatives", ("q", "qd", "qdd"),
             (
                 matrix("dtau_dq", "τ units per q unit (N·m/rad, N/m, ...)", "∂τ/∂q"),
