@@ -19,6 +19,7 @@ Nothing in a :class:`Robot` changes after construction; ``with_*`` methods retur
 
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import dataclasses
 import math
@@ -259,25 +260,17 @@ class Robot(RobotData):
         """
         fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(RobotData)}
         try:
-            if record.checked:
-                with quiet_validation():
-                    robot = cls(**fields)
-            else:
+            with quiet_validation() if record.checked else contextlib.nullcontext():
                 robot = cls(**fields)
-        except DescriptionError as exc:
-            origin = record.origin
-            if origin is None or str(exc).startswith(f"{origin}: "):
-                raise
-            raise DescriptionError(f"{origin}: {exc}") from None
-        try:
             if record.motors is not None:
                 robot = robot.with_motors(**record.motors)
             if record.friction is not None:
                 robot = robot.with_friction(**record.friction)
         except DescriptionError as exc:
-            if record.origin is None:
+            origin = record.origin
+            if origin is None or str(exc).startswith(f"{origin}: "):
                 raise
-            raise DescriptionError(f"{record.origin}: {exc}") from None
+            raise DescriptionError(f"{origin}: {exc}") from None
         return robot
 
     # ------------------------------------------------------------------ properties
