@@ -9,6 +9,7 @@ from robodyn.errors import (
     NumericalError,
     RobodynError,
     ShapeError,
+    SimulationError,
     SolverError,
 )
 from robodyn.description.dh import DHLink
@@ -49,7 +50,7 @@ def __dir__():
 
 __all__ = [
     "RobodynError", "DescriptionError", "DescriptionWarning", "ShapeError", "KernelBuildError",
-    "SolverError", "NumericalError", "ArgumentError", "KernelCacheWarning",
+    "SolverError", "SimulationError", "NumericalError", "ArgumentError", "KernelCacheWarning",
     "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models",
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",

@@ -16,6 +16,7 @@ __all__ = [
     "ShapeError",
     "KernelBuildError",
     "SolverError",
+    "SimulationError",
     "NumericalError",
     "DescriptionWarning",
     "KernelCacheWarning",
@@ -51,6 +52,24 @@ class KernelBuildError(RobodynError):
 
 class SolverError(RobodynError):
     """A numerical solver could not produce a result."""
+
+
+class SimulationError(RobodynError):
+    """A simulation could not go on: its state turned non-finite, or its solver failed.
+
+    The message names the time and the run (of a batch); the samples computed so far are kept
+    on the error (its ``result`` attribute, ``None`` when there are none).
+    """
+
+    def __init__(self, message: str, *, result: Any = None, time: float | None = None,
+                 run: int | None = None) -> None:
+        super().__init__(message)
+        #: the partial result (samples up to the failure), or ``None``
+        self.result = result
+        #: the simulated time at which the run failed, s
+        self.time = time
+        #: the index of the failed run in the batch (``None`` for an unbatched run)
+        self.run = run
 
 
 class NumericalError(RobodynError, ArithmeticError):
