@@ -32,9 +32,19 @@ _SYMBOLIC = (
     "standard_regressor", "base_parameters", "numeric_model",
 )
 _ANALYSIS = ("bounds", "Bounds")
+# the uses, imported on first use too (SciPy's interpolation is not needed to load a robot)
+_USES = {"Trajectory": "robodyn.uses.trajectories", "time_scale": "robodyn.uses.trajectories"}
+_SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
 
 
 def __getattr__(name: str):
+    if name in _USES or name in _SUBMODULES:
+        import importlib
+
+        module = importlib.import_module(_USES.get(name) or _SUBMODULES[name])
+        value = module if name in _SUBMODULES else getattr(module, name)
+        globals()[name] = value
+        return value
     if name in _SYMBOLIC:
         import importlib
 
@@ -46,7 +56,7 @@ def __getattr__(name: str):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_SYMBOLIC))
+    return sorted(set(globals()) | set(_SYMBOLIC) | set(_USES) | set(_SUBMODULES))
 
 __all__ = [
     "RobodynError", "DescriptionError", "DescriptionWarning", "ShapeError", "KernelBuildError",
@@ -55,5 +65,5 @@ __all__ = [
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
-    "ElasticJointRobot",
+    "ElasticJointRobot", "SimulationError", "Trajectory", "time_scale", "trajectories",
 ]
