@@ -33,7 +33,12 @@ _SYMBOLIC = (
 )
 _ANALYSIS = ("bounds", "Bounds")
 # the uses, imported on first use too (SciPy's interpolation is not needed to load a robot)
-_USES = {"Trajectory": "robodyn.uses.trajectories", "time_scale": "robodyn.uses.trajectories"}
+_USES = {
+    "Trajectory": "robodyn.uses.trajectories", "time_scale": "robodyn.uses.trajectories",
+    "TorqueProfile": "robodyn.uses.along", "inverse_dynamics_along": "robodyn.uses.along",
+    "scaled_torque": "robodyn.uses.scaling", "min_time_scaling": "robodyn.uses.scaling",
+    "TimeScaling": "robodyn.uses.scaling",
+}
 _SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
 
 
@@ -66,4 +71,5 @@ __all__ = [
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot", "SimulationError", "Trajectory", "time_scale", "trajectories",
+    "TorqueProfile", "inverse_dynamics_along", "scaled_torque", "min_time_scaling", "TimeScaling",
 ]

@@ -1,0 +1,216 @@
+"""Inverse dynamics along a trajectory, its parts, and the check against the torque limits.
+
+``rd.inverse_dynamics_along(dyn, traj)`` evaluates the model's inverse dynamics at every sample
+of a :class:`robodyn.Trajectory` in one batched kernel call and keeps the parts that time
+scaling treats differently (the lecture's "dynamic scaling of trajectories"):
+
+    τ_d(t) = [M(q) q̈ + c(q, q̇)]  +  g(q)  +  τ_f(q̇)
+             inertial part          gravity   friction (viscous, Coulomb, Stribeck)
+
+Under a uniform time scaling ``t → k t`` the inertial part scales as 1/k² (q̈ and the
+quadratic c), gravity not at all, and friction as its law says (viscous 1/k, Coulomb not at all):
+:mod:`robodyn.uses.scaling`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from robodyn.errors import ArgumentError, ShapeError, short_repr
+from robodyn.uses.trajectories import Trajectory
+
+__all__ = ["TorqueProfile", "Violation", "inverse_dynamics_along", "torque_limits"]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One stretch of time where a joint's torque is beyond its limit.
+
+    Attributes
+    ----------
+    joint : int
+        Joint index (0-based).
+    name : str
+        Joint name.
+    start, stop : float
+        First and last sample times of the stretch, s.
+    worst_time : float
+        When the excess is largest, s.
+    worst_torque : float
+        The torque then, N·m or N.
+    excess : float
+        ``|τ| − τ_max`` then (> 0), N·m or N.
+    batch_index : tuple
+        Which trajectory of a batch (``()`` for one).
+    """
+
+    joint: int
+    name: str
+    start: float
+    stop: float
+    worst_time: float
+    worst_torque: float
+    excess: float
+    batch_index: tuple = ()
+
+    def __str__(self) -> str:
+        where = f"run {self.batch_index}: " if self.batch_index else ""
+        span = f"t = {self.start:.4g} s" if self.start == self.stop else f"t = {self.start:.4g}–{self.stop:.4g} s"
+        return (f"{where}joint {self.joint + 1} ({self.name}) beyond its limit for {span}; worst at "
+                f"t = {self.worst_time:.4g} s: τ = {self.worst_torque:.6g}, {self.excess:.4g} over")
+
+
+@dataclass(frozen=True, eq=False)
+class TorqueProfile:
+    """The torques along a trajectory, with their parts kept apart (see the module docstring).
+
+    Attributes
+    ----------
+    trajectory : Trajectory
+    t : ndarray (N,)
+        Sample times, s.
+    tau : ndarray (..., N, n)
+        The total ``τ_d``, N·m or N.
+    gravity : ndarray (..., N, n)
+        ``g(q_d(t))``.
+    friction : ndarray (..., N, n)
+        ``τ_f(q̇_d(t))`` (zeros without friction).
+    inertial : ndarray (..., N, n)
+        ``τ_d − g − τ_f = (M + B_m) q̈ + c``: the part that scales as 1/k².
+    tau_max : ndarray (n,)
+        The limits the profile is checked against (``inf`` where none).
+    joint_names : tuple of str
+    dynamics : Dynamics
+        The kernels it came from (scaling recomputes the friction with them).
+    """
+
+    trajectory: Trajectory
+    t: np.ndarray
+    tau: np.ndarray
+    gravity: np.ndarray
+    friction: np.ndarray
+    inertial: np.ndarray
+    tau_max: np.ndarray
+    joint_names: tuple[str, ...]
+    dynamics: Any = field(repr=False)
+    has_friction: bool = False
+
+    def peak(self) -> np.ndarray:
+        """``max_t |τ_i(t)|`` per joint, ``(..., n)``."""
+        return np.abs(self.tau).max(axis=-2)
+
+    def violations(self) -> list[Violation]:
+        """Every stretch of samples where ``|τ_i| > τ_max,i``, in time order per joint."""
+        out: list[Violation] = []
+        over = np.abs(self.tau) - self.tau_max
+        for idx in np.ndindex(*self.tau.shape[:-2]):
+            for j in range(self.tau.shape[-1]):
+                e = over[idx][:, j]
+                bad = e > 0.0
+                if not bad.any():
+                    continue
+                edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(np.int8), [0]])))
+                for s, stop in zip(edges[::2], edges[1::2]):
+                    k = s + int(np.argmax(e[s:stop]))
+                    out.append(Violation(
+                        j, self.joint_names[j], float(self.t[s]), float(self.t[stop - 1]), float(self.t[k]),
+                        float(self.tau[idx][k, j]), float(e[k]), tuple(int(i) for i in idx),
+                    ))
+        return out
+
+    def within_limits(self) -> bool:
+        """Whether no sample exceeds a limit."""
+        return not bool(np.any(np.abs(self.tau) > self.tau_max))
+
+    def __repr__(self) -> str:
+        v = len(self.violations())
+        return (f"TorqueProfile(n={self.tau.shape[-1]}, {self.t.size} samples, T={self.trajectory.duration:g} s, "
+                f"{'within the limits' if v == 0 else f'{v} limit violation(s)'})")
+
+
+def torque_limits(dyn: Any, tau_max: Any = None) -> np.ndarray:
+    """The torque limits ``(n,)``: ``tau_max`` (a scalar or one per joint, > 0, ``inf`` for none)
+    or the robot's ``limits.tau_max`` (``inf`` where the description has none)."""
+    n = dyn.n
+    if tau_max is None:
+        robot = getattr(dyn, "robot", None)
+        limits = getattr(robot, "limits", None) if robot is not None else None
+        if limits is None:
+            return np.full(n, np.inf)
+        return np.asarray(limits.tau_max, float).copy()
+    if isinstance(tau_max, (str, bytes)) or np.iscomplexobj(tau_max):
+        raise ArgumentError(f"tau_max must be positive numbers (N·m or N), got {short_repr(tau_max)}")
+    try:
+        a = np.array(tau_max, dtype=float)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"tau_max must be positive numbers (N·m or N), got {short_repr(tau_max)}") from None
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        raise ShapeError(f"tau_max must be a scalar or have shape ({n},) (one per joint), got shape {a.shape}")
+    if np.any(np.isnan(a)) or not np.all(a > 0.0):
+        raise ArgumentError(f"tau_max must be > 0 for every joint (inf for none), got {short_repr(a.tolist())}")
+    return a
+
+
+def _check_model(dyn: Any, traj: Any, what: str) -> None:
+    from robodyn.kernels.dynamics import Dynamics, SystemDynamics
+
+    if not isinstance(dyn, (Dynamics, SystemDynamics)):
+        kind = type(dyn).__name__
+        hint = (" (an elastic-joint robot's motor torques need q up to its 4th derivative: its "
+                "inverse dynamics along a trajectory is not a rigid one)") if "Elastic" in kind else (
+                " (make one with rd.dynamics(robot))")
+        raise ArgumentError(f"{what}: dyn must be the Dynamics of a rigid robot or Lagrangian system, got {kind}{hint}")
+    if not isinstance(traj, Trajectory):
+        raise ArgumentError(f"{what}: traj must be a robodyn.Trajectory, got {type(traj).__name__}")
+    if traj.n != dyn.n:
+        raise ShapeError(f"{what}: the trajectory has {traj.n} joints, the model {dyn.n}")
+
+
+def _names(dyn: Any) -> tuple[str, ...]:
+    model = dyn.model
+    names = getattr(model, "joint_names", None) or getattr(model, "coordinates", None)
+    return tuple(names) if names else tuple(f"q{i + 1}" for i in range(dyn.n))
+
+
+def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -> TorqueProfile:
+    """The torques that make the model follow ``traj``, sample by sample, with their parts.
+
+    Parameters
+    ----------
+    dyn : Dynamics or SystemDynamics
+        ``rd.dynamics(robot)`` (motors and friction included when the robot has them).
+    traj : Trajectory
+        ``(..., N, n)`` samples of q, q̇, q̈ on its grid.
+    tau_max : float or array_like (n,), optional
+        Limits to check against (default: the robot's, ``inf`` where unknown), N·m or N.
+
+    Returns
+    -------
+    TorqueProfile
+
+    Examples
+    --------
+    >>> import robodyn as rd
+    >>> dyn = rd.dynamics(rd.models.planar_2r())
+    >>> traj = rd.trajectories.cubic([0.0, 0.0], [1.0, 0.5], 1.0)
+    >>> profile = rd.inverse_dynamics_along(dyn, traj)
+    >>> profile.tau.shape, bool((profile.tau - profile.gravity - profile.inertial == 0).all())
+    ((501, 2), True)
+    """
+    _check_model(dyn, traj, "inverse_dynamics_along")
+    limits = torque_limits(dyn, tau_max)
+    q, qd, qdd = traj.q, traj.qd, traj.qdd
+    tau = dyn.inverse_dynamics(q, qd, qdd)
+    g = dyn.gravity(q)
+    robot = getattr(dyn, "robot", None)
+    has_friction = robot is not None and robot.friction is not None
+    fr = dyn.friction_torque(qd) if has_friction else np.zeros_like(tau)
+    inertial = tau - g - fr
+    for a in (tau, g, fr, inertial):
+        a.setflags(write=False)
+    return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, _names(dyn), dyn, has_friction)
