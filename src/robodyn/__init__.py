@@ -38,6 +38,7 @@ _USES = {
     "TorqueProfile": "robodyn.uses.along", "inverse_dynamics_along": "robodyn.uses.along",
     "scaled_torque": "robodyn.uses.scaling", "min_time_scaling": "robodyn.uses.scaling",
     "TimeScaling": "robodyn.uses.scaling",
+    "time_optimal_scaling": "robodyn.uses.topp", "TimeOptimal": "robodyn.uses.topp",
 }
 _SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
 
@@ -72,4 +73,5 @@ __all__ = [
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot", "SimulationError", "Trajectory", "time_scale", "trajectories",
     "TorqueProfile", "inverse_dynamics_along", "scaled_torque", "min_time_scaling", "TimeScaling",
+    "time_optimal_scaling", "TimeOptimal",
 ]
