@@ -39,6 +39,7 @@ _USES = {
     "scaled_torque": "robodyn.uses.scaling", "min_time_scaling": "robodyn.uses.scaling",
     "TimeScaling": "robodyn.uses.scaling",
     "time_optimal_scaling": "robodyn.uses.topp", "TimeOptimal": "robodyn.uses.topp",
+    "optimal_motion": "robodyn.uses.optimal", "OptimalMotion": "robodyn.uses.optimal",
 }
 _SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
 
@@ -73,5 +74,5 @@ __all__ = [
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot", "SimulationError", "Trajectory", "time_scale", "trajectories",
     "TorqueProfile", "inverse_dynamics_along", "scaled_torque", "min_time_scaling", "TimeScaling",
-    "time_optimal_scaling", "TimeOptimal",
+    "time_optimal_scaling", "TimeOptimal", "optimal_motion", "OptimalMotion",
 ]

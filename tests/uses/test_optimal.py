@@ -1,0 +1,113 @@
+"""Minimum-time and minimum-energy motion by direct transcription and IPOPT."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import robodyn as rd
+from robodyn.uses.optimal import optimal_motion
+
+pytestmark = pytest.mark.ipopt
+
+Q0, QF = np.array([-np.pi / 2, 0.0]), np.array([0.0, np.pi / 2])
+LIM = np.array([60.0, 25.0])
+
+
+@pytest.fixture(scope="module")
+def dyn():
+    return rd.dynamics(rd.models.planar_2r())
+
+
+@pytest.fixture(scope="module")
+def fastest(dyn):
+    return optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=20)
+
+
+def _open_loop(dyn, r, n):
+    """Simulate the held torques with an adaptive integrator (independent of the transcription)."""
+    h = r.T / (r.t.size - 1)
+
+    def rhs(t, x):
+        k = min(int(t / h), r.tau.shape[0] - 1)
+        return np.concatenate([x[n:], dyn.forward_dynamics(x[:n], x[n:], r.tau[k])])
+
+    x0 = np.concatenate([r.q[0], r.qd[0]])
+    sol = solve_ivp(rhs, (0.0, r.T), x0, rtol=1e-10, atol=1e-12, t_eval=r.t, max_step=h / 4)
+    return sol.y.T
+
+
+def test_minimum_time_reaches_the_goal_at_rest_within_the_bounds(dyn, fastest):
+    r = fastest
+    assert r.status == "Solve_Succeeded" and r.grid == 40
+    np.testing.assert_allclose(r.q[0], Q0, atol=1e-9)
+    np.testing.assert_allclose(r.q[-1], QF, atol=1e-9)
+    np.testing.assert_allclose(r.qd[[0, -1]], 0.0, atol=1e-9)
+    assert np.all(np.abs(r.tau) <= LIM * (1 + 1e-6))
+    # the transcription is the motion: simulating its torques open loop lands on the goal
+    x = _open_loop(dyn, r, 2)
+    np.testing.assert_allclose(x[:, :2], r.q, atol=1e-4)
+    # bang-bang: on most intervals some input is at its bound
+    at_bound = np.max(np.abs(r.tau) / LIM, axis=1) > 1 - 1e-4
+    assert at_bound.mean() > 0.8
+    # faster than the cubic uniformly scaled into the bounds (the warm start), and the refinement moved it little
+    k = rd.min_time_scaling(dyn, rd.trajectories.cubic(Q0, QF, 1.0), tau_max=LIM).k
+    assert r.T < k
+    assert abs(r.coarse - r.T) < 0.02 * r.T
+
+
+def test_minimum_energy_in_a_given_time_beats_the_cubic(dyn, fastest):
+    T = 1.5 * fastest.T
+    r = optimal_motion(dyn, Q0, QF, objective="energy", T=T, tau_max=LIM, grid=20)
+    assert r.T == T and r.status == "Solve_Succeeded"
+    np.testing.assert_allclose(r.q[-1], QF, atol=1e-9)
+    x = _open_loop(dyn, r, 2)
+    np.testing.assert_allclose(x[-1, :2], QF, atol=1e-4)
+    cub = rd.inverse_dynamics_along(dyn, rd.trajectories.cubic(Q0, QF, T, samples=2001))
+    e_cubic = np.trapezoid(np.sum(cub.tau**2, axis=1), cub.t)
+    assert r.energy < e_cubic
+    # more time, less energy; the minimum time's energy is larger still
+    slower = optimal_motion(dyn, Q0, QF, objective="energy", T=2 * T, tau_max=LIM, grid=20)
+    assert slower.energy < r.energy < fastest.energy
+
+
+@pytest.mark.slow
+def test_an_elastic_joint_robot_moves_from_rest_to_rest():
+    model = rd.models.planar_2r_elastic()
+    edyn = rd.dynamics(model)
+    r = optimal_motion(edyn, Q0, QF, objective="energy", T=2.0, tau_max=LIM, grid=10)
+    N = 2
+    np.testing.assert_allclose(r.q[-1, :N], QF, atol=1e-9)
+    # the motors end at the static equilibrium θ = q + K⁻¹ g(q)
+    g = edyn.gravity(np.concatenate([QF, QF]))[:N]
+    np.testing.assert_allclose(r.q[-1, N:], QF + g / model.stiffness, atol=1e-9)
+    assert r.tau.shape == (20, N)
+
+
+def test_a_flexible_joint_moves_from_rest_to_rest():
+    model = rd.models.flexible_joint()
+    edyn = rd.dynamics(model)
+    r = optimal_motion(edyn, [0.0], [1.0], objective="energy", T=1.0, grid=8, refine=False)
+    np.testing.assert_allclose(r.q[-1], [1.0, 1.0 + edyn.gravity([1.0, 1.0])[0] / model.stiffness[0]], atol=1e-9)
+    x = _open_loop(edyn, r, 2)
+    np.testing.assert_allclose(x[-1, :2], r.q[-1], atol=1e-4)
+
+
+def test_bad_problems_are_explained(dyn):
+    with pytest.raises(rd.ArgumentError, match="minimum time needs a finite torque bound"):
+        optimal_motion(dyn, Q0, QF)
+    with pytest.raises(rd.ArgumentError, match="needs the duration T"):
+        optimal_motion(dyn, Q0, QF, objective="energy", tau_max=LIM)
+    with pytest.raises(rd.ArgumentError, match="T is the result"):
+        optimal_motion(dyn, Q0, QF, T=1.0, tau_max=LIM)
+    with pytest.raises(rd.ArgumentError, match="objective must be"):
+        optimal_motion(dyn, Q0, QF, objective="fast", tau_max=LIM)
+    with pytest.raises(rd.ShapeError, match=r"q0 must have shape \(2,\)"):
+        optimal_motion(dyn, [0.0], QF, tau_max=LIM)
+    # gravity at the goal beyond the bound: the goal cannot be a rest
+    with pytest.raises(rd.SolverError, match="cannot rest at the goal: .* 29.43 at input 1, beyond its bound 20"):
+        optimal_motion(dyn, Q0, QF, objective="energy", T=1.0, tau_max=[20.0, 25.0])
+    # too short a time for the bounds: IPOPT cannot converge, and says so
+    with pytest.raises(rd.SolverError, match="IPOPT did not converge"):
+        optimal_motion(dyn, Q0, QF, objective="energy", T=0.2, tau_max=LIM, grid=8, max_iter=100)
