@@ -1,0 +1,12 @@
+"""Figures of robodyn's results (matplotlib, imported only here, when a figure is drawn).
+
+Every function takes results that are already computed and returns a ``matplotlib.figure.Figure``
+(drawn off screen with the Agg backend); :func:`png` turns one into PNG bytes for a report.
+"""
+
+from __future__ import annotations
+
+from robodyn.plots.common import png
+from robodyn.plots.torques import scaling_figure, torque_figure
+
+__all__ = ["png", "torque_figure", "scaling_figure"]
