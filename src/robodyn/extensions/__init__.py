@@ -17,7 +17,8 @@ kernels that exist:
   :meth:`JointSpaceTerm.torque`;
 * an input map (the motor-side model ``τ = Γᵀ τ_m``): :meth:`JointSpaceTerm.input_map`.
 
-Today's terms have no states (``n_z = 0``, ``z`` is ``None``).
+:class:`LuGreFriction` has one state per joint (``n_z = n``); the other terms have none
+(``n_z = 0``, ``z`` is ``None``).
 
 Non-smooth terms (the ``sgn(q̇)`` of Coulomb and Stribeck friction) take an optional
 ``smoothing`` ε: ``None`` keeps the exact ``sgn``, a positive ε replaces it by
@@ -29,10 +30,11 @@ from __future__ import annotations
 from typing import Any
 
 from robodyn.extensions.base import JointSpaceTerm
-from robodyn.extensions.friction import StaticFriction
+from robodyn.extensions.friction import LuGreFriction, LuGreSteadyState, StaticFriction, lugre_steady_state
 from robodyn.extensions.motors import RotorInertia
 
-__all__ = ["JointSpaceTerm", "RotorInertia", "StaticFriction", "terms_of"]
+__all__ = ["JointSpaceTerm", "RotorInertia", "StaticFriction", "LuGreFriction", "LuGreSteadyState",
+           "lugre_steady_state", "terms_of"]
 
 
 def terms_of(robot: Any) -> tuple[JointSpaceTerm, ...]:
@@ -42,7 +44,8 @@ def terms_of(robot: Any) -> tuple[JointSpaceTerm, ...]:
     ----------
     robot : Robot
         Its ``motors`` (:class:`robodyn.Motors` or ``None``) and ``friction``
-        (:class:`robodyn.Friction` or ``None``) records.
+        (:class:`robodyn.Friction` or ``None``) records; LuGre friction gives a
+        :class:`LuGreFriction`, static friction a :class:`StaticFriction`.
 
     Returns
     -------
@@ -53,5 +56,8 @@ def terms_of(robot: Any) -> tuple[JointSpaceTerm, ...]:
     if robot.motors is not None:
         terms.append(RotorInertia.from_motors(robot.motors))
     if robot.friction is not None:
-        terms.append(StaticFriction.from_friction(robot.friction))
+        if getattr(robot.friction, "model", "static") == "lugre":
+            terms.append(LuGreFriction.from_friction(robot.friction))
+        else:
+            terms.append(StaticFriction.from_friction(robot.friction))
     return tuple(terms)

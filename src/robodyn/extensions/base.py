@@ -21,7 +21,7 @@ class JointSpaceTerm:
     n : int
         Joint-space size of the model the term belongs to.
     n_z : int
-        Number of internal states (0: none; LuGre friction will have one per joint).
+        Number of internal states (0: none; LuGre friction has one per joint).
     smooth : bool
         ``False`` when :meth:`torque` has a non-smooth part (``sgn``) that ``smoothing``
         replaces; ``True`` otherwise.

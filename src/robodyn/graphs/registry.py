@@ -65,7 +65,7 @@ SIGNALS: dict[str, Signal] = {s.name: s for s in (
     Signal("u", "n_u", "N·m or N", "Model inputs"),
     Signal("tau_m", "n_u", "N·m", "Motor torques, before the gears"),
     Signal("theta", "n_u", "rad", "Motor positions after the reduction (θ_i = θ_m,i / n_r,i)"),
-    Signal("z", "n_z", "m", "Internal states of the extensions (LuGre bristle deflections)"),
+    Signal("z", "n_z", "rad (R) or m (P)", "Internal states of the extensions (LuGre bristle deflections)"),
     Signal("x", "2n", "rad, m, rad/s, m/s", "State; its layout is documented per kernel"),
     Signal("t", "1", "s", "Time"),
     Signal("dt", "1", "s", "Time step"),
@@ -571,3 +571,86 @@ def _elastic_specs() -> list[KernelSpec]:
 #: rigid kernels they correspond to, for the 2N coordinates ``(q, θ)`` and the N inputs
 ELASTIC_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _elastic_specs()}
 __all__ += ["ELASTIC_REGISTRY"]
+
+
+# ---------------------------------------------------------------------------- extension states
+_STATE_NOTE = (
+    "The robot has LuGre friction: ``z`` (the last input) holds the bristle deflection of every "
+    "joint, rad (R) or m (P), and the friction torque is ``σ0 z + σ1 ż + σ2 q̇`` with "
+    "``ż = q̇ − σ0 |q̇| z / g(q̇)``, ``g(q̇) = F_C + (F_S − F_C) e^{−(q̇/v_s)²}``."
+)
+
+
+def _stateful_specs() -> list[KernelSpec]:
+    """The kernels of a robot whose extensions have internal states (``n_z > 0``, LuGre friction):
+    those of :data:`REGISTRY`, with ``z`` as the last input of every kernel whose value depends on
+    the friction, plus ``friction_state_derivative``; the others are the same entries."""
+    import dataclasses
+
+    def with_z(spec: KernelSpec, build: Callable[..., Any], summary: str, notes: str) -> KernelSpec:
+        new = dataclasses.replace(spec, inputs=spec.inputs + ("z",), build=build, summary=summary,
+                                  notes=_STATE_NOTE + " " + notes)
+        object.__setattr__(new, "_result_type", spec.result_type)  # one result type per name (pickling)
+        return new
+
+    at_z = " Derivatives are at fixed ``z`` (the state is an input): friction enters through " \
+           "``∂(σ1 ż + σ2 q̇)/∂q̇ = σ1 (1 − σ0 z ∂(|q̇|/g)/∂q̇) + σ2``; ``∂τ/∂z`` is ``σ0 + σ1 ∂ż/∂z`` " \
+           "(by AD of ``dyn.function('inverse_dynamics')``)."
+    R = REGISTRY
+    changed = {
+        "inverse_dynamics": with_z(
+            R["inverse_dynamics"], lambda m, q, qd, qdd, z: m.inverse_dynamics(q, qd, qdd, z),
+            "Joint torques ``τ = (M + B_m) q̈ + c + g + τ_f(q̇, z)`` (Newton–Euler; motors included when "
+            "the robot has them; LuGre friction at the bristle state z).",
+            "The rigid part alone is ``rigid_inverse_dynamics``, the friction alone ``friction_torque``."),
+        "friction_torque": with_z(
+            R["friction_torque"], lambda m, qd, z: m.friction_torque(qd, z),
+            "LuGre friction torques ``τ_f(q̇, z) = σ0 z + σ1 ż + σ2 q̇``.",
+            "``inverse_dynamics = rigid_inverse_dynamics + B_m q̈ + friction_torque``."),
+        "forward_dynamics": with_z(
+            R["forward_dynamics"], lambda m, q, qd, tau, z: m.forward_dynamics(q, qd, tau, z),
+            "Joint accelerations ``q̈ = (M + B_m)⁻¹ (τ − τ_f(q̇, z) − c − g)`` (CRBA + LDLᵀ), LuGre "
+            "friction at the bristle state z.",
+            "With ``friction_state_derivative`` it gives the state equations of ``(q, q̇, z)`` "
+            "(``robot.state_layout``)."),
+        "motor_inverse_dynamics": with_z(
+            R["motor_inverse_dynamics"],
+            lambda m, q, qd, qdd, z: m.motor_side(m.inverse_dynamics(q, qd, qdd, z), matrix=False),
+            "Motor torques before the gears ``τ_m = Γ⁻ᵀ τ`` for the link motion (q, q̇, q̈), LuGre "
+            "friction at the bristle state z and rotor inertia included (``τ = Γᵀ τ_m``).",
+            "Without motors Γ = I: the link-side torques."),
+        "inverse_dynamics_derivatives": with_z(
+            R["inverse_dynamics_derivatives"],
+            lambda m, q, qd, qdd, z: inverse_dynamics_derivatives(m.with_state(z), q, qd, qdd),
+            "Derivatives of the inverse dynamics ``(∂τ/∂q, ∂τ/∂q̇, M + B_m)`` at fixed bristle state z "
+            "(as Pinocchio's ``computeRNEADerivatives``).", at_z),
+        "forward_dynamics_derivatives": with_z(
+            R["forward_dynamics_derivatives"],
+            lambda m, q, qd, tau, z: forward_dynamics_derivatives(m.with_state(z), q, qd, tau),
+            "Derivatives of the forward dynamics ``(∂q̈/∂q, ∂q̈/∂q̇, (M + B_m)⁻¹)`` at fixed bristle "
+            "state z (as Pinocchio's ``computeABADerivatives``).", at_z),
+    }
+    state = KernelSpec(
+        "friction_state_derivative", ("qd", "z"),
+        (Output("zd", ("n_z",), "rad/s (R) or m/s (P)", "Rates of the bristle deflections"),),
+        lambda m, qd, z: m.friction_state_derivative(qd, z),
+        "LuGre bristle dynamics ``ż = q̇ − σ0 |q̇| z / g(q̇)``, ``g(q̇) = F_C + (F_S − F_C) "
+        "e^{−(q̇/v_s)²}``, per joint.",
+        "the LuGre state equation of every joint",
+        "Its steady state at constant q̇ is ``z = sgn(q̇) g(q̇)/σ0`` (``rd.lugre_steady_state``). "
+        "Stiff for large σ0 (rate ``σ0 |q̇|/g``): integrate with an implicit method. ``|q̇|`` is kept "
+        "exact (Lipschitz; ``smoothing=`` does not change it).",
+    )
+    specs: list[KernelSpec] = []
+    for name, spec in R.items():
+        specs.append(changed.get(name, spec))
+        if name == "friction_torque":
+            specs.append(state)
+    return specs
+
+
+#: the kernels of a robot with extension states (LuGre friction): ``z`` is the last input of
+#: ``inverse_dynamics``, ``friction_torque``, ``forward_dynamics``, ``motor_inverse_dynamics`` and
+#: the two derivative kernels; ``friction_state_derivative(qd, z)`` is added; the rest as in REGISTRY
+STATEFUL_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _stateful_specs()}
+__all__ += ["STATEFUL_REGISTRY"]

@@ -91,9 +91,9 @@ class RigidBodyTerms:
     def __init__(self, robot: Any) -> None:
         self.robot = robot
         self.name = robot.name
-        self.dims = Dims(robot.n, len(robot.inputs))
         self.fingerprint = robot.fingerprint()
         self.extensions = terms_of(robot)
+        self.dims = Dims(robot.n, len(robot.inputs), sum(t.n_z for t in self.extensions))
 
     def mass_matrix(self, q: SX) -> SX:
         """``M(q)`` by the composite-rigid-body algorithm."""

@@ -25,13 +25,13 @@ import numpy as np
 from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning
 from robodyn.extensions.base import check_smoothing
 from robodyn.graphs.elastic import ElasticTerms
-from robodyn.graphs.registry import ELASTIC_REGISTRY, REGISTRY, KernelSpec, build_function
+from robodyn.graphs.registry import ELASTIC_REGISTRY, REGISTRY, STATEFUL_REGISTRY, KernelSpec, build_function
 from robodyn.graphs.terms import RigidBodyTerms
 from robodyn.kernels import build as _build
 from robodyn.model.protocol import ClosedFormSource, register_dynamics
 from robodyn.kernels.evaluate import Kernel, check_threads, default_threads
 
-__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "ElasticDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
+__all__ = ["Dynamics", "Kinematics", "SystemDynamics", "ElasticDynamics", "StatefulDynamics", "dynamics", "kinematics", "resolve_backend", "make_kernel"]
 
 log = logging.getLogger(__name__)
 
@@ -353,6 +353,26 @@ class Dynamics(Kinematics, _DynamicsMethods):
         return f"Dynamics({self.model!r}, backend={self.backend!r})"
 
 
+class StatefulDynamics(Dynamics):
+    """The numeric dynamics of a robot with LuGre friction: the state is ``(q, q̇, z)``, ``z`` the
+    bristle deflections (``n_z = n``, rad or m; ``robot.state_layout``).
+
+    The methods of :class:`Dynamics`, from :data:`robodyn.graphs.registry.STATEFUL_REGISTRY`:
+    every kernel whose value depends on the friction takes ``z`` as its last input —
+    ``inverse_dynamics(q, qd, qdd, z)``, ``friction_torque(qd, z)``, ``forward_dynamics(q, qd,
+    tau, z)``, ``motor_inverse_dynamics(q, qd, qdd, z)`` and the two derivative kernels
+    (derivatives in ``q`` and ``q̇`` at fixed ``z``) — and ``friction_state_derivative(qd, z)``
+    gives ``ż``. The other kernels are those of :class:`Dynamics`. ``z`` has the batch rules of
+    the other inputs. The LuGre terms are the same with and without ``smoothing=`` (``|q̇|`` is
+    kept exact).
+    """
+
+    _registry = STATEFUL_REGISTRY
+
+    def __repr__(self) -> str:
+        return f"StatefulDynamics({self.model!r}, backend={self.backend!r})"
+
+
 class SystemDynamics(_KernelSet, _DynamicsMethods):
     """Numeric kernels of a Lagrangian system or symbolic model: the methods of
     :class:`Dynamics` without the kinematics (the model has no end effector), computed by the
@@ -388,6 +408,7 @@ class ElasticDynamics(_KernelSet):
 _install_methods(Kinematics, "kinematics")
 _install_methods(_DynamicsMethods, "dynamics")
 _install_methods(ElasticDynamics, "dynamics", ELASTIC_REGISTRY)
+_install_methods(StatefulDynamics, "dynamics", STATEFUL_REGISTRY)
 
 
 _cache: "weakref.WeakKeyDictionary[Any, dict[tuple, _KernelSet]]" = weakref.WeakKeyDictionary()
@@ -397,7 +418,10 @@ def _cached(cls: type, robot: Any, backend: str | None, threads: int | None, smo
     from robodyn.model.elastic import ElasticJointRobot
     from robodyn.model.robot import Robot
 
-    if not isinstance(robot, Robot):
+    if isinstance(robot, Robot):
+        if cls is Dynamics and robot.friction is not None and robot.friction.n_z:
+            cls = StatefulDynamics
+    else:
         if cls is Dynamics and isinstance(robot, ElasticJointRobot):
             cls = ElasticDynamics
         elif cls is Dynamics and isinstance(robot, ClosedFormSource):
@@ -446,8 +470,9 @@ def dynamics(
 
     Returns
     -------
-    Dynamics, SystemDynamics or ElasticDynamics
-        The same object for the same model and options.
+    Dynamics, StatefulDynamics, SystemDynamics or ElasticDynamics
+        The same object for the same model and options; a robot with LuGre friction gets a
+        :class:`StatefulDynamics` (kernels with the bristle states ``z``).
 
     Raises
     ------

@@ -40,7 +40,10 @@ from robodyn.model.summary import summary
 from robodyn.model.validate import validate_robot
 from robodyn.errors import DescriptionError, DescriptionWarning, short_repr, user_stacklevel
 
-__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot"]
+__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot", "FRICTION_MODELS"]
+
+#: the friction models of :meth:`Robot.with_friction`
+FRICTION_MODELS = ("static", "lugre")
 
 _INF = math.inf
 
@@ -129,7 +132,10 @@ class Friction:
 
     ``viscous`` F_V (N·m·s/rad), ``coulomb`` ``(n, 2)``: the levels F_C+ (q̇ > 0) and F_C−
     (q̇ < 0) (N·m, magnitudes; equal for symmetric friction), Stribeck: ``static`` F_S (N·m) and
-    ``stribeck_velocity`` v_s (rad/s). The LuGre model adds ``sigma0``, ``sigma1``.
+    ``stribeck_velocity`` v_s (rad/s). ``model`` is ``"static"`` (the torque is a function of
+    q̇; ``sigma0`` and ``sigma1`` are zero) or ``"lugre"`` (the dynamic LuGre model with one
+    bristle state per joint: ``sigma0`` σ0 > 0, the bristle stiffness, N·m/rad or N/m, and
+    ``sigma1`` σ1 > 0, the bristle damping, N·m·s/rad or N·s/m; ``viscous`` is its σ2).
     """
 
     viscous: np.ndarray
@@ -138,9 +144,18 @@ class Friction:
     stribeck_velocity: np.ndarray
     sigma0: np.ndarray
     sigma1: np.ndarray
+    model: str = "static"
 
     def __post_init__(self) -> None:
         _freeze_fields(self, ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"), "friction:")
+        if not isinstance(self.model, str) or self.model not in FRICTION_MODELS:
+            raise DescriptionError(
+                f"friction: model must be one of {', '.join(map(repr, FRICTION_MODELS))}, got {short_repr(self.model)}")
+
+    @property
+    def n_z(self) -> int:
+        """Internal friction states: one bristle deflection per joint for LuGre, else 0."""
+        return len(self.viscous) if self.model == "lugre" else 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -291,8 +306,12 @@ class Robot(RobotData):
 
     @property
     def state_layout(self) -> tuple[tuple[str, int], ...]:
-        """The state ``x = (q, q̇)`` (model protocol)."""
-        return (("q", self.n), ("qd", self.n))
+        """The state ``x = (q, q̇)``, and ``z`` (the LuGre bristle deflections, rad or m, one per
+        joint) after them for a robot with LuGre friction (model protocol)."""
+        layout = (("q", self.n), ("qd", self.n))
+        if self.friction is not None and self.friction.n_z:
+            layout += (("z", self.friction.n_z),)
+        return layout
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -384,6 +403,7 @@ class Robot(RobotData):
         coulomb: Sequence[float] | float | None = None,
         static: Sequence[float] | float | None = None,
         stribeck_velocity: Sequence[float] | float | None = None,
+        model: str = "static",
         sigma0: Sequence[float] | float | None = None,
         sigma1: Sequence[float] | float | None = None,
     ) -> "Robot":
@@ -392,46 +412,71 @@ class Robot(RobotData):
         Parameters
         ----------
         viscous : float or (n,) array
-            F_V ≥ 0, N·m·s/rad (R) or N·s/m (P).
+            F_V ≥ 0, N·m·s/rad (R) or N·s/m (P); σ2 of the LuGre model.
         coulomb : float, (n,) or (n, 2) array
             Coulomb levels ≥ 0, N·m or N: one per joint, or ``(F_C+, F_C−)`` per joint, the
             magnitudes for q̇ > 0 and q̇ < 0 (asymmetric friction, as the Robotics Toolbox's
             ``Tc``). The friction torque is ``+F_C+`` for q̇ > 0 and ``−F_C−`` for q̇ < 0, by the
             sign of the *joint* velocity. Motor-side data convert as ``F_V = n_r² B`` and
             ``F_C± = |n_r| |T_c±|``: the absolute value of the gear ratio, also for negative
-            ratios (the PUMA 560's joints 1 and 3), as the toolbox does.
+            ratios (the PUMA 560's joints 1 and 3), as the toolbox does. LuGre: one level
+            F_C > 0 per joint (symmetric).
         static : float or (n,) array
             F_S, the Stribeck level at rest, N·m or N (0: no Stribeck part; else ≥ both Coulomb
-            levels).
+            levels). LuGre: F_S ≥ F_C, default F_C (no Stribeck peak).
         stribeck_velocity : float or (n,) array
             v_s > 0, rad/s or m/s (default 1).
+        model : {"static", "lugre"}
+            ``"static"`` (default): the torque is a function of q̇,
+            ``F_V q̇ + (F_C + (F_S − F_C) e^{−(q̇/v_s)²}) sgn(q̇)``. ``"lugre"``: the LuGre model
+            of Canudas de Wit et al. (1995), one bristle deflection ``z_i`` (rad or m) per
+            joint, ``ż = q̇ − σ0 |q̇| z / g(q̇)``, ``g(q̇) = F_C + (F_S − F_C) e^{−(q̇/v_s)²}``,
+            torque ``σ0 z + σ1 ż + σ2 q̇`` with σ2 = ``viscous``; ``z`` joins the state.
+        sigma0 : float or (n,) array
+            LuGre only (required): bristle stiffness σ0 > 0, N·m/rad or N/m.
+        sigma1 : float or (n,) array
+            LuGre only (required): bristle damping σ1 > 0, N·m·s/rad or N·s/m (σ1 = 0, undamped
+            bristles, is refused as in the 1995 paper, whose model has σ1 > 0).
 
         Raises
         ------
         DescriptionError
-            For negative or non-finite coefficients, a static level below a Coulomb level, and
-            the LuGre parameters ``sigma0`` and ``sigma1``: the dynamic friction model is not
-            implemented yet, and a parameter that the model cannot use is refused rather than
-            ignored.
+            For negative or non-finite coefficients, a static level below a Coulomb level, an
+            unknown ``model``, ``sigma0``/``sigma1`` with ``model="static"`` (refused rather
+            than ignored), and for LuGre: ``sigma0``/``sigma1`` missing or not positive, a
+            Coulomb level that is not positive or not symmetric (g(q̇) must be > 0).
         """
         n = self.n
         where = f"robot {self.name!r}: friction"
-        if sigma0 is not None or sigma1 is not None:
+        if not isinstance(model, str) or model not in FRICTION_MODELS:
             raise DescriptionError(
-                f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet; use viscous, "
-                "coulomb, static and stribeck_velocity"
-            )
+                f"{where}: model must be one of {', '.join(map(repr, FRICTION_MODELS))}, got {short_repr(model)}")
+        if model == "static":
+            given = [nm for nm, v in (("sigma0", sigma0), ("sigma1", sigma1)) if v is not None]
+            if given:
+                raise DescriptionError(
+                    f"{where}: {' and '.join(given)} {'is a parameter' if len(given) == 1 else 'are parameters'} "
+                    "of the LuGre model; pass model='lugre' (the static model would ignore "
+                    f"{'it' if len(given) == 1 else 'them'})")
+        else:
+            missing = [nm for nm, v in (("sigma0", sigma0), ("sigma1", sigma1), ("coulomb", coulomb)) if v is None]
+            if missing:
+                raise DescriptionError(f"{where}: the LuGre model needs {', '.join(missing)} (no default)")
 
         def vec(v: Any, what: str, default: float = 0.0) -> np.ndarray:
             return _per_joint(default if v is None else v, n, f"{where} {what}")
 
+        levels = _coulomb_levels(0.0 if coulomb is None else coulomb, n, f"{where} coulomb")
+        if model == "lugre" and static is None:
+            static = levels[:, 0]  # g(q̇) = F_C: no Stribeck peak
         fr = Friction(
             vec(viscous, "viscous"),
-            _coulomb_levels(0.0 if coulomb is None else coulomb, n, f"{where} coulomb"),
+            levels,
             vec(static, "static"),
             vec(stribeck_velocity, "stribeck_velocity", 1.0),
-            np.zeros(n),
-            np.zeros(n),
+            vec(sigma0, "sigma0"),
+            vec(sigma1, "sigma1"),
+            model,
         )
         return self.replace(friction=fr)
 
@@ -456,6 +501,8 @@ class Robot(RobotData):
             h.update(b"friction")
             fr = self.friction
             add(fr.viscous, fr.coulomb, fr.static, fr.stribeck_velocity, fr.sigma0, fr.sigma1)
+            if fr.model != "static":  # static friction keeps the cache keys it always had
+                h.update(b"model=" + fr.model.encode())
         return h.hexdigest()
 
     # ------------------------------------------------------------------ uses

@@ -102,7 +102,7 @@ def validate_robot(robot: Any) -> None:
     if robot.motors is not None:
         _check_motors(robot.motors, n, f"robot {rname!r}")
     if robot.friction is not None:
-        _check_friction(robot.friction, n, f"robot {rname!r}: friction")
+        _check_friction(robot.friction, n, f"robot {rname!r}: friction", [j.name for j in robot.joints])
 
 
 def _per_joint_values(value: Any, n: int, what: str, *, shape: tuple[int, ...] | None = None) -> np.ndarray:
@@ -131,8 +131,10 @@ def _check_motors(m: Any, n: int, where: str) -> None:
         raise DescriptionError(f"{where}: motor coupling matrix is singular")
 
 
-def _check_friction(fr: Any, n: int, where: str) -> None:
-    """Friction coefficients finite and ≥ 0, Stribeck velocities > 0 (every construction checks)."""
+def _check_friction(fr: Any, n: int, where: str, joints: list[str] | None = None) -> None:
+    """Friction coefficients finite and ≥ 0, Stribeck velocities > 0; for the LuGre model
+    σ0 > 0, σ1 > 0 and symmetric levels F_S ≥ F_C > 0 (every construction checks)."""
+    names = joints if joints is not None else [str(i + 1) for i in range(n)]
     for f in ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"):
         v = _per_joint_values(getattr(fr, f), n, f"{where} {f}", shape=(n, 2) if f == "coulomb" else None)
         if f == "stribeck_velocity":
@@ -141,11 +143,42 @@ def _check_friction(fr: Any, n: int, where: str) -> None:
         elif np.any(v < 0):
             raise DescriptionError(f"{where} {f}: must not be negative, got {v.tolist()}")
     static, coulomb = np.asarray(fr.static), np.asarray(fr.coulomb)
+    model = getattr(fr, "model", "static")
+    if model == "lugre":
+        _check_lugre(fr, names, where)
+        return
     low = (static > 0) & (static < coulomb.max(axis=1))
     if np.any(low):
         i = int(np.flatnonzero(low)[0])
         raise DescriptionError(
             f"{where}: joint {i + 1}: the static level F_S {static[i]:g} is below its Coulomb level "
             f"{coulomb[i].max():g} (the Stribeck curve falls from F_S at rest to F_C)")
-    if np.any(np.asarray(fr.sigma0)) or np.any(np.asarray(fr.sigma1)):
-        raise DescriptionError(f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet")
+    for f in ("sigma0", "sigma1"):
+        if np.any(np.asarray(getattr(fr, f))):
+            raise DescriptionError(
+                f"{where} {f}: is a parameter of the LuGre model, but the friction model is "
+                f"{model!r} (it would be ignored); use model='lugre'")
+
+
+def _check_lugre(fr: Any, names: list[str], where: str) -> None:
+    """The LuGre parameters of every joint: σ0 > 0, σ1 > 0, F_C+ = F_C− > 0, F_S ≥ F_C."""
+    C = np.asarray(fr.coulomb)
+    for i, name in enumerate(names):
+        at = f"{where} (LuGre), joint {name!r}"
+        for f, what in (("sigma0", "bristle stiffness σ0"), ("sigma1", "bristle damping σ1")):
+            v = float(np.asarray(getattr(fr, f))[i])
+            if not v > 0:
+                raise DescriptionError(f"{at}: {f}, the {what}, must be positive, got {v:g}")
+        up, down = float(C[i, 0]), float(C[i, 1])
+        if up != down:
+            raise DescriptionError(
+                f"{at}: coulomb: the LuGre model takes one symmetric level F_C per joint, got "
+                f"(F_C+, F_C-) = ({up:g}, {down:g})")
+        if not up > 0:
+            raise DescriptionError(
+                f"{at}: coulomb: F_C must be positive (g(q̇) = F_C + (F_S - F_C) e^(-(q̇/v_s)²) "
+                f"divides in ż), got {up:g}")
+        fs = float(np.asarray(fr.static)[i])
+        if fs < up:
+            raise DescriptionError(
+                f"{at}: static: F_S {fs:g} is below the Coulomb level F_C {up:g} (need F_S >= F_C)")
