@@ -57,3 +57,10 @@ __all__ = [
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot",
 ]
+
+# LuGre friction (issue 9): the steady state, the stateful kernels and the states along a motion
+from robodyn.extensions.friction import LuGreSteadyState, lugre_steady_state
+from robodyn.kernels.dynamics import StatefulDynamics
+from robodyn.uses.lugre import FrictionStates, friction_states_along
+
+__all__ += ["LuGreSteadyState", "lugre_steady_state", "StatefulDynamics", "FrictionStates", "friction_states_along"]

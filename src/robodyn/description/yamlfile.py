@@ -25,6 +25,7 @@ __all__ = ["read_yaml", "robot_to_yaml", "save_yaml"]
 _TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction")
 _MOTOR_KEYS = ("inertia", "ratio", "coupling")
 _FRICTION_KEYS = ("viscous", "coulomb", "static", "stribeck_velocity")
+_LUGRE_KEYS = ("sigma0", "sigma1")  # with ``model: lugre``
 _DH_KEYS = ("convention", "links", "tool", "tip_pose")
 _DH_LINK_KEYS = (
     "a", "alpha", "d", "theta", "joint", "offset", "mass", "com", "inertia",
@@ -443,12 +444,16 @@ def _motors(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
 
 
 def _friction(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
-    """``friction: {viscous, coulomb, static, stribeck_velocity}`` → ``Robot.with_friction``."""
+    """``friction: {viscous, coulomb, static, stribeck_velocity, model, sigma0, sigma1}`` →
+    ``Robot.with_friction`` (``model``: ``static``, the default, or ``lugre``, which needs
+    ``sigma0`` and ``sigma1``; the checks are those of ``with_friction``)."""
     if v is None:
         return None
-    f = rd.mapping(v, "friction", _FRICTION_KEYS)
-    out = {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS
-           if f.get(k) is not None and not (k == "coulomb" and _pairs(f[k]))}
+    f = rd.mapping(v, "friction", _FRICTION_KEYS + ("model",) + _LUGRE_KEYS)
+    out: dict[str, Any] = {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS + _LUGRE_KEYS
+                           if f.get(k) is not None and not (k == "coulomb" and _pairs(f[k]))}
+    if f.get("model") is not None:
+        out["model"] = rd.string(f["model"], "friction", "model")
     if f.get("coulomb") is not None and _pairs(f["coulomb"]):
         c = f["coulomb"]
         if len(c) != n:
@@ -715,6 +720,10 @@ def robot_to_yaml(robot: Any) -> str:
         C = np.asarray(fr.coulomb)
         if np.array_equal(C[:, 0], C[:, 1]):
             doc["friction"]["coulomb"] = _fl(C[:, 0])
+        if fr.model != "static":  # static friction files stay as they were
+            doc["friction"]["model"] = fr.model
+            for k in _LUGRE_KEYS:
+                doc["friction"][k] = _fl(getattr(fr, k))
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 

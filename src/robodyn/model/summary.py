@@ -107,7 +107,13 @@ def summary(robot: Any) -> str:
         C = np.asarray(fr.coulomb)
         coulomb = _list(C[:, 0]) if np.array_equal(C[:, 0], C[:, 1]) else (
             "[" + ", ".join(f"({a:.4g}, {b:.4g})" for a, b in C) + "] (q̇ > 0, q̇ < 0)")
-        lines.append(f"  friction: viscous {_list(fr.viscous)}, coulomb {coulomb}"
-                     + (f", static {_list(fr.static)}, Stribeck velocity {_list(fr.stribeck_velocity)}"
-                        if np.any(fr.static) else ""))
+        if getattr(fr, "model", "static") == "lugre":
+            lines.append(f"  friction: LuGre (state z, one bristle deflection per joint, rad or m): "
+                         f"sigma0 {_list(fr.sigma0)}, sigma1 {_list(fr.sigma1)}, viscous (sigma2) "
+                         f"{_list(fr.viscous)}, coulomb {coulomb}, static {_list(fr.static)}, "
+                         f"Stribeck velocity {_list(fr.stribeck_velocity)}")
+        else:
+            lines.append(f"  friction: viscous {_list(fr.viscous)}, coulomb {coulomb}"
+                         + (f", static {_list(fr.static)}, Stribeck velocity {_list(fr.stribeck_velocity)}"
+                            if np.any(fr.static) else ""))
     return "\n".join(lines)
