@@ -420,7 +420,8 @@ def test_motors_and_friction_round_trip_exactly():
     ("motors: {inertia: -1e-4, ratio: 50}\n", r"robot 'two': motor inertia: must not be negative, got \[-0.0001, -0.0001\]"),
     ("friction: {viscous: .nan}\n", r"friction: field 'viscous' is NaN or infinite"),
     ("friction: {viscous: -1}\n", r"robot 'two': friction viscous: must not be negative"),
-    ("friction: {sigma0: 1}\n", r"friction: unknown field 'sigma0'"),
+    ("friction: {sigma0: 1}\n", r"robot 'two': friction: sigma0 is a parameter of the LuGre model; pass model='lugre'"),
+    ("friction: {lugre: 1}\n", r"friction: unknown field 'lugre'"),
 ])
 def test_motor_and_friction_errors_name_the_file(tmp_path, block, message):
     p = tmp_path / "two.yaml"

@@ -83,5 +83,6 @@ def test_motors_and_friction_are_validated_on_every_construction():
 def test_lugre_parameters_are_refused_not_ignored():
     import robodyn as rd
 
-    with pytest.raises(rd.DescriptionError, match=r"the LuGre model \(sigma0, sigma1\) is not implemented yet"):
+    # the static model would ignore them: sigma0/sigma1 need model="lugre" (tests/extensions/test_lugre.py)
+    with pytest.raises(rd.DescriptionError, match=r"sigma0 is a parameter of the LuGre model; pass model='lugre'"):
         rd.models.planar_2r().with_friction(viscous=0.1, sigma0=1e5)
