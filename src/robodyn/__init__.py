@@ -76,3 +76,10 @@ __all__ = [
     "TorqueProfile", "inverse_dynamics_along", "scaled_torque", "min_time_scaling", "TimeScaling",
     "time_optimal_scaling", "TimeOptimal", "optimal_motion", "OptimalMotion",
 ]
+
+# LuGre friction (issue 9): the steady state, the stateful kernels and the states along a motion
+from robodyn.extensions.friction import LuGreSteadyState, lugre_steady_state
+from robodyn.kernels.dynamics import StatefulDynamics
+from robodyn.uses.lugre import FrictionStates, friction_states_along
+
+__all__ += ["LuGreSteadyState", "lugre_steady_state", "StatefulDynamics", "FrictionStates", "friction_states_along"]
