@@ -40,6 +40,7 @@ _USES = {
     "TimeScaling": "robodyn.uses.scaling",
     "time_optimal_scaling": "robodyn.uses.topp", "TimeOptimal": "robodyn.uses.topp",
     "optimal_motion": "robodyn.uses.optimal", "OptimalMotion": "robodyn.uses.optimal",
+    "FrictionStates": "robodyn.uses.lugre", "friction_states_along": "robodyn.uses.lugre",
 }
 _SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
 
@@ -80,6 +81,5 @@ __all__ = [
 # LuGre friction (issue 9): the steady state, the stateful kernels and the states along a motion
 from robodyn.extensions.friction import LuGreSteadyState, lugre_steady_state
 from robodyn.kernels.dynamics import StatefulDynamics
-from robodyn.uses.lugre import FrictionStates, friction_states_along
 
 __all__ += ["LuGreSteadyState", "lugre_steady_state", "StatefulDynamics", "FrictionStates", "friction_states_along"]

@@ -112,3 +112,24 @@ def test_arguments_are_checked(dyn, lecture):
         rd.inverse_dynamics_along(dyn, lecture.trajectory, tau_max=[1.0, 2.0, 3.0])
     with pytest.raises(rd.ArgumentError, match="tau_max must be > 0"):
         rd.inverse_dynamics_along(dyn, lecture.trajectory, tau_max=[-1.0, 2.0])
+
+
+def test_lugre_friction_along_a_trajectory_and_scaled(arm):
+    robot = arm.with_friction(model="lugre", sigma0=[1e4, 1e4], sigma1=[100.0, 100.0], viscous=[0.5, 0.2],
+                              coulomb=[2.0, 1.0], static=[3.0, 1.5], stribeck_velocity=[0.05, 0.05])
+    dyn = rd.dynamics(robot)
+    traj = tr.cubic(DOWN, UP, 1.0, samples=201)
+    prof = rd.inverse_dynamics_along(dyn, traj)
+    assert prof.z is not None and prof.z.shape == (201, 2)
+    np.testing.assert_allclose(prof.tau, dyn.inverse_dynamics(traj.q, traj.qd, traj.qdd, prof.z))
+    # in steady sliding the LuGre torque is near the Stribeck curve of the same parameters
+    static = rd.dynamics(arm.with_friction(viscous=[0.5, 0.2], coulomb=[2.0, 1.0], static=[3.0, 1.5],
+                                           stribeck_velocity=[0.05, 0.05]))
+    mid = slice(60, 140)
+    np.testing.assert_allclose(prof.friction[mid], static.friction_torque(traj.qd[mid]), atol=0.05)
+    # scaling integrates the states anew along the slower motion: equal to a new inverse dynamics
+    k = 2.0
+    again = rd.inverse_dynamics_along(dyn, rd.time_scale(traj, k))
+    np.testing.assert_allclose(rd.scaled_torque(prof, k).tau, again.tau, atol=1e-6)
+    with pytest.raises(rd.ArgumentError, match="LuGre friction depends on the history"):
+        rd.min_time_scaling(dyn, prof, tau_max=100.0)

@@ -5,7 +5,10 @@ of a :class:`robodyn.Trajectory` in one batched kernel call and keeps the parts 
 scaling treats differently (the lecture's "dynamic scaling of trajectories"):
 
     τ_d(t) = [M(q) q̈ + c(q, q̇)]  +  g(q)  +  τ_f(q̇)
-             inertial part          gravity   friction (viscous, Coulomb, Stribeck)
+             inertial part          gravity   friction (viscous, Coulomb, Stribeck; LuGre)
+
+With LuGre friction the bristle states ``z(t)`` are integrated along the motion from their
+steady state at its start (:func:`robodyn.friction_states_along`) and the kernels take them.
 
 Under a uniform time scaling ``t → k t`` the inertial part scales as 1/k² (q̈ and the
 quadratic c), gravity not at all, and friction as its law says (viscous 1/k, Coulomb not at all):
@@ -97,6 +100,8 @@ class TorqueProfile:
     joint_names: tuple[str, ...]
     dynamics: Any = field(repr=False)
     has_friction: bool = False
+    #: LuGre bristle deflections along the motion ``(..., N, n)`` (``None`` without LuGre friction)
+    z: np.ndarray | None = None
 
     def peak(self) -> np.ndarray:
         """``max_t |τ_i(t)|`` per joint, ``(..., n)``."""
@@ -205,12 +210,34 @@ def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -
     _check_model(dyn, traj, "inverse_dynamics_along")
     limits = torque_limits(dyn, tau_max)
     q, qd, qdd = traj.q, traj.qd, traj.qdd
-    tau = dyn.inverse_dynamics(q, qd, qdd)
-    g = dyn.gravity(q)
     robot = getattr(dyn, "robot", None)
     has_friction = robot is not None and robot.friction is not None
-    fr = dyn.friction_torque(qd) if has_friction else np.zeros_like(tau)
+    z = lugre_states(dyn, traj.t, qd) if is_lugre(dyn) else None
+    if z is None:
+        tau = dyn.inverse_dynamics(q, qd, qdd)
+        fr = dyn.friction_torque(qd) if has_friction else np.zeros_like(traj.q)
+    else:
+        tau = dyn.inverse_dynamics(q, qd, qdd, z)
+        fr = dyn.friction_torque(qd, z)
+    g = dyn.gravity(q)
     inertial = tau - g - fr
     for a in (tau, g, fr, inertial):
         a.setflags(write=False)
-    return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, _names(dyn), dyn, has_friction)
+    return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, _names(dyn), dyn, has_friction, z)
+
+
+def is_lugre(dyn: Any) -> bool:
+    """Whether the model has LuGre friction (the friction torque has a state, integrated along)."""
+    robot = getattr(dyn, "robot", None)
+    return robot is not None and robot.friction is not None and robot.friction.model == "lugre"
+
+
+def lugre_states(dyn: Any, t: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """The bristle states along sampled velocities ``(..., N, n)``, each motion from its steady
+    state at ``t[0]`` (:func:`robodyn.uses.lugre.friction_states_along`)."""
+    from robodyn.uses.lugre import friction_states_along
+
+    z = np.empty_like(qd)
+    for idx in np.ndindex(*qd.shape[:-2]):
+        z[idx] = friction_states_along(dyn, t, qd[idx]).z
+    return z

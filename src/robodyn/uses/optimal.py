@@ -121,6 +121,11 @@ def _model_parts(dyn: Any, smoothing: float) -> tuple[Any, int, int, Any]:
         raise ArgumentError(f"optimal_motion: dyn must be a model's Dynamics (rd.dynamics(model)), got {type(dyn).__name__}")
     robot = dyn.robot
     fr = robot.friction if robot is not None else None
+    if fr is not None and fr.model == "lugre":
+        raise ArgumentError(
+            f"optimal_motion: robot {robot.name!r} has LuGre friction; its bristle states are not "
+            "part of the transcription yet (use static friction for planning)"
+        )
     if fr is not None and (np.any(fr.coulomb > 0.0) or np.any(fr.static > 0.0)) and dyn.smoothing is None:
         dyn = make(dyn.model, backend=dyn.backend, smoothing=smoothing)
     return dyn, dyn.n, dyn.n, None

@@ -19,6 +19,8 @@ with ``a`` the inertial part and
   k > 0) — a quadratic in y; its feasible set may be two intervals (a faster motion can fit
   where a slightly slower one does not), so the answer is taken from the exact roots of all
   the quadratics: the largest y that every constraint admits;
+* LuGre friction: refused (its torque depends on the motion's history; :func:`scaled_torque`
+  integrates the bristle states along the scaled motion instead);
 * Stribeck friction or smoothed friction (``smoothing=ε``): c(y) is not polynomial; each
   constraint's roots are isolated on a grid of its own and refined by Brent's method (to
   1e-14 relative), and the answer is checked at every sample.
@@ -37,7 +39,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from robodyn.errors import ArgumentError
-from robodyn.uses.along import TorqueProfile, inverse_dynamics_along, torque_limits
+from robodyn.uses.along import TorqueProfile, inverse_dynamics_along, is_lugre, lugre_states, torque_limits
 from robodyn.uses.trajectories import Trajectory
 
 __all__ = ["scaled_torque", "min_time_scaling", "TimeScaling"]
@@ -53,11 +55,17 @@ def _check_k(k: Any) -> float:
     return float(k)
 
 
-def _friction_at(profile: TorqueProfile, y: float) -> np.ndarray:
-    """``τ_f(q̇ y)`` on the profile's samples (zeros without friction)."""
+def _friction_at(profile: TorqueProfile, y: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """``τ_f(q̇ y)`` on the profile's samples (zeros without friction), and the LuGre states of
+    the scaled motion (integrated anew along it: they depend on its history, not only on q̇)."""
+    dyn = profile.dynamics
     if not profile.has_friction:
-        return np.zeros_like(profile.tau)
-    return profile.dynamics.friction_torque(profile.trajectory.qd * y)
+        return np.zeros_like(profile.tau), None
+    qd = profile.trajectory.qd * y
+    if profile.z is None:
+        return dyn.friction_torque(qd), None
+    z = lugre_states(dyn, profile.t / y, qd)
+    return dyn.friction_torque(qd, z), z
 
 
 def scaled_torque(profile: TorqueProfile, k: float) -> TorqueProfile:
@@ -79,13 +87,13 @@ def scaled_torque(profile: TorqueProfile, k: float) -> TorqueProfile:
         raise ArgumentError(f"scaled_torque: profile must be a TorqueProfile, got {type(profile).__name__}")
     k = _check_k(k)
     inertial = profile.inertial / (k * k)
-    fr = _friction_at(profile, 1.0 / k)
+    fr, z = _friction_at(profile, 1.0 / k)
     tau = inertial + profile.gravity + fr
     for a in (inertial, fr, tau):
         a.setflags(write=False)
     return TorqueProfile(
         profile.trajectory.time_scaled(k), profile.t * k, tau, profile.gravity, fr, inertial,
-        profile.tau_max, profile.joint_names, profile.dynamics, profile.has_friction,
+        profile.tau_max, profile.joint_names, profile.dynamics, profile.has_friction, z,
     )
 
 
@@ -180,11 +188,18 @@ def min_time_scaling(dyn: Any, traj: Trajectory | TorqueProfile, tau_max: Any = 
         if tau_max is not None:
             profile = TorqueProfile(profile.trajectory, profile.t, profile.tau, profile.gravity, profile.friction,
                                     profile.inertial, torque_limits(dyn, tau_max), profile.joint_names,
-                                    profile.dynamics, profile.has_friction)
+                                    profile.dynamics, profile.has_friction, profile.z)
     else:
         profile = inverse_dynamics_along(dyn, traj, tau_max=tau_max)
     if profile.tau.ndim != 2:
         raise ArgumentError("min_time_scaling: one trajectory at a time (index the batch: traj[i])")
+    if is_lugre(dyn):
+        raise ArgumentError(
+            "min_time_scaling: LuGre friction depends on the history of the motion, not on the "
+            "velocity of each sample, so no per-sample law in k exists; scale with "
+            "rd.scaled_torque(profile, k) (it integrates the bristle states anew) and check "
+            "within_limits(), or use static friction"
+        )
     lim = profile.tau_max
     if not np.any(np.isfinite(lim)):
         raise ArgumentError("min_time_scaling: no joint has a torque limit; give tau_max")
@@ -210,7 +225,7 @@ def min_time_scaling(dyn: Any, traj: Trajectory | TorqueProfile, tau_max: Any = 
         law = "quadratic in 1/k" if polynomial else "numeric roots"
 
     # y → 0 (k → ∞): what remains must fit
-    rest = C if polynomial else profile.gravity[:, cols] + _friction_at(profile, 1e-300)[:, cols]
+    rest = C if polynomial else profile.gravity[:, cols] + _friction_at(profile, 1e-300)[0][:, cols]
     over = np.abs(rest) - L * (1.0 + _REL)
     if np.any(over > 0.0):
         i, j = np.unravel_index(int(np.argmax(over)), over.shape)
@@ -225,7 +240,7 @@ def min_time_scaling(dyn: Any, traj: Trajectory | TorqueProfile, tau_max: Any = 
     def torque(y: float) -> np.ndarray:
         if polynomial:
             return A * y * y + B * y + C
-        return A * y * y + profile.gravity[:, cols] + _friction_at(profile, y)[:, cols]
+        return A * y * y + profile.gravity[:, cols] + _friction_at(profile, y)[0][:, cols]
 
     def feasible(y: float) -> bool:
         return bool(np.all(np.abs(torque(y)) <= L * (1.0 + _REL)))

@@ -181,6 +181,11 @@ def time_optimal_scaling(
         raise ArgumentError(f"grid must be an integer >= 2 (stages), got {grid!r}")
     robot = getattr(dyn, "robot", None)
     fr = robot.friction if robot is not None else None
+    if fr is not None and fr.model == "lugre":
+        raise ArgumentError(
+            f"time_optimal_scaling: robot {robot.name!r} has LuGre friction, whose torque depends on "
+            "the motion's history; path parameterization needs a friction law of ṡ at each s"
+        )
     if fr is not None and (np.any(fr.viscous > 0.0) or np.any(fr.static > 0.0)):
         raise ArgumentError(
             f"time_optimal_scaling: robot {robot.name!r} has viscous or Stribeck friction, which makes the "
