@@ -40,6 +40,7 @@ _USES = {
     "TimeScaling": "robodyn.uses.scaling",
     "time_optimal_scaling": "robodyn.uses.topp", "TimeOptimal": "robodyn.uses.topp",
     "optimal_motion": "robodyn.uses.optimal", "OptimalMotion": "robodyn.uses.optimal",
+    "time_energy_front": "robodyn.uses.optimal",
     "FrictionStates": "robodyn.uses.lugre", "friction_states_along": "robodyn.uses.lugre",
 }
 _SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
@@ -75,7 +76,7 @@ __all__ = [
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot", "SimulationError", "Trajectory", "time_scale", "trajectories",
     "TorqueProfile", "inverse_dynamics_along", "scaled_torque", "min_time_scaling", "TimeScaling",
-    "time_optimal_scaling", "TimeOptimal", "optimal_motion", "OptimalMotion",
+    "time_optimal_scaling", "TimeOptimal", "optimal_motion", "OptimalMotion", "time_energy_front",
 ]
 
 # LuGre friction (issue 9): the steady state, the stateful kernels and the states along a motion

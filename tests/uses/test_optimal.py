@@ -111,3 +111,33 @@ def test_bad_problems_are_explained(dyn):
     # too short a time for the bounds: IPOPT cannot converge, and says so
     with pytest.raises(rd.SolverError, match="IPOPT did not converge"):
         optimal_motion(dyn, Q0, QF, objective="energy", T=0.2, tau_max=LIM, grid=8, max_iter=100)
+
+
+def test_the_result_checks_itself_and_shows_its_structure(fastest):
+    assert fastest.open_loop_error < 1e-4
+    names = [s[0] for s in fastest.starts]
+    assert names[0] == "cubic" and len(names) == 3
+    best = min(s[1] for s in fastest.starts if s[1] is not None)
+    assert fastest.coarse == pytest.approx(best)
+    sat = fastest.saturation()
+    assert sat and {i for i, *_ in sat} <= {0, 1}
+    for i, a, b, sign in sat:
+        assert 0.0 <= a < b <= fastest.T + 1e-12 and sign in (1, -1)
+
+
+def test_the_time_energy_front_falls_with_time(dyn):
+    front = rd.time_energy_front(dyn, Q0, QF, tau_max=LIM, count=3, grid=12, refine=False)
+    T = [m.T for m in front]
+    E = [m.energy for m in front]
+    assert T == sorted(T) and front[0].objective == "time"
+    assert all(e1 > e2 for e1, e2 in zip(E[1:], E[2:]))
+
+
+def test_without_gravity_too():
+    flat = rd.dynamics(rd.models.planar_2r(gravity=(0.0, 0.0, 0.0)))
+    r = optimal_motion(flat, Q0, QF, objective="time", tau_max=LIM, grid=16)
+    assert r.open_loop_error < 1e-4
+    np.testing.assert_allclose(r.q[-1], QF, atol=1e-9)
+    # without gravity the time-optimal torques switch sign: the first input starts at one bound
+    # and ends at the other
+    assert np.sign(r.tau[0, 0]) == -np.sign(r.tau[-1, 0])

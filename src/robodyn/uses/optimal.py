@@ -38,7 +38,7 @@ from robodyn.errors import ArgumentError, ShapeError, SolverError, short_repr
 from robodyn.uses.along import torque_limits
 from robodyn.uses.trajectories import Trajectory, cubic
 
-__all__ = ["optimal_motion", "OptimalMotion"]
+__all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,15 @@ class OptimalMotion:
         Wall time, s.
     grid : int
         Intervals of the final grid.
+    open_loop_error : float
+        The self-check: the held torques simulated open loop by an adaptive integrator (SciPy's
+        DOP853, rtol 1e-10) from the start; the largest deviation from the node states, in the
+        units of q and q̇ (rad, rad/s or m, m/s).
+    starts : tuple
+        Minimum time: ``(name, T or None, status)`` of every start tried (the best is the
+        result); minimum energy: the one start.
+    tau_max : ndarray (n_u,)
+        The bounds used.
     """
 
     objective: str
@@ -83,6 +92,24 @@ class OptimalMotion:
     coarse: float
     solve_time: float
     grid: int
+    open_loop_error: float
+    starts: tuple
+    tau_max: np.ndarray
+
+    def saturation(self, *, tol: float = 1e-3) -> list[tuple[int, float, float, int]]:
+        """The bang–bang structure: ``(input, t_start, t_end, sign)`` for every stretch of
+        intervals where ``|u_i| ≥ (1 − tol) τ_max,i`` (input 0-based, sign ±1)."""
+        out = []
+        for i in range(self.tau.shape[1]):
+            lim = self.tau_max[i]
+            if not math.isfinite(lim):
+                continue
+            for sign in (1, -1):
+                at = sign * self.tau[:, i] >= (1.0 - tol) * lim
+                edges = np.flatnonzero(np.diff(np.concatenate([[0], at.astype(np.int8), [0]])))
+                for a, b in zip(edges[::2], edges[1::2]):
+                    out.append((i, float(self.t[a]), float(self.t[b]), sign))
+        return sorted(out, key=lambda r: (r[0], r[1]))
 
     def trajectory(self) -> Trajectory:
         """The node states as a trajectory: cubic Hermite pieces through ``(q, q̇)`` at the nodes."""
@@ -331,21 +358,30 @@ def optimal_motion(
     if substeps is None:
         substeps = 2 if elastic is None else _elastic_substeps(dyn, elastic, x0[:n], T0 / int(grid))
     step = _step(dyn, n, nu, int(substeps))
-    X0, U0 = _warm_start(dyn, elastic, x0[:n], xf[:n], T0, int(grid), n, nu)
-    U0 = np.clip(U0, -L, L)
-    res, status, iters, ok = _solve(step, n, nu, int(grid), x0, xf, objective, T, L, V, X0, U0, T0, tol, max_iter)
-    if not ok:
-        raise SolverError(f"optimal_motion: IPOPT did not converge on the grid of {grid} intervals: status "
-                          f"{status} after {iters} iterations")
-    coarse = res["T"] if objective == "time" else res["E"]
     N = int(grid)
+    problem = (step, n, nu, x0, xf, objective, T, L, V, tol, max_iter)
+    starts = []
+    best = None
+    for name, X0, U0, Tg in _starts(dyn, elastic, x0, xf, T0, N, n, nu, L, objective, problem):
+        res, status, iters, ok = _solve(*_args(problem, N, X0, U0, Tg))
+        starts.append((name, res["T"] if ok else None, status, iters))
+        key = res["T"] if objective == "time" else res["E"]
+        if ok and (best is None or key < best[0]):
+            best = (key, res, status)
+    iters = sum(st[3] for st in starts)
+    if best is None:
+        raise SolverError(
+            f"optimal_motion: IPOPT did not converge on the grid of {grid} intervals from any start: "
+            + "; ".join(f"{nm}: {st} after {it} iterations" for nm, _, st, it in starts)
+        )
+    coarse, res, status = best
     if refine:
         N2 = 2 * N
         tc = np.linspace(0.0, res["T"], N + 1)
         tf = np.linspace(0.0, res["T"], N2 + 1)
         X1 = np.stack([np.interp(tf, tc, res["X"][:, i]) for i in range(2 * n)], axis=1)
         U1 = np.repeat(res["U"], 2, axis=0)
-        res, status, it2, ok = _solve(step, n, nu, N2, x0, xf, objective, T, L, V, X1, U1, res["T"], tol, max_iter)
+        res, status, it2, ok = _solve(*_args(problem, N2, X1, U1, res["T"]))
         iters += it2
         if not ok:
             raise SolverError(f"optimal_motion: IPOPT did not converge on the refined grid of {N2} intervals: "
@@ -353,8 +389,73 @@ def optimal_motion(
         N = N2
     X, U = res["X"], res["U"]
     t = np.linspace(0.0, res["T"], N + 1)
+    err = _open_loop_error(dyn, n, t, X, U)
     return OptimalMotion(objective, res["T"], t, X[:, :n], X[:, n:], U, res["E"], status, iters, coarse,
-                         time.perf_counter() - t0, N)
+                         time.perf_counter() - t0, N, err, tuple((nm, T_, st) for nm, T_, st, _ in starts),
+                         L.copy())
+
+
+def _args(problem: tuple, N: int, X0: np.ndarray, U0: np.ndarray, Tg: float) -> tuple:
+    step, n, nu, x0, xf, objective, T, L, V, tol, max_iter = problem
+    return (step, n, nu, N, x0, xf, objective, T, L, V, X0, np.clip(U0, -L, L), Tg, tol, max_iter)
+
+
+def _starts(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, T0: float, N: int, n: int, nu: int,
+            L: np.ndarray, objective: str, problem: tuple) -> Any:
+    """The warm starts: the scaled cubic; for minimum time also the scaled quintic and the
+    minimum-energy motion in 1.5× the cubic's time (a homotopy from a smoother problem).
+    Minimum time is non-convex: simple 2R cases have local optima a single start falls into."""
+    X0, U0 = _warm_start(dyn, elastic, x0[:n], xf[:n], T0, N, n, nu)
+    yield "cubic", X0, U0, T0
+    if objective != "time":
+        return
+    from robodyn.uses.trajectories import quintic
+
+    Tq = T0 * 1.25  # the quintic's peak velocity is 1.25x the cubic's (1.875 vs 1.5 h/T)
+    traj = quintic(x0[:n], xf[:n], Tq, samples=N + 1)
+    Xq = np.concatenate([traj.q, traj.qd], axis=1)
+    tq = dyn.inverse_dynamics(traj.q, traj.qd, traj.qdd)
+    Uq = 0.5 * (tq[:-1] + tq[1:]) if elastic is None else 0.5 * (tq[:-1, nu:] + tq[1:, nu:])
+    yield "quintic", Xq, Uq, Tq
+    Te = 1.5 * T0
+    res, status, _, ok = _solve(*_args(problem[:5] + ("energy", Te) + problem[7:], N, X0, U0, Te))
+    if ok:
+        yield "minimum energy in 1.5 T0", res["X"], res["U"], Te
+
+
+def _open_loop_error(dyn: Any, n: int, t: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
+    """Largest deviation of the held torques simulated open loop (DOP853) from the node states."""
+    from scipy.integrate import solve_ivp
+
+    fd = dyn.forward_dynamics
+    err = 0.0
+    x = X[0]
+    for k in range(U.shape[0]):  # interval by interval: the input jumps at the nodes
+        sol = solve_ivp(lambda tt, xx, k=k: np.concatenate([xx[n:], fd(xx[:n], xx[n:], U[k])]),
+                        (t[k], t[k + 1]), x, method="DOP853", rtol=1e-10, atol=1e-12)
+        if not sol.success:  # pragma: no cover - the motion was just solved with these inputs
+            return math.inf
+        x = sol.y[:, -1]
+        err = max(err, float(np.max(np.abs(x - X[k + 1]))))
+    return err
+
+
+def time_energy_front(
+    dyn: Any, q0: Any, qf: Any, *, tau_max: Any = None, durations: Any = None, count: int = 6, **options: Any,
+) -> list[OptimalMotion]:
+    """The time–energy Pareto front: the minimum time, then the minimum energy for longer
+    durations (default: ``count`` durations from 1.1 to 3 times the minimum time).
+
+    Returns the motions in order of duration (the first is the minimum-time one); each point
+    is optimal in energy for its T, and energy decreases with T along the front.
+    """
+    fastest = optimal_motion(dyn, q0, qf, objective="time", tau_max=tau_max, **options)
+    if durations is None:
+        durations = fastest.T * np.linspace(1.1, 3.0, max(int(count), 1))
+    out = [fastest]
+    for T in np.asarray(durations, float):
+        out.append(optimal_motion(dyn, q0, qf, objective="energy", T=float(T), tau_max=tau_max, **options))
+    return out
 
 
 def _elastic_substeps(dyn: Any, elastic: Any, q2: np.ndarray, h: float) -> int:

@@ -245,43 +245,7 @@ def time_optimal_scaling(
         )
 
     delta = np.diff(s)
-    lo = np.zeros(K)
-    hi = np.zeros(K)  # K_N = {0}: rest at the end
-    for i in range(K - 2, -1, -1):
-        # x_i + 2 Δ u ∈ [lo_{i+1}, hi_{i+1}]
-        Ai = np.concatenate([A[i], [2 * delta[i], -2 * delta[i]]])
-        Bi = np.concatenate([B[i], [1.0, -1.0]])
-        Ci = np.concatenate([C[i], [hi[i + 1], -lo[i + 1]]])
-        interval = _x_interval(Ai, Bi, Ci)
-        if interval is None:
-            raise SolverError(
-                f"time_optimal_scaling: the end cannot be reached at rest from s = {s[i]:.4g} "
-                "within the limits (the path is not feasible there)"
-            )
-        l_, h = interval
-        if h >= _BIG * 0.999:
-            raise ArgumentError("time_optimal_scaling: no limit bounds the speed along the path; give tau_max, qd_max or qdd_max")
-        lo[i], hi[i] = max(l_, 0.0), h
-    if lo[0] > 1e-12 * max(hi[0], 1.0):
-        raise SolverError("time_optimal_scaling: the path cannot be followed from rest within the limits")
-
-    # forward pass: the largest u keeping x_{i+1} in K_{i+1}
-    x = np.zeros(K)
-    u = np.zeros(K - 1)
-    for i in range(K - 1):
-        xi = x[i]
-        # constraints in u: A u ≤ C − B x, and lo ≤ x + 2Δu ≤ hi
-        Ai, rhs = A[i], C[i] - B[i] * xi
-        pos, neg = Ai > 0, Ai < 0
-        ub = np.min(rhs[pos] / Ai[pos]) if pos.any() else _BIG
-        lb = np.max(rhs[neg] / Ai[neg]) if neg.any() else -_BIG
-        ub = min(ub, (hi[i + 1] - xi) / (2 * delta[i]))
-        lb = max(lb, (lo[i + 1] - xi) / (2 * delta[i]))
-        if lb > ub + 1e-9 * (abs(ub) + 1.0):
-            raise SolverError(f"time_optimal_scaling: no admissible acceleration at s = {s[i]:.4g} (numerical)")
-        u[i] = max(min(ub, _BIG), lb) if ub >= lb else lb
-        x[i + 1] = min(max(xi + 2 * delta[i] * u[i], lo[i + 1]), hi[i + 1])
-        u[i] = (x[i + 1] - xi) / (2 * delta[i])
+    lo, hi, x, u = _passes(A[:-1], B[:-1], C[:-1], delta, s)
     sd = np.sqrt(np.maximum(x, 0.0))
     dt = 2 * delta / np.maximum(sd[:-1] + sd[1:], 1e-300)
     if not np.all(np.isfinite(dt)):
@@ -289,6 +253,105 @@ def time_optimal_scaling(
     t = np.concatenate([[0.0], np.cumsum(dt)])
     motion = _compose(traj, s, sd, u, t, samples)
     return TimeOptimal(motion, float(t[-1]), s, sd, u, t, np.stack([lo, hi], axis=1))
+
+
+def _passes(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The backward (controllable sets) and forward (greedy) passes of reachability analysis.
+
+    Stage i has the rows ``A u + B x ≤ C`` (its limits) and ``lo_{i+1} ≤ x + 2Δ_i u ≤ hi_{i+1}``.
+    The part of :func:`_x_interval` that needs only the stage's own rows (their pairs, for every
+    stage at once) is computed before the sequential pass, which then adds the pairs with the
+    two rows of ``K_{i+1}`` — a few vector operations per stage.
+    """
+    K1 = A.shape[0]  # stages
+    pos, neg, zero = A > 0.0, A < 0.0, A == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rb = np.where(zero, 0.0, B / np.where(zero, 1.0, A))
+        rc = np.where(zero, 0.0, C / np.where(zero, 1.0, A))
+    # the stage's own pairs (p upper bound on u, q lower bound): (rb_p − rb_q) x ≤ rc_p − rc_q
+    pair = pos[:, :, None] & neg[:, None, :]
+    alpha = rb[:, :, None] - rb[:, None, :]
+    beta = rc[:, :, None] - rc[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = beta / alpha
+    up = pair & (alpha > 0.0)
+    down = pair & (alpha < 0.0)
+    flat_bad = pair & (alpha == 0.0) & (beta < -1e-12 * (1.0 + np.abs(beta)))
+    hi_f = np.where(up, ratio, np.inf).min(axis=(1, 2))
+    lo_f = np.where(down, ratio, -np.inf).max(axis=(1, 2))
+    zb, zc = np.where(zero, B, 0.0), np.where(zero, C, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zr = zc / zb
+    hi_f = np.minimum(hi_f, np.where(zero & (zb > 0.0), zr, np.inf).min(axis=1))
+    lo_f = np.maximum(lo_f, np.where(zero & (zb < 0.0), zr, -np.inf).max(axis=1))
+    bad_f = flat_bad.any(axis=(1, 2)) | (zero & (zb == 0.0) & (zc < 0.0)).any(axis=1)
+    w = (1.0 / (2.0 * delta)).tolist()
+    # the sequential passes run on Python floats: a stage has a handful of rows, for which
+    # NumPy's per-call overhead would dominate (measured 6x slower on the 2R)
+    rbl, rcl, Al = rb.tolist(), rc.tolist(), A.tolist()
+    P = [[(b_, c_) for a_, b_, c_ in zip(ar, br, cr) if a_ > 0.0] for ar, br, cr in zip(Al, rbl, rcl)]
+    Q = [[(b_, c_) for a_, b_, c_ in zip(ar, br, cr) if a_ < 0.0] for ar, br, cr in zip(Al, rbl, rcl)]
+    hi_l, lo_l, bad_l = hi_f.tolist(), lo_f.tolist(), bad_f.tolist()
+
+    def unreachable(i: int) -> SolverError:
+        return SolverError(
+            f"time_optimal_scaling: the end cannot be reached at rest from s = {s[i]:.4g} "
+            "within the limits (the path is not feasible there)"
+        )
+
+    lo = [0.0] * (K1 + 1)
+    hi = [0.0] * (K1 + 1)  # K_N = {0}: rest at the end
+    for i in range(K1 - 1, -1, -1):
+        if bad_l[i]:
+            raise unreachable(i)
+        h, l_ = hi_l[i], lo_l[i]
+        wi, hn, ln = w[i], hi[i + 1], lo[i + 1]
+        # u ≥ rc_q − rb_q x and u ≤ (hi − x) w:  (w − rb_q) x ≤ hi w − rc_q
+        for qb, qc in Q[i]:
+            al, be = wi - qb, hn * wi - qc
+            if al > 0.0:
+                h = min(h, be / al)
+            elif al < 0.0:
+                l_ = max(l_, be / al)
+            elif be < 0.0:
+                raise unreachable(i)
+        # u ≤ rc_p − rb_p x and u ≥ (lo − x) w:  (rb_p − w) x ≤ rc_p − lo w
+        for pb, pc in P[i]:
+            al, be = pb - wi, pc - ln * wi
+            if al > 0.0:
+                h = min(h, be / al)
+            elif al < 0.0:
+                l_ = max(l_, be / al)
+            elif be < 0.0:
+                raise unreachable(i)
+        if not l_ <= h + 1e-12 * (1.0 + abs(h)):
+            raise unreachable(i)
+        if h >= _BIG * 0.999:
+            raise ArgumentError("time_optimal_scaling: no limit bounds the speed along the path; give tau_max, qd_max or qdd_max")
+        l_ = max(l_, 0.0)
+        lo[i], hi[i] = l_, max(h, l_)
+    if lo[0] > 1e-12 * max(hi[0], 1.0):
+        raise SolverError("time_optimal_scaling: the path cannot be followed from rest within the limits")
+
+    # forward pass: the largest u keeping x_{i+1} in K_{i+1}
+    x = [0.0] * (K1 + 1)
+    u = [0.0] * K1
+    for i in range(K1):
+        xi, wi = x[i], w[i]
+        ub = (hi[i + 1] - xi) * wi
+        for pb, pc in P[i]:
+            ub = min(ub, pc - pb * xi)
+        lb = (lo[i + 1] - xi) * wi
+        for qb, qc in Q[i]:
+            lb = max(lb, qc - qb * xi)
+        if lb > ub + 1e-9 * (abs(ub) + 1.0):
+            raise SolverError(f"time_optimal_scaling: no admissible acceleration at s = {s[i]:.4g} (numerical)")
+        ui = max(ub, lb)
+        xn = min(max(xi + ui / wi, lo[i + 1]), hi[i + 1])
+        x[i + 1] = xn
+        u[i] = (xn - xi) * wi
+    lo, hi, x, u = (np.asarray(v, float) for v in (lo, hi, x, u))
+    return lo, hi, x, u
 
 
 def _compose(traj: Trajectory, s: np.ndarray, sd: np.ndarray, u: np.ndarray, t: np.ndarray, samples: int | None) -> Trajectory:

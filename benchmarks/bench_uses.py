@@ -1,0 +1,127 @@
+"""Timing of the trajectory uses against their targets and against TOPP-RA, in one process.
+
+Run:  .venv/bin/pip install -e ".[bench]" && .venv/bin/python benchmarks/bench_uses.py
+
+Issue 11's targets (medians of interleaved repeats; the machine's CPU count printed beside):
+
+* time-optimal path scaling ≥ 3× faster than TOPP-RA (``toppra``, seidel solver) on the same
+  path and grid (100 and 1600 intervals, the planar 2R with torque limits; TOPP-RA gets the
+  compiled inverse dynamics as its callable);
+* inverse dynamics along a 10⁴-sample trajectory of a 7-joint arm (the Panda) < 3 ms;
+* a 2R minimum-time solve < 1 s (all starts included), a 6-joint arm (the PUMA 560) < 30 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import robodyn as rd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from tests._peers import erd  # noqa: E402
+
+WAYPOINTS = np.array([[-np.pi / 2, 0.0], [-0.7, 0.9], [0.0, np.pi / 2]])
+
+
+def interleaved(fns, repeats):
+    for f in fns:
+        f()
+    times = [[] for _ in fns]
+    for _ in range(repeats):
+        for k, f in enumerate(fns):
+            t0 = time.perf_counter()
+            f()
+            times[k].append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]
+
+
+def topp_vs_toppra(repeats: int) -> list[str]:
+    import toppra as ta
+    from toppra import algorithm, constraint
+
+    from robodyn.uses.topp import _path
+
+    ta.setup_logging("WARNING")
+    dyn = rd.dynamics(rd.models.planar_2r())
+    path = _path(WAYPOINTS, 2)
+    L = np.array([40.0, 15.0])
+
+    class Path(ta.interpolator.AbstractGeometricPath):
+        def __call__(self, s, order=0):
+            return path.evaluate(np.clip(s, 0.0, path.duration), order)
+
+        @property
+        def dof(self):
+            return 2
+
+        @property
+        def path_interval(self):
+            return np.array([0.0, path.duration])
+
+    tc = constraint.JointTorqueConstraint(lambda q, v, a: dyn.inverse_dynamics(q, v, a), np.stack([-L, L], 1),
+                                          np.zeros(2))
+    lines = ["| grid | robodyn | TOPP-RA | TOPP-RA / robodyn | durations (robodyn, TOPP-RA) |", "|---|---|---|---|---|"]
+    for N in (100, 1600):
+        grid = np.linspace(0.0, path.duration, N + 1)
+        ours = lambda: rd.time_optimal_scaling(dyn, path, tau_max=L, grid=N)  # noqa: E731
+        theirs = lambda: algorithm.TOPPRA([tc], Path(), gridpoints=grid, solver_wrapper="seidel").compute_trajectory(0, 0)  # noqa: E731
+        a, b = interleaved([ours, theirs], repeats)
+        lines.append(f"| {N} | {a * 1e3:.2f} ms | {b * 1e3:.2f} ms | {b / a:.2f}× | {ours().duration:.6f}, "
+                     f"{theirs().duration:.6f} s |")
+    return lines
+
+
+def along(repeats: int) -> list[str]:
+    panda = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
+    dyn = rd.dynamics(panda)
+    q0 = np.zeros(7)
+    qf = np.array([0.5, -0.4, 0.3, -2.0, 0.2, 1.6, 0.8])
+    traj = rd.trajectories.quintic(q0, qf, 2.0, samples=10_000)
+    traj.jet(2)  # the samples exist before timing (they belong to the trajectory)
+    (t,) = interleaved([lambda: rd.inverse_dynamics_along(dyn, traj)], repeats)
+    return [f"inverse dynamics along a 10⁴-sample Panda trajectory: {t * 1e3:.2f} ms (target < 3 ms)"]
+
+
+def optimal(repeats: int) -> list[str]:
+    out = []
+    dyn = rd.dynamics(rd.models.planar_2r())
+    t0 = time.perf_counter()
+    r = rd.optimal_motion(dyn, WAYPOINTS[0], WAYPOINTS[-1], objective="time", tau_max=[60.0, 25.0])
+    out.append(f"2R minimum time: {time.perf_counter() - t0:.2f} s wall (target < 1 s), T = {r.T:.4f} s, "
+               f"{r.iterations} iterations, {len(r.starts)} starts")
+    puma = rd.models.puma560()
+    pdyn = rd.dynamics(puma)
+    q0 = np.zeros(6)
+    qf = np.array([0.8, -0.5, 0.6, 0.4, 0.3, 0.2])
+    t0 = time.perf_counter()
+    r = rd.optimal_motion(pdyn, q0, qf, objective="time", tau_max=np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3]))
+    out.append(f"PUMA 560 minimum time: {time.perf_counter() - t0:.2f} s wall (target < 30 s), T = {r.T:.4f} s, "
+               f"{r.iterations} iterations")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=9)
+    args = ap.parse_args(argv)
+    print(f"# robodyn {rd.__version__} uses — {time.strftime('%Y-%m-%d')} — {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} CPUs, Python {platform.python_version()}; medians of {args.repeats} interleaved repeats\n")
+    print("## time-optimal path scaling (planar 2R, |τ| ≤ (40, 15) N·m)\n")
+    print("\n".join(topp_vs_toppra(args.repeats)))
+    print("\n## inverse dynamics along a trajectory\n")
+    print("\n".join(along(args.repeats)))
+    print("\n## optimal motion\n")
+    print("\n".join(optimal(args.repeats)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
