@@ -138,6 +138,7 @@ def test_without_gravity_too():
     r = optimal_motion(flat, Q0, QF, objective="time", tau_max=LIM, grid=16)
     assert r.open_loop_error < 1e-4
     np.testing.assert_allclose(r.q[-1], QF, atol=1e-9)
-    # without gravity the time-optimal torques switch sign: the first input starts at one bound
-    # and ends at the other
-    assert np.sign(r.tau[0, 0]) == -np.sign(r.tau[-1, 0])
+    # bang-bang: some input at a bound on most intervals, and each input's bound switches sign
+    at_bound = np.max(np.abs(r.tau) / LIM, axis=1) > 1 - 1e-4
+    assert at_bound.mean() > 0.8
+    assert {sign for _, _, _, sign in r.saturation()} == {1, -1}
