@@ -126,7 +126,7 @@ def test_the_result_checks_itself_and_shows_its_structure(fastest):
 
 
 def test_the_time_energy_front_falls_with_time(dyn):
-    front = rd.time_energy_front(dyn, Q0, QF, tau_max=LIM, count=3, grid=12, refine=False)
+    front = rd.time_energy_front(dyn, Q0, QF, tau_max=LIM, count=3, grid=12, refine=False, substeps=2)
     T = [m.T for m in front]
     E = [m.energy for m in front]
     assert T == sorted(T) and front[0].objective == "time"

@@ -91,3 +91,118 @@ def _looks_like_urdf(model: str) -> bool:
     except DescriptionError:
         return False
     return head.lstrip().lstrip(b"\xef\xbb\xbf").lstrip().startswith(b"<")
+
+
+# ---------------------------------------------------------------------------- numbers and outputs
+def _number(text: str) -> float:
+    """A number written as a user would: ``0.5``, ``-pi/2``, ``3*pi/4``, ``1e-3`` — parsed from
+    its syntax tree (numbers, ``pi``, + − × / and parentheses only; nothing is evaluated as code)."""
+    import ast
+    import math
+    import operator
+
+    ops = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
+
+    def ev(node: ast.AST) -> float:
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id == "pi":
+            return math.pi
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = ev(node.operand)
+            return -v if isinstance(node.op, ast.USub) else v
+        if isinstance(node, ast.BinOp) and type(node.op) in ops:
+            return ops[type(node.op)](ev(node.left), ev(node.right))
+        raise ValueError
+
+    text = text.strip()
+    if not text or len(text) > 100:
+        raise argparse.ArgumentTypeError(f"{text[:100]!r} is not a number")
+    try:
+        value = ev(ast.parse(text, mode="eval").body)
+    except (ValueError, SyntaxError, ZeroDivisionError, RecursionError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (numbers, pi, + - * / allowed)") from None
+    import math as _m
+
+    if not _m.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def number(text: str) -> float:
+    """argparse type: one number (``pi`` allowed, e.g. ``-pi/2``)."""
+    return _number(text)
+
+
+def positive_number(text: str) -> float:
+    """argparse type: a number > 0."""
+    v = _number(text)
+    if not v > 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def vector(text: str) -> list[float]:
+    """argparse type: comma-separated numbers, e.g. ``-pi/2,0`` (one per joint, or one for all)."""
+    parts = text.split(",")
+    if not parts or len(parts) > 1000:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text[:80]!r}")
+    return [_number(p) for p in parts]
+
+
+def per_joint(values: list[float] | None, n: int, flag: str) -> Any:
+    """``values`` as an ``(n,)`` array (one value broadcasts), ``None`` stays ``None``."""
+    import numpy as np
+
+    from robodyn.errors import ArgumentError
+
+    if values is None:
+        return None
+    if len(values) == 1:
+        return np.full(n, values[0])
+    if len(values) != n:
+        raise ArgumentError(f"{flag}: expected {n} values (one per joint) or one for all, got {len(values)}")
+    return np.asarray(values, float)
+
+
+def add_output_options(parser: argparse.ArgumentParser, *, figures: bool = True) -> None:
+    """``--json`` (the numbers on stdout as JSON) and ``--out DIR`` (data files and figures)."""
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    if figures:
+        parser.add_argument("--out", default=None, metavar="DIR",
+                            help="write the data (NPZ, CSV) and the figures (PNG) into DIR")
+
+
+def print_json(data: Any) -> None:
+    """``data`` (dicts, lists, numbers, NumPy arrays) as JSON on stdout; non-finite numbers as strings."""
+    import json
+    import math
+
+    import numpy as np
+
+    def clean(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {str(k): clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        if isinstance(x, np.ndarray):
+            return clean(x.tolist())
+        if isinstance(x, (np.floating, float)):
+            x = float(x)
+            return x if math.isfinite(x) else ("inf" if x > 0 else "-inf" if x < 0 else "nan")
+        if isinstance(x, (np.integer,)):
+            return int(x)
+        if isinstance(x, np.bool_):
+            return bool(x)
+        return x
+
+    print(json.dumps(clean(data), indent=2, ensure_ascii=False))
+
+
+def output_folder(args: argparse.Namespace) -> Any:
+    """The ``--out`` folder, created (a clear error when it cannot be), or ``None``."""
+    if getattr(args, "out", None) is None:
+        return None
+    from robodyn.report.document import check_folder
+
+    return check_folder(args.out)

@@ -7,6 +7,7 @@ Every function takes results that are already computed and returns a ``matplotli
 from __future__ import annotations
 
 from robodyn.plots.common import png
+from robodyn.plots.motion import motion_figure, optimal_figure
 from robodyn.plots.torques import scaling_figure, torque_figure
 
-__all__ = ["png", "torque_figure", "scaling_figure"]
+__all__ = ["png", "torque_figure", "scaling_figure", "motion_figure", "optimal_figure"]

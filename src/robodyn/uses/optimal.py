@@ -40,6 +40,8 @@ from robodyn.uses.trajectories import Trajectory, cubic
 
 __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
+_RIGID_STEP = 5e-3  #: longest RK4 step of the default transcription of a rigid model, s
+
 
 @dataclass(frozen=True)
 class OptimalMotion:
@@ -277,7 +279,8 @@ def optimal_motion(
     grid : int
         Intervals of the first grid (≥ 4); the refinement doubles it.
     substeps : int, optional
-        RK4 steps per interval (≥ 1). Default: 2 for rigid models; for elastic joints enough to
+        RK4 steps per interval (≥ 1). Default: for rigid models steps of at most 5 ms (at least
+        2 per interval; h from the first estimate of T); for elastic joints enough to
         resolve the fastest transmission mode, ω = √(k_i (1/B_m,i + 1/m_ii(q0))), with
         ``ω h ≤ 0.5`` per step (h from the first estimate of T) — explicit RK4 diverges when
         the steps are too coarse for a stiff transmission.
@@ -356,7 +359,8 @@ def optimal_motion(
         T0 = T
     t0 = time.perf_counter()
     if substeps is None:
-        substeps = 2 if elastic is None else _elastic_substeps(dyn, elastic, x0[:n], T0 / int(grid))
+        h0 = T0 / int(grid)
+        substeps = max(2, math.ceil(h0 / _RIGID_STEP)) if elastic is None else _elastic_substeps(dyn, elastic, x0[:n], h0)
     step = _step(dyn, n, nu, int(substeps))
     N = int(grid)
     problem = (step, n, nu, x0, xf, objective, T, L, V, tol, max_iter)
