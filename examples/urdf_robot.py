@@ -1,19 +1,14 @@
 """A real robot from example-robot-data: the Panda arm without its fingers.
 
-Run:  .venv/bin/python examples/urdf_robot.py   (needs the test extra: example-robot-data)
+Run:  .venv/bin/python examples/urdf_robot.py
+(example-robot-data comes with the extra ``robodyn[robots]``, and with the test extra)
 """
-
-import sys
-from pathlib import Path
 
 import numpy as np
 
 import robodyn as rd
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from tests._peers import erd  # noqa: E402
-
-robot = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
+robot = rd.models.example_robot("panda")  # the URDF of example-robot-data, fingers locked
 print(robot.summary())
 dyn = rd.dynamics(robot)
 q = np.array([0.0, -0.4, 0.0, -2.0, 0.0, 1.6, 0.8])

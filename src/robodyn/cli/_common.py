@@ -13,7 +13,8 @@ def add_model_argument(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument(
         "model", metavar="MODEL",
-        help=f"a built-in model ({', '.join(available())}), or a .yaml/.urdf file",
+        help=f"a built-in model ({', '.join(available())}), an arm of example-robot-data (e.g. panda, ur5; "
+             "`robodyn models` lists them), or a .yaml/.urdf file",
     )
     parser.add_argument("--base", default=None, help="URDF: base link of the chain")
     parser.add_argument("--tip", default=None, help="URDF: tip link of the chain")

@@ -18,7 +18,8 @@ from typing import Any, Sequence
 from robodyn.errors import RobodynError
 
 # sub-command modules, in the order shown by --help
-COMMANDS = ("tour", "show", "derive", "analyze", "simulate", "scale", "optimize", "bench")
+COMMANDS = ("tour", "models", "show", "derive", "analyze", "simulate", "linearize", "scale", "optimize", "report",
+            "bench", "cache", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

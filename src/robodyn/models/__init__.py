@@ -26,6 +26,8 @@ from robodyn.models import elastic as _elastic
 from robodyn.models import puma560 as _puma560
 from robodyn.models import stanford as _stanford
 from robodyn.models import textbook as _textbook
+from robodyn.models.example_robots import (EXAMPLE_ROBOTS, example_robot, example_robot_data_folder,
+                                           example_robot_path, example_robots)
 from robodyn.models.puma560 import PUMA560_GEAR_RATIO, PUMA560_MOTOR_INERTIA
 from robodyn.models.stanford import STANFORD_GEAR_RATIO, STANFORD_MOTOR_INERTIA
 
@@ -39,6 +41,11 @@ def parallelogram(**params: Any) -> Any:
 
 
 __all__ = [
+    "example_robot",
+    "example_robots",
+    "example_robot_path",
+    "example_robot_data_folder",
+    "EXAMPLE_ROBOTS",
     "available",
     "get",
     "parameters",

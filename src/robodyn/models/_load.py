@@ -12,7 +12,7 @@ from typing import Any
 from robodyn.description.load import read_source
 from robodyn.errors import DescriptionError, short_repr
 from robodyn.model.robot import Robot
-from robodyn.models import available, get
+from robodyn.models import available, example_robot, example_robots, get
 
 __all__ = ["load"]
 
@@ -27,7 +27,9 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
           ``.urdf``;
         * a path to another existing file, whose content decides (``<`` first: URDF, else YAML);
         * a URDF document as a string (starting with ``<``, after blanks and a byte-order mark);
-        * otherwise the name of a built-in model (:func:`robodyn.models.available`).
+        * otherwise the name of a built-in model (:func:`robodyn.models.available`), or of an
+          arm of example-robot-data (:func:`robodyn.models.example_robots`, e.g. ``"panda"``;
+          the optional extra ``robodyn[robots]``).
     **kwargs
         URDF: ``base=``, ``tip=``, ``lock=``, ``friction=``, ``strict=`` (see
         :func:`robodyn.Robot.from_urdf`); YAML: ``strict=``; built-in model: its parameters.
@@ -56,9 +58,11 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
     if record is not None:
         return Robot.from_record(record)
     names = list(available())
+    if source not in names and source in example_robots():
+        return example_robot(str(source), **kwargs)
     if source not in names:
         raise DescriptionError(
             f"unknown robot {short_repr(source)}: not a file and not a built-in model "
-            f"(available: {', '.join(names)})"
+            f"(available: {', '.join(names)}; from example-robot-data: {', '.join(example_robots())})"
         )
     return get(str(source), **kwargs)
