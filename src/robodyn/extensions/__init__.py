@@ -47,7 +47,9 @@ def terms_of(robot: Any) -> tuple[JointSpaceTerm, ...]:
     Returns
     -------
     tuple of JointSpaceTerm
-        Empty for a rigid robot.
+        Empty for a rigid robot. Motors of the complete rotor model give a term without inertia
+        (their rotors are bodies of the rigid-body terms, :mod:`robodyn.graphs.rotors`), only
+        the input map ``Γᵀ``: the rotor inertia is counted once.
     """
     terms: list[JointSpaceTerm] = []
     if robot.motors is not None:

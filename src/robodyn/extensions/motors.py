@@ -9,6 +9,11 @@ a constant inertia: ``B_m`` adds to ``M(q)`` and contributes nothing to ``c(q, q
 Motor torques ``τ_m`` (before the gears) reach the joints as ``τ = Γᵀ τ_m`` (virtual work:
 ``τ_mᵀ θ̇_m = (Γᵀ τ_m)ᵀ q̇``).
 
+The complete rotor model (``with_motors(..., model="complete")``: each rotor a rigid body on
+the preceding link, its carrier's angular velocity included) is not a constant inertia; its
+rotors are bodies of the rigid-body terms (:mod:`robodyn.graphs.rotors`), and this term then
+contributes only the input map ``Γᵀ``.
+
 References
 ----------
 A. De Luca, *Robotics 2: Dynamic model of robots — analysis, properties, extensions, uses*,
@@ -36,22 +41,31 @@ class RotorInertia(JointSpaceTerm):
     coupling : array_like (n, n)
         Transmission matrix Γ (``diag(n_r)`` for uncoupled gears), dimensionless (rad/rad) for
         revolute joints, rad/m for prismatic ones.
+    in_bodies : bool
+        ``True`` for the complete rotor model: the rotors are rigid bodies of the model's
+        rigid-body terms (:mod:`robodyn.graphs.rotors`), so this term adds no inertia
+        (:meth:`inertia` is ``None``: no double counting) and keeps only the input map ``Γᵀ``.
     """
 
-    def __init__(self, inertia: Any, coupling: Any) -> None:
+    def __init__(self, inertia: Any, coupling: Any, *, in_bodies: bool = False) -> None:
         self.rotor_inertia = np.array(inertia, dtype=float)
         self.coupling = np.array(coupling, dtype=float)
         self.n = self.coupling.shape[0]
+        self.in_bodies = bool(in_bodies)
         self.rotor_inertia.flags.writeable = False
         self.coupling.flags.writeable = False
 
     @classmethod
     def from_motors(cls, motors: Any) -> "RotorInertia":
-        """The term of a :class:`robodyn.Motors` record (its ``inertia`` and ``coupling``)."""
-        return cls(motors.inertia, motors.coupling)
+        """The term of a :class:`robodyn.Motors` record (its ``inertia``, ``coupling`` and
+        ``model``: ``"complete"`` puts the rotors in the rigid bodies)."""
+        return cls(motors.inertia, motors.coupling, in_bodies=getattr(motors, "model", "simplified") == "complete")
 
-    def inertia(self) -> np.ndarray:
-        """``B_m = Γᵀ diag(I_m) Γ`` ``(n, n)``, symmetric positive semi-definite."""
+    def inertia(self) -> np.ndarray | None:
+        """``B_m = Γᵀ diag(I_m) Γ`` ``(n, n)``, symmetric positive semi-definite; ``None`` when the
+        rotors are rigid bodies of the model (complete rotor model)."""
+        if self.in_bodies:
+            return None
         G = self.coupling
         return G.T @ (self.rotor_inertia[:, None] * G)
 
@@ -60,4 +74,4 @@ class RotorInertia(JointSpaceTerm):
         return self.coupling.T.copy()
 
     def __repr__(self) -> str:
-        return f"RotorInertia(n={self.n})"
+        return f"RotorInertia(n={self.n}{', in_bodies=True' if self.in_bodies else ''})"

@@ -25,6 +25,7 @@ from robodyn.extensions import JointSpaceTerm, terms_of
 from robodyn.graphs.crba import crba
 from robodyn.graphs.kinematics import body_poses, link_poses, pose_matrix, tip_jacobian, tip_pose
 from robodyn.graphs.newton_euler import body_velocities, rnea
+from robodyn.graphs.rotors import RotorTree
 from robodyn.graphs.spatial import SX, SpatialInertia, const
 
 __all__ = ["Dims", "ModelTerms", "RigidBodyTerms", "christoffel_factorization"]
@@ -81,6 +82,14 @@ def christoffel_factorization(M: SX, q: SX, qd: SX) -> SX:
 class RigidBodyTerms:
     """The terms of a :class:`robodyn.Robot`, by the spatial algorithms (numbers folded in).
 
+    With motors of the complete rotor model (``robot.motors.model == "complete"``) the rotors
+    are rigid bodies of the model: ``M``, the Newton–Euler torque, ``S``, ``T`` and ``U`` are
+    those of the augmented tree of :mod:`robodyn.graphs.rotors` (links plus rotors, reduced by
+    ``θ_m = Γ q``), and the motors' joint-space term adds no inertia of its own
+    (:func:`robodyn.extensions.terms_of`). Otherwise (no motors, or the simplified model) they
+    are the links' alone and the rotor inertia ``B_m`` is a joint-space term. The kinematics
+    (:meth:`fk`, :meth:`link_poses`, :meth:`jacobian`) are the links' in both cases.
+
     Parameters
     ----------
     robot : Robot
@@ -94,21 +103,30 @@ class RigidBodyTerms:
         self.dims = Dims(robot.n, len(robot.inputs))
         self.fingerprint = robot.fingerprint()
         self.extensions = terms_of(robot)
+        motors = getattr(robot, "motors", None)
+        self.rotors = RotorTree(robot) if motors is not None and motors.model == "complete" else None
 
     def mass_matrix(self, q: SX) -> SX:
-        """``M(q)`` by the composite-rigid-body algorithm."""
+        """``M(q)`` by the composite-rigid-body algorithm (on the augmented tree with complete rotors)."""
+        if self.rotors is not None:
+            return self.rotors.mass_matrix(q)
         return crba(self.robot, q)
 
     def rigid_torque(self, q: SX, qd: SX | None, qdd: SX | None, *, gravity: bool = True) -> SX:
-        """``M q̈ + c (+ g)`` by the recursive Newton–Euler algorithm."""
+        """``M q̈ + c (+ g)`` by the recursive Newton–Euler algorithm (rotors included with the
+        complete rotor model)."""
+        if self.rotors is not None:
+            return self.rotors.rigid_torque(q, qd, qdd, gravity=None if gravity else np.zeros(3))
         return rnea(self.robot, q, qd, qdd, gravity=None if gravity else np.zeros(3))
 
     def coriolis_matrix(self, q: SX, qd: SX) -> SX:
         """``S(q, q̇)`` by AD of the CRBA graph (:func:`christoffel_factorization`)."""
-        return christoffel_factorization(crba(self.robot, q), q, qd)
+        return christoffel_factorization(self.mass_matrix(q), q, qd)
 
     def kinetic_energy(self, q: SX, qd: SX) -> SX:
         """``T = ½ Σ v_iᵀ I_i v_i`` over the bodies (spatial velocities and inertias)."""
+        if self.rotors is not None:
+            return self.rotors.kinetic_energy(q, qd)
         T = SX(1, 1)
         for (w, v), b in zip(body_velocities(self.robot, q, qd), self.robot.bodies):
             n_, f_ = SpatialInertia(b.mass, b.com, b.inertia).apply(w, v)
@@ -116,7 +134,10 @@ class RigidBodyTerms:
         return T
 
     def potential_energy(self, q: SX) -> SX:
-        """``U = −Σ m_i gᵀ p_ci`` (zero at the base origin)."""
+        """``U = −Σ m_i gᵀ p_ci`` (zero at the base origin; rotor masses included with the
+        complete rotor model)."""
+        if self.rotors is not None:
+            return self.rotors.potential_energy(q)
         g = const(np.asarray(self.robot.gravity, float))
         U = SX(1, 1)
         for P, b in zip(body_poses(self.robot, q), self.robot.bodies):

@@ -108,19 +108,57 @@ class Limits(NamedTuple):
 @dataclass(frozen=True, eq=False)
 class Motors:
     """Motors on the joints: rotor inertias ``I_m`` (kg·m²), reduction ratios ``n_r`` and the
-    transmission coupling matrix ``Γ`` (``θ_m = Γ q``; diagonal ``diag(n_r)`` when uncoupled)."""
+    transmission coupling matrix ``Γ`` (``θ_m = Γ q``; diagonal ``diag(n_r)`` when uncoupled).
+
+    ``model`` is ``"simplified"`` (the lecture's assumption: only the rotors' spin about their
+    own axes counts, a constant ``B_m = Γᵀ diag(I_m) Γ`` added to ``M``) or ``"complete"``:
+    rotor *i* is a rigid body carried by link *i − 1* (the base for *i = 1*) with mass
+    ``rotor_mass[i]`` (kg), axial inertia ``inertia[i]`` and transverse inertia
+    ``rotor_transverse_inertia[i]`` (kg·m², about its centre of mass), its centre of mass at the
+    origin of ``rotor_frames[i]`` (4×4 pose in the frame ``F_{i-1}`` of the carrying body) and
+    spinning about that frame's z axis at the carrier's angular velocity plus ``θ̇_m,i``. The
+    three rotor fields are ``None`` for the simplified model.
+    """
 
     inertia: np.ndarray
     ratio: np.ndarray
     coupling: np.ndarray
+    model: str = "simplified"
+    rotor_mass: np.ndarray | None = None
+    rotor_transverse_inertia: np.ndarray | None = None
+    rotor_frames: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         _freeze_fields(self, ("inertia", "ratio", "coupling"), "motors:")
+        if not isinstance(self.model, str):
+            raise DescriptionError(f"motors: model: expected 'simplified' or 'complete', got {short_repr(self.model)}")
+        present = tuple(f for f in ("rotor_mass", "rotor_transverse_inertia", "rotor_frames")
+                        if getattr(self, f) is not None)
+        _freeze_fields(self, present, "motors:")
 
     @property
     def reflected_inertia(self) -> np.ndarray:
-        """``B_m = Γᵀ diag(I_m) Γ`` (n, n), the motor inertia seen at the joints."""
+        """``B_m = Γᵀ diag(I_m) Γ`` (n, n), the motor inertia seen at the joints (the whole rotor
+        contribution in the simplified model, its spin part in the complete one)."""
         return self.coupling.T @ np.diag(self.inertia) @ self.coupling
+
+
+def _default_rotor_frame(placement: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """The pose, in the carrying body's frame, of a rotor at the joint's origin spinning about
+    the joint's axis: the joint placement, turned so that its z axis is the joint axis (the
+    placement itself when the axis is z, as for every DH joint)."""
+    a = np.asarray(axis, dtype=float)
+    if np.array_equal(a, (0.0, 0.0, 1.0)):
+        R = np.eye(3)
+    elif np.array_equal(a, (0.0, 0.0, -1.0)):
+        R = np.diag([1.0, -1.0, -1.0])
+    else:  # the smallest rotation taking z onto a (Rodrigues)
+        v = np.cross((0.0, 0.0, 1.0), a)
+        K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+        R = np.eye(3) + K + K @ K / (1.0 + a[2])
+    T = np.eye(4)
+    T[:3, :3] = R
+    return np.asarray(placement, dtype=float) @ T
 
 
 @dataclass(frozen=True, eq=False)
@@ -366,16 +404,85 @@ class Robot(RobotData):
         ratio: Sequence[float],
         *,
         coupling: np.ndarray | None = None,
+        model: str = "simplified",
+        rotor_mass: Sequence[float] | float | None = None,
+        rotor_transverse_inertia: Sequence[float] | float | None = None,
+        rotor_frames: Sequence[np.ndarray] | np.ndarray | None = None,
     ) -> "Robot":
-        """A new robot with motors: rotor inertias ``I_m`` (kg·m², ≥ 0), reduction ratios ``n_r``
-        (non-zero; a negative ratio reverses the motor) and optional coupling matrix ``Γ``
-        (``θ_m = Γ q``, non-singular, default ``diag(n_r)``)."""
+        """A new robot with motors (rotor *i* drives joint *i* through the transmission).
+
+        Parameters
+        ----------
+        inertia : float or (n,) array
+            Rotor inertias ``I_m`` about their spin axes, kg·m² (≥ 0).
+        ratio : float or (n,) array
+            Reduction ratios ``n_r`` (non-zero; a negative ratio reverses the motor):
+            rad/rad for R joints, rad/m for P joints (a screw).
+        coupling : (n, n) array, optional
+            Transmission matrix ``Γ``, ``θ_m = Γ q`` (non-singular; default ``diag(n_r)``).
+        model : {"simplified", "complete"}
+            ``"simplified"`` (default, the lecture's assumption): only the rotors' spin counts,
+            ``M(q) + Γᵀ diag(I_m) Γ``, nothing in ``c`` or ``g``. ``"complete"``: each rotor is
+            a rigid body carried by link *i − 1* (the base for *i = 1*), its angular velocity
+            the carrier's plus ``θ̇_m,i`` about its axis, so that the gyroscopic couplings
+            appear in ``M(q)`` and ``c(q, q̇)`` and the rotor masses in ``M`` and ``g(q)``. The
+            link masses are then those of the links without their rotors.
+        rotor_mass : float or (n,) array, optional
+            Rotor masses, kg (≥ 0; default 0). Complete model only.
+        rotor_transverse_inertia : float or (n,) array, optional
+            Rotor inertias about any axis through the rotor's centre of mass normal to its spin
+            axis, kg·m² (≥ 0; default 0; a real rotor has ``I_m ≤ 2 I_t``, equal for a thin
+            disc). Complete model only.
+        rotor_frames : (n, 4, 4) array, optional
+            Pose of each rotor in the frame of its carrying body: the base frame for rotor 1,
+            the body frame ``F_{i-1}`` of the module docstring for the others (the link frame
+            for URDF and modified-DH robots; ``link_frames[i-2]`` is the link frame in it for
+            standard DH); origin at the rotor's centre of mass, z axis the spin axis,
+            translation in m. Default: at joint *i*'s origin spinning about joint *i*'s axis
+            (the joint placement). Complete model only.
+
+        Raises
+        ------
+        DescriptionError
+            Negative inertias or masses, zero ratios, a singular ``Γ``, a rotor frame that is
+            not a proper transform, an unknown ``model``, or a rotor option given with the
+            simplified model (which could not use it).
+        """
         n = self.n
         where = f"robot {self.name!r}"
         I_m = _per_joint(inertia, n, f"{where}: motor inertia")
         n_r = _per_joint(ratio, n, f"{where}: motor ratio")
         G = np.diag(n_r) if coupling is None else coupling
-        return self.replace(motors=Motors(I_m, n_r, frozen_array(G, (n, n), f"{where}: motor coupling")))
+        G = frozen_array(G, (n, n), f"{where}: motor coupling")
+        if model == "simplified":
+            given = [nm for nm, v in (("rotor_mass", rotor_mass), ("rotor_transverse_inertia", rotor_transverse_inertia),
+                                      ("rotor_frames", rotor_frames)) if v is not None]
+            if given:
+                raise DescriptionError(
+                    f"{where}: motors: {', '.join(given)} only enter the complete rotor model; pass "
+                    "model='complete' (the simplified model keeps only the rotors' spin inertia)")
+            return self.replace(motors=Motors(I_m, n_r, G))
+        if model != "complete":
+            raise DescriptionError(
+                f"{where}: motors: model must be 'simplified' or 'complete', got {short_repr(model)}")
+        m_r = _per_joint(0.0 if rotor_mass is None else rotor_mass, n, f"{where}: motors rotor_mass")
+        I_t = _per_joint(0.0 if rotor_transverse_inertia is None else rotor_transverse_inertia, n,
+                         f"{where}: motors rotor_transverse_inertia")
+        if rotor_frames is None:
+            frames = np.array([_default_rotor_frame(j.placement, j.axis) for j in self.joints])
+        else:
+            if isinstance(rotor_frames, (str, bytes)) or np.iscomplexobj(rotor_frames):
+                raise DescriptionError(f"{where}: motors rotor_frames: expected {n} 4x4 transforms, "
+                                       f"got {short_repr(rotor_frames)}")
+            try:
+                frames = np.array(rotor_frames, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise DescriptionError(f"{where}: motors rotor_frames: expected {n} 4x4 transforms, "
+                                       f"got {short_repr(rotor_frames)}") from None
+            if frames.shape != (n, 4, 4):
+                raise DescriptionError(
+                    f"{where}: motors rotor_frames: expected {n} 4x4 transforms (one per joint), got shape {frames.shape}")
+        return self.replace(motors=Motors(I_m, n_r, G, "complete", m_r, I_t, frames))
 
     def with_friction(
         self,
@@ -452,6 +559,9 @@ class Robot(RobotData):
         if self.motors is not None:
             h.update(b"motors")
             add(self.motors.inertia, self.motors.ratio, self.motors.coupling)
+            if self.motors.model == "complete":  # the simplified model's key stays as it was
+                h.update(b"rotors:complete")
+                add(self.motors.rotor_mass, self.motors.rotor_transverse_inertia, self.motors.rotor_frames)
         if self.friction is not None:
             h.update(b"friction")
             fr = self.friction

@@ -129,6 +129,31 @@ def _check_motors(m: Any, n: int, where: str) -> None:
     G = _per_joint_values(m.coupling, n, f"{where}: motor coupling", shape=(n, n))
     if abs(np.linalg.det(G)) < 1e-12 * max(1.0, float(np.abs(G).max())) ** n:
         raise DescriptionError(f"{where}: motor coupling matrix is singular")
+    rotor_fields = ("rotor_mass", "rotor_transverse_inertia", "rotor_frames")
+    if m.model == "simplified":
+        given = [f for f in rotor_fields if getattr(m, f) is not None]
+        if given:
+            raise DescriptionError(f"{where}: motors: {', '.join(given)} only enter the complete rotor model")
+        return
+    if m.model != "complete":
+        raise DescriptionError(f"{where}: motors: model must be 'simplified' or 'complete', got {m.model!r}")
+    for f in rotor_fields:
+        if getattr(m, f) is None:
+            raise DescriptionError(f"{where}: motors: the complete rotor model needs {f}")
+    for f, unit in (("rotor_mass", "kg"), ("rotor_transverse_inertia", "kg·m²")):
+        v = _per_joint_values(getattr(m, f), n, f"{where}: motors {f}")
+        if np.any(v < 0):
+            i = int(np.argmax(v < 0))
+            raise DescriptionError(f"{where}: motors {f} of joint {i + 1}: must not be negative, got {v[i]:g} {unit}")
+    if np.any(np.asarray(m.rotor_mass) > 1e9):
+        raise DescriptionError(f"{where}: motors rotor_mass: more than 1e9 kg (wrong units?)")
+    frames = np.asarray(m.rotor_frames, dtype=float)
+    if frames.shape != (n, 4, 4):
+        raise DescriptionError(f"{where}: motors rotor_frames: expected shape {(n, 4, 4)}, got {frames.shape}")
+    for i, T in enumerate(frames):
+        what = f"{where}: motors rotor_frames[{i}] (rotor of joint {i + 1})"
+        check_transform(T, what)
+        _check_length(T[:3, 3], what)
 
 
 def _check_friction(fr: Any, n: int, where: str) -> None:
