@@ -19,7 +19,9 @@ Naming of the symbols (``params="symbolic"``), chosen so that the textbook forms
   nonzero entries; for a planar robot (all revolute joint axes parallel, prismatic joints
   allowed) the ``zz`` moment of each link whose frame z axis is parallel to those axes is
   written ``I{i}``, as in the textbooks.
-* motors (``robot.with_motors``, uncoupled): ``Bm{i} = I_m n_r²`` on the diagonal of M.
+* motors (``robot.with_motors``, uncoupled): ``Bm{i} = I_m n_r²`` on the diagonal of M (the
+  simplified rotor model; the complete one, ``model="complete"``, is refused with a
+  ``ModelTypeError`` rather than replaced by the simplified one).
 * non-DH robots (URDF, general chains): masses, CoM components ``c{i}x, ...`` and inertia
   entries are symbols; placements and axes are numeric, exact (``sympy.nsimplify``).
 
@@ -448,6 +450,13 @@ def chain_from_robot(robot: Any, *, params: str = "symbolic", who: str = "symbol
                 J[:, j] = axes[j]
         b.omega_J = J
     extra = None
+    if robot.motors is not None and getattr(robot.motors, "model", "simplified") == "complete":
+        # never silently the simplified model: the complete one has rotor bodies on the links
+        raise ModelTypeError(
+            f"{who}: robot {robot.name!r} has motors of the complete rotor model "
+            "(with_motors(model='complete')), which the closed form does not derive yet; use the "
+            "numeric kernels (rd.dynamics), motors of the simplified model, or a rd.LagrangianSystem "
+            "with the rotors as bodies")
     if robot.motors is not None:
         Gam = np.asarray(robot.motors.coupling)
         if np.allclose(Gam, np.diag(np.diag(Gam))):

@@ -23,7 +23,7 @@ from robodyn.errors import DescriptionError, short_repr
 __all__ = ["read_yaml", "robot_to_yaml", "save_yaml"]
 
 _TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction")
-_MOTOR_KEYS = ("inertia", "ratio", "coupling")
+_MOTOR_KEYS = ("inertia", "ratio", "coupling", "model", "rotor_mass", "rotor_transverse_inertia", "rotor_frames")
 _FRICTION_KEYS = ("viscous", "coulomb", "static", "stribeck_velocity")
 _DH_KEYS = ("convention", "links", "tool", "tip_pose")
 _DH_LINK_KEYS = (
@@ -439,6 +439,17 @@ def _motors(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
                            "ratio": _per_joint_list(rd, m["ratio"], n, "motors", "ratio")}
     if m.get("coupling") is not None:
         out["coupling"] = rd.matrix(m["coupling"], n, "motors", "coupling")
+    if "model" in m:
+        out["model"] = rd.string(m["model"], "motors", "model")
+    for f in ("rotor_mass", "rotor_transverse_inertia"):
+        if m.get(f) is not None:
+            out[f] = _per_joint_list(rd, m[f], n, "motors", f)
+    if m.get("rotor_frames") is not None:  # poses like the joints' ({xyz, rpy | rotation}, file units)
+        frames = m["rotor_frames"]
+        if not isinstance(frames, (list, tuple)) or len(frames) != n:
+            raise rd.error("motors", f"field 'rotor_frames' must be a list of {n} poses (one per joint), "
+                                     f"got {short_repr(frames)}")
+        out["rotor_frames"] = [rd.pose(F, f"motors: rotor_frames[{i}]") for i, F in enumerate(frames)]
     return out
 
 
@@ -709,6 +720,11 @@ def robot_to_yaml(robot: Any) -> str:
         doc["motors"] = {"inertia": _fl(m.inertia), "ratio": _fl(m.ratio)}
         if not np.array_equal(m.coupling, np.diag(m.ratio)):
             doc["motors"]["coupling"] = _fl(m.coupling)
+        if m.model != "simplified":  # the complete rotor model: every rotor field, exactly
+            doc["motors"]["model"] = m.model
+            doc["motors"]["rotor_mass"] = _fl(m.rotor_mass)
+            doc["motors"]["rotor_transverse_inertia"] = _fl(m.rotor_transverse_inertia)
+            doc["motors"]["rotor_frames"] = [_pose_dict(F) for F in m.rotor_frames]
     if robot.friction is not None:
         fr = robot.friction
         doc["friction"] = {k: _fl(getattr(fr, k)) for k in _FRICTION_KEYS}

@@ -101,7 +101,20 @@ def summary(robot: Any) -> str:
     if not robot.strict:
         lines.append("  loaded with strict=False: some inertial data describe no real rigid body")
     if robot.motors is not None:
-        lines.append(f"  motors: rotor inertia {_list(robot.motors.inertia)} kg·m², ratios {_list(robot.motors.ratio)}")
+        mo = robot.motors
+        lines.append(f"  motors: rotor inertia {_list(mo.inertia)} kg·m², ratios {_list(mo.ratio)}")
+        if not np.array_equal(mo.coupling, np.diag(mo.ratio)):
+            lines.append("    coupled transmission Γ (θ_m = Γ q): " + "; ".join(_list(row) for row in mo.coupling))
+        if mo.model == "complete":
+            lines.append("    complete rotor model: rotor i a rigid body on link i-1 (the base for i = 1), "
+                         "gyroscopic terms in M and c")
+            lines.append(f"    rotor mass {_list(mo.rotor_mass)} kg, transverse inertia "
+                         f"{_list(mo.rotor_transverse_inertia)} kg·m²")
+            for i, F in enumerate(np.asarray(mo.rotor_frames)):
+                on = "base" if i == 0 else robot.link_names[i - 1]
+                lines.append(f"    rotor {i + 1} on {on}: at {_list(F[:3, 3])} m, spin axis {_list(F[:3, 2])}")
+        else:
+            lines.append("    simplified rotor model: only the rotors' spin, B_m = Γᵀ diag(I_m) Γ added to M")
     if robot.friction is not None:
         fr = robot.friction
         C = np.asarray(fr.coulomb)
