@@ -333,7 +333,8 @@ def _specs() -> list[KernelSpec]:
             lambda m, q, qd: m.terms.coriolis_matrix(q, qd),
             "Christoffel factorization ``S(q, q̇)`` with ``c = S q̇`` and ``Ṁ − 2S`` skew-symmetric.",
             "Christoffel symbols by AD of the CRBA graph",
-            "Motor inertia is constant and contributes nothing to ``S`` (nor to ``c``).",
+            "The simplified motor inertia B_m is constant and contributes nothing to ``S`` (nor to ``c``); "
+            "the rotors of the complete rotor model are bodies of ``M(q)`` and enter both.",
         ),
         KernelSpec(
             "forward_dynamics", ("q", "qd", "tau"), (Output("qdd", ("n",), "rad/s² or m/s²", "Joint accelerations"),),
