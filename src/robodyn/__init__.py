@@ -21,6 +21,8 @@ from robodyn.description.yamlfile import robot_to_yaml, save_yaml
 from robodyn.kernels.dynamics import Dynamics, Kinematics, dynamics, kinematics
 from robodyn import models
 from robodyn.models._load import load
+from robodyn.uses import controllers
+from robodyn.uses.simulate import SimulationResult, SolverStats, simulate
 
 __version__ = "0.1.0"
 
@@ -56,4 +58,5 @@ __all__ = [
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot",
+    "controllers", "simulate", "SimulationResult", "SolverStats",
 ]

@@ -299,8 +299,12 @@ def cache_dir() -> Path:
     return base / "kernels"
 
 
-def c_source(fn: ca.Function) -> str:
+def c_source(fn: ca.Function, *, extra_driver: str = "") -> str:
     """C source of ``fn`` with the batch driver appended (any number of inputs and outputs).
+
+    ``extra_driver`` is more C text appended after the driver (e.g. the rollout loop of
+    :mod:`robodyn.kernels.rollout`), which may call the driver's static helpers; its author
+    puts a hash of it into the fingerprint (this module's hash does not cover it).
 
     Raises
     ------
@@ -320,7 +324,7 @@ def c_source(fn: ca.Function) -> str:
         out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
     header = "#ifdef RD_WITH_PYTHON\n#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#endif\n"
-    return header + cg.dump() + driver
+    return header + cg.dump() + driver + extra_driver
 
 
 @lru_cache(maxsize=None)
@@ -599,11 +603,12 @@ def is_cached(name: str, fingerprint: str) -> bool:
 
 # ---------------------------------------------------------------------------- compile and load
 def kernel_library(
-    name: str, fingerprint: str, make_function: Callable[[], ca.Function]
+    name: str, fingerprint: str, make_function: Callable[[], ca.Function], *, extra_driver: str = ""
 ) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
     """The loaded library of kernel ``name``: from the cache when it is intact, else compiled.
 
-    ``make_function`` builds the ``casadi.Function`` only when a library must be compiled.
+    ``make_function`` builds the ``casadi.Function`` only when a library must be compiled;
+    ``extra_driver`` is C text appended to its source (:func:`c_source`).
     A cached library is checked against its integrity record before it is loaded; a damaged
     one (and one the loader refuses) is rebuilt after one :class:`robodyn.KernelCacheWarning`.
 
@@ -628,7 +633,7 @@ def kernel_library(
             KernelCacheWarning(f"robodyn: the cached kernel library {where} is damaged ({why}); rebuilding it"),
             stacklevel=_user_stacklevel(),
         )
-    fresh = compile_library(name, fingerprint, make_function)
+    fresh = compile_library(name, fingerprint, make_function, extra_driver=extra_driver)
     try:
         return _dlopen(fresh)
     except OSError as exc:
@@ -638,7 +643,9 @@ def kernel_library(
         ) from None
 
 
-def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.Function]) -> Path:
+def compile_library(
+    name: str, fingerprint: str, make_function: Callable[[], ca.Function], *, extra_driver: str = ""
+) -> Path:
     """Generate and compile kernel ``name`` into the cache (or the private fallback folder).
 
     The library and its integrity record are staged in the cache folder and renamed into
@@ -649,7 +656,7 @@ def compile_library(name: str, fingerprint: str, make_function: Callable[[], ca.
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
     fn = make_function()
-    src = c_source(fn)
+    src = c_source(fn, extra_driver=extra_driver)
     file = library_name(name, fingerprint)
     for _ in range(3):  # the configured folder, the private one, (a private one made anew)
         folder = _folders.write_folder()

@@ -5,3 +5,8 @@ time scaling and optimal motion.
 Each module takes a model's numeric dynamics (``rd.dynamics(model)``) and returns plain
 results; none changes a model.
 """
+
+from robodyn.uses import controllers
+from robodyn.uses.simulate import SimulationResult, SolverStats, simulate
+
+__all__ = ["controllers", "simulate", "SimulationResult", "SolverStats"]
