@@ -203,8 +203,9 @@ def test_a_state_that_turns_non_finite_raises(pend, r2):
         rd.simulate(rd.dynamics(singular), [0.1, 0.0], [0.0, 0.0], 0.1)
     assert info.value.run is None and info.value.result.q.shape == (1, 2)
     assert np.isnan(info.value.result.qdd).all()  # no finite accelerations at a singular M
-    with pytest.raises(SimulationError, match="non-finite"):
+    with pytest.raises(SimulationError, match=r"the run could not go on: the solver failed .* at t = 0\.05") as info:
         rd.simulate(r2, [0.1, 0.0], [0.0, 0.0], 0.1, torque=lambda t: [1e300 if t > 0.05 else 0.0, 0.0], method="rk45")
+    assert 0.05 < info.value.time < 0.06 and np.isfinite(info.value.result.q).all()
 
 
 def test_bad_arguments_are_named(pend, r2):

@@ -637,19 +637,23 @@ def _adaptive(sk: StepKernels, scipy_method: str, law: str, kind: Any, controlle
                         def jac(tt: float, x: np.ndarray, seg_w: Any = seg_w) -> np.ndarray:
                             return jac_k(x, w_of(tt, x, seg_w), P)
 
-                    sol = solve_ivp(fun, (t[a], t[b]), X[r, a], method=scipy_method, t_eval=t[a:b + 1],
-                                    rtol=rtol, atol=atol, jac=jac)
+                    options = {} if jac is None else {"jac": jac}
+                    with np.errstate(all="ignore"):  # a blow-up is reported as a SimulationError
+                        sol = solve_ivp(fun, (t[a], t[b]), X[r, a], method=scipy_method, t_eval=t[a:b + 1],
+                                        rtol=rtol, atol=atol, **options)
                     nfev[r] += sol.nfev
                     njev[r] += sol.njev
                     nlu[r] += sol.nlu
-                    got = sol.y.shape[1]
-                    X[r, a:a + got] = sol.y.T
-                    finite = np.isfinite(sol.y).all(axis=0)
+                    y = np.asarray(sol.y, dtype=float).reshape(n_x, -1)  # (n_x, 0) when no sample was reached
+                    got = y.shape[1]
+                    finite = np.isfinite(y).all(axis=0)
                     if not finite.all():
-                        raise _Stop(a + int(np.argmin(finite)) - 1, r, "turned non-finite (inf or NaN state)")
+                        got = int(np.argmin(finite))
+                        trouble.append("turned non-finite (inf or NaN state)")
+                    X[r, a:a + got] = y[:, :got].T
                     if sol.status != 0 or got != b - a + 1:
                         why = trouble[-1] if trouble else f"could not go on: the solver failed ({sol.message})"
-                        raise _Stop(a + got - 1, r, why)
+                        raise _Stop(max(a, a + got - 1), r, why)
                     bar.update(b - a)
                 # the applied torques on the grid
                 for k in range(N + 1):
