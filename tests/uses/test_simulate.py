@@ -262,7 +262,7 @@ def test_elastic_models_simulate_stably(name, method):
     dyn = rd.dynamics(model)
     N = model.n_links
     q0 = np.concatenate([np.full(N, 0.3), np.full(N, 0.25)])  # spring wound up
-    options = {"rtol": 1e-7, "atol": 1e-10} if method == "radau" else {}
+    options = {"rtol": 1e-6, "atol": 1e-10} if method == "radau" else {}  # 2e-6 drift, measured
     res = rd.simulate(dyn, q0, np.zeros(2 * N), 10.0, method=method, **options)
     assert res.q.shape == (10001, 2 * N) and res.tau.shape == (10001, N)
     assert np.isfinite(res.q).all()
