@@ -285,7 +285,7 @@ def simulate(
     >>> import numpy as np, robodyn as rd
     >>> dyn = rd.dynamics(rd.models.pendulum())
     >>> res = rd.simulate(dyn, [0.5], [0.0], 1.0, dt=0.01)
-    >>> res.q.shape, res.t[-1]
+    >>> res.q.shape, float(res.t[-1])
     ((101, 1), 1.0)
     """
     if not hasattr(dyn, "terms") or not hasattr(dyn, "kernel"):
