@@ -134,7 +134,7 @@ def control_torque(law: str, sm: StateModel, x: SX, w: SX, par: _Params) -> SX:
     """The (saturated) torque ``(n_u, 1)`` of a control law at state ``x`` and stage input ``w``."""
     if law not in LAWS:
         raise ValueError(f"unknown control law {law!r}")
-    q, qd, _ = sm.split(x)
+    q, qd, z = sm.split(x)
     n = sm.n
     if law == "input":
         tau = w
@@ -144,7 +144,7 @@ def control_torque(law: str, sm: StateModel, x: SX, w: SX, par: _Params) -> SX:
             tau = tau + sm.terms.rigid_torque(q, None, None)
     else:
         v = w[2 * n:3 * n] + par.kd * (w[n:2 * n] - qd) + par.kp * (w[:n] - q)
-        tau = sm.model.inverse_dynamics(q, qd, v)
+        tau = sm.model.inverse_dynamics(q, qd, v) if z is None else sm.model.inverse_dynamics(q, qd, v, z)
     return ca.fmin(ca.fmax(tau, par.lo), par.hi)
 
 
