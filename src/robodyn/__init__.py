@@ -41,9 +41,11 @@ _USES = {
     "time_optimal_scaling": "robodyn.uses.topp", "TimeOptimal": "robodyn.uses.topp",
     "optimal_motion": "robodyn.uses.optimal", "OptimalMotion": "robodyn.uses.optimal",
     "time_energy_front": "robodyn.uses.optimal",
+    "simulate": "robodyn.uses.simulate", "SimulationResult": "robodyn.uses.simulate",
+    "SolverStats": "robodyn.uses.simulate",
     "FrictionStates": "robodyn.uses.lugre", "friction_states_along": "robodyn.uses.lugre",
 }
-_SUBMODULES = {"trajectories": "robodyn.uses.trajectories"}
+_SUBMODULES = {"trajectories": "robodyn.uses.trajectories", "controllers": "robodyn.uses.controllers"}
 
 
 def __getattr__(name: str):
@@ -77,6 +79,7 @@ __all__ = [
     "ElasticJointRobot", "SimulationError", "Trajectory", "time_scale", "trajectories",
     "TorqueProfile", "inverse_dynamics_along", "scaled_torque", "min_time_scaling", "TimeScaling",
     "time_optimal_scaling", "TimeOptimal", "optimal_motion", "OptimalMotion", "time_energy_front",
+    "controllers", "simulate", "SimulationResult", "SolverStats",
 ]
 
 # LuGre friction (issue 9): the steady state, the stateful kernels and the states along a motion
