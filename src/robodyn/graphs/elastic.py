@@ -11,6 +11,13 @@ the N motor torques ``τ``) and returns the 2N-model quantity:
     forward dyn.     q̈ = M(q)⁻¹ (−c − g − e),  θ̈ = B_m⁻¹ (τ + e)
     energies         T = ½ q̇ᵀ M q̇ + ½ θ̇ᵀ B_m θ̇,  U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)
 
+and the inverse dynamics along a smooth link trajectory (without damping, the model is flat
+in q): from the jet ``(q, q̇, q̈, q⃛, q⁗)`` of N columns,
+
+    τ_r = M(q) q̈ + c(q, q̇) + g(q),   θ = q + K⁻¹ τ_r,   τ = B_m θ̈ + τ_r,
+
+with ``τ̇_r`` and ``τ̈_r`` exact by forward-mode AD of the Newton–Euler graph along the jet.
+
 The rigid-body parts come from :class:`robodyn.graphs.terms.RigidBodyTerms` of the links.
 """
 
@@ -19,12 +26,24 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from robodyn.errors import ArgumentError
 from robodyn.graphs.forward import ldlt_solve
 from robodyn.graphs.spatial import SX, const
 from robodyn.graphs.terms import Dims, RigidBodyTerms
 from robodyn.model.elastic import ElasticJointRobot
 
-__all__ = ["ElasticTerms"]
+__all__ = ["ElasticTerms", "damped_refusal"]
+
+
+def damped_refusal(model: ElasticJointRobot) -> str:
+    """Why ``link_inverse_dynamics`` is refused for a model with transmission damping."""
+    return (
+        f"link_inverse_dynamics of {model.name!r}: the model has transmission damping "
+        f"D = {model.damping.tolist()} (N·m·s/rad or N·s/m); with D ≠ 0 the motor position is "
+        "not algebraic in the link trajectory (K (θ − q) + D (θ̇ − q̇) = M q̈ + c + g is an ODE in "
+        "θ, whose solution depends on its initial value), so the undamped formula θ = q + K⁻¹ "
+        "(M q̈ + c + g) would be wrong; use the model without damping (with_damping(None))"
+    )
 
 
 class ElasticTerms:
@@ -108,6 +127,43 @@ class ElasticTerms:
         qdd = ldlt_solve(self.links.mass_matrix(q), -self.links.rigid_torque(q, qd, None) - e)
         thdd = (tau + e) / const(np.diag(self._B).reshape(-1, 1))
         return ca.vertcat(qdd, thdd)
+
+    def link_inverse_dynamics(self, q: SX, qd: SX, qdd: SX, qddd: SX, qdddd: SX) -> tuple[SX, SX, SX, SX]:
+        """The motor motion and torques that make the links follow a smooth trajectory.
+
+        Parameters
+        ----------
+        q, qd, qdd, qddd, qdddd : SX (N, 1)
+            The link trajectory's jet at one instant: positions (rad or m) and their first to
+            fourth time derivatives.
+
+        Returns
+        -------
+        theta, thetad, thetadd, tau : SX (N, 1)
+            ``θ = q + K⁻¹ τ_r``, ``θ̇ = q̇ + K⁻¹ τ̇_r``, ``θ̈ = q̈ + K⁻¹ τ̈_r`` and
+            ``τ = B_m θ̈ + τ_r`` with ``τ_r = M(q) q̈ + c(q, q̇) + g(q)`` (Newton–Euler); the time
+            derivatives of ``τ_r`` are directional derivatives of its graph along the jet,
+            ``τ̇_r = ∂τ_r/∂(q, q̇, q̈) · (q̇, q̈, q⃛)`` and ``τ̈_r = ∂τ̇_r/∂(q, q̇, q̈, q⃛) · (q̇, q̈, q⃛, q⁗)``
+            (``casadi.jtimes``, forward mode: exact, no finite differences).
+
+        Raises
+        ------
+        ArgumentError
+            The model has transmission damping (see :func:`damped_refusal`).
+        """
+        if self.model.has_damping:
+            raise ArgumentError(damped_refusal(self.model))
+        tau_r = self.links.rigid_torque(q, qd, qdd)
+        jet1 = ca.vertcat(q, qd, qdd)
+        dtau_r = ca.jtimes(tau_r, jet1, ca.vertcat(qd, qdd, qddd))
+        jet2 = ca.vertcat(q, qd, qdd, qddd)
+        ddtau_r = ca.jtimes(dtau_r, jet2, ca.vertcat(qd, qdd, qddd, qdddd))
+        k = const(self.model.stiffness.reshape(-1, 1))
+        b = const(self.model.motor_inertia.reshape(-1, 1))
+        theta = q + tau_r / k
+        thetad = qd + dtau_r / k
+        thetadd = qdd + ddtau_r / k
+        return theta, thetad, thetadd, b * thetadd + tau_r
 
     def coriolis_matrix(self, q2: SX, qd2: SX) -> SX:
         """``blockdiag(S(q, q̇), 0)`` ``(2N, 2N)`` (B_m is constant)."""

@@ -564,6 +564,29 @@ def _elastic_specs() -> list[KernelSpec]:
             "Potential energy ``U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)`` (U_g zero at the base origin).",
             "body poses, + the spring energy", notes,
         ),
+        KernelSpec(
+            "link_inverse_dynamics", ("q", "qd", "qdd", "qddd", "qdddd"),
+            (
+                Output("theta", ("n_u",), "rad (R) or m (P)", "Motor positions after the reduction"),
+                Output("thetad", ("n_u",), "rad/s or m/s", "Motor velocities"),
+                Output("thetadd", ("n_u",), "rad/s² or m/s²", "Motor accelerations"),
+                Output("tau", ("n_u",), _TAU, "Motor torques after the reduction"),
+            ),
+            lambda m, q, qd, qdd, qddd, qdddd: m.terms.link_inverse_dynamics(q, qd, qdd, qddd, qdddd),
+            "Inverse dynamics along a smooth link trajectory (the model is flat in q): from the N link "
+            "positions and their first four time derivatives, ``θ = q + K⁻¹ τ_r`` with "
+            "``τ_r = M(q) q̈ + c(q, q̇) + g(q)``, its derivatives ``θ̇``, ``θ̈`` and the motor torques "
+            "``τ = B_m θ̈ + τ_r``.",
+            "Newton–Euler of the links for τ_r; τ̇_r and τ̈_r by forward-mode AD (casadi.jtimes) of that "
+            "graph along the jet (q̇, q̈, q⃛, q⁗), exact",
+            "Every input and output has N = n_u entries (links, respectively motors): ``(q, θ)`` with "
+            "``θ = theta`` and ``(q̇, θ̇)`` with ``θ̇ = thetad`` is the state of the 2N model from which "
+            "``forward_dynamics`` driven by ``tau`` reproduces the link trajectory. Only for a model "
+            "without transmission damping: with D ≠ 0 the motor position solves the ODE "
+            "``K (θ − q) + D (θ̇ − q̇) = τ_r`` and is not a function of the jet, and the kernel is "
+            "refused (:class:`robodyn.ArgumentError`).",
+            input_sizes={"q": "n_u", "qd": "n_u", "qdd": "n_u", "qddd": "n_u", "qdddd": "n_u"},
+        ),
     ]
 
 
@@ -571,3 +594,8 @@ def _elastic_specs() -> list[KernelSpec]:
 #: rigid kernels they correspond to, for the 2N coordinates ``(q, θ)`` and the N inputs
 ELASTIC_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _elastic_specs()}
 __all__ += ["ELASTIC_REGISTRY"]
+
+for _spec in ELASTIC_REGISTRY.values():  # result types importable by name (results pickle)
+    if _spec.result_type is not None:
+        globals()[_spec.result_type.__name__] = _spec.result_type
+del _spec

@@ -374,12 +374,26 @@ class ElasticDynamics(_KernelSet):
     ``coriolis_matrix``, ``inverse_dynamics`` (generalized forces of the 2N coordinates: the
     sum of the four), ``forward_dynamics(q, qd, tau)`` with ``q``, ``qd`` of size 2N and ``tau``
     of size N, ``kinetic_energy`` (with ``½ θ̇ᵀ B_m θ̇``) and ``potential_energy`` (with
-    ``½ (q − θ)ᵀ K (q − θ)``). Shapes, batches, ``out=`` and errors as for :class:`Dynamics`.
-    No kinematics kernels: take ``rd.kinematics(elastic.robot)`` with the link positions.
+    ``½ (q − θ)ᵀ K (q − θ)``), and ``link_inverse_dynamics(q, qd, qdd, qddd, qdddd)`` (N-sized
+    inputs: the link trajectory's jet → ``(theta, thetad, thetadd, tau)``; only without damping,
+    else an :class:`robodyn.ArgumentError`). Shapes, batches, ``out=`` and errors as for
+    :class:`Dynamics`. No kinematics kernels: take ``rd.kinematics(elastic.robot)`` with the link positions.
     """
 
     _groups = ("dynamics",)
     _registry = ELASTIC_REGISTRY
+
+    def __init__(self, model: Any, **options: Any) -> None:
+        super().__init__(model, **options)
+        if model.has_damping:  # not listed (build() builds them all), refused by name below
+            self.kernel_names = tuple(nm for nm in self.kernel_names if nm != "link_inverse_dynamics")
+
+    def _check_name(self, name: object) -> str:
+        if name == "link_inverse_dynamics" and self.model.has_damping:
+            from robodyn.graphs.elastic import damped_refusal
+
+            raise ArgumentError(damped_refusal(self.model))
+        return super()._check_name(name)
 
     def __repr__(self) -> str:
         return f"ElasticDynamics({self.model!r}, backend={self.backend!r})"
