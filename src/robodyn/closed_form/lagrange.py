@@ -75,6 +75,11 @@ class SymbolicModel:
         The mass symbols (used to collect terms).
     simplified : bool
         Whether entries are in canonical (simplified) form.
+    input_matrix : sympy.ImmutableMatrix (n, n_u)
+        How the inputs act on the coordinates: ``M q̈ + c + g = input_matrix · u``. The identity
+        for a robot or Lagrangian system (``u = τ``); ``[0; I_N]`` for the 2N model of an
+        elastic-joint robot (the motor torques act on θ only). The terms ``M``, ``c``, ``g`` and
+        :attr:`tau` are the generalized forces of the n coordinates either way.
     """
 
     def __init__(
@@ -92,14 +97,20 @@ class SymbolicModel:
         simplified: bool = True,
         chain: SymChain | None = None,
         source: Any = None,
+        qdd: tuple[sp.Symbol, ...] | None = None,
+        input_matrix: sp.Matrix | None = None,
     ) -> None:
         n = len(q)
         self.name = name
         self.n = n
         self.q = sp.Matrix(q)
         self.qd = sp.Matrix(qd)
-        self.qdd = sp.Matrix(sp.symbols(f"qdd1:{n + 1}", real=True)) if all(
-            str(s).startswith("q") for s in q) else sp.Matrix([sp.Symbol(f"{s}_dd", real=True) for s in q])
+        if qdd is not None:
+            self.qdd = sp.Matrix(qdd)
+        else:
+            self.qdd = sp.Matrix(sp.symbols(f"qdd1:{n + 1}", real=True)) if all(
+                str(s).startswith("q") for s in q) else sp.Matrix([sp.Symbol(f"{s}_dd", real=True) for s in q])
+        self.input_matrix = sp.ImmutableMatrix(sp.eye(n) if input_matrix is None else input_matrix)
         self.simplified = bool(simplified)
         self.masses = tuple(masses)
         self.chain = chain
@@ -228,7 +239,7 @@ class SymbolicModel:
         return SymbolicModel(
             name=self.name, q=self.coordinates, qd=self.velocities, M=M, U=U, values=vals,
             masses=masses, latex_names=self.latex_names, nonzero=self.nonzero, simplified=simplify,
-            chain=None, source=self.source,
+            chain=None, source=self.source, qdd=tuple(self.qdd), input_matrix=self.input_matrix,
         )
 
     def numeric_values(self, values: Mapping[Any, float] | None = None) -> dict[sp.Symbol, float]:
@@ -417,9 +428,13 @@ def symbolic(
 
     Parameters
     ----------
-    robot_or_system : Robot or LagrangianSystem or SymbolicModel
+    robot_or_system : Robot or LagrangianSystem or ElasticJointRobot or SymbolicModel
         A serial :class:`robodyn.Robot`, or a :class:`robodyn.LagrangianSystem` (closed chains in
-        minimal coordinates, e.g. ``robodyn.models.parallelogram()``).
+        minimal coordinates, e.g. ``robodyn.models.parallelogram()``), or an
+        :class:`robodyn.ElasticJointRobot` (the model of its 2N coordinates ``(q, θ)``, see
+        :func:`robodyn.closed_form.elastic.elastic_symbolic`; stiffness ``K1..`` and reflected
+        rotor inertia ``Bm1..`` as symbols, and the input map :attr:`SymbolicModel.input_matrix`
+        ``[0; I]``).
     params : {"symbolic", "numeric"}
         ``"symbolic"``: dynamic parameters as symbols (``m1``, ``l1``, ``lc1``, ``I1``, ``g0``,
         ...; see :mod:`robodyn.closed_form.kinematics` for the naming), their numbers in
@@ -436,11 +451,12 @@ def symbolic(
     Raises
     ------
     ModelTypeError
-        ``robot_or_system`` is not a Robot, LagrangianSystem or SymbolicModel (an
-        :class:`robodyn.ArgumentError`, also a ``TypeError``).
+        ``robot_or_system`` is not a Robot, LagrangianSystem, ElasticJointRobot or SymbolicModel
+        (an :class:`robodyn.ArgumentError`, also a ``TypeError``).
     ClosedFormArgumentError
-        ``params`` or ``simplify`` has a value that is not allowed, or ``params="numeric"``
-        for a SymbolicModel with parameters that have no value.
+        ``params`` or ``simplify`` has a value that is not allowed, ``params="numeric"``
+        for a SymbolicModel with parameters that have no value, or an elastic-joint robot with
+        transmission damping (not part of a Lagrangian; refused rather than dropped).
     DescriptionError
         A LagrangianSystem whose body kinematics cannot be derived (e.g. an angular velocity
         not linear in q̇), or ``params="numeric"`` with parameters that have no value.
@@ -470,6 +486,12 @@ def symbolic(
         elif simplify != "auto" and simplify != sym.simplified:
             sym = sym.substitute({}, simplify=simplify)
         return sym
+    from robodyn.model.elastic import ElasticJointRobot
+
+    if isinstance(robot_or_system, ElasticJointRobot):
+        from robodyn.closed_form.elastic import elastic_symbolic
+
+        return elastic_symbolic(robot_or_system, params=params, simplify=simplify)
     if isinstance(robot_or_system, LagrangianSystem):
         chain = robot_or_system.chain(params=params)
     else:
@@ -477,7 +499,8 @@ def symbolic(
 
         if not isinstance(robot_or_system, Robot):
             raise ModelTypeError(
-                f"symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got {type(robot_or_system).__name__}"
+                f"symbolic: expected a Robot, LagrangianSystem, ElasticJointRobot or SymbolicModel, "
+                f"got {type(robot_or_system).__name__}"
             )
         chain = chain_from_robot(robot_or_system, params=params)
     if simplify == "auto":
@@ -501,6 +524,8 @@ def as_symbolic(model: Any, who: str) -> SymbolicModel:
     from robodyn.closed_form.system import LagrangianSystem
     from robodyn.model.robot import Robot
 
-    if isinstance(model, (Robot, LagrangianSystem)):
+    from robodyn.model.elastic import ElasticJointRobot
+
+    if isinstance(model, (Robot, LagrangianSystem, ElasticJointRobot)):
         return symbolic(model)
     raise ModelTypeError(f"{who}: expected a SymbolicModel, Robot or LagrangianSystem, got {type(model).__name__}")
