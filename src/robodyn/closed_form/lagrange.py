@@ -499,8 +499,7 @@ def symbolic(
 
         if not isinstance(robot_or_system, Robot):
             raise ModelTypeError(
-                f"symbolic: expected a Robot, LagrangianSystem, ElasticJointRobot or SymbolicModel, "
-                f"got {type(robot_or_system).__name__}"
+                f"symbolic: expected a Robot, LagrangianSystem or SymbolicModel, got {type(robot_or_system).__name__}"
             )
         chain = chain_from_robot(robot_or_system, params=params)
     if simplify == "auto":
