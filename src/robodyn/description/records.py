@@ -171,10 +171,14 @@ class RobotRecord(RobotData):
     which the model checks and applies. ``checked`` is true when the reader has already checked
     the data and given its warnings (the model then validates again without repeating them).
     ``origin`` names the file (or ``"URDF"``/``"YAML"`` for text) that errors found when the
-    model is built are prefixed with.
+    model is built are prefixed with. ``elastic`` (YAML ``elastic:``) holds the keyword
+    arguments of :class:`robodyn.ElasticJointRobot` besides the robot (``stiffness``,
+    ``motor_inertia``, optional ``damping`` and ``name``): such a record describes an
+    elastic-joint robot, which :func:`robodyn.model.io.model_from_record` builds.
     """
 
     motors: dict[str, Any] | None = None
     friction: dict[str, Any] | None = None
+    elastic: dict[str, Any] | None = None
     checked: bool = True
     origin: str | None = None

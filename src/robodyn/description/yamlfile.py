@@ -22,7 +22,8 @@ from robodyn.errors import DescriptionError, short_repr
 
 __all__ = ["read_yaml", "robot_to_yaml", "save_yaml"]
 
-_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction")
+_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction", "elastic")
+_ELASTIC_KEYS = ("stiffness", "motor_inertia", "damping", "name")
 _MOTOR_KEYS = ("inertia", "ratio", "coupling")
 _FRICTION_KEYS = ("viscous", "coulomb", "static", "stribeck_velocity")
 _DH_KEYS = ("convention", "links", "tool", "tip_pose")
@@ -411,6 +412,7 @@ def read_yaml(path_or_text: Any, *, strict: bool = True) -> RobotRecord:
         else:
             record = _joints_robot(rd, top, name, gravity, strict)
         n = len(record.joints)
+        record = dataclasses.replace(record, elastic=_elastic(rd, top.get("elastic"), n))
         return dataclasses.replace(record, origin=src, motors=_motors(rd, top.get("motors"), n),
                                    friction=_friction(rd, top.get("friction"), n))
     except DescriptionError as exc:
@@ -454,6 +456,23 @@ def _friction(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
         if len(c) != n:
             raise rd.error("friction", f"field 'coulomb' must give {n} pairs (F_C+, F_C-), got {len(c)}")
         out["coulomb"] = [[float(x) for x in rd.vector(pair, 2, "friction", "coulomb")] for pair in c]
+    return out
+
+
+def _elastic(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
+    """``elastic: {stiffness, motor_inertia, damping, name}`` → the arguments of
+    ``ElasticJointRobot`` besides the robot (SI: N·m/rad or N/m, kg·m², N·m·s/rad or N·s/m;
+    never converted by ``units``); the model checks the values."""
+    if v is None:
+        return None
+    e = rd.mapping(v, "elastic", _ELASTIC_KEYS)
+    for req in ("stiffness", "motor_inertia"):
+        if e.get(req) is None:
+            raise rd.error("elastic", f"missing field {req!r}")
+    out: dict[str, Any] = {k: _per_joint_list(rd, e[k], n, "elastic", k)
+                           for k in ("stiffness", "motor_inertia", "damping") if e.get(k) is not None}
+    if e.get("name") is not None:
+        out["name"] = rd.string(e["name"], "elastic", "name")
     return out
 
 
@@ -655,15 +674,27 @@ def _rigid_inverse(T: np.ndarray) -> np.ndarray:
     return Ti
 
 
+def _elastic_doc(model: Any) -> dict[str, Any]:
+    """The ``elastic:`` section of an elastic-joint robot (damping and name only when not the defaults)."""
+    doc: dict[str, Any] = {"stiffness": _fl(model.stiffness), "motor_inertia": _fl(model.motor_inertia)}
+    if np.any(np.asarray(model.damping) != 0.0):
+        doc["damping"] = _fl(model.damping)
+    if model.name != f"{model.robot.name}_elastic":
+        doc["name"] = model.name
+    return doc
+
+
 def robot_to_yaml(robot: Any) -> str:
     """The robodyn YAML text of a robot (SI units), read back by :func:`robodyn.robot_from_yaml` exactly.
 
     Parameters
     ----------
-    robot : Robot
+    robot : Robot or ElasticJointRobot
         Any robot. A DH robot is written as its DH table (``dh:``) when that reproduces every
         array bit for bit (it does for robots built by :meth:`Robot.from_dh`); every other robot
-        is written in the ``joints:`` form with rotation matrices.
+        is written in the ``joints:`` form with rotation matrices. An elastic-joint robot is
+        written as its links' robot plus an ``elastic:`` section (stiffness, motor_inertia,
+        damping when not zero, name when not the default ``<robot name>_elastic``).
 
     Returns
     -------
@@ -672,6 +703,9 @@ def robot_to_yaml(robot: Any) -> str:
         ``.inf``. Motors (rotor inertias, ratios, coupling) and friction coefficients are
         written too.
     """
+    elastic = None
+    if hasattr(robot, "stiffness") and hasattr(robot, "robot"):  # an ElasticJointRobot (no model import here)
+        elastic, robot = _elastic_doc(robot), robot.robot
     doc: dict[str, Any] = {
         "name": robot.name,
         "gravity": _fl(robot.gravity),
@@ -715,6 +749,8 @@ def robot_to_yaml(robot: Any) -> str:
         C = np.asarray(fr.coulomb)
         if np.array_equal(C[:, 0], C[:, 1]):
             doc["friction"]["coulomb"] = _fl(C[:, 0])
+    if elastic is not None:
+        doc["elastic"] = elastic
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 

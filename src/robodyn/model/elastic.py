@@ -223,14 +223,16 @@ class ElasticJointRobot:
 
     def summary(self) -> str:
         """A multi-line summary: the links' robot, then K, B_m and D per joint."""
+        from robodyn.model.summary import _shown  # names come from files: shown escaped
+
         r = self.robot
         lines = [
-            f"{self.name}: elastic-joint robot, N = {r.n} joints, n = {self.n} coordinates "
+            f"{_shown(self.name)}: elastic-joint robot, N = {r.n} joints, n = {self.n} coordinates "
             f"(q links, θ motors), {r.n} motor torque inputs",
             f"{'joint':<12} {'type':<4} {'K':>12} {'B_m':>12} {'D':>12}",
         ]
         for j, k, b, d in zip(r.joints, self.stiffness, self.motor_inertia, self.damping):
-            lines.append(f"{j.name:<12} {j.type:<4} {k:>12.6g} {b:>12.6g} {d:>12.6g}")
+            lines.append(f"{_shown(j.name):<12} {j.type:<4} {k:>12.6g} {b:>12.6g} {d:>12.6g}")
         lines.append("units: K N·m/rad (N/m prismatic), B_m kg·m², D N·m·s/rad (N·s/m prismatic)")
         lines.append("links:")
         lines += ["  " + line for line in r.summary().splitlines()]

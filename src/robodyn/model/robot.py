@@ -259,6 +259,11 @@ class Robot(RobotData):
         :meth:`with_motors` and :meth:`with_friction`.
         """
         fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(RobotData)}
+        if record.elastic is not None:  # never drop the elastic joints of a description silently
+            raise DescriptionError(
+                f"{record.origin or record.name}: the description has elastic joints ('elastic:'): "
+                "it is an ElasticJointRobot, read it with rd.load or rd.robot_from_yaml"
+            )
         try:
             with quiet_validation() if record.checked else contextlib.nullcontext():
                 robot = cls(**fields)

@@ -11,7 +11,7 @@ from typing import Any
 
 from robodyn.description.load import read_source
 from robodyn.errors import DescriptionError, short_repr
-from robodyn.model.robot import Robot
+from robodyn.model.io import model_from_record
 from robodyn.models import available, get
 
 __all__ = ["load"]
@@ -34,7 +34,8 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
 
     Returns
     -------
-    Robot (or the built-in model, e.g. a LagrangianSystem for ``"parallelogram"``)
+    Robot (an ElasticJointRobot for a YAML file with an ``elastic:`` section; or the built-in
+    model, e.g. a LagrangianSystem for ``"parallelogram"``)
 
     Raises
     ------
@@ -54,7 +55,7 @@ def load(source: str | os.PathLike[str], **kwargs: Any) -> Any:
     """
     record = read_source(source, **kwargs)
     if record is not None:
-        return Robot.from_record(record)
+        return model_from_record(record)
     names = list(available())
     if source not in names:
         raise DescriptionError(
