@@ -112,3 +112,10 @@ def test_robodyn_derive_an_elastic_builtin(capsys):
     assert "m33 = Bm1" in out and "K1*(q1 - theta1)" in out and "g[4]" in out
     assert main(["derive", "flexible_joint", "--numeric"]) == 0
     assert "theta1" in capsys.readouterr().out
+
+
+def test_friction_is_left_out_of_the_closed_form_with_a_warning():
+    e = rd.ElasticJointRobot(rd.models.planar_2r().with_friction(viscous=0.2), [700.0, 350.0], [0.3, 0.1])
+    with pytest.warns(RuntimeWarning, match="friction.*leaves it out"):
+        sym = rd.symbolic(e)
+    assert sym.n == 4

@@ -41,8 +41,9 @@ def states(rng, n_samples=5):
 
 # --------------------------------------------------------------------------- the registry
 def test_the_elastic_kernels_and_their_sizes(dyn):
-    assert dyn.kernel_names == ("mass_matrix", "coriolis", "gravity", "elastic_torque", "coriolis_matrix",
-                                "inverse_dynamics", "forward_dynamics", "kinetic_energy", "potential_energy")
+    assert dyn.kernel_names == ("mass_matrix", "coriolis", "gravity", "elastic_torque", "friction_torque",
+                                "coriolis_matrix", "inverse_dynamics", "forward_dynamics", "kinetic_energy",
+                                "potential_energy")  # (link_inverse_dynamics: not with damping)
     dims = dyn.terms.dims
     assert (dims.n, dims.n_u) == (4, 2)
     assert ELASTIC_REGISTRY["forward_dynamics"].input_sizes_for(dims) == (4, 4, 2)
@@ -192,7 +193,7 @@ def test_compiled_kernels_equal_casadi_evaluator(elastic, backend, rng, tmp_path
     q2, qd2 = states(rng)
     qdd2, tau = rng.uniform(-3, 3, (5, 4)), rng.uniform(-5, 5, (5, 2))
     args = {"mass_matrix": (q2,), "coriolis": (q2, qd2), "gravity": (q2,), "elastic_torque": (q2, qd2),
-            "coriolis_matrix": (q2, qd2), "inverse_dynamics": (q2, qd2, qdd2),
+            "friction_torque": (qd2,), "coriolis_matrix": (q2, qd2), "inverse_dynamics": (q2, qd2, qdd2),
             "forward_dynamics": (q2, qd2, tau), "kinetic_energy": (q2, qd2), "potential_energy": (q2,)}
     assert set(args) == set(dyn.kernel_names)
     for name, a in args.items():

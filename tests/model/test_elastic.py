@@ -106,12 +106,13 @@ def test_a_robot_with_motors_is_refused(arm):
     )
 
 
-def test_a_robot_with_friction_is_refused(arm):
-    _raises(
-        "elastic robot 'planar_2r': friction on a robot with elastic joints is not implemented yet; "
-        "use a robot without friction (transmission losses: damping)",
-        arm.with_friction(viscous=0.1), 100.0, 0.05,
-    )
+def test_a_robot_with_friction_keeps_it_on_the_motor_side(arm):
+    e = rd.ElasticJointRobot(arm.with_friction(viscous=0.1, coulomb=0.2), 100.0, 0.05)
+    assert e.robot.friction is not None
+    assert e.rigid_limit().friction is not None  # K → ∞: the rigid robot with the same friction
+    np.testing.assert_array_equal(e.rigid_limit().friction.viscous, [0.1, 0.1])
+    assert "friction: the links' friction below acts on the motor side" in e.summary()
+    assert e.fingerprint() != rd.ElasticJointRobot(arm, 100.0, 0.05).fingerprint()
 
 
 @pytest.mark.parametrize("kwargs, message", [

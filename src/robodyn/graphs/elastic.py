@@ -7,14 +7,15 @@ the N motor torques ``τ``) and returns the 2N-model quantity:
     Coriolis         c_2N = (c(q, q̇), 0)
     gravity          g_2N = (g(q), 0)                     (gravity only)
     elastic torque   e_2N = (e, −e),  e = K (q − θ) + D (q̇ − θ̇)
-    inverse dyn.     M_2N q̈_2N + c_2N + g_2N + e_2N       (= (0, τ) along a physical motion)
-    forward dyn.     q̈ = M(q)⁻¹ (−c − g − e),  θ̈ = B_m⁻¹ (τ + e)
+    friction         f_2N = (0, τ_f(θ̇))                   (the robot's friction, motor side)
+    inverse dyn.     M_2N q̈_2N + c_2N + g_2N + e_2N + f_2N  (= (0, τ) along a physical motion)
+    forward dyn.     q̈ = M(q)⁻¹ (−c − g − e),  θ̈ = B_m⁻¹ (τ + e − τ_f(θ̇))
     energies         T = ½ q̇ᵀ M q̇ + ½ θ̇ᵀ B_m θ̇,  U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)
 
 and the inverse dynamics along a smooth link trajectory (without damping, the model is flat
 in q): from the jet ``(q, q̇, q̈, q⃛, q⁗)`` of N columns,
 
-    τ_r = M(q) q̈ + c(q, q̇) + g(q),   θ = q + K⁻¹ τ_r,   τ = B_m θ̈ + τ_r,
+    τ_r = M(q) q̈ + c(q, q̇) + g(q),   θ = q + K⁻¹ τ_r,   τ = B_m θ̈ + τ_r + τ_f(θ̇),
 
 with ``τ̇_r`` and ``τ̈_r`` exact by forward-mode AD of the Newton–Euler graph along the jet.
 
@@ -70,6 +71,10 @@ class ElasticTerms:
         self._K = np.diag(model.stiffness)
         self._B = np.diag(model.motor_inertia)
         self._D = np.diag(model.damping) if model.has_damping else None
+        #: the robot's friction terms (StaticFriction), applied to the motor velocities θ̇
+        self._friction = tuple(self.links.extensions)
+        if any(t.n_z for t in self._friction):  # pragma: no cover - the robot refuses LuGre for now
+            raise ArgumentError(f"{model.name}: friction with internal states on elastic joints has no kernels")
 
     # ------------------------------------------------------------------ helpers
     def _split(self, x: SX | None) -> tuple[SX | None, SX | None]:
@@ -85,6 +90,15 @@ class ElasticTerms:
             qd, thd = self._split(qd2)
             e = e + const(self._D) @ (qd - thd)
         return e
+
+    def _tau_f(self, thd: SX, smoothing: float | None) -> SX | None:
+        """``τ_f(θ̇)`` ``(N, 1)`` of the robot's friction at the motor velocities, or ``None``."""
+        total = None
+        for term in self._friction:
+            t = term.torque(thd, None, smoothing=smoothing)
+            if t is not None:
+                total = t if total is None else total + t
+        return total
 
     # ------------------------------------------------------------------ the 2N terms
     def mass_matrix(self, q2: SX) -> SX:
@@ -114,21 +128,34 @@ class ElasticTerms:
         motors = SX(self.N, 1) if thdd is None else const(self._B) @ thdd
         return ca.vertcat(links, motors)
 
-    def inverse_dynamics(self, q2: SX, qd2: SX, qdd2: SX) -> SX:
-        """``M_2N q̈_2N + c_2N + g_2N + e_2N`` ``(2N, 1)``: zero on the link rows, τ on the motor
-        rows, along a motion of the model."""
-        return self.rigid_torque(q2, qd2, qdd2) + self.elastic_torque(q2, qd2)
+    def friction_torque(self, qd2: SX, *, smoothing: float | None = None) -> SX:
+        """``(0, τ_f(θ̇))`` ``(2N, 1)``: the robot's friction at the motor velocities (structural
+        zeros without friction); ``smoothing`` ε: ``tanh(θ̇/ε)`` for ``sgn``."""
+        _, thd = self._split(qd2)
+        t = self._tau_f(thd, smoothing)
+        return ca.vertcat(SX(self.N, 1), SX(self.N, 1) if t is None else t)
 
-    def forward_dynamics(self, q2: SX, qd2: SX, tau: SX) -> SX:
-        """``(M(q)⁻¹ (−c − g − e), B_m⁻¹ (τ + e))`` ``(2N, 1)`` (unrolled LDLᵀ for M(q))."""
+    def inverse_dynamics(self, q2: SX, qd2: SX, qdd2: SX, *, smoothing: float | None = None) -> SX:
+        """``M_2N q̈_2N + c_2N + g_2N + e_2N + f_2N`` ``(2N, 1)``: zero on the link rows, τ on the
+        motor rows, along a motion of the model."""
+        out = self.rigid_torque(q2, qd2, qdd2) + self.elastic_torque(q2, qd2)
+        return out + self.friction_torque(qd2, smoothing=smoothing) if self._friction else out
+
+    def forward_dynamics(self, q2: SX, qd2: SX, tau: SX, *, smoothing: float | None = None) -> SX:
+        """``(M(q)⁻¹ (−c − g − e), B_m⁻¹ (τ + e − τ_f(θ̇)))`` ``(2N, 1)`` (unrolled LDLᵀ for M(q))."""
         q, _ = self._split(q2)
-        qd, _ = self._split(qd2)
+        qd, thd = self._split(qd2)
         e = self._e(q2, qd2)
         qdd = ldlt_solve(self.links.mass_matrix(q), -self.links.rigid_torque(q, qd, None) - e)
-        thdd = (tau + e) / const(np.diag(self._B).reshape(-1, 1))
+        rhs = tau + e
+        tf = self._tau_f(thd, smoothing)
+        if tf is not None:
+            rhs = rhs - tf
+        thdd = rhs / const(np.diag(self._B).reshape(-1, 1))
         return ca.vertcat(qdd, thdd)
 
-    def link_inverse_dynamics(self, q: SX, qd: SX, qdd: SX, qddd: SX, qdddd: SX) -> tuple[SX, SX, SX, SX]:
+    def link_inverse_dynamics(self, q: SX, qd: SX, qdd: SX, qddd: SX, qdddd: SX, *,
+                              smoothing: float | None = None) -> tuple[SX, SX, SX, SX]:
         """The motor motion and torques that make the links follow a smooth trajectory.
 
         Parameters
@@ -136,12 +163,16 @@ class ElasticTerms:
         q, qd, qdd, qddd, qdddd : SX (N, 1)
             The link trajectory's jet at one instant: positions (rad or m) and their first to
             fourth time derivatives.
+        smoothing : float or None
+            ε of ``tanh(θ̇/ε)`` in the motor-side friction (``None``: the exact ``sgn``).
 
         Returns
         -------
         theta, thetad, thetadd, tau : SX (N, 1)
             ``θ = q + K⁻¹ τ_r``, ``θ̇ = q̇ + K⁻¹ τ̇_r``, ``θ̈ = q̈ + K⁻¹ τ̈_r`` and
-            ``τ = B_m θ̈ + τ_r`` with ``τ_r = M(q) q̈ + c(q, q̇) + g(q)`` (Newton–Euler); the time
+            ``τ = B_m θ̈ + τ_r + τ_f(θ̇)`` with ``τ_r = M(q) q̈ + c(q, q̇) + g(q)`` (Newton–Euler)
+            and ``τ_f`` the robot's friction at the motor velocity (no derivative of it is needed:
+            the exact ``sgn`` is fine); the time
             derivatives of ``τ_r`` are directional derivatives of its graph along the jet,
             ``τ̇_r = ∂τ_r/∂(q, q̇, q̈) · (q̇, q̈, q⃛)`` and ``τ̈_r = ∂τ̇_r/∂(q, q̇, q̈, q⃛) · (q̇, q̈, q⃛, q⁗)``
             (``casadi.jtimes``, forward mode: exact, no finite differences).
@@ -163,7 +194,9 @@ class ElasticTerms:
         theta = q + tau_r / k
         thetad = qd + dtau_r / k
         thetadd = qdd + ddtau_r / k
-        return theta, thetad, thetadd, b * thetadd + tau_r
+        tau = b * thetadd + tau_r
+        tf = self._tau_f(thetad, smoothing)
+        return theta, thetad, thetadd, tau if tf is None else tau + tf
 
     def coriolis_matrix(self, q2: SX, qd2: SX) -> SX:
         """``blockdiag(S(q, q̇), 0)`` ``(2N, 2N)`` (B_m is constant)."""

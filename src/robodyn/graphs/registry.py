@@ -524,6 +524,16 @@ def _elastic_specs() -> list[KernelSpec]:
             notes,
         ),
         KernelSpec(
+            "friction_torque", ("qd",), vec("tau_f", "Friction torques (zero on the link rows)"),
+            lambda m, qd: m.terms.friction_torque(qd, smoothing=m.smoothing),
+            "Friction torques ``(0, τ_f(θ̇))`` of the 2N coordinates: the robot's friction acts on the "
+            "motors (zero without friction).",
+            "the friction terms of the robot (viscous, Coulomb, Stribeck) at the motor velocities θ̇",
+            notes + " " + _FRICTION_NOTE + " The friction of the robot given to "
+            ":class:`robodyn.ElasticJointRobot` is that of the motor side (bearings, gears: before "
+            "the spring), so that the rigid limit K → ∞ is the robot with that friction.",
+        ),
+        KernelSpec(
             "coriolis_matrix", ("q", "qd"),
             (Output("S", ("n", "n"), "kg·m²/s (per joint kinds)", "Factorization matrix blockdiag(S(q, q̇), 0)"),),
             lambda m, q, qd: m.terms.coriolis_matrix(q, qd),
@@ -533,20 +543,22 @@ def _elastic_specs() -> list[KernelSpec]:
         KernelSpec(
             "inverse_dynamics", ("q", "qd", "qdd"),
             vec("tau", "Generalized forces of the 2N coordinates"),
-            lambda m, q, qd, qdd: m.terms.inverse_dynamics(q, qd, qdd),
-            "Generalized forces ``blockdiag(M(q), B_m) q̈ + (c, 0) + (g, 0) + (e, −e)`` of the 2N "
-            "coordinates, ``e = K (q − θ) + D (q̇ − θ̇)``; along a motion of the model the link rows "
-            "are zero and the motor rows are the motor torques τ.",
-            "Newton–Euler of the links, + B_m θ̈, + the transmission torques",
+            lambda m, q, qd, qdd: m.terms.inverse_dynamics(q, qd, qdd, smoothing=m.smoothing),
+            "Generalized forces ``blockdiag(M(q), B_m) q̈ + (c, 0) + (g, 0) + (e, −e) + (0, τ_f(θ̇))`` "
+            "of the 2N coordinates, ``e = K (q − θ) + D (q̇ − θ̇)``, ``τ_f`` the robot's friction at "
+            "the motor velocities; along a motion of the model the link rows are zero and the motor "
+            "rows are the motor torques τ.",
+            "Newton–Euler of the links, + B_m θ̈, + the transmission torques, + the motor-side friction",
             notes + " A trajectory ``(q, θ)`` whose link rows are not zero is not a motion of the "
             "model: no input acts on the links.",
         ),
         KernelSpec(
             "forward_dynamics", ("q", "qd", "tau"),
             (Output("qdd", ("n",), "rad/s² or m/s²", "Accelerations of the 2N coordinates"),),
-            lambda m, q, qd, tau: m.terms.forward_dynamics(q, qd, tau),
-            "Accelerations ``q̈ = M(q)⁻¹ (−c − g − e)``, ``θ̈ = B_m⁻¹ (τ + e)`` of the 2N coordinates "
-            "under the N motor torques ``tau`` (``e = K (q − θ) + D (q̇ − θ̇)``).",
+            lambda m, q, qd, tau: m.terms.forward_dynamics(q, qd, tau, smoothing=m.smoothing),
+            "Accelerations ``q̈ = M(q)⁻¹ (−c − g − e)``, ``θ̈ = B_m⁻¹ (τ + e − τ_f(θ̇))`` of the 2N "
+            "coordinates under the N motor torques ``tau`` (``e = K (q − θ) + D (q̇ − θ̇)``, ``τ_f`` "
+            "the robot's friction at the motor velocities).",
             "CRBA + unrolled LDLᵀ solve for the links, B_m⁻¹ for the motors",
             notes + " ``tau`` has N = n_u entries: the motor torques after the reduction, acting on θ.",
             input_sizes={"tau": "n_u"},
@@ -572,11 +584,12 @@ def _elastic_specs() -> list[KernelSpec]:
                 Output("thetadd", ("n_u",), "rad/s² or m/s²", "Motor accelerations"),
                 Output("tau", ("n_u",), _TAU, "Motor torques after the reduction"),
             ),
-            lambda m, q, qd, qdd, qddd, qdddd: m.terms.link_inverse_dynamics(q, qd, qdd, qddd, qdddd),
+            lambda m, q, qd, qdd, qddd, qdddd: m.terms.link_inverse_dynamics(
+                q, qd, qdd, qddd, qdddd, smoothing=m.smoothing),
             "Inverse dynamics along a smooth link trajectory (the model is flat in q): from the N link "
             "positions and their first four time derivatives, ``θ = q + K⁻¹ τ_r`` with "
             "``τ_r = M(q) q̈ + c(q, q̇) + g(q)``, its derivatives ``θ̇``, ``θ̈`` and the motor torques "
-            "``τ = B_m θ̈ + τ_r``.",
+            "``τ = B_m θ̈ + τ_r + τ_f(θ̇)`` (``τ_f`` the robot's friction, motor side).",
             "Newton–Euler of the links for τ_r; τ̇_r and τ̈_r by forward-mode AD (casadi.jtimes) of that "
             "graph along the jet (q̇, q̈, q⃛, q⁗), exact",
             "Every input and output has N = n_u entries (links, respectively motors): ``(q, θ)`` with "

@@ -5,9 +5,9 @@ joint stiffness ``K`` (N·m/rad; N/m for prismatic joints) and an optional diago
 (N·m·s/rad; N·s/m) of the transmissions, the Euler–Lagrange equations in ``(q, θ)`` are
 
     M(q) q̈ + c(q, q̇) + g(q) + K (q − θ) + D (q̇ − θ̇) = 0
-    B_m θ̈ + K (θ − q) + D (θ̇ − q̇) = τ
+    B_m θ̈ + K (θ − q) + D (θ̇ − q̇) + τ_f(θ̇) = τ
 
-with kinetic energy ``T = ½ q̇ᵀ M(q) q̇ + ½ θ̇ᵀ B_m θ̇`` and potential energy
+(``τ_f`` the friction of the robot, if it has any, on the motor side) with kinetic energy ``T = ½ q̇ᵀ M(q) q̇ + ½ θ̇ᵀ B_m θ̇`` and potential energy
 ``U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)``: the motor torques ``τ`` (N inputs, already through the
 gears) do work on ``θ`` only, nothing acts on ``q`` directly (the "simplified" model: the
 gyroscopic coupling of the spinning rotors with the links is neglected).
@@ -68,7 +68,10 @@ class ElasticJointRobot:
     Parameters
     ----------
     robot : Robot
-        The rigid links (N joints), without motors and without friction (see Raises).
+        The rigid links (N joints), without motors (see Raises). Its friction
+        (:meth:`robodyn.Robot.with_friction`), if any, acts on the motor side: ``τ_f(θ̇)`` on the
+        θ rows (bearing and gear friction before the spring), so that :meth:`rigid_limit` is
+        the robot with the same friction.
     stiffness : float or array_like, shape (N,)
         Joint stiffness ``K = diag(k_i)``, N·m/rad (revolute) or N/m (prismatic), > 0.
     motor_inertia : float or array_like, shape (N,)
@@ -93,9 +96,7 @@ class ElasticJointRobot:
     ------
     DescriptionError
         ``robot`` is not a :class:`robodyn.Robot`; it has motors (their rotor inertia would be
-        counted twice: give it as ``motor_inertia``, ``I_m n_r²``); it has friction (link- or
-        motor-side friction of elastic joints is not implemented yet, and is refused rather than
-        ignored); ``stiffness``, ``motor_inertia`` or ``damping`` has the wrong shape, is not
+        counted twice: give it as ``motor_inertia``, ``I_m n_r²``); ``stiffness``, ``motor_inertia`` or ``damping`` has the wrong shape, is not
         finite, or is not > 0 (≥ 0 for the damping).
 
     Notes
@@ -128,11 +129,6 @@ class ElasticJointRobot:
             raise DescriptionError(
                 f"{where}: the robot already has motors; give their inertia as motor_inertia "
                 "(B_m = I_m n_r², kg·m²) on the robot without motors"
-            )
-        if robot.friction is not None:
-            raise DescriptionError(
-                f"{where}: friction on a robot with elastic joints is not implemented yet; "
-                "use a robot without friction (transmission losses: damping)"
             )
         n = robot.n
         object.__setattr__(self, "stiffness", _diagonal(
@@ -213,7 +209,8 @@ class ElasticJointRobot:
 
     def rigid_limit(self) -> Robot:
         """The rigid robot that this model tends to as K → ∞: the links with the motor inertia
-        added, ``robot.with_motors(B_m, 1)`` (so ``M(q) + B_m``; N coordinates, N inputs)."""
+        added, ``robot.with_motors(B_m, 1)`` (so ``M(q) + B_m``; N coordinates, N inputs), and
+        the robot's friction if it has any."""
         return self.robot.with_motors(self.motor_inertia, np.ones(self.robot.n))
 
     # ------------------------------------------------------------------ uses
@@ -234,6 +231,8 @@ class ElasticJointRobot:
         for j, k, b, d in zip(r.joints, self.stiffness, self.motor_inertia, self.damping):
             lines.append(f"{_shown(j.name):<12} {j.type:<4} {k:>12.6g} {b:>12.6g} {d:>12.6g}")
         lines.append("units: K N·m/rad (N/m prismatic), B_m kg·m², D N·m·s/rad (N·s/m prismatic)")
+        if r.friction is not None:
+            lines.append("friction: the links' friction below acts on the motor side, τ_f(θ̇)")
         lines.append("links:")
         lines += ["  " + line for line in r.summary().splitlines()]
         return "\n".join(lines)
