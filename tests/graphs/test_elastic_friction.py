@@ -90,8 +90,8 @@ def test_link_inverse_dynamics_adds_the_friction_at_the_motor_velocity(dyn, mode
 
 
 def test_open_loop_simulation_with_friction_tracks_the_link_trajectory(dyn):
-    # the computed τ(t) holds the same sgn(θ̇) jumps as the forward dynamics: q(t) is tracked to
-    # 1e-6 rad over 2 s (DOP853, rtol 1e-10; measured ~1e-8: the jumps cost step accuracy)
+    # the computed τ(t) holds the same sgn(θ̇) jumps as the forward dynamics, so they cancel along
+    # the trajectory: q(t) is tracked to 1e-8 rad over 2 s (DOP853, rtol 1e-10; measured 4e-12)
     def f(t, x):
         tau = dyn.link_inverse_dynamics(*[a for a in _jet(t)]).tau
         return np.concatenate([x[4:], dyn.forward_dynamics(x[:4], x[4:], tau)])
@@ -102,7 +102,7 @@ def test_open_loop_simulation_with_friction_tracks_the_link_trajectory(dyn):
     ts = np.linspace(0.0, 2.0, 21)
     sol = solve_ivp(f, (0.0, 2.0), x0, method="DOP853", rtol=1e-10, atol=1e-12, t_eval=ts)
     assert sol.success
-    assert np.max(np.abs(sol.y[:2].T - _jet(ts)[0])) < 1e-6
+    assert np.max(np.abs(sol.y[:2].T - _jet(ts)[0])) < 1e-8
 
 
 def test_stiff_joints_give_the_rigid_robot_with_its_friction(model):
