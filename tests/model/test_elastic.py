@@ -177,3 +177,13 @@ def test_dynamics_and_kinematics_of_the_model(elastic):
     with pytest.raises(rd.ArgumentError, match=r"^kinematics\(robot\): robot must be a robodyn\.Robot, got "
                                               r"ElasticJointRobot"):
         rd.kinematics(elastic)
+
+
+def test_lugre_friction_is_refused_on_elastic_joints(arm):
+    lugre = arm.with_friction(model="lugre", sigma0=1e3, sigma1=1.0, viscous=0.1, coulomb=0.2, static=0.3,
+                              stribeck_velocity=0.1)
+    _raises(
+        "elastic robot 'planar_2r': lugre friction (internal bristle states) on elastic joints is not "
+        "implemented; use static friction (viscous, coulomb, static, stribeck_velocity)",
+        lugre, 100.0, 0.05,
+    )

@@ -96,7 +96,8 @@ class ElasticJointRobot:
     ------
     DescriptionError
         ``robot`` is not a :class:`robodyn.Robot`; it has motors (their rotor inertia would be
-        counted twice: give it as ``motor_inertia``, ``I_m n_r²``); ``stiffness``, ``motor_inertia`` or ``damping`` has the wrong shape, is not
+        counted twice: give it as ``motor_inertia``, ``I_m n_r²``); it has LuGre friction (its
+        states on elastic joints are not implemented: refused rather than ignored); ``stiffness``, ``motor_inertia`` or ``damping`` has the wrong shape, is not
         finite, or is not > 0 (≥ 0 for the damping).
 
     Notes
@@ -129,6 +130,11 @@ class ElasticJointRobot:
             raise DescriptionError(
                 f"{where}: the robot already has motors; give their inertia as motor_inertia "
                 "(B_m = I_m n_r², kg·m²) on the robot without motors"
+            )
+        if robot.friction is not None and robot.friction.model != "static":
+            raise DescriptionError(
+                f"{where}: {robot.friction.model} friction (internal bristle states) on elastic joints "
+                "is not implemented; use static friction (viscous, coulomb, static, stribeck_velocity)"
             )
         n = robot.n
         object.__setattr__(self, "stiffness", _diagonal(
