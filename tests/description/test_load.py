@@ -107,7 +107,7 @@ def test_builtin_name(fake_models, tmp_path, monkeypatch):
 def test_unknown_name_lists_models(fake_models, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(DescriptionError, match=r"^unknown robot 'puma': not a file and not a built-in model "
-                       r"\(available: planar_2r, puma560\)$"):
+                       r"\(available: planar_2r, puma560; from example-robot-data: panda, ur3, .*\)$"):
         load("puma")
 
 

@@ -144,7 +144,10 @@ def _model_parts(dyn: Any, smoothing: float) -> tuple[Any, int, int, Any]:
     from robodyn.kernels.dynamics import Dynamics, ElasticDynamics, SystemDynamics
     from robodyn.kernels.dynamics import dynamics as make
 
-    if isinstance(dyn, ElasticDynamics):
+    if isinstance(dyn, ElasticDynamics):  # (its friction, if any, is static and on the motor side)
+        fr = dyn.model.robot.friction
+        if fr is not None and (np.any(fr.coulomb > 0.0) or np.any(fr.static > 0.0)) and dyn.smoothing is None:
+            dyn = make(dyn.model, backend=dyn.backend, smoothing=smoothing)
         return dyn, dyn.n, dyn.n // 2, dyn.model
     if not isinstance(dyn, (Dynamics, SystemDynamics)):
         raise ArgumentError(f"optimal_motion: dyn must be a model's Dynamics (rd.dynamics(model)), got {type(dyn).__name__}")
