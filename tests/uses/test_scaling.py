@@ -133,3 +133,29 @@ def test_lugre_friction_along_a_trajectory_and_scaled(arm):
     np.testing.assert_allclose(rd.scaled_torque(prof, k).tau, again.tau, atol=1e-6)
     with pytest.raises(rd.ArgumentError, match="LuGre friction depends on the history"):
         rd.min_time_scaling(dyn, prof, tau_max=100.0)
+
+
+def test_elastic_joints_along_a_trajectory():
+    model = rd.models.planar_2r_elastic()
+    edyn = rd.dynamics(model)
+    traj = tr.quintic(DOWN, UP, 1.0, samples=101)
+    prof = rd.inverse_dynamics_along(edyn, traj, tau_max=[200.0, 100.0])
+    ref = edyn.link_inverse_dynamics(*traj.jet(4))
+    np.testing.assert_allclose(prof.tau, ref.tau)
+    np.testing.assert_allclose(prof.theta, ref.theta)
+    # the 2N inverse dynamics along (q, θ) is (0, τ): a motion of the model
+    q2 = np.concatenate([traj.q, ref.theta], axis=1)
+    qd2 = np.concatenate([traj.qd, ref.thetad], axis=1)
+    qdd2 = np.concatenate([traj.qdd, ref.thetadd], axis=1)
+    gen = edyn.inverse_dynamics(q2, qd2, qdd2)
+    np.testing.assert_allclose(gen[:, :2], 0.0, atol=1e-8)
+    np.testing.assert_allclose(gen[:, 2:], prof.tau, atol=1e-8)
+    # links at rest at the ends: the springs hold gravity, K (θ − q) = g(q) (the motors need not be
+    # at rest: the quintic's jerk is not zero there, and θ̈ holds it)
+    np.testing.assert_allclose((model.stiffness * (prof.theta - traj.q))[[0, -1]], prof.gravity[[0, -1]], atol=1e-8)
+    slow = rd.scaled_torque(prof, 2.0)
+    np.testing.assert_allclose(slow.tau, rd.inverse_dynamics_along(edyn, rd.time_scale(traj, 2.0)).tau)
+    with pytest.raises(rd.ArgumentError, match="elastic joints depend on q⁗"):
+        rd.min_time_scaling(edyn, prof)
+    with pytest.raises(rd.ArgumentError, match="elastic joints depend on q⁗"):
+        rd.min_time_scaling(edyn, prof, tau_max=[300.0, 300.0])

@@ -102,6 +102,8 @@ class TorqueProfile:
     has_friction: bool = False
     #: LuGre bristle deflections along the motion ``(..., N, n)`` (``None`` without LuGre friction)
     z: np.ndarray | None = None
+    #: elastic joints: the motor positions θ(t) after the reduction ``(..., N, N)`` (else ``None``)
+    theta: np.ndarray | None = None
 
     def peak(self) -> np.ndarray:
         """``max_t |τ_i(t)|`` per joint, ``(..., n)``."""
@@ -161,19 +163,22 @@ def torque_limits(dyn: Any, tau_max: Any = None) -> np.ndarray:
     return a
 
 
-def _check_model(dyn: Any, traj: Any, what: str) -> None:
-    from robodyn.kernels.dynamics import Dynamics, SystemDynamics
+def _check_model(dyn: Any, traj: Any, what: str, *, elastic: bool = False) -> None:
+    from robodyn.kernels.dynamics import Dynamics, ElasticDynamics, SystemDynamics
 
-    if not isinstance(dyn, (Dynamics, SystemDynamics)):
+    kinds = (Dynamics, SystemDynamics, ElasticDynamics) if elastic else (Dynamics, SystemDynamics)
+    if not isinstance(dyn, kinds):
         kind = type(dyn).__name__
-        hint = (" (an elastic-joint robot's motor torques need q up to its 4th derivative: its "
-                "inverse dynamics along a trajectory is not a rigid one)") if "Elastic" in kind else (
-                " (make one with rd.dynamics(robot))")
-        raise ArgumentError(f"{what}: dyn must be the Dynamics of a rigid robot or Lagrangian system, got {kind}{hint}")
+        hint = (" (an elastic-joint robot's torques do not follow the rigid laws this use relies on)"
+                if isinstance(dyn, ElasticDynamics) else " (make one with rd.dynamics(robot))")
+        allowed = "a rigid robot, a Lagrangian system or an elastic-joint robot" if elastic else (
+            "a rigid robot or a Lagrangian system")
+        raise ArgumentError(f"{what}: dyn must be the Dynamics of {allowed}, got {kind}{hint}")
     if not isinstance(traj, Trajectory):
         raise ArgumentError(f"{what}: traj must be a robodyn.Trajectory, got {type(traj).__name__}")
-    if traj.n != dyn.n:
-        raise ShapeError(f"{what}: the trajectory has {traj.n} joints, the model {dyn.n}")
+    n = dyn.n // 2 if isinstance(dyn, ElasticDynamics) else dyn.n
+    if traj.n != n:
+        raise ShapeError(f"{what}: the trajectory has {traj.n} joints, the model {n}")
 
 
 def _names(dyn: Any) -> tuple[str, ...]:
@@ -187,10 +192,15 @@ def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -
 
     Parameters
     ----------
-    dyn : Dynamics or SystemDynamics
-        ``rd.dynamics(robot)`` (motors and friction included when the robot has them).
+    dyn : Dynamics, SystemDynamics or ElasticDynamics
+        ``rd.dynamics(model)`` (motors and friction included when the robot has them). For an
+        elastic-joint robot the torques are the motor torques of the link motion, from the
+        trajectory's jet up to q⁗ (``link_inverse_dynamics``, exact by AD), and the profile
+        holds the motor positions ``theta``; its gravity part is ``g(q)`` (the motor torque that
+        holds the links at rest) and its "inertial" part the rest — which does not scale as
+        1/k² (θ̈ holds q⁗), so the scaling functions refuse it.
     traj : Trajectory
-        ``(..., N, n)`` samples of q, q̇, q̈ on its grid.
+        ``(..., N, n)`` samples of q, q̇, q̈ on its grid (the N link positions for elastic joints).
     tau_max : float or array_like (n,), optional
         Limits to check against (default: the robot's, ``inf`` where unknown), N·m or N.
 
@@ -207,7 +217,11 @@ def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -
     >>> profile.tau.shape, bool((profile.tau - profile.gravity - profile.inertial == 0).all())
     ((501, 2), True)
     """
-    _check_model(dyn, traj, "inverse_dynamics_along")
+    from robodyn.kernels.dynamics import ElasticDynamics
+
+    _check_model(dyn, traj, "inverse_dynamics_along", elastic=True)
+    if isinstance(dyn, ElasticDynamics):
+        return _elastic_along(dyn, traj, tau_max)
     limits = torque_limits(dyn, tau_max)
     q, qd, qdd = traj.q, traj.qd, traj.qdd
     robot = getattr(dyn, "robot", None)
@@ -224,6 +238,35 @@ def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -
     for a in (tau, g, fr, inertial):
         a.setflags(write=False)
     return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, _names(dyn), dyn, has_friction, z)
+
+
+def _elastic_along(dyn: Any, traj: Trajectory, tau_max: Any) -> TorqueProfile:
+    """Elastic joints: the motor torques of the link motion from its jet (q … q⁗), exact by AD."""
+    model = dyn.model
+    N = model.n_links
+    if tau_max is None:
+        limits = np.asarray(model.robot.limits.tau_max, float).copy()
+    else:
+        limits = _limits_for(tau_max, N)
+    res = dyn.link_inverse_dynamics(*traj.jet(4))
+    g = dyn.gravity(np.concatenate([traj.q, res.theta], axis=-1))[..., :N]
+    has_friction = model.robot.friction is not None
+    fr = dyn.friction_torque(np.concatenate([traj.qd, res.thetad], axis=-1))[..., N:] if has_friction else np.zeros_like(g)
+    tau = res.tau
+    inertial = tau - g - fr
+    for a in (tau, g, fr, inertial, res.theta):
+        a.setflags(write=False)
+    names = tuple(model.robot.joint_names)
+    return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, names, dyn, has_friction, None, res.theta)
+
+
+def _limits_for(tau_max: Any, n: int) -> np.ndarray:
+    class _N:  # torque_limits reads only .n when limits are given
+        pass
+
+    obj = _N()
+    obj.n = n  # type: ignore[attr-defined]
+    return torque_limits(obj, tau_max)
 
 
 def is_lugre(dyn: Any) -> bool:

@@ -86,6 +86,8 @@ def scaled_torque(profile: TorqueProfile, k: float) -> TorqueProfile:
     if not isinstance(profile, TorqueProfile):
         raise ArgumentError(f"scaled_torque: profile must be a TorqueProfile, got {type(profile).__name__}")
     k = _check_k(k)
+    if profile.theta is not None:  # elastic joints: no scaling law; the exact torques anew
+        return inverse_dynamics_along(profile.dynamics, profile.trajectory.time_scaled(k), tau_max=profile.tau_max)
     inertial = profile.inertial / (k * k)
     fr, z = _friction_at(profile, 1.0 / k)
     tau = inertial + profile.gravity + fr
@@ -183,12 +185,17 @@ def min_time_scaling(dyn: Any, traj: Trajectory | TorqueProfile, tau_max: Any = 
     >>> s.feasible, s.law
     (True, '1/k²')
     """
+    if (isinstance(traj, TorqueProfile) and traj.theta is not None) or type(dyn).__name__ == "ElasticDynamics":
+        raise ArgumentError(
+            "min_time_scaling: the motor torques of elastic joints depend on q⁗ (terms in 1/k² and 1/k⁴), "
+            "not on a 1/k² law; scale with rd.scaled_torque(profile, k) (computed anew) and check within_limits()"
+        )
     if isinstance(traj, TorqueProfile):
         profile = traj
         if tau_max is not None:
             profile = TorqueProfile(profile.trajectory, profile.t, profile.tau, profile.gravity, profile.friction,
                                     profile.inertial, torque_limits(dyn, tau_max), profile.joint_names,
-                                    profile.dynamics, profile.has_friction, profile.z)
+                                    profile.dynamics, profile.has_friction, profile.z, profile.theta)
     else:
         profile = inverse_dynamics_along(dyn, traj, tau_max=tau_max)
     if profile.tau.ndim != 2:
