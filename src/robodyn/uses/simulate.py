@@ -66,7 +66,7 @@ class SolverStats:
     wall_time: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SimulationResult:
     """Samples of a simulated motion on the grid ``t = 0, dt, …, t_final``.
 
@@ -74,28 +74,66 @@ class SimulationResult:
     ----------
     t : ndarray, shape (N,)
         Times, s.
-    q, qd, qdd : ndarray, shape (..., N, n)
-        Coordinates (rad or m), velocities (rad/s or m/s), accelerations (rad/s² or m/s²); the
-        batch axes ``...`` are those of the initial states (none for one run). For an
-        elastic-joint robot the n = 2N coordinates are the link positions, then the motor ones.
+    q, qd : ndarray, shape (..., N, n)
+        Coordinates (rad or m) and velocities (rad/s or m/s); the batch axes ``...`` are those
+        of the initial states (none for one run). For an elastic-joint robot the n = 2N
+        coordinates are the link positions, then the motor ones.
     tau : ndarray, shape (..., N, n_u)
         Applied inputs (after saturation), N·m (R) or N (P): the torque acting at each sample.
-    kinetic_energy, potential_energy : ndarray, shape (..., N)
-        J.
     z : ndarray, shape (..., N, n_z)
         Internal states of the extensions (LuGre bristles; ``n_z = 0`` for most models).
     stats : SolverStats
+    qdd : ndarray, shape (..., N, n)
+        Accelerations (rad/s² or m/s²) at the samples under the applied inputs; computed from
+        the batch kernels on first access (not part of the simulation's cost), NaN where a
+        failed run's samples are not finite.
+    kinetic_energy, potential_energy, energy : ndarray, shape (..., N)
+        J, on first access likewise.
     """
 
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
-    qdd: np.ndarray
     tau: np.ndarray
-    kinetic_energy: np.ndarray
-    potential_energy: np.ndarray
     z: np.ndarray
     stats: SolverStats = field(repr=False)
+    dynamics: Any = field(repr=False, default=None)
+    partial: bool = field(repr=False, default=False)
+
+    def _derived(self) -> dict[str, np.ndarray]:
+        cache = self.__dict__.get("_derived_cache")
+        if cache is None:
+            dyn, q, qd, tau, z = self.dynamics, self.q, self.qd, self.tau, self.z
+            try:
+                qdd = dyn.forward_dynamics(q, qd, tau, z) if z.shape[-1] else dyn.forward_dynamics(q, qd, tau)
+                T = dyn.kinetic_energy(q, qd)
+                U = dyn.potential_energy(q)
+            except NumericalError:
+                if not self.partial:
+                    raise
+                qdd = np.full(q.shape, np.nan)  # the last samples of a failed run: no finite accelerations
+                T = np.full(q.shape[:-1], np.nan)
+                U = np.full(q.shape[:-1], np.nan)
+            for a in (qdd, T, U):
+                a.setflags(write=False)
+            cache = {"qdd": qdd, "T": T, "U": U}
+            self.__dict__["_derived_cache"] = cache  # frozen: set once, bypassing __setattr__
+        return cache
+
+    @property
+    def qdd(self) -> np.ndarray:
+        """Accelerations at the samples ``(..., N, n)`` (see the class docstring)."""
+        return self._derived()["qdd"]
+
+    @property
+    def kinetic_energy(self) -> np.ndarray:
+        """Kinetic energy ``(..., N)``, J."""
+        return self._derived()["T"]
+
+    @property
+    def potential_energy(self) -> np.ndarray:
+        """Potential energy ``(..., N)``, J."""
+        return self._derived()["U"]
 
     @property
     def energy(self) -> np.ndarray:
@@ -681,19 +719,8 @@ def _result(dyn: Any, sk: StepKernels, t: np.ndarray, X: np.ndarray, TAU: np.nda
     qd = np.ascontiguousarray(X[..., n:2 * n])
     z = np.ascontiguousarray(X[..., 2 * n:])
     tau = np.ascontiguousarray(TAU)
-    try:
-        qdd = dyn.forward_dynamics(q, qd, tau, z) if n_z else dyn.forward_dynamics(q, qd, tau)
-        T = dyn.kinetic_energy(q, qd)
-        U = dyn.potential_energy(q)
-    except NumericalError:
-        if not partial:
-            raise
-        qdd = np.full(q.shape, np.nan)  # the last samples of a failed run: no finite accelerations
-        T = np.full(q.shape[:-1], np.nan)
-        U = np.full(q.shape[:-1], np.nan)
 
     def shaped(a: np.ndarray) -> np.ndarray:
         return a.reshape(batch + a.shape[1:])
 
-    return SimulationResult(np.array(t), shaped(q), shaped(qd), shaped(qdd), shaped(tau), shaped(T), shaped(U),
-                            shaped(z), stats)
+    return SimulationResult(np.array(t), shaped(q), shaped(qd), shaped(tau), shaped(z), stats, dyn, partial)
