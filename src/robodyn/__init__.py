@@ -57,3 +57,13 @@ __all__ = [
     "standard_regressor", "base_parameters", "numeric_model", "robot_from_yaml", "robot_to_yaml", "save_yaml", "Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Model",
     "ElasticJointRobot",
 ]
+
+# ---- uses: state equations, linearization, Cartesian dynamics (issue 10 items 1, 4, 5)
+from robodyn.uses.state_space import StateEquations, state_equations
+from robodyn.uses.linearize import LinearSystem, Linearization, equilibrium, linearize, linearize_along
+from robodyn.uses.cartesian import CartesianModel, cartesian_dynamics
+
+__all__ += [
+    "StateEquations", "state_equations", "LinearSystem", "Linearization", "equilibrium", "linearize",
+    "linearize_along", "CartesianModel", "cartesian_dynamics",
+]

@@ -74,23 +74,35 @@ SIGNALS: dict[str, Signal] = {s.name: s for s in (
 )}
 
 _RULE = re.compile(r"(\d*)(n|n_u|n_z)")
+_TERM = r"(?:\d*(?:n_u|n_z|n)|\d+)"
+#: a sum of terms such as ``"2n+n_z"`` (each term a multiple of one size or an integer)
+_SUM = re.compile(rf"{_TERM}(?:\+{_TERM})+")
 _NAME = re.compile(r"[a-z][a-z0-9_]*")
 _OUTPUT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 
 def _check_rule(rule: int | str) -> None:
     if isinstance(rule, bool) or not (
-        (isinstance(rule, int) and rule >= 0) or (isinstance(rule, str) and (rule.isdigit() or _RULE.fullmatch(rule)))
+        (isinstance(rule, int) and rule >= 0)
+        or (isinstance(rule, str) and (rule.isdigit() or _RULE.fullmatch(rule) or _SUM.fullmatch(rule)))
     ):
-        raise ValueError(f"not a size rule: {rule!r} (an int, 'n', 'n_u', 'n_z' or a multiple such as '2n')")
+        raise ValueError(
+            f"not a size rule: {rule!r} (an int, 'n', 'n_u', 'n_z', a multiple such as '2n' or a sum "
+            "such as '2n+n_z')"
+        )
 
 
 def size(rule: int | str, dims: Dims) -> int:
-    """The value of a size rule for a model: ``size("2n", Dims(7, 7))`` is 14."""
+    """The value of a size rule for a model: ``size("2n", Dims(7, 7))`` is 14,
+    ``size("2n+n_z", Dims(7, 7, 7))`` is 21."""
     if isinstance(rule, int):
         return rule
     if rule.isdigit():
         return int(rule)
+    if "+" in rule:
+        if not _SUM.fullmatch(rule):
+            raise ValueError(f"not a size rule: {rule!r}")
+        return sum(size(term, dims) for term in rule.split("+"))
     m = _RULE.fullmatch(rule)
     return int(m.group(1) or 1) * getattr(dims, m.group(2))
 
@@ -427,8 +439,77 @@ def _specs() -> list[KernelSpec]:
     ]
 
 
+# ---------------------------------------------------------------------------- state space, operational space
+_STATE_NOTE = (
+    "State ``x = (q, q̇)`` (velocity form) or ``x̃ = (q, p)``, ``p = (M + B_m) q̇`` (momentum form), "
+    "then the extension states z when the model has them; ``u`` are the model inputs (rigid robots: "
+    "the joint torques τ). See :mod:`robodyn.graphs.state` for the derivation."
+)
+
+
+def _state_specs(gen: str = _TAU) -> list[KernelSpec]:
+    """The state-equation kernels (any model: rigid, closed form, elastic; the builders of
+    :mod:`robodyn.graphs.state` tell the model kinds apart)."""
+    from robodyn.graphs import state
+
+    x_rule = {"x": "2n+n_z"}
+    fx = Output("f", ("2n+n_z",), "rad/s, m/s, rad/s², m/s² (per row)", "Drift f(x) of ẋ = f(x) + G(x) u")
+    return [
+        KernelSpec(
+            "velocity_state_equations", ("x",),
+            (fx, Output("G", ("2n+n_z", "n_u"), "ẋ units per input unit", "Input matrix G(x)")),
+            state.velocity_state_equations,
+            "State equations ``ẋ = f(x) + G(x) u`` with ``x = (q, q̇)``: ``f = (q̇, −M⁻¹ (c + g + τ_f))``, "
+            "``G = (0; M⁻¹ B_u)`` (B_u = I for rigid robots, (0; I) for the motors of elastic joints).",
+            "CRBA + unrolled LDLᵀ solve (M⁻¹ as the solve of the identity)",
+            _STATE_NOTE, input_sizes=x_rule, nonfinite_cause=SINGULAR_MASS,
+        ),
+        KernelSpec(
+            "momentum_state_equations", ("x",),
+            (Output("f", ("2n+n_z",), "rad/s, m/s, N·m, N (per row)", "Drift f̃(x̃) of the momentum form"),
+             Output("G", ("2n+n_z", "n_u"), "1", "Input matrix G̃ = (0; B_u), constant")),
+            state.momentum_state_equations,
+            "State equations in the generalized momentum ``x̃ = (q, p = M q̇)``: ``q̇ = M⁻¹ p``, "
+            "``ṗ = ½ (∂(q̇ᵀ M q̇)/∂q)ᵀ − g − τ_f + B_u u = Sᵀ q̇ − g − τ_f + B_u u``.",
+            "reverse-mode AD of the kinetic energy at fixed q̇, then q̇ = M⁻¹ p (one LDLᵀ solve)",
+            _STATE_NOTE, input_sizes=x_rule, nonfinite_cause=SINGULAR_MASS,
+        ),
+        KernelSpec(
+            "state_jacobians", ("x", "u"),
+            (Output("A", ("2n+n_z", "2n+n_z"), "1/s, 1/s² (per block)", "∂ẋ/∂x of the velocity form"),
+             Output("B", ("2n+n_z", "n_u"), "ẋ units per input unit", "∂ẋ/∂u = G(x)")),
+            state.state_jacobians,
+            "Jacobians ``A = ∂ẋ/∂x = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]`` and ``B = ∂ẋ/∂u = [[0], [M⁻¹ B_u]]`` "
+            "of the velocity-form state equations at ``(x, u)``.",
+            "rigid robots: the forward-dynamics derivatives (implicit function theorem on the Newton–Euler "
+            "graph); elastic joints and extension states: CasADi AD of f + G u",
+            _STATE_NOTE + " " + _FRICTION_SLOPE_NOTE.format("∂q̈/∂q̇"),
+            input_sizes=x_rule, nonfinite_cause=SINGULAR_MASS,
+        ),
+    ]
+
+
+def _operational_specs() -> list[KernelSpec]:
+    from robodyn.graphs.operational import jacobian_derivative
+
+    return [
+        KernelSpec(
+            "jacobian_derivative", ("q", "qd"),
+            (Output("Jdot", (6, "n"), "m/(rad·s), 1/s (per joint kinds)",
+                    "Time derivative of the geometric Jacobian, linear rows first, base frame"),),
+            jacobian_derivative,
+            "Time derivative ``J̇(q, q̇)`` ``(..., 6, n)`` of the geometric Jacobian: the tool's "
+            "acceleration is ``J q̈ + J̇ q̇`` (linear rows first, base frame).",
+            "forward-mode AD of the Jacobian graph in the direction q̇", group="kinematics",
+        ),
+    ]
+
+
 #: every kernel, in the order listed to users (dynamics first, then kinematics)
-REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _specs()}
+REGISTRY: dict[str, KernelSpec] = {
+    spec.name: spec
+    for spec in sorted((*_specs(), *_state_specs(), *_operational_specs()), key=lambda s: s.group != "dynamics")
+}
 
 for _spec in REGISTRY.values():  # result types importable by name (results pickle)
     if _spec.result_type is not None:
@@ -571,3 +652,35 @@ def _elastic_specs() -> list[KernelSpec]:
 #: rigid kernels they correspond to, for the 2N coordinates ``(q, θ)`` and the N inputs
 ELASTIC_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _elastic_specs()}
 __all__ += ["ELASTIC_REGISTRY"]
+
+
+# ---------------------------------------------------------------------------- elastic joints: state space
+def _elastic_state_specs() -> list[KernelSpec]:
+    """The state-equation and derivative kernels of an elastic-joint robot (2N coordinates)."""
+    from robodyn.graphs import state
+
+    gen = "N·m or N (per coordinate kind)"
+    notes = "Coordinates ``(q, θ)``, links then motors; ``tau`` are the N motor torques."
+    return [*_state_specs(), KernelSpec(
+        "inverse_dynamics_derivatives", ("q", "qd", "qdd"),
+        (Output("dtau_dq", ("n", "n"), f"{gen} per rad or m", "∂τ/∂(q, θ)"),
+         Output("dtau_dqd", ("n", "n"), f"{gen} per rad/s or m/s", "∂τ/∂(q̇, θ̇) (transmission damping)"),
+         Output("M", ("n", "n"), "kg·m², kg·m or kg", "∂τ/∂q̈ = blockdiag(M(q), B_m)")),
+        state.elastic_inverse_dynamics_derivatives,
+        "Derivatives ``(∂τ/∂q, ∂τ/∂q̇, blockdiag(M, B_m))`` of the 2N generalized forces "
+        "``inverse_dynamics``.",
+        "CasADi AD of the links' Newton–Euler graph and the transmission torques", notes,
+    ), KernelSpec(
+        "forward_dynamics_derivatives", ("q", "qd", "tau"),
+        (Output("dqdd_dq", ("n", "n"), "1/s²", "∂q̈/∂(q, θ)"),
+         Output("dqdd_dqd", ("n", "n"), "1/s", "∂q̈/∂(q̇, θ̇)"),
+         Output("dqdd_dtau", ("n", "n_u"), "1/(kg·m²), ...", "∂q̈/∂τ = (0; B_m⁻¹)")),
+        state.elastic_forward_dynamics_derivatives,
+        "Derivatives ``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`` of the 2N accelerations ``forward_dynamics`` under "
+        "the N motor torques.",
+        "CasADi AD of the elastic forward-dynamics graph", notes,
+        input_sizes={"tau": "n_u"}, nonfinite_cause=SINGULAR_MASS,
+    )]
+
+
+ELASTIC_REGISTRY.update({spec.name: spec for spec in _elastic_state_specs()})

@@ -1,0 +1,182 @@
+"""State equations ``ẋ = f(x) + G(x) u`` of a model as SX graphs, and their Jacobians.
+
+Two state vectors (``n`` coordinates, ``n_u`` inputs, ``n_z`` extension states):
+
+**Velocity form** ``x = (q, q̇, z)``::
+
+    q̇ = q̇
+    q̈ = M⁻¹ (−c − g − τ_f)          +  M⁻¹ u        (rigid robots: u = τ, the joint torques)
+    ż = h(q̇, z)                                     (friction states, when the model has them)
+
+so ``f = (q̇, −M⁻¹ (c + g + τ_f), h)`` and ``G = (0; M⁻¹; 0)``. M includes the rotor inertia
+B_m. For an elastic-joint robot the coordinates are ``(q, θ)`` (n = 2N), ``x = (q, θ, q̇, θ̇)``
+and ``G`` maps the N motor torques to the θ̈ rows only: ``G = (0; 0; 0; B_m⁻¹)``.
+
+**Momentum form** ``x̃ = (q, p, z)`` with the generalized momentum ``p = ∂L/∂q̇ = M(q) q̇``.
+Lagrange's equations ``d/dt ∂L/∂q̇ − ∂L/∂q = u − τ_f`` with ``L = T − U``, ``T = ½ q̇ᵀ M(q) q̇``
+give::
+
+    q̇ = M(q)⁻¹ p
+    ṗ = ½ (∂(q̇ᵀ M(q) q̇)/∂q)ᵀ − g(q) − τ_f(q̇) + u        at q̇ = M⁻¹ p
+
+Since ``½ ∂(q̇ᵀ M q̇)/∂q_i = ½ q̇ᵀ (∂M/∂q_i) q̇`` and, with the Christoffel factorization
+``c = S q̇``, ``Ṁ = S + Sᵀ``, this is ``ṗ = Ṁ q̇ − c − g − τ_f + u = Sᵀ q̇ − g − τ_f + u``: the
+``(Ṁ − S) q̇`` of ``d(M q̇)/dt = Ṁ q̇ + M q̈`` with ``M q̈ = u − c − g − τ_f``. So ``f̃ = (M⁻¹ p,
+∂T/∂q|_q̇ − g − τ_f)`` and ``G̃ = (0; I)`` — constant: the input enters the momentum directly.
+For an elastic-joint robot ``g`` is ``(g(q), 0)`` plus the transmission torque ``(e, −e)``
+(``e = K (q − θ) + D (q̇ − θ̇)``) and ``G̃ = (0; 0; 0; I_N)``.
+
+``∂T/∂q`` is taken by reverse-mode AD of the kinetic-energy graph at a fixed q̇, then
+evaluated at ``q̇ = M⁻¹ p`` (one LDLᵀ solve).
+
+The Jacobians ``A = ∂ẋ/∂x``, ``B = ∂ẋ/∂u`` of the velocity form at ``(x, u)`` come, for rigid
+robots, from the forward-dynamics derivatives (:func:`robodyn.graphs.derivatives.forward_dynamics_derivatives`,
+the implicit function theorem on the Newton–Euler graph): ``A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]``,
+``B = [[0], [M⁻¹]]``; for elastic robots and models with extension states by AD of ``f + G u``.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from robodyn.graphs.derivatives import forward_dynamics_derivatives
+from robodyn.graphs.elastic import ElasticTerms
+from robodyn.graphs.forward import ldlt_solve
+from robodyn.graphs.joint_space import JointSpaceModel
+from robodyn.graphs.spatial import SX
+
+__all__ = [
+    "n_z", "state_size", "velocity_state_equations", "momentum_state_equations", "state_jacobians",
+    "input_matrix", "elastic_inverse_dynamics_derivatives", "elastic_forward_dynamics_derivatives",
+]
+
+
+def n_z(model: JointSpaceModel) -> int:
+    """The number of extension states of a model (0 until extensions with states exist)."""
+    return int(getattr(model, "n_z", 0) or 0)
+
+
+def state_size(model: JointSpaceModel) -> int:
+    """``2n + n_z``."""
+    return 2 * model.n + n_z(model)
+
+
+def _elastic(model: JointSpaceModel) -> bool:
+    return isinstance(model.terms, ElasticTerms)
+
+
+def _split(model: JointSpaceModel, x: SX) -> tuple[SX, SX, SX | None]:
+    n = model.n
+    return x[:n], x[n:2 * n], (x[2 * n:] if n_z(model) else None)
+
+
+def input_matrix(model: JointSpaceModel) -> SX:
+    """``B_u`` ``(n, n_u)``: the generalized forces of the coordinates per unit input.
+
+    The identity for rigid robots (the inputs are the joint torques), ``(0; I_N)`` for an
+    elastic-joint robot (the motor torques act on θ).
+    """
+    if _elastic(model):
+        N = model.terms.N
+        return ca.vertcat(SX(N, N), SX.eye(N))
+    return SX.eye(model.n)
+
+
+def _forward(model: JointSpaceModel, q: SX, qd: SX, u: SX, z: SX | None) -> SX:
+    """``q̈`` under the inputs ``u``."""
+    if _elastic(model):
+        return model.terms.forward_dynamics(q, qd, u)
+    if z is not None:  # friction with internal states: the torque depends on z
+        return ldlt_solve(model.mass_matrix(q), model.net_torque(q, qd, u, z=z))
+    return model.forward_dynamics(q, qd, u)
+
+
+def _zdot(model: JointSpaceModel, qd: SX, z: SX | None) -> SX | None:
+    return None if z is None else model.friction_state_derivative(qd, z)
+
+
+def _potential_and_dissipative(model: JointSpaceModel, q: SX, qd: SX, z: SX | None) -> SX:
+    """The generalized forces other than inertia and input: ``g + τ_f`` (rigid; ``g + (e, −e)``
+    for elastic joints), ``(n, 1)``."""
+    if _elastic(model):
+        return model.terms.gravity(q) + model.terms.elastic_torque(q, qd)
+    g = model.terms.rigid_torque(q, None, None)
+    if z is not None:
+        return g + model.friction_torque(qd, z=z)
+    return g + model.friction_torque(qd)
+
+
+def velocity_state_equations(model: JointSpaceModel, x: SX) -> tuple[SX, SX]:
+    """``(f, G)`` of the velocity form: ``f`` ``(2n + n_z, 1)``, ``G`` ``(2n + n_z, n_u)``."""
+    q, qd, z = _split(model, x)
+    n_u = model.terms.dims.n_u
+    zero_u = SX(n_u, 1)
+    qdd0 = _forward(model, q, qd, zero_u, z)
+    if _elastic(model):
+        # θ̈ = B_m⁻¹ (τ + e): affine in τ, the τ-Jacobian is exact and constant
+        u = SX.sym("u", n_u)
+        Gq = ca.jacobian(_forward(model, q, qd, u, z), u)
+    else:
+        Gq = ldlt_solve(model.mass_matrix(q), SX.eye(model.n))
+    parts_f = [qd, qdd0]
+    parts_G = [SX(model.n, n_u), Gq]
+    zd = _zdot(model, qd, z)
+    if zd is not None:
+        parts_f.append(zd)
+        parts_G.append(SX(n_z(model), n_u))
+    return ca.vertcat(*parts_f), ca.vertcat(*parts_G)
+
+
+def momentum_state_equations(model: JointSpaceModel, x: SX) -> tuple[SX, SX]:
+    """``(f̃, G̃)`` of the momentum form ``x̃ = (q, p, z)`` (see the module docstring)."""
+    q, p, z = _split(model, x)
+    n = model.n
+    M = model.mass_matrix(q)
+    qd = ldlt_solve(M, p)
+    v = SX.sym("v", n)  # q̇ held fixed while differentiating T in q
+    dT_dq = ca.substitute(ca.gradient(model.kinetic_energy(q, v), q), v, qd)
+    pdot = dT_dq - _potential_and_dissipative(model, q, qd, z)
+    parts_f = [qd, pdot]
+    parts_G = [SX(n, model.terms.dims.n_u), input_matrix(model)]
+    zd = _zdot(model, qd, z)
+    if zd is not None:
+        parts_f.append(zd)
+        parts_G.append(SX(n_z(model), model.terms.dims.n_u))
+    return ca.vertcat(*parts_f), ca.vertcat(*parts_G)
+
+
+def state_jacobians(model: JointSpaceModel, x: SX, u: SX) -> tuple[SX, SX]:
+    """``(A, B) = (∂ẋ/∂x, ∂ẋ/∂u)`` of the velocity form at ``(x, u)``: ``(2n + n_z, 2n + n_z)``
+    and ``(2n + n_z, n_u)``."""
+    q, qd, z = _split(model, x)
+    n = model.n
+    if not _elastic(model) and z is None:
+        dq, dqd, M_inv = forward_dynamics_derivatives(model, q, qd, u)
+        A = ca.vertcat(ca.horzcat(SX(n, n), SX.eye(n)), ca.horzcat(dq, dqd))
+        return A, ca.vertcat(SX(n, n), M_inv)
+    parts = [qd, _forward(model, q, qd, u, z)]
+    zd = _zdot(model, qd, z)
+    if zd is not None:
+        parts.append(zd)
+    xdot = ca.vertcat(*parts)
+    return ca.jacobian(xdot, x), ca.jacobian(xdot, u)
+
+
+# ---------------------------------------------------------------------------- elastic derivative kernels
+def _jac_x(expr: SX, q: SX, qd: SX) -> tuple[SX, SX]:
+    J = ca.jacobian(expr, ca.vertcat(q, qd))
+    n = q.shape[0]
+    return J[:, :n], J[:, n:]
+
+
+def elastic_inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, SX]:
+    """``(∂τ/∂q, ∂τ/∂q̇, M_2N)`` of the 2N-coordinate inverse dynamics of an elastic-joint robot."""
+    dq, dqd = _jac_x(model.terms.inverse_dynamics(q, qd, qdd), q, qd)
+    return dq, dqd, model.terms.mass_matrix(q)
+
+
+def elastic_forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX) -> tuple[SX, SX, SX]:
+    """``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`` of an elastic-joint robot: ``(2N, 2N)``, ``(2N, 2N)``, ``(2N, N)``."""
+    qdd = model.terms.forward_dynamics(q, qd, tau)
+    dq, dqd = _jac_x(qdd, q, qd)
+    return dq, dqd, ca.jacobian(qdd, tau)
