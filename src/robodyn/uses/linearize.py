@@ -100,22 +100,33 @@ class LinearSystem:
         return np.hstack(blocks)
 
     def controllability_rank(self, *, rtol: float = CONTROLLABILITY_RTOL) -> int:
-        """Rank of the controllability matrix.
+        """Rank of the controllability matrix: the dimension of the controllable subspace.
 
-        Computed on ``[B, ÂB, …, Â^{2n−1}B]`` with ``Â = A/‖A‖₂`` — each block scaled by a
-        constant, so the same rank, without the growth of ``‖A‖^k`` that would hide the
-        first blocks — as the number of singular values above ``rtol · σ_max``
-        (default :data:`CONTROLLABILITY_RTOL` = 1e-9).
+        Computed by the orthogonal staircase (block Krylov with re-orthogonalization), not from
+        the powers ``A^k B``, whose growth as ``‖A‖^k`` would bury the first blocks (an elastic
+        joint's spread of frequencies already does): an orthonormal basis of ``range B``, then
+        repeatedly the part of ``A V`` (V the newest directions) orthogonal to the basis so far.
+        A direction counts when its singular value exceeds ``rtol · ‖B‖₂`` (first step) or
+        ``rtol · ‖A‖₂`` (later steps); default :data:`CONTROLLABILITY_RTOL` = 1e-9.
         """
         if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
             raise ArgumentError(f"controllability_rank: rtol must be in (0, 1), got {rtol!r}")
-        norm = np.linalg.norm(self.A, 2)
-        A = self.A / norm if norm > 0 else self.A
-        blocks = [self.B]
-        for _ in range(self.A.shape[0] - 1):
-            blocks.append(A @ blocks[-1])
-        s = np.linalg.svd(np.hstack(blocks), compute_uv=False)
-        return int((s > rtol * s[0]).sum()) if s.size and s[0] > 0 else 0
+        A, B = self.A, self.B
+        n = A.shape[0]
+        if B.size == 0 or not np.any(B):
+            return 0
+        U, s, _ = np.linalg.svd(B, full_matrices=False)
+        Q = U[:, s > rtol * s[0]]
+        V = Q
+        scale = np.linalg.norm(A, 2)
+        while V.shape[1] and Q.shape[1] < n and scale > 0:
+            W = A @ V
+            for _ in range(2):  # twice is enough (Kahan)
+                W = W - Q @ (Q.T @ W)
+            U, s, _ = np.linalg.svd(W, full_matrices=False)
+            V = U[:, s > rtol * scale]
+            Q = np.hstack([Q, V])
+        return int(Q.shape[1])
 
     @property
     def is_controllable(self) -> bool:
