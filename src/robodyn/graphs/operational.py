@@ -25,7 +25,7 @@ def jacobian_derivative(model: JointSpaceModel, q: SX, qd: SX) -> SX:
 
 
 def task_map_derivatives(task_map: ca.Function, n: int) -> ca.Function:
-    """``(q, q̇) -> (x, J, J̇)`` of a user's task map ``x = φ(q)`` (a ``casadi.Function`` of one
+    """``(q, q̇) -> (x, J, J̇)`` (dense columns, matrices flattened row by row) of a user's task map ``x = φ(q)`` (a ``casadi.Function`` of one
     ``(n, 1)`` input and one ``(m, 1)`` output), by AD.
 
     Raises
@@ -54,5 +54,5 @@ def task_map_derivatives(task_map: ca.Function, n: int) -> ca.Function:
     x = ca.reshape(x, x.numel(), 1)
     J = ca.jacobian(x, q)
     Jdot = ca.jtimes(J, q, qd)
-    return ca.Function("rd_task_map", [q, qd], [ca.densify(x), ca.densify(J), ca.densify(Jdot)],
-                       ["q", "qd"], ["x", "J", "Jdot"])
+    flat = [ca.densify(ca.reshape(e.T, e.numel(), 1)) for e in (x, J, Jdot)]  # row-major, as the registry's
+    return ca.Function("rd_task_map", [q, qd], flat, ["q", "qd"], ["x", "J", "Jdot"])

@@ -18,7 +18,7 @@ J̇ comes from AD of the Jacobian graph (:mod:`robodyn.graphs.operational`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -32,6 +32,14 @@ __all__ = ["CartesianModel", "cartesian_dynamics", "SINGULAR_RCOND"]
 SINGULAR_RCOND = 1e-8
 
 _TASKS = {"position": slice(0, 3), "pose": slice(0, 6)}
+
+
+class TaskMapTerms(NamedTuple):
+    """A task map's coordinates, Jacobian and its time derivative at samples of (q, q̇)."""
+
+    x: np.ndarray
+    J: np.ndarray
+    Jdot: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -112,7 +120,7 @@ def _jacobians(dyn: Any, task: Any, q: np.ndarray, qd: np.ndarray, rows: Any) ->
             raise ArgumentError(f"cartesian_dynamics: {exc}") from None
         m = fn.size_out(0)[0]
         k = Kernel("task_map", ("q", "qd"), (n, n), ("x", "J", "Jdot"), ((m,), (m, n), (m, n)),
-                   backend="casadi", fn=fn)
+                   backend="casadi", fn=fn, result_type=TaskMapTerms)
         _, J, Jdot = k(q, qd)
     else:
         raise ArgumentError(
