@@ -41,7 +41,8 @@ def test_every_dynamics_kernel_builds_from_a_closed_form(parallelogram_terms, na
     f = build_function(parallelogram_terms, spec)
     assert f.name() == f"rd_{name}"
     assert f.name_in() == list(spec.inputs) and f.name_out() == [o.name for o in spec.outputs]
-    assert all(f.size_in(i) == (2, 1) for i in range(f.n_in()))
+    sizes = spec.input_sizes_for(parallelogram_terms.dims)
+    assert all(f.size_in(i) == (k, 1) for i, k in enumerate(sizes))
     for k, shape in enumerate(spec.output_shapes_for(parallelogram_terms.dims)):
         assert f.size_out(k) == (int(np.prod(shape)), 1) and f.sparsity_out(k).is_dense()
 
@@ -62,7 +63,7 @@ def twin():
 def test_closed_form_kernels_equal_the_robot_kernels(twin, name, rng):
     """Every dynamics kernel, derivatives included, to 1e-10 (two derivations, one set of builders)."""
     robot_dyn, sym_dyn = twin
-    args = [rng.uniform(-2, 2, size=(4, 2)) for _ in REGISTRY[name].inputs]
+    args = [rng.uniform(-2, 2, size=(4, k)) for k in REGISTRY[name].input_sizes_for(robot_dyn.terms.dims)]
     a, b = getattr(robot_dyn, name)(*args), getattr(sym_dyn, name)(*args)
     for x, y in zip(a if isinstance(a, tuple) else [a], b if isinstance(b, tuple) else [b]):
         np.testing.assert_allclose(y, x, rtol=1e-10, atol=1e-10 * max(1.0, np.abs(x).max()))

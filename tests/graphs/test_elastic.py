@@ -42,7 +42,9 @@ def states(rng, n_samples=5):
 # --------------------------------------------------------------------------- the registry
 def test_the_elastic_kernels_and_their_sizes(dyn):
     assert dyn.kernel_names == ("mass_matrix", "coriolis", "gravity", "elastic_torque", "coriolis_matrix",
-                                "inverse_dynamics", "forward_dynamics", "kinetic_energy", "potential_energy")
+                                "inverse_dynamics", "forward_dynamics", "kinetic_energy", "potential_energy",
+                                "velocity_state_equations", "momentum_state_equations", "state_jacobians",
+                                "inverse_dynamics_derivatives", "forward_dynamics_derivatives")
     dims = dyn.terms.dims
     assert (dims.n, dims.n_u) == (4, 2)
     assert ELASTIC_REGISTRY["forward_dynamics"].input_sizes_for(dims) == (4, 4, 2)
@@ -194,7 +196,9 @@ def test_compiled_kernels_equal_casadi_evaluator(elastic, backend, rng, tmp_path
     args = {"mass_matrix": (q2,), "coriolis": (q2, qd2), "gravity": (q2,), "elastic_torque": (q2, qd2),
             "coriolis_matrix": (q2, qd2), "inverse_dynamics": (q2, qd2, qdd2),
             "forward_dynamics": (q2, qd2, tau), "kinetic_energy": (q2, qd2), "potential_energy": (q2,)}
-    assert set(args) == set(dyn.kernel_names)
+    state_space = {"velocity_state_equations", "momentum_state_equations", "state_jacobians",
+                   "inverse_dynamics_derivatives", "forward_dynamics_derivatives"}  # tests/uses/test_state_space.py
+    assert set(args) == set(dyn.kernel_names) - state_space
     for name, a in args.items():
         np.testing.assert_allclose(getattr(dyn, name)(*a), getattr(ref, name)(*a), rtol=1e-12, atol=1e-12,
                                    err_msg=name)

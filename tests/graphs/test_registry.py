@@ -56,14 +56,16 @@ def test_specs_are_checked(changes, message):
 
 
 def test_registry_names_and_groups():
-    assert kernel_names(("kinematics",)) == ("fk", "link_poses", "jacobian")
+    assert kernel_names(("kinematics",)) == ("fk", "link_poses", "jacobian", "jacobian_derivative")
     dyn = kernel_names(("dynamics",))
     assert dyn[:3] == ("inverse_dynamics", "rigid_inverse_dynamics", "friction_torque")
     assert {"inverse_dynamics_derivatives", "forward_dynamics_derivatives"} <= set(dyn)
     assert kernel_names() == tuple(REGISTRY)
     multi = {nm: spec.result_type._fields for nm, spec in REGISTRY.items() if spec.result_type is not None}
     assert multi == {"inverse_dynamics_derivatives": ("dtau_dq", "dtau_dqd", "M"),
-                     "forward_dynamics_derivatives": ("dqdd_dq", "dqdd_dqd", "M_inv")}
+                     "forward_dynamics_derivatives": ("dqdd_dq", "dqdd_dqd", "M_inv"),
+                     "velocity_state_equations": ("f", "G"), "momentum_state_equations": ("f", "G"),
+                     "state_jacobians": ("A", "B")}
 
 
 @pytest.fixture(scope="module")

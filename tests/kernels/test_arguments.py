@@ -129,7 +129,7 @@ def test_unknown_kernel_names():
     dyn = rd.dynamics(ROBOT, backend="casadi")
     names = list(REGISTRY)
     assert names[:3] == ["inverse_dynamics", "rigid_inverse_dynamics", "friction_torque"]
-    assert names[-3:] == ["fk", "link_poses", "jacobian"]
+    assert names[-4:] == ["fk", "link_poses", "jacobian", "jacobian_derivative"]
     listing = rf"the kernels are {', '.join(names)}$"
     for call in (dyn.kernel, dyn.function, lambda nm: dyn.build((nm,))):
         with pytest.raises(rd.ArgumentError, match=rf"^no kernel 'no_such' for Robot 'planar_2r': {listing}"):

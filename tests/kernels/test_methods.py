@@ -66,7 +66,7 @@ def fresh():
 def test_fast_path_keeps_signature_docstring_and_keywords(fresh, name, rng):
     spec = REGISTRY[name]
     dyn = fresh
-    args = {s: rng.uniform(-1, 1, size=2) for s in spec.inputs}
+    args = {s: rng.uniform(-1, 1, size=k) for s, k in zip(spec.inputs, spec.input_sizes_for(dyn.terms.dims))}
     first = getattr(dyn, name)(**args)
     method = getattr(dyn, name)
     if dyn.backend == "compiled":

@@ -61,10 +61,10 @@ def input_map(dyn):
 # ---------------------------------------------------------------------------- size rules
 def test_size_rules_with_sums():
     dims = Dims(3, 2, 4)
-    assert size("2n+n_z", dims) == 10 and size("n+n_u+1", dims) == 6 and size("2n", dims) == 6
-    for good in ("2n+n_z", "n+2n_u", "n+3"):
+    assert size("2n+n_z", dims) == 10 and size("n+2n_u+n_z", dims) == 11 and size("2n", dims) == 6
+    for good in ("2n+n_z", "n+2n_u"):
         _check_rule(good)
-    for bad in ("2n+", "+n", "n+m", "n-n_z", "2 n", "n++n_z"):
+    for bad in ("2n+", "+n", "n+m", "n-n_z", "2 n", "n++n_z", "n+1"):
         with pytest.raises(ValueError, match="not a size rule"):
             _check_rule(bad)
     assert REGISTRY["velocity_state_equations"].input_sizes_for(dims) == (10,)
@@ -193,15 +193,32 @@ def test_casadi_functions_equal_the_kernels(rng):
         close(np.asarray(jac(x, u[0])), se.G(x), 1e-10)
 
 
-def test_compiled_kernels_equal_casadi(backend, rng):
-    dyn = rd.dynamics(rd.models.planar_2r(), backend=backend)
-    ref = rd.dynamics(rd.models.planar_2r(), backend="casadi")
+ALL = ("velocity_state_equations", "momentum_state_equations", "state_jacobians",
+       "inverse_dynamics_derivatives", "forward_dynamics_derivatives")
+
+
+@pytest.mark.parametrize("model, names", [
+    (rd.models.planar_2r, ALL[:3]),
+    (rd.models.planar_2r_elastic, ("velocity_state_equations", "forward_dynamics_derivatives")),
+    pytest.param(rd.models.planar_2r_elastic, ALL, marks=pytest.mark.slow),
+], ids=["2r", "2r elastic", "2r elastic all"])
+def test_compiled_kernels_equal_casadi(model, names, backend, rng):
+    """The state-space kernels of a rigid and an elastic model (the elastic derivative kernels
+    included; by default two of the elastic ones, to keep the compile time down), batched and
+    single samples."""
+    dyn = rd.dynamics(model(), backend=backend)
+    ref = rd.dynamics(model(), backend="casadi")
     q, qd, u = random_states(ref, rng)
-    for form in ("velocity", "momentum"):
-        a, b = rd.state_equations(dyn, form=form), rd.state_equations(ref, form=form)
-        x = b.state(q, qd)
-        close(a(x, u), b(x, u), 1e-12)
-        close(a(x[0], u[0]), b(x, u)[0], 1e-12)  # unbatched in, unbatched out
+    qdd = rng.uniform(-3, 3, size=q.shape)
+    x = np.hstack([q, qd])
+    args = {"velocity_state_equations": (x,), "momentum_state_equations": (x,), "state_jacobians": (x, u),
+            "inverse_dynamics_derivatives": (q, qd, qdd), "forward_dynamics_derivatives": (q, qd, u)}
+    for name in names:
+        a = args[name]
+        for r, s in zip(getattr(dyn, name)(*a), getattr(ref, name)(*a)):
+            close(r, s, 1e-12)
+        for r, s in zip(getattr(dyn, name)(*(v[0] for v in a)), getattr(ref, name)(*a)):
+            close(r, s[0], 1e-12)  # unbatched in, unbatched out
 
 
 # ---------------------------------------------------------------------------- errors

@@ -74,8 +74,8 @@ SIGNALS: dict[str, Signal] = {s.name: s for s in (
 )}
 
 _RULE = re.compile(r"(\d*)(n|n_u|n_z)")
-_TERM = r"(?:\d*(?:n_u|n_z|n)|\d+)"
-#: a sum of terms such as ``"2n+n_z"`` (each term a multiple of one size or an integer)
+_TERM = r"\d*(?:n_u|n_z|n)"
+#: a sum of sizes such as ``"2n+n_z"`` (each term a multiple of one size; no constants)
 _SUM = re.compile(rf"{_TERM}(?:\+{_TERM})+")
 _NAME = re.compile(r"[a-z][a-z0-9_]*")
 _OUTPUT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
