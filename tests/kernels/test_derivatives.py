@@ -120,3 +120,25 @@ def test_compiled_derivative_kernels_equal_in_process(rng):
         for args in ((q, qd, x), (q[0], qd[0], x[0])):
             for u, v in zip(getattr(a, name)(*args), getattr(b, name)(*args)):
                 np.testing.assert_allclose(u, v, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(v).max()))
+
+
+# ---------------------------------------------------------------------------- elastic joints
+@pytest.mark.parametrize("name", ["planar_2r_elastic", "flexible_joint"])
+def test_elastic_derivative_kernels_are_the_jacobians_of_their_kernel(name, rng):
+    """The 2N-coordinate derivative kernels of the elastic built-ins (damped or not): each
+    output k is ∂<kernel>/∂(input k), with the N motor torques as τ; ∂τ/∂q̈ = blockdiag(M, B_m)
+    and ∂q̈/∂τ = (0; B_m⁻¹)."""
+    model = getattr(rd.models, name)()
+    dyn = rd.dynamics(model, backend="casadi")
+    n, N = dyn.terms.dims.n, dyn.terms.dims.n_u
+    q, qd, qdd = rng.uniform(-1.5, 1.5, size=(3, n))
+    tau = rng.uniform(-2, 2, size=N)
+    d = dyn.inverse_dynamics_derivatives(q, qd, qdd)
+    for k, jac in enumerate(d):
+        close(jac, fd_jacobian(dyn.inverse_dynamics, [q, qd, qdd], k))
+    close(d.M, dyn.mass_matrix(q), 1e-14)
+    d = dyn.forward_dynamics_derivatives(q, qd, tau)
+    assert d.dqdd_dtau.shape == (n, N)
+    for k, jac in enumerate(d):
+        close(jac, fd_jacobian(dyn.forward_dynamics, [q, qd, tau], k), 1e-6)
+    close(d.dqdd_dtau, np.vstack([np.zeros((N, N)), np.diag(1.0 / np.asarray(model.motor_inertia))]), 1e-14)
