@@ -65,6 +65,16 @@ def _elastic(model: JointSpaceModel) -> bool:
     return isinstance(model.terms, ElasticTerms)
 
 
+def _check_inputs(model: JointSpaceModel) -> None:
+    """The builders know two input maps: the identity (rigid robots, n_u = n) and (0; I_N)."""
+    dims = model.terms.dims
+    if not _elastic(model) and dims.n_u != dims.n:
+        raise ValueError(
+            f"{model.terms.name}: state equations need the inputs to be the n = {dims.n} generalized "
+            f"forces, but the model has n_u = {dims.n_u} inputs"
+        )
+
+
 def _split(model: JointSpaceModel, x: SX) -> tuple[SX, SX, SX | None]:
     n = model.n
     return x[:n], x[n:2 * n], (x[2 * n:] if n_z(model) else None)
@@ -108,6 +118,7 @@ def _potential_and_dissipative(model: JointSpaceModel, q: SX, qd: SX, z: SX | No
 
 def velocity_state_equations(model: JointSpaceModel, x: SX) -> tuple[SX, SX]:
     """``(f, G)`` of the velocity form: ``f`` ``(2n + n_z, 1)``, ``G`` ``(2n + n_z, n_u)``."""
+    _check_inputs(model)
     q, qd, z = _split(model, x)
     n_u = model.terms.dims.n_u
     zero_u = SX(n_u, 1)
@@ -129,6 +140,7 @@ def velocity_state_equations(model: JointSpaceModel, x: SX) -> tuple[SX, SX]:
 
 def momentum_state_equations(model: JointSpaceModel, x: SX) -> tuple[SX, SX]:
     """``(f̃, G̃)`` of the momentum form ``x̃ = (q, p, z)`` (see the module docstring)."""
+    _check_inputs(model)
     q, p, z = _split(model, x)
     n = model.n
     M = model.mass_matrix(q)
@@ -148,6 +160,7 @@ def momentum_state_equations(model: JointSpaceModel, x: SX) -> tuple[SX, SX]:
 def state_jacobians(model: JointSpaceModel, x: SX, u: SX) -> tuple[SX, SX]:
     """``(A, B) = (∂ẋ/∂x, ∂ẋ/∂u)`` of the velocity form at ``(x, u)``: ``(2n + n_z, 2n + n_z)``
     and ``(2n + n_z, n_u)``."""
+    _check_inputs(model)
     q, qd, z = _split(model, x)
     n = model.n
     if not _elastic(model) and z is None:

@@ -43,10 +43,19 @@ def check_dynamics(dyn: Any, where: str) -> Any:
     :class:`robodyn.ArgumentError` that says how to get one."""
     from robodyn.kernels.dynamics import _KernelSet
 
+    from robodyn.graphs.elastic import ElasticTerms
+
     if not isinstance(dyn, _KernelSet) or "velocity_state_equations" not in dyn.kernel_names:
         hint = " (call rd.dynamics(model) first)" if hasattr(dyn, "n") or hasattr(dyn, "joints") else ""
         raise ArgumentError(f"{where}: dyn must be the numeric dynamics of a model, rd.dynamics(model), "
                             f"got {type(dyn).__name__}{hint}")
+    dims = dyn.terms.dims
+    if dims.n_u != dims.n and not isinstance(dyn.terms, ElasticTerms):
+        raise ArgumentError(
+            f"{where}: {getattr(dyn.model, 'name', 'the model')!r} has n_u = {dims.n_u} inputs for n = {dims.n} "
+            "coordinates; the state equations take the inputs as the generalized forces of the "
+            "coordinates (or the motor torques of an elastic-joint robot)"
+        )
     return dyn
 
 
