@@ -240,3 +240,19 @@ def test_errors():
         se.state([0, 0], [0, 0], z=[0.0])
     with pytest.raises(rd.ArgumentError, match=r"name must be 'xdot', 'f' or 'G', got 'g'"):
         se.function("g")
+
+
+def test_models_whose_inputs_are_not_the_generalized_forces_are_refused():
+    """n_u ≠ n outside the elastic-joint robot: no silent identity input map (graph and call)."""
+    from robodyn.graphs.registry import build_function
+    from robodyn.graphs.terms import RigidBodyTerms
+
+    terms = RigidBodyTerms(rd.models.planar_2r())
+    terms.dims = Dims(2, 1)
+    with pytest.raises(ValueError, match=r"planar_2r: state equations need the inputs to be the n = 2 "
+                                         r"generalized forces, but the model has n_u = 1 inputs"):
+        build_function(terms, "velocity_state_equations")
+    dyn = rd.Dynamics(rd.models.planar_2r(), backend="casadi")  # a private kernel set, not the cached one
+    dyn.terms.dims = Dims(2, 1)
+    with pytest.raises(rd.ArgumentError, match=r"^state_equations: 'planar_2r' has n_u = 1 inputs for n = 2 coordinates"):
+        rd.state_equations(dyn)
