@@ -106,12 +106,13 @@ def test_a_robot_with_motors_is_refused(arm):
     )
 
 
-def test_a_robot_with_friction_is_refused(arm):
-    _raises(
-        "elastic robot 'planar_2r': friction on a robot with elastic joints is not implemented yet; "
-        "use a robot without friction (transmission losses: damping)",
-        arm.with_friction(viscous=0.1), 100.0, 0.05,
-    )
+def test_a_robot_with_friction_keeps_it_on_the_motor_side(arm):
+    e = rd.ElasticJointRobot(arm.with_friction(viscous=0.1, coulomb=0.2), 100.0, 0.05)
+    assert e.robot.friction is not None
+    assert e.rigid_limit().friction is not None  # K → ∞: the rigid robot with the same friction
+    np.testing.assert_array_equal(e.rigid_limit().friction.viscous, [0.1, 0.1])
+    assert "friction: the links' friction below acts on the motor side" in e.summary()
+    assert e.fingerprint() != rd.ElasticJointRobot(arm, 100.0, 0.05).fingerprint()
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -176,3 +177,13 @@ def test_dynamics_and_kinematics_of_the_model(elastic):
     with pytest.raises(rd.ArgumentError, match=r"^kinematics\(robot\): robot must be a robodyn\.Robot, got "
                                               r"ElasticJointRobot"):
         rd.kinematics(elastic)
+
+
+def test_lugre_friction_is_refused_on_elastic_joints(arm):
+    lugre = arm.with_friction(model="lugre", sigma0=1e3, sigma1=1.0, viscous=0.1, coulomb=0.2, static=0.3,
+                              stribeck_velocity=0.1)
+    _raises(
+        "elastic robot 'planar_2r': lugre friction (internal bristle states) on elastic joints is not "
+        "implemented; use static friction (viscous, coulomb, static, stribeck_velocity)",
+        lugre, 100.0, 0.05,
+    )

@@ -256,3 +256,37 @@ def test_models_whose_inputs_are_not_the_generalized_forces_are_refused():
     dyn.terms.dims = Dims(2, 1)
     with pytest.raises(rd.ArgumentError, match=r"^state_equations: 'planar_2r' has n_u = 1 inputs for n = 2 coordinates"):
         rd.state_equations(dyn)
+
+
+def test_lugre_bristle_states_are_part_of_the_state(rng):
+    """x = (q, q̇, z) and x̃ = (q, p, z): the ż rows are friction_state_derivative, q̈ the
+    forward dynamics at z, ṗ = Ṁ q̇ + M q̈; the state Jacobians equal central differences."""
+    robot = rd.models.planar_2r().with_friction(model="lugre", sigma0=1e3, sigma1=30.0, viscous=0.1,
+                                                coulomb=[1.0, 0.5], static=[1.5, 0.8], stribeck_velocity=0.2)
+    dyn = rd.dynamics(robot, backend="casadi")
+    vel, mom = rd.state_equations(dyn), rd.state_equations(dyn, form="momentum")
+    assert vel.n_x == 6 and vel.layout == (("q", 2), ("qd", 2), ("z", 2))
+    assert mom.layout == (("q", 2), ("p", 2), ("z", 2))
+    q, qd, u = random_states(dyn, rng)
+    z = rng.uniform(-1e-3, 1e-3, size=(5, 2))
+    x = vel.state(q, qd, z)
+    rates = vel(x, u)
+    close(rates[:, :2], qd, 0)
+    close(rates[:, 2:4], dyn.forward_dynamics(q, qd, u, z), 1e-10)
+    close(rates[:, 4:], dyn.friction_state_derivative(qd, z), 1e-12)
+    xt = mom.state(q, qd, z)
+    M = dyn.mass_matrix(q)
+    Mdot = (dyn.mass_matrix(q + H * qd) - dyn.mass_matrix(q - H * qd)) / (2 * H)
+    pdot = np.einsum("kij,kj->ki", Mdot, qd) + np.einsum("kij,kj->ki", M, rates[:, 2:4])
+    mrates = mom(xt, u)
+    close(mrates[:, 2:4], pdot, 1e-7)
+    close(mrates[:, 4:], rates[:, 4:], 1e-12)
+    A, B = dyn.state_jacobians(x[0], u[0])
+    E = np.eye(6) * H
+    fd = (vel(x[0] + E, u[0]) - vel(x[0] - E, u[0])).T / (2 * H)
+    close(A, fd, 1e-6)
+    close(B, vel.G(x[0]), 1e-12)
+    with pytest.raises(rd.ArgumentError, match="the model has 2 extension states: give z"):
+        vel.state(q, qd)
+    with pytest.raises(rd.ArgumentError, match=r"linearize: models with extension states \(n_z = 2\)"):
+        rd.linearize(dyn, [0.0, 0.0])

@@ -22,9 +22,11 @@ from robodyn.errors import DescriptionError, short_repr
 
 __all__ = ["read_yaml", "robot_to_yaml", "save_yaml"]
 
-_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction")
-_MOTOR_KEYS = ("inertia", "ratio", "coupling")
+_TOP_KEYS = ("name", "gravity", "units", "dh", "joints", "base", "tip", "motors", "friction", "elastic")
+_ELASTIC_KEYS = ("stiffness", "motor_inertia", "damping", "name")
+_MOTOR_KEYS = ("inertia", "ratio", "coupling", "model", "rotor_mass", "rotor_transverse_inertia", "rotor_frames")
 _FRICTION_KEYS = ("viscous", "coulomb", "static", "stribeck_velocity")
+_LUGRE_KEYS = ("sigma0", "sigma1")  # with ``model: lugre``
 _DH_KEYS = ("convention", "links", "tool", "tip_pose")
 _DH_LINK_KEYS = (
     "a", "alpha", "d", "theta", "joint", "offset", "mass", "com", "inertia",
@@ -411,6 +413,7 @@ def read_yaml(path_or_text: Any, *, strict: bool = True) -> RobotRecord:
         else:
             record = _joints_robot(rd, top, name, gravity, strict)
         n = len(record.joints)
+        record = dataclasses.replace(record, elastic=_elastic(rd, top.get("elastic"), n))
         return dataclasses.replace(record, origin=src, motors=_motors(rd, top.get("motors"), n),
                                    friction=_friction(rd, top.get("friction"), n))
     except DescriptionError as exc:
@@ -439,21 +442,53 @@ def _motors(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
                            "ratio": _per_joint_list(rd, m["ratio"], n, "motors", "ratio")}
     if m.get("coupling") is not None:
         out["coupling"] = rd.matrix(m["coupling"], n, "motors", "coupling")
+    if "model" in m:
+        out["model"] = rd.string(m["model"], "motors", "model")
+    for f in ("rotor_mass", "rotor_transverse_inertia"):
+        if m.get(f) is not None:
+            out[f] = _per_joint_list(rd, m[f], n, "motors", f)
+    if m.get("rotor_frames") is not None:  # poses like the joints' ({xyz, rpy | rotation}, file units)
+        frames = m["rotor_frames"]
+        if not isinstance(frames, (list, tuple)) or len(frames) != n:
+            raise rd.error("motors", f"field 'rotor_frames' must be a list of {n} poses (one per joint), "
+                                     f"got {short_repr(frames)}")
+        out["rotor_frames"] = [rd.pose(F, f"motors: rotor_frames[{i}]") for i, F in enumerate(frames)]
     return out
 
 
 def _friction(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
-    """``friction: {viscous, coulomb, static, stribeck_velocity}`` → ``Robot.with_friction``."""
+    """``friction: {viscous, coulomb, static, stribeck_velocity, model, sigma0, sigma1}`` →
+    ``Robot.with_friction`` (``model``: ``static``, the default, or ``lugre``, which needs
+    ``sigma0`` and ``sigma1``; the checks are those of ``with_friction``)."""
     if v is None:
         return None
-    f = rd.mapping(v, "friction", _FRICTION_KEYS)
-    out = {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS
-           if f.get(k) is not None and not (k == "coulomb" and _pairs(f[k]))}
+    f = rd.mapping(v, "friction", _FRICTION_KEYS + ("model",) + _LUGRE_KEYS)
+    out: dict[str, Any] = {k: _per_joint_list(rd, f[k], n, "friction", k) for k in _FRICTION_KEYS + _LUGRE_KEYS
+                           if f.get(k) is not None and not (k == "coulomb" and _pairs(f[k]))}
+    if f.get("model") is not None:
+        out["model"] = rd.string(f["model"], "friction", "model")
     if f.get("coulomb") is not None and _pairs(f["coulomb"]):
         c = f["coulomb"]
         if len(c) != n:
             raise rd.error("friction", f"field 'coulomb' must give {n} pairs (F_C+, F_C-), got {len(c)}")
         out["coulomb"] = [[float(x) for x in rd.vector(pair, 2, "friction", "coulomb")] for pair in c]
+    return out
+
+
+def _elastic(rd: _Reader, v: Any, n: int) -> dict[str, Any] | None:
+    """``elastic: {stiffness, motor_inertia, damping, name}`` → the arguments of
+    ``ElasticJointRobot`` besides the robot (SI: N·m/rad or N/m, kg·m², N·m·s/rad or N·s/m;
+    never converted by ``units``); the model checks the values."""
+    if v is None:
+        return None
+    e = rd.mapping(v, "elastic", _ELASTIC_KEYS)
+    for req in ("stiffness", "motor_inertia"):
+        if e.get(req) is None:
+            raise rd.error("elastic", f"missing field {req!r}")
+    out: dict[str, Any] = {k: _per_joint_list(rd, e[k], n, "elastic", k)
+                           for k in ("stiffness", "motor_inertia", "damping") if e.get(k) is not None}
+    if e.get("name") is not None:
+        out["name"] = rd.string(e["name"], "elastic", "name")
     return out
 
 
@@ -655,15 +690,27 @@ def _rigid_inverse(T: np.ndarray) -> np.ndarray:
     return Ti
 
 
+def _elastic_doc(model: Any) -> dict[str, Any]:
+    """The ``elastic:`` section of an elastic-joint robot (damping and name only when not the defaults)."""
+    doc: dict[str, Any] = {"stiffness": _fl(model.stiffness), "motor_inertia": _fl(model.motor_inertia)}
+    if np.any(np.asarray(model.damping) != 0.0):
+        doc["damping"] = _fl(model.damping)
+    if model.name != f"{model.robot.name}_elastic":
+        doc["name"] = model.name
+    return doc
+
+
 def robot_to_yaml(robot: Any) -> str:
     """The robodyn YAML text of a robot (SI units), read back by :func:`robodyn.robot_from_yaml` exactly.
 
     Parameters
     ----------
-    robot : Robot
+    robot : Robot or ElasticJointRobot
         Any robot. A DH robot is written as its DH table (``dh:``) when that reproduces every
         array bit for bit (it does for robots built by :meth:`Robot.from_dh`); every other robot
-        is written in the ``joints:`` form with rotation matrices.
+        is written in the ``joints:`` form with rotation matrices. An elastic-joint robot is
+        written as its links' robot plus an ``elastic:`` section (stiffness, motor_inertia,
+        damping when not zero, name when not the default ``<robot name>_elastic``).
 
     Returns
     -------
@@ -672,6 +719,9 @@ def robot_to_yaml(robot: Any) -> str:
         ``.inf``. Motors (rotor inertias, ratios, coupling) and friction coefficients are
         written too.
     """
+    elastic = None
+    if hasattr(robot, "stiffness") and hasattr(robot, "robot"):  # an ElasticJointRobot (no model import here)
+        elastic, robot = _elastic_doc(robot), robot.robot
     doc: dict[str, Any] = {
         "name": robot.name,
         "gravity": _fl(robot.gravity),
@@ -709,12 +759,23 @@ def robot_to_yaml(robot: Any) -> str:
         doc["motors"] = {"inertia": _fl(m.inertia), "ratio": _fl(m.ratio)}
         if not np.array_equal(m.coupling, np.diag(m.ratio)):
             doc["motors"]["coupling"] = _fl(m.coupling)
+        if m.model != "simplified":  # the complete rotor model: every rotor field, exactly
+            doc["motors"]["model"] = m.model
+            doc["motors"]["rotor_mass"] = _fl(m.rotor_mass)
+            doc["motors"]["rotor_transverse_inertia"] = _fl(m.rotor_transverse_inertia)
+            doc["motors"]["rotor_frames"] = [_pose_dict(F) for F in m.rotor_frames]
     if robot.friction is not None:
         fr = robot.friction
         doc["friction"] = {k: _fl(getattr(fr, k)) for k in _FRICTION_KEYS}
         C = np.asarray(fr.coulomb)
         if np.array_equal(C[:, 0], C[:, 1]):
             doc["friction"]["coulomb"] = _fl(C[:, 0])
+        if fr.model != "static":  # static friction files stay as they were
+            doc["friction"]["model"] = fr.model
+            for k in _LUGRE_KEYS:
+                doc["friction"][k] = _fl(getattr(fr, k))
+    if elastic is not None:
+        doc["elastic"] = elastic
     return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 

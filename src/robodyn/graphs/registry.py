@@ -65,7 +65,7 @@ SIGNALS: dict[str, Signal] = {s.name: s for s in (
     Signal("u", "n_u", "N·m or N", "Model inputs"),
     Signal("tau_m", "n_u", "N·m", "Motor torques, before the gears"),
     Signal("theta", "n_u", "rad", "Motor positions after the reduction (θ_i = θ_m,i / n_r,i)"),
-    Signal("z", "n_z", "m", "Internal states of the extensions (LuGre bristle deflections)"),
+    Signal("z", "n_z", "rad (R) or m (P)", "Internal states of the extensions (LuGre bristle deflections)"),
     Signal("x", "2n", "rad, m, rad/s, m/s", "State; its layout is documented per kernel"),
     Signal("t", "1", "s", "Time"),
     Signal("dt", "1", "s", "Time step"),
@@ -345,7 +345,8 @@ def _specs() -> list[KernelSpec]:
             lambda m, q, qd: m.terms.coriolis_matrix(q, qd),
             "Christoffel factorization ``S(q, q̇)`` with ``c = S q̇`` and ``Ṁ − 2S`` skew-symmetric.",
             "Christoffel symbols by AD of the CRBA graph",
-            "Motor inertia is constant and contributes nothing to ``S`` (nor to ``c``).",
+            "The simplified motor inertia B_m is constant and contributes nothing to ``S`` (nor to ``c``); "
+            "the rotors of the complete rotor model are bodies of ``M(q)`` and enter both.",
         ),
         KernelSpec(
             "forward_dynamics", ("q", "qd", "tau"), (Output("qdd", ("n",), "rad/s² or m/s²", "Joint accelerations"),),
@@ -605,6 +606,16 @@ def _elastic_specs() -> list[KernelSpec]:
             notes,
         ),
         KernelSpec(
+            "friction_torque", ("qd",), vec("tau_f", "Friction torques (zero on the link rows)"),
+            lambda m, qd: m.terms.friction_torque(qd, smoothing=m.smoothing),
+            "Friction torques ``(0, τ_f(θ̇))`` of the 2N coordinates: the robot's friction acts on the "
+            "motors (zero without friction).",
+            "the friction terms of the robot (viscous, Coulomb, Stribeck) at the motor velocities θ̇",
+            notes + " " + _FRICTION_NOTE + " The friction of the robot given to "
+            ":class:`robodyn.ElasticJointRobot` is that of the motor side (bearings, gears: before "
+            "the spring), so that the rigid limit K → ∞ is the robot with that friction.",
+        ),
+        KernelSpec(
             "coriolis_matrix", ("q", "qd"),
             (Output("S", ("n", "n"), "kg·m²/s (per joint kinds)", "Factorization matrix blockdiag(S(q, q̇), 0)"),),
             lambda m, q, qd: m.terms.coriolis_matrix(q, qd),
@@ -614,20 +625,22 @@ def _elastic_specs() -> list[KernelSpec]:
         KernelSpec(
             "inverse_dynamics", ("q", "qd", "qdd"),
             vec("tau", "Generalized forces of the 2N coordinates"),
-            lambda m, q, qd, qdd: m.terms.inverse_dynamics(q, qd, qdd),
-            "Generalized forces ``blockdiag(M(q), B_m) q̈ + (c, 0) + (g, 0) + (e, −e)`` of the 2N "
-            "coordinates, ``e = K (q − θ) + D (q̇ − θ̇)``; along a motion of the model the link rows "
-            "are zero and the motor rows are the motor torques τ.",
-            "Newton–Euler of the links, + B_m θ̈, + the transmission torques",
+            lambda m, q, qd, qdd: m.terms.inverse_dynamics(q, qd, qdd, smoothing=m.smoothing),
+            "Generalized forces ``blockdiag(M(q), B_m) q̈ + (c, 0) + (g, 0) + (e, −e) + (0, τ_f(θ̇))`` "
+            "of the 2N coordinates, ``e = K (q − θ) + D (q̇ − θ̇)``, ``τ_f`` the robot's friction at "
+            "the motor velocities; along a motion of the model the link rows are zero and the motor "
+            "rows are the motor torques τ.",
+            "Newton–Euler of the links, + B_m θ̈, + the transmission torques, + the motor-side friction",
             notes + " A trajectory ``(q, θ)`` whose link rows are not zero is not a motion of the "
             "model: no input acts on the links.",
         ),
         KernelSpec(
             "forward_dynamics", ("q", "qd", "tau"),
             (Output("qdd", ("n",), "rad/s² or m/s²", "Accelerations of the 2N coordinates"),),
-            lambda m, q, qd, tau: m.terms.forward_dynamics(q, qd, tau),
-            "Accelerations ``q̈ = M(q)⁻¹ (−c − g − e)``, ``θ̈ = B_m⁻¹ (τ + e)`` of the 2N coordinates "
-            "under the N motor torques ``tau`` (``e = K (q − θ) + D (q̇ − θ̇)``).",
+            lambda m, q, qd, tau: m.terms.forward_dynamics(q, qd, tau, smoothing=m.smoothing),
+            "Accelerations ``q̈ = M(q)⁻¹ (−c − g − e)``, ``θ̈ = B_m⁻¹ (τ + e − τ_f(θ̇))`` of the 2N "
+            "coordinates under the N motor torques ``tau`` (``e = K (q − θ) + D (q̇ − θ̇)``, ``τ_f`` "
+            "the robot's friction at the motor velocities).",
             "CRBA + unrolled LDLᵀ solve for the links, B_m⁻¹ for the motors",
             notes + " ``tau`` has N = n_u entries: the motor torques after the reduction, acting on θ.",
             input_sizes={"tau": "n_u"},
@@ -645,6 +658,30 @@ def _elastic_specs() -> list[KernelSpec]:
             "Potential energy ``U = U_g(q) + ½ (q − θ)ᵀ K (q − θ)`` (U_g zero at the base origin).",
             "body poses, + the spring energy", notes,
         ),
+        KernelSpec(
+            "link_inverse_dynamics", ("q", "qd", "qdd", "qddd", "qdddd"),
+            (
+                Output("theta", ("n_u",), "rad (R) or m (P)", "Motor positions after the reduction"),
+                Output("thetad", ("n_u",), "rad/s or m/s", "Motor velocities"),
+                Output("thetadd", ("n_u",), "rad/s² or m/s²", "Motor accelerations"),
+                Output("tau", ("n_u",), _TAU, "Motor torques after the reduction"),
+            ),
+            lambda m, q, qd, qdd, qddd, qdddd: m.terms.link_inverse_dynamics(
+                q, qd, qdd, qddd, qdddd, smoothing=m.smoothing),
+            "Inverse dynamics along a smooth link trajectory (the model is flat in q): from the N link "
+            "positions and their first four time derivatives, ``θ = q + K⁻¹ τ_r`` with "
+            "``τ_r = M(q) q̈ + c(q, q̇) + g(q)``, its derivatives ``θ̇``, ``θ̈`` and the motor torques "
+            "``τ = B_m θ̈ + τ_r + τ_f(θ̇)`` (``τ_f`` the robot's friction, motor side).",
+            "Newton–Euler of the links for τ_r; τ̇_r and τ̈_r by forward-mode AD (casadi.jtimes) of that "
+            "graph along the jet (q̇, q̈, q⃛, q⁗), exact",
+            "Every input and output has N = n_u entries (links, respectively motors): ``(q, θ)`` with "
+            "``θ = theta`` and ``(q̇, θ̇)`` with ``θ̇ = thetad`` is the state of the 2N model from which "
+            "``forward_dynamics`` driven by ``tau`` reproduces the link trajectory. Only for a model "
+            "without transmission damping: with D ≠ 0 the motor position solves the ODE "
+            "``K (θ − q) + D (θ̇ − q̇) = τ_r`` and is not a function of the jet, and the kernel is "
+            "refused (:class:`robodyn.ArgumentError`).",
+            input_sizes={"q": "n_u", "qd": "n_u", "qdd": "n_u", "qddd": "n_u", "qdddd": "n_u"},
+        ),
     ]
 
 
@@ -652,6 +689,94 @@ def _elastic_specs() -> list[KernelSpec]:
 #: rigid kernels they correspond to, for the 2N coordinates ``(q, θ)`` and the N inputs
 ELASTIC_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _elastic_specs()}
 __all__ += ["ELASTIC_REGISTRY"]
+
+for _spec in ELASTIC_REGISTRY.values():  # result types importable by name (results pickle)
+    if _spec.result_type is not None:
+        globals()[_spec.result_type.__name__] = _spec.result_type
+del _spec
+
+
+# ---------------------------------------------------------------------------- extension states
+_STATE_NOTE = (
+    "The robot has LuGre friction: ``z`` (the last input) holds the bristle deflection of every "
+    "joint, rad (R) or m (P), and the friction torque is ``σ0 z + σ1 ż + σ2 q̇`` with "
+    "``ż = q̇ − σ0 |q̇| z / g(q̇)``, ``g(q̇) = F_C + (F_S − F_C) e^{−(q̇/v_s)²}``."
+)
+
+
+def _stateful_specs() -> list[KernelSpec]:
+    """The kernels of a robot whose extensions have internal states (``n_z > 0``, LuGre friction):
+    those of :data:`REGISTRY`, with ``z`` as the last input of every kernel whose value depends on
+    the friction, plus ``friction_state_derivative``; the others are the same entries."""
+    import dataclasses
+
+    def with_z(spec: KernelSpec, build: Callable[..., Any], summary: str, notes: str) -> KernelSpec:
+        new = dataclasses.replace(spec, inputs=spec.inputs + ("z",), build=build, summary=summary,
+                                  notes=_STATE_NOTE + " " + notes)
+        object.__setattr__(new, "_result_type", spec.result_type)  # one result type per name (pickling)
+        return new
+
+    at_z = " Derivatives are at fixed ``z`` (the state is an input): friction enters through " \
+           "``∂(σ1 ż + σ2 q̇)/∂q̇ = σ1 (1 − σ0 z ∂(|q̇|/g)/∂q̇) + σ2``; ``∂τ/∂z`` is ``σ0 + σ1 ∂ż/∂z`` " \
+           "(by AD of ``dyn.function('inverse_dynamics')``)."
+    R = REGISTRY
+    changed = {
+        "inverse_dynamics": with_z(
+            R["inverse_dynamics"], lambda m, q, qd, qdd, z: m.inverse_dynamics(q, qd, qdd, z),
+            "Joint torques ``τ = (M + B_m) q̈ + c + g + τ_f(q̇, z)`` (Newton–Euler; motors included when "
+            "the robot has them; LuGre friction at the bristle state z).",
+            "The rigid part alone is ``rigid_inverse_dynamics``, the friction alone ``friction_torque``."),
+        "friction_torque": with_z(
+            R["friction_torque"], lambda m, qd, z: m.friction_torque(qd, z),
+            "LuGre friction torques ``τ_f(q̇, z) = σ0 z + σ1 ż + σ2 q̇``.",
+            "``inverse_dynamics = rigid_inverse_dynamics + B_m q̈ + friction_torque``."),
+        "forward_dynamics": with_z(
+            R["forward_dynamics"], lambda m, q, qd, tau, z: m.forward_dynamics(q, qd, tau, z),
+            "Joint accelerations ``q̈ = (M + B_m)⁻¹ (τ − τ_f(q̇, z) − c − g)`` (CRBA + LDLᵀ), LuGre "
+            "friction at the bristle state z.",
+            "With ``friction_state_derivative`` it gives the state equations of ``(q, q̇, z)`` "
+            "(``robot.state_layout``)."),
+        "motor_inverse_dynamics": with_z(
+            R["motor_inverse_dynamics"],
+            lambda m, q, qd, qdd, z: m.motor_side(m.inverse_dynamics(q, qd, qdd, z), matrix=False),
+            "Motor torques before the gears ``τ_m = Γ⁻ᵀ τ`` for the link motion (q, q̇, q̈), LuGre "
+            "friction at the bristle state z and rotor inertia included (``τ = Γᵀ τ_m``).",
+            "Without motors Γ = I: the link-side torques."),
+        "inverse_dynamics_derivatives": with_z(
+            R["inverse_dynamics_derivatives"],
+            lambda m, q, qd, qdd, z: inverse_dynamics_derivatives(m.with_state(z), q, qd, qdd),
+            "Derivatives of the inverse dynamics ``(∂τ/∂q, ∂τ/∂q̇, M + B_m)`` at fixed bristle state z "
+            "(as Pinocchio's ``computeRNEADerivatives``).", at_z),
+        "forward_dynamics_derivatives": with_z(
+            R["forward_dynamics_derivatives"],
+            lambda m, q, qd, tau, z: forward_dynamics_derivatives(m.with_state(z), q, qd, tau),
+            "Derivatives of the forward dynamics ``(∂q̈/∂q, ∂q̈/∂q̇, (M + B_m)⁻¹)`` at fixed bristle "
+            "state z (as Pinocchio's ``computeABADerivatives``).", at_z),
+    }
+    state = KernelSpec(
+        "friction_state_derivative", ("qd", "z"),
+        (Output("zd", ("n_z",), "rad/s (R) or m/s (P)", "Rates of the bristle deflections"),),
+        lambda m, qd, z: m.friction_state_derivative(qd, z),
+        "LuGre bristle dynamics ``ż = q̇ − σ0 |q̇| z / g(q̇)``, ``g(q̇) = F_C + (F_S − F_C) "
+        "e^{−(q̇/v_s)²}``, per joint.",
+        "the LuGre state equation of every joint",
+        "Its steady state at constant q̇ is ``z = sgn(q̇) g(q̇)/σ0`` (``rd.lugre_steady_state``). "
+        "Stiff for large σ0 (rate ``σ0 |q̇|/g``): integrate with an implicit method. ``|q̇|`` is kept "
+        "exact (Lipschitz; ``smoothing=`` does not change it).",
+    )
+    specs: list[KernelSpec] = []
+    for name, spec in R.items():
+        specs.append(changed.get(name, spec))
+        if name == "friction_torque":
+            specs.append(state)
+    return specs
+
+
+#: the kernels of a robot with extension states (LuGre friction): ``z`` is the last input of
+#: ``inverse_dynamics``, ``friction_torque``, ``forward_dynamics``, ``motor_inverse_dynamics`` and
+#: the two derivative kernels; ``friction_state_derivative(qd, z)`` is added; the rest as in REGISTRY
+STATEFUL_REGISTRY: dict[str, KernelSpec] = {spec.name: spec for spec in _stateful_specs()}
+__all__ += ["STATEFUL_REGISTRY"]
 
 
 # ---------------------------------------------------------------------------- elastic joints: state space

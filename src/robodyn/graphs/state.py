@@ -24,7 +24,9 @@ Since ``½ ∂(q̇ᵀ M q̇)/∂q_i = ½ q̇ᵀ (∂M/∂q_i) q̇`` and, with th
 ``(Ṁ − S) q̇`` of ``d(M q̇)/dt = Ṁ q̇ + M q̈`` with ``M q̈ = u − c − g − τ_f``. So ``f̃ = (M⁻¹ p,
 ∂T/∂q|_q̇ − g − τ_f)`` and ``G̃ = (0; I)`` — constant: the input enters the momentum directly.
 For an elastic-joint robot ``g`` is ``(g(q), 0)`` plus the transmission torque ``(e, −e)``
-(``e = K (q − θ) + D (q̇ − θ̇)``) and ``G̃ = (0; 0; 0; I_N)``.
+(``e = K (q − θ) + D (q̇ − θ̇)``), ``τ_f`` is ``(0, τ_f(θ̇))`` (the robot's friction on the motor
+side) and ``G̃ = (0; 0; 0; I_N)``. With LuGre friction ``τ_f = τ_f(q̇, z)`` and the rows
+``ż = h(q̇, z)`` follow in both forms.
 
 ``∂T/∂q`` is taken by reverse-mode AD of the kinetic-energy graph at a fixed q̇, then
 evaluated at ``q̇ = M⁻¹ p`` (one LDLᵀ solve).
@@ -95,7 +97,7 @@ def input_matrix(model: JointSpaceModel) -> SX:
 def _forward(model: JointSpaceModel, q: SX, qd: SX, u: SX, z: SX | None) -> SX:
     """``q̈`` under the inputs ``u``."""
     if _elastic(model):
-        return model.terms.forward_dynamics(q, qd, u)
+        return model.terms.forward_dynamics(q, qd, u, smoothing=model.smoothing)
     if z is not None:  # friction with internal states: the torque depends on z
         return ldlt_solve(model.mass_matrix(q), model.net_torque(q, qd, u, z=z))
     return model.forward_dynamics(q, qd, u)
@@ -106,10 +108,11 @@ def _zdot(model: JointSpaceModel, qd: SX, z: SX | None) -> SX | None:
 
 
 def _potential_and_dissipative(model: JointSpaceModel, q: SX, qd: SX, z: SX | None) -> SX:
-    """The generalized forces other than inertia and input: ``g + τ_f`` (rigid; ``g + (e, −e)``
-    for elastic joints), ``(n, 1)``."""
+    """The generalized forces other than inertia and input: ``g + τ_f`` (rigid; ``g + (e, −e) +
+    (0, τ_f(θ̇))`` for elastic joints, friction on the motor side), ``(n, 1)``."""
     if _elastic(model):
-        return model.terms.gravity(q) + model.terms.elastic_torque(q, qd)
+        t = model.terms
+        return t.gravity(q) + t.elastic_torque(q, qd) + t.friction_torque(qd, smoothing=model.smoothing)
     g = model.terms.rigid_torque(q, None, None)
     if z is not None:
         return g + model.friction_torque(qd, z=z)
@@ -184,12 +187,12 @@ def _jac_x(expr: SX, q: SX, qd: SX) -> tuple[SX, SX]:
 
 def elastic_inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, SX]:
     """``(∂τ/∂q, ∂τ/∂q̇, M_2N)`` of the 2N-coordinate inverse dynamics of an elastic-joint robot."""
-    dq, dqd = _jac_x(model.terms.inverse_dynamics(q, qd, qdd), q, qd)
+    dq, dqd = _jac_x(model.terms.inverse_dynamics(q, qd, qdd, smoothing=model.smoothing), q, qd)
     return dq, dqd, model.terms.mass_matrix(q)
 
 
 def elastic_forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX) -> tuple[SX, SX, SX]:
     """``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`` of an elastic-joint robot: ``(2N, 2N)``, ``(2N, 2N)``, ``(2N, N)``."""
-    qdd = model.terms.forward_dynamics(q, qd, tau)
+    qdd = model.terms.forward_dynamics(q, qd, tau, smoothing=model.smoothing)
     dq, dqd = _jac_x(qdd, q, qd)
     return dq, dqd, ca.jacobian(qdd, tau)

@@ -40,7 +40,10 @@ from robodyn.model.summary import summary
 from robodyn.model.validate import validate_robot
 from robodyn.errors import DescriptionError, DescriptionWarning, short_repr, user_stacklevel
 
-__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot"]
+__all__ = ["Joint", "Body", "Limits", "Motors", "Friction", "LockedJoint", "Robot", "FRICTION_MODELS"]
+
+#: the friction models of :meth:`Robot.with_friction`
+FRICTION_MODELS = ("static", "lugre")
 
 _INF = math.inf
 
@@ -108,19 +111,57 @@ class Limits(NamedTuple):
 @dataclass(frozen=True, eq=False)
 class Motors:
     """Motors on the joints: rotor inertias ``I_m`` (kg·m²), reduction ratios ``n_r`` and the
-    transmission coupling matrix ``Γ`` (``θ_m = Γ q``; diagonal ``diag(n_r)`` when uncoupled)."""
+    transmission coupling matrix ``Γ`` (``θ_m = Γ q``; diagonal ``diag(n_r)`` when uncoupled).
+
+    ``model`` is ``"simplified"`` (the lecture's assumption: only the rotors' spin about their
+    own axes counts, a constant ``B_m = Γᵀ diag(I_m) Γ`` added to ``M``) or ``"complete"``:
+    rotor *i* is a rigid body carried by link *i − 1* (the base for *i = 1*) with mass
+    ``rotor_mass[i]`` (kg), axial inertia ``inertia[i]`` and transverse inertia
+    ``rotor_transverse_inertia[i]`` (kg·m², about its centre of mass), its centre of mass at the
+    origin of ``rotor_frames[i]`` (4×4 pose in the frame ``F_{i-1}`` of the carrying body) and
+    spinning about that frame's z axis at the carrier's angular velocity plus ``θ̇_m,i``. The
+    three rotor fields are ``None`` for the simplified model.
+    """
 
     inertia: np.ndarray
     ratio: np.ndarray
     coupling: np.ndarray
+    model: str = "simplified"
+    rotor_mass: np.ndarray | None = None
+    rotor_transverse_inertia: np.ndarray | None = None
+    rotor_frames: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         _freeze_fields(self, ("inertia", "ratio", "coupling"), "motors:")
+        if not isinstance(self.model, str):
+            raise DescriptionError(f"motors: model: expected 'simplified' or 'complete', got {short_repr(self.model)}")
+        present = tuple(f for f in ("rotor_mass", "rotor_transverse_inertia", "rotor_frames")
+                        if getattr(self, f) is not None)
+        _freeze_fields(self, present, "motors:")
 
     @property
     def reflected_inertia(self) -> np.ndarray:
-        """``B_m = Γᵀ diag(I_m) Γ`` (n, n), the motor inertia seen at the joints."""
+        """``B_m = Γᵀ diag(I_m) Γ`` (n, n), the motor inertia seen at the joints (the whole rotor
+        contribution in the simplified model, its spin part in the complete one)."""
         return self.coupling.T @ np.diag(self.inertia) @ self.coupling
+
+
+def _default_rotor_frame(placement: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """The pose, in the carrying body's frame, of a rotor at the joint's origin spinning about
+    the joint's axis: the joint placement, turned so that its z axis is the joint axis (the
+    placement itself when the axis is z, as for every DH joint)."""
+    a = np.asarray(axis, dtype=float)
+    if np.array_equal(a, (0.0, 0.0, 1.0)):
+        R = np.eye(3)
+    elif np.array_equal(a, (0.0, 0.0, -1.0)):
+        R = np.diag([1.0, -1.0, -1.0])
+    else:  # the smallest rotation taking z onto a (Rodrigues)
+        v = np.cross((0.0, 0.0, 1.0), a)
+        K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+        R = np.eye(3) + K + K @ K / (1.0 + a[2])
+    T = np.eye(4)
+    T[:3, :3] = R
+    return np.asarray(placement, dtype=float) @ T
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,7 +170,10 @@ class Friction:
 
     ``viscous`` F_V (N·m·s/rad), ``coulomb`` ``(n, 2)``: the levels F_C+ (q̇ > 0) and F_C−
     (q̇ < 0) (N·m, magnitudes; equal for symmetric friction), Stribeck: ``static`` F_S (N·m) and
-    ``stribeck_velocity`` v_s (rad/s). The LuGre model adds ``sigma0``, ``sigma1``.
+    ``stribeck_velocity`` v_s (rad/s). ``model`` is ``"static"`` (the torque is a function of
+    q̇; ``sigma0`` and ``sigma1`` are zero) or ``"lugre"`` (the dynamic LuGre model with one
+    bristle state per joint: ``sigma0`` σ0 > 0, the bristle stiffness, N·m/rad or N/m, and
+    ``sigma1`` σ1 > 0, the bristle damping, N·m·s/rad or N·s/m; ``viscous`` is its σ2).
     """
 
     viscous: np.ndarray
@@ -138,9 +182,18 @@ class Friction:
     stribeck_velocity: np.ndarray
     sigma0: np.ndarray
     sigma1: np.ndarray
+    model: str = "static"
 
     def __post_init__(self) -> None:
         _freeze_fields(self, ("viscous", "coulomb", "static", "stribeck_velocity", "sigma0", "sigma1"), "friction:")
+        if not isinstance(self.model, str) or self.model not in FRICTION_MODELS:
+            raise DescriptionError(
+                f"friction: model must be one of {', '.join(map(repr, FRICTION_MODELS))}, got {short_repr(self.model)}")
+
+    @property
+    def n_z(self) -> int:
+        """Internal friction states: one bristle deflection per joint for LuGre, else 0."""
+        return len(self.viscous) if self.model == "lugre" else 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,6 +312,11 @@ class Robot(RobotData):
         :meth:`with_motors` and :meth:`with_friction`.
         """
         fields = {f.name: getattr(record, f.name) for f in dataclasses.fields(RobotData)}
+        if record.elastic is not None:  # never drop the elastic joints of a description silently
+            raise DescriptionError(
+                f"{record.origin or record.name}: the description has elastic joints ('elastic:'): "
+                "it is an ElasticJointRobot, read it with rd.load or rd.robot_from_yaml"
+            )
         try:
             with quiet_validation() if record.checked else contextlib.nullcontext():
                 robot = cls(**fields)
@@ -291,8 +349,12 @@ class Robot(RobotData):
 
     @property
     def state_layout(self) -> tuple[tuple[str, int], ...]:
-        """The state ``x = (q, q̇)`` (model protocol)."""
-        return (("q", self.n), ("qd", self.n))
+        """The state ``x = (q, q̇)``, and ``z`` (the LuGre bristle deflections, rad or m, one per
+        joint) after them for a robot with LuGre friction (model protocol)."""
+        layout = (("q", self.n), ("qd", self.n))
+        if self.friction is not None and self.friction.n_z:
+            layout += (("z", self.friction.n_z),)
+        return layout
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -366,16 +428,85 @@ class Robot(RobotData):
         ratio: Sequence[float],
         *,
         coupling: np.ndarray | None = None,
+        model: str = "simplified",
+        rotor_mass: Sequence[float] | float | None = None,
+        rotor_transverse_inertia: Sequence[float] | float | None = None,
+        rotor_frames: Sequence[np.ndarray] | np.ndarray | None = None,
     ) -> "Robot":
-        """A new robot with motors: rotor inertias ``I_m`` (kg·m², ≥ 0), reduction ratios ``n_r``
-        (non-zero; a negative ratio reverses the motor) and optional coupling matrix ``Γ``
-        (``θ_m = Γ q``, non-singular, default ``diag(n_r)``)."""
+        """A new robot with motors (rotor *i* drives joint *i* through the transmission).
+
+        Parameters
+        ----------
+        inertia : float or (n,) array
+            Rotor inertias ``I_m`` about their spin axes, kg·m² (≥ 0).
+        ratio : float or (n,) array
+            Reduction ratios ``n_r`` (non-zero; a negative ratio reverses the motor):
+            rad/rad for R joints, rad/m for P joints (a screw).
+        coupling : (n, n) array, optional
+            Transmission matrix ``Γ``, ``θ_m = Γ q`` (non-singular; default ``diag(n_r)``).
+        model : {"simplified", "complete"}
+            ``"simplified"`` (default, the lecture's assumption): only the rotors' spin counts,
+            ``M(q) + Γᵀ diag(I_m) Γ``, nothing in ``c`` or ``g``. ``"complete"``: each rotor is
+            a rigid body carried by link *i − 1* (the base for *i = 1*), its angular velocity
+            the carrier's plus ``θ̇_m,i`` about its axis, so that the gyroscopic couplings
+            appear in ``M(q)`` and ``c(q, q̇)`` and the rotor masses in ``M`` and ``g(q)``. The
+            link masses are then those of the links without their rotors.
+        rotor_mass : float or (n,) array, optional
+            Rotor masses, kg (≥ 0; default 0). Complete model only.
+        rotor_transverse_inertia : float or (n,) array, optional
+            Rotor inertias about any axis through the rotor's centre of mass normal to its spin
+            axis, kg·m² (≥ 0; default 0; a real rotor has ``I_m ≤ 2 I_t``, equal for a thin
+            disc). Complete model only.
+        rotor_frames : (n, 4, 4) array, optional
+            Pose of each rotor in the frame of its carrying body: the base frame for rotor 1,
+            the body frame ``F_{i-1}`` of the module docstring for the others (the link frame
+            for URDF and modified-DH robots; ``link_frames[i-2]`` is the link frame in it for
+            standard DH); origin at the rotor's centre of mass, z axis the spin axis,
+            translation in m. Default: at joint *i*'s origin spinning about joint *i*'s axis
+            (the joint placement). Complete model only.
+
+        Raises
+        ------
+        DescriptionError
+            Negative inertias or masses, zero ratios, a singular ``Γ``, a rotor frame that is
+            not a proper transform, an unknown ``model``, or a rotor option given with the
+            simplified model (which could not use it).
+        """
         n = self.n
         where = f"robot {self.name!r}"
         I_m = _per_joint(inertia, n, f"{where}: motor inertia")
         n_r = _per_joint(ratio, n, f"{where}: motor ratio")
         G = np.diag(n_r) if coupling is None else coupling
-        return self.replace(motors=Motors(I_m, n_r, frozen_array(G, (n, n), f"{where}: motor coupling")))
+        G = frozen_array(G, (n, n), f"{where}: motor coupling")
+        if model == "simplified":
+            given = [nm for nm, v in (("rotor_mass", rotor_mass), ("rotor_transverse_inertia", rotor_transverse_inertia),
+                                      ("rotor_frames", rotor_frames)) if v is not None]
+            if given:
+                raise DescriptionError(
+                    f"{where}: motors: {', '.join(given)} only enter the complete rotor model; pass "
+                    "model='complete' (the simplified model keeps only the rotors' spin inertia)")
+            return self.replace(motors=Motors(I_m, n_r, G))
+        if model != "complete":
+            raise DescriptionError(
+                f"{where}: motors: model must be 'simplified' or 'complete', got {short_repr(model)}")
+        m_r = _per_joint(0.0 if rotor_mass is None else rotor_mass, n, f"{where}: motors rotor_mass")
+        I_t = _per_joint(0.0 if rotor_transverse_inertia is None else rotor_transverse_inertia, n,
+                         f"{where}: motors rotor_transverse_inertia")
+        if rotor_frames is None:
+            frames = np.array([_default_rotor_frame(j.placement, j.axis) for j in self.joints])
+        else:
+            if isinstance(rotor_frames, (str, bytes)) or np.iscomplexobj(rotor_frames):
+                raise DescriptionError(f"{where}: motors rotor_frames: expected {n} 4x4 transforms, "
+                                       f"got {short_repr(rotor_frames)}")
+            try:
+                frames = np.array(rotor_frames, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise DescriptionError(f"{where}: motors rotor_frames: expected {n} 4x4 transforms, "
+                                       f"got {short_repr(rotor_frames)}") from None
+            if frames.shape != (n, 4, 4):
+                raise DescriptionError(
+                    f"{where}: motors rotor_frames: expected {n} 4x4 transforms (one per joint), got shape {frames.shape}")
+        return self.replace(motors=Motors(I_m, n_r, G, "complete", m_r, I_t, frames))
 
     def with_friction(
         self,
@@ -384,6 +515,7 @@ class Robot(RobotData):
         coulomb: Sequence[float] | float | None = None,
         static: Sequence[float] | float | None = None,
         stribeck_velocity: Sequence[float] | float | None = None,
+        model: str = "static",
         sigma0: Sequence[float] | float | None = None,
         sigma1: Sequence[float] | float | None = None,
     ) -> "Robot":
@@ -392,46 +524,71 @@ class Robot(RobotData):
         Parameters
         ----------
         viscous : float or (n,) array
-            F_V ≥ 0, N·m·s/rad (R) or N·s/m (P).
+            F_V ≥ 0, N·m·s/rad (R) or N·s/m (P); σ2 of the LuGre model.
         coulomb : float, (n,) or (n, 2) array
             Coulomb levels ≥ 0, N·m or N: one per joint, or ``(F_C+, F_C−)`` per joint, the
             magnitudes for q̇ > 0 and q̇ < 0 (asymmetric friction, as the Robotics Toolbox's
             ``Tc``). The friction torque is ``+F_C+`` for q̇ > 0 and ``−F_C−`` for q̇ < 0, by the
             sign of the *joint* velocity. Motor-side data convert as ``F_V = n_r² B`` and
             ``F_C± = |n_r| |T_c±|``: the absolute value of the gear ratio, also for negative
-            ratios (the PUMA 560's joints 1 and 3), as the toolbox does.
+            ratios (the PUMA 560's joints 1 and 3), as the toolbox does. LuGre: one level
+            F_C > 0 per joint (symmetric).
         static : float or (n,) array
             F_S, the Stribeck level at rest, N·m or N (0: no Stribeck part; else ≥ both Coulomb
-            levels).
+            levels). LuGre: F_S ≥ F_C, default F_C (no Stribeck peak).
         stribeck_velocity : float or (n,) array
             v_s > 0, rad/s or m/s (default 1).
+        model : {"static", "lugre"}
+            ``"static"`` (default): the torque is a function of q̇,
+            ``F_V q̇ + (F_C + (F_S − F_C) e^{−(q̇/v_s)²}) sgn(q̇)``. ``"lugre"``: the LuGre model
+            of Canudas de Wit et al. (1995), one bristle deflection ``z_i`` (rad or m) per
+            joint, ``ż = q̇ − σ0 |q̇| z / g(q̇)``, ``g(q̇) = F_C + (F_S − F_C) e^{−(q̇/v_s)²}``,
+            torque ``σ0 z + σ1 ż + σ2 q̇`` with σ2 = ``viscous``; ``z`` joins the state.
+        sigma0 : float or (n,) array
+            LuGre only (required): bristle stiffness σ0 > 0, N·m/rad or N/m.
+        sigma1 : float or (n,) array
+            LuGre only (required): bristle damping σ1 > 0, N·m·s/rad or N·s/m (σ1 = 0, undamped
+            bristles, is refused as in the 1995 paper, whose model has σ1 > 0).
 
         Raises
         ------
         DescriptionError
-            For negative or non-finite coefficients, a static level below a Coulomb level, and
-            the LuGre parameters ``sigma0`` and ``sigma1``: the dynamic friction model is not
-            implemented yet, and a parameter that the model cannot use is refused rather than
-            ignored.
+            For negative or non-finite coefficients, a static level below a Coulomb level, an
+            unknown ``model``, ``sigma0``/``sigma1`` with ``model="static"`` (refused rather
+            than ignored), and for LuGre: ``sigma0``/``sigma1`` missing or not positive, a
+            Coulomb level that is not positive or not symmetric (g(q̇) must be > 0).
         """
         n = self.n
         where = f"robot {self.name!r}: friction"
-        if sigma0 is not None or sigma1 is not None:
+        if not isinstance(model, str) or model not in FRICTION_MODELS:
             raise DescriptionError(
-                f"{where}: the LuGre model (sigma0, sigma1) is not implemented yet; use viscous, "
-                "coulomb, static and stribeck_velocity"
-            )
+                f"{where}: model must be one of {', '.join(map(repr, FRICTION_MODELS))}, got {short_repr(model)}")
+        if model == "static":
+            given = [nm for nm, v in (("sigma0", sigma0), ("sigma1", sigma1)) if v is not None]
+            if given:
+                raise DescriptionError(
+                    f"{where}: {' and '.join(given)} {'is a parameter' if len(given) == 1 else 'are parameters'} "
+                    "of the LuGre model; pass model='lugre' (the static model would ignore "
+                    f"{'it' if len(given) == 1 else 'them'})")
+        else:
+            missing = [nm for nm, v in (("sigma0", sigma0), ("sigma1", sigma1), ("coulomb", coulomb)) if v is None]
+            if missing:
+                raise DescriptionError(f"{where}: the LuGre model needs {', '.join(missing)} (no default)")
 
         def vec(v: Any, what: str, default: float = 0.0) -> np.ndarray:
             return _per_joint(default if v is None else v, n, f"{where} {what}")
 
+        levels = _coulomb_levels(0.0 if coulomb is None else coulomb, n, f"{where} coulomb")
+        if model == "lugre" and static is None:
+            static = levels[:, 0]  # g(q̇) = F_C: no Stribeck peak
         fr = Friction(
             vec(viscous, "viscous"),
-            _coulomb_levels(0.0 if coulomb is None else coulomb, n, f"{where} coulomb"),
+            levels,
             vec(static, "static"),
             vec(stribeck_velocity, "stribeck_velocity", 1.0),
-            np.zeros(n),
-            np.zeros(n),
+            vec(sigma0, "sigma0"),
+            vec(sigma1, "sigma1"),
+            model,
         )
         return self.replace(friction=fr)
 
@@ -452,10 +609,15 @@ class Robot(RobotData):
         if self.motors is not None:
             h.update(b"motors")
             add(self.motors.inertia, self.motors.ratio, self.motors.coupling)
+            if self.motors.model == "complete":  # the simplified model's key stays as it was
+                h.update(b"rotors:complete")
+                add(self.motors.rotor_mass, self.motors.rotor_transverse_inertia, self.motors.rotor_frames)
         if self.friction is not None:
             h.update(b"friction")
             fr = self.friction
             add(fr.viscous, fr.coulomb, fr.static, fr.stribeck_velocity, fr.sigma0, fr.sigma1)
+            if fr.model != "static":  # static friction keeps the cache keys it always had
+                h.update(b"model=" + fr.model.encode())
         return h.hexdigest()
 
     # ------------------------------------------------------------------ uses
