@@ -36,6 +36,9 @@ def rigid_2r():
 MODELS = {
     "2r + motors + friction": lambda: rigid_2r(),
     "2r elastic": lambda: rd.models.planar_2r_elastic(),
+    "2r elastic + damping + motor friction": lambda: rd.ElasticJointRobot(
+        rd.models.planar_2r().with_friction(viscous=[0.3, 0.2], coulomb=[0.2, 0.1]), [2000.0, 1000.0], [0.5, 0.2],
+        damping=[1.0, 0.5]),
     "parallelogram (closed form)": lambda: rd.models.parallelogram(),
 }
 
