@@ -87,3 +87,16 @@ from robodyn.extensions.friction import LuGreSteadyState, lugre_steady_state
 from robodyn.kernels.dynamics import StatefulDynamics
 
 __all__ += ["LuGreSteadyState", "lugre_steady_state", "StatefulDynamics", "FrictionStates", "friction_states_along"]
+
+# ---- uses: state equations, linearization, Cartesian dynamics (issue 10 items 1, 4, 5), on first use
+_USES.update({
+    "StateEquations": "robodyn.uses.state_space", "state_equations": "robodyn.uses.state_space",
+    "LinearSystem": "robodyn.uses.linearize", "Linearization": "robodyn.uses.linearize",
+    "equilibrium": "robodyn.uses.linearize", "linearize": "robodyn.uses.linearize",
+    "linearize_along": "robodyn.uses.linearize",
+    "CartesianModel": "robodyn.uses.cartesian", "cartesian_dynamics": "robodyn.uses.cartesian",
+})
+__all__ += [
+    "StateEquations", "state_equations", "LinearSystem", "Linearization", "equilibrium", "linearize",
+    "linearize_along", "CartesianModel", "cartesian_dynamics",
+]
