@@ -44,3 +44,18 @@ def test_simulate_errors_are_one_line(capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "planar_2r", "--dt", "0"])
     assert "must be > 0" in capsys.readouterr().err
+
+
+def test_linearize_the_pendulum_hanging_and_upright(capsys, tmp_path):
+    assert main(["linearize", "pendulum", "--q=-pi/2", "--json", "--out", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["stability"] == "marginally stable" and data["controllable"] is True
+    A = np.array(data["A"])
+    assert A[0, 1] == 1.0 and A[1, 0] < 0.0
+    assert (tmp_path / "A.csv").exists() and (tmp_path / "linearization.npz").exists()
+    assert main(["linearize", "pendulum", "--q=pi/2"]) == 0
+    assert "unstable" in capsys.readouterr().out
+    assert main(["linearize", "planar_2r", "--q", "0.3,0.2", "--u", "0,0"]) == 1
+    assert "u_e does not hold q_e at rest" in capsys.readouterr().err
+    assert main(["linearize", "planar_2r", "--find", "--q=-1.4,0.1"]) == 1
+    assert "--find needs the input --u" in capsys.readouterr().err
