@@ -9,13 +9,17 @@ variants, each a separate compiled kernel of the same 7-joint Panda (fingers loc
 
 * rigid — no extensions;
 * motors — rotor inertias and gear ratios (the constant ``B_m q̈``);
-* friction — viscous, asymmetric Coulomb and Stribeck (exact ``sgn``);
-* motors + friction;
-* motors + friction, smoothed (``smoothing=1e-3``: ``tanh`` instead of ``sgn``).
+* viscous and asymmetric Coulomb friction (exact ``sgn``), alone and with motors;
+* the same plus the Stribeck term (one ``exp`` per joint), alone, with motors, and smoothed
+  (``smoothing=1e-3``: ``tanh`` instead of ``sgn``);
+* the complete rotor model (rotors as bodies: gyroscopic terms in M and c) — an option whose
+  cost is reported, not part of the 15 % target (which is about the lecture's extensions).
 
 Per sample, medians of interleaved repeats (the variants run in turn within each repeat, so a
-slow phase of the shared machine hits all alike), batched (10^5 samples, 1 thread) and single
-calls from Python.
+slow phase of the shared machine hits all alike), batched (10^4 samples into a preallocated
+``out=``, 1 thread) and single calls from Python. The last row times the rigid robot's
+``rigid_inverse_dynamics`` kernel, the same code as its ``inverse_dynamics``: its difference
+from the first row is the noise of the measurement.
 """
 
 from __future__ import annotations
@@ -39,14 +43,16 @@ TARGET = 0.15  # the issue's bound on the extensions' overhead
 
 
 def interleaved_medians(fns, repeats: int) -> list[float]:
-    """Median time of each callable, run in turn within every repeat."""
+    """Median time of each callable, run in turn within every repeat, in a new random order each
+    time (measured: the first of a fixed order was up to 20 % slower than the same code later)."""
     for fn in fns:
         fn()
     times: list[list[float]] = [[] for _ in fns]
+    order = np.random.default_rng(1)
     for _ in range(repeats):
-        for k, fn in enumerate(fns):
+        for k in order.permutation(len(fns)):
             t0 = time.perf_counter()
-            fn()
+            fns[k]()
             times[k].append(time.perf_counter() - t0)
     return [statistics.median(t) for t in times]
 
@@ -57,12 +63,16 @@ def variants(panda: rd.Robot) -> dict[str, tuple[rd.Robot, float | None]]:
     friction = dict(viscous=np.full(n, 0.5), coulomb=np.stack([np.full(n, 1.2), np.full(n, 0.9)], axis=1),
                     static=np.full(n, 1.5), stribeck_velocity=np.full(n, 0.05))
     both = panda.with_motors(**motors).with_friction(**friction)
+    plain = dict(viscous=friction["viscous"], coulomb=friction["coulomb"])
     return {
         "rigid": (panda, None),
         "motors": (panda.with_motors(**motors), None),
-        "friction": (panda.with_friction(**friction), None),
-        "motors + friction": (both, None),
-        "motors + friction, smoothed": (both, 1e-3),
+        "viscous + Coulomb friction": (panda.with_friction(**plain), None),
+        "motors + viscous + Coulomb": (panda.with_motors(**motors).with_friction(**plain), None),
+        "friction with Stribeck": (panda.with_friction(**friction), None),
+        "motors + friction with Stribeck": (both, None),
+        "motors + friction with Stribeck, smoothed": (both, 1e-3),
+        "complete rotors (gyroscopic terms)": (panda.with_motors(**motors, model="complete"), None),
     }
 
 
@@ -78,7 +88,7 @@ def same_code(robot: rd.Robot) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--batch", type=int, default=100_000)
+    ap.add_argument("--batch", type=int, default=10_000)
     ap.add_argument("--loop", type=int, default=5_000)
     ap.add_argument("--repeats", type=int, default=9)
     args = ap.parse_args(argv)
@@ -98,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
         d.build(("inverse_dynamics",))
     rigid_only.build(("rigid_inverse_dynamics",))
 
-    batch_fns = [lambda d=d: d.inverse_dynamics(Q, V, A) for d in dyns.values()]
-    batch_fns.append(lambda: rigid_only.rigid_inverse_dynamics(Q, V, A))
+    out = np.empty_like(Q)  # preallocated: no page faults of a fresh output in the timing
+    batch_fns = [lambda d=d: d.inverse_dynamics(Q, V, A, out=out) for d in dyns.values()]
+    batch_fns.append(lambda: rigid_only.rigid_inverse_dynamics(Q, V, A, out=out))
     q, v, a = Q[: args.loop], V[: args.loop], A[: args.loop]
 
     def looped(f):
@@ -118,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     worst = 0.0
     for k, name in enumerate(names):
         rb, rs = tb[k] / tb[0] - 1.0, ts[k] / ts[0] - 1.0
-        if name not in ("rigid", names[-1]):
+        if name not in ("rigid", names[-1]) and "complete" not in name:
             worst = max(worst, rb)
         print(f"| {name} | {tb[k] / args.batch * 1e9:.0f} ns | {rb:+.1%} | {ts[k] / args.loop * 1e6:.2f} µs | {rs:+.1%} |")
     verdict = "meets" if worst <= TARGET else "MISSES"
