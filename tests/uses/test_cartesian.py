@@ -78,8 +78,8 @@ def test_a_casadi_task_map_gives_the_same_model(dyn, rng):
     """x = (x, y) of the tool from the robot's own fk function (a casadi.Function of q)."""
     fk = dyn.function("fk")
     qs = ca.SX.sym("q", 2)
-    T = fk(qs)  # row-major 4x4
-    task = ca.Function("xy", [qs], [ca.vertcat(T[3], T[7])])
+    T = fk(qs)  # the 4x4 pose
+    task = ca.Function("xy", [qs], [ca.vertcat(T[0, 3], T[1, 3])])
     q, qd, _ = states(rng, 2)
     a = rd.cartesian_dynamics(dyn, q, qd, task)
     b = rd.cartesian_dynamics(dyn, q, qd, "position", rows=(0, 1))

@@ -336,9 +336,7 @@ class NumericModel(SystemDynamics):
             for key, kernel in self.FUNCTIONS.items():
                 f = self.function(kernel)
                 ins = [ca.SX.sym(f.name_in(k), f.size1_in(k)) for k in range(f.n_in())]
-                out = f(*ins)
-                if f.size1_out(0) == self.n * self.n:
-                    out = ca.reshape(out, self.n, self.n).T  # row-major column -> matrix
+                out = f(*ins)  # matrices come in their shape (dyn.function)
                 named[key] = ca.Function(key, ins, [out], f.name_in(), [key])
             self._named = named
         return self._named

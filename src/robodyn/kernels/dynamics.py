@@ -114,7 +114,8 @@ class _KernelSet:
         #: ε of the smooth sgn(q̇) of non-smooth extension terms (None: exact sgn)
         self.smoothing = check_smoothing(smoothing)
         self._kernels: dict[str, Kernel] = {}
-        self._functions: dict[str, ca.Function] = {}
+        self._functions: dict[str, ca.Function] = {}  # flat outputs: compiled
+        self._natural: dict[str, ca.Function] = {}  # natural shapes: dyn.function
         self._klock = threading.Lock()  # guards _klocks
         self._klocks: dict[str, threading.Lock] = {}  # one per kernel: build() compiles in parallel
         self._flock = threading.RLock()  # graph construction, one at a time
@@ -143,17 +144,46 @@ class _KernelSet:
         return name
 
     def function(self, name: str) -> ca.Function:
-        """The ``casadi.Function`` ``rd_<name>`` of kernel ``name`` (for AD and optimisation).
+        """The ``casadi.Function`` of kernel ``name`` (for AD and optimisation), outputs in their
+        natural shapes.
 
-        Inputs are ``(size, 1)`` columns named after their signals, outputs dense columns named
-        after the kernel's outputs (matrices row-major); friction in it is smoothed when this
-        kernel set was made with ``smoothing=ε``.
+        Inputs are ``(size, 1)`` columns named after their signals; outputs are named after the
+        kernel's outputs: vectors ``(n, 1)``, scalars ``(1, 1)``, matrices in their shape (``M``
+        ``(n, n)``, ``T_base_tool`` ``(4, 4)``, ``J`` ``(6, n)``, as the NumPy methods return
+        them). An output with three axes (``link_poses``, ``(n, 4, 4)``) is its matrices stacked
+        vertically, ``(n·4, 4)``. Friction in it is smoothed when this kernel set was made with
+        ``smoothing=ε``.
 
         Raises
         ------
         ArgumentError
             ``name`` is not one of :attr:`kernel_names` (the message lists them).
         """
+        fn = self._natural.get(name)
+        if fn is None:
+            flat = self._flat_function(name)
+            spec = self._registry[name]
+            shapes = spec.output_shapes_for(self.terms.dims)
+            if all(len(sh) <= 1 for sh in shapes):
+                fn = flat  # vectors and scalars: already in their shape
+            else:
+                ins = [ca.SX.sym(flat.name_in(k), flat.size1_in(k)) for k in range(flat.n_in())]
+                outs = flat(*ins)
+                outs = [outs] if flat.n_out() == 1 else list(outs)
+                shaped = []
+                for o, sh in zip(outs, shapes):
+                    if len(sh) == 2:
+                        o = ca.reshape(o, sh[1], sh[0]).T  # row-major column -> matrix
+                    elif len(sh) == 3:
+                        o = ca.vertcat(*[ca.reshape(o[k * sh[1] * sh[2]:(k + 1) * sh[1] * sh[2]], sh[2], sh[1]).T
+                                         for k in range(sh[0])])
+                    shaped.append(o)
+                fn = ca.Function(flat.name(), ins, shaped, flat.name_in(), flat.name_out())
+            self._natural[name] = fn
+        return fn
+
+    def _flat_function(self, name: str) -> ca.Function:
+        """The kernel's function with every output a dense column (row-major): what is compiled."""
         fn = self._functions.get(name)
         if fn is None:
             with self._flock:
@@ -185,7 +215,7 @@ class _KernelSet:
                 t0 = time.perf_counter()
                 spec = self._registry[name]
                 libs = self._libraries(name) if self.backend == "compiled" else None
-                fn = None if libs is not None else self.function(name)
+                fn = None if libs is not None else self._flat_function(name)
                 k = make_kernel(spec, self.terms.dims, libs=libs, fn=fn, threads=self.threads)
                 log.info("kernel %s ready in %.2f s", name, time.perf_counter() - t0)
                 self._kernels[name] = k
@@ -202,7 +232,7 @@ class _KernelSet:
         """The loaded library of kernel ``name``, or ``None`` after switching this set to CasADi's
         evaluator because no folder can hold compiled libraries (one warning per process)."""
         try:
-            return _build.kernel_library(f"rd_{name}", self.fingerprint, lambda: self.function(name))
+            return _build.kernel_library(f"rd_{name}", self.fingerprint, lambda: self._flat_function(name))
         except _build._NoWritableFolder as exc:
             if self._strict:
                 raise KernelBuildError(f"backend='compiled' was asked for, but {exc}") from None
@@ -233,7 +263,7 @@ class _KernelSet:
         else:
             missing = list(names)
         for nm in missing:  # graph construction is Python-bound: do it first, serially
-            self.function(nm)
+            self._flat_function(nm)
         with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
             list(ex.map(self.kernel, names))
         return self

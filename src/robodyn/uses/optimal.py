@@ -237,7 +237,8 @@ def _solve(
     opti.set_initial(X, X0.T)
     opti.set_initial(U, U0.T)
     opti.solver("ipopt", {"print_time": False, "ipopt.sb": "yes"},
-                {"print_level": 0, "tol": tol, "max_iter": int(max_iter), "mu_strategy": "adaptive"})
+                {"print_level": 0, "tol": tol, "max_iter": int(max_iter), "mu_strategy": "adaptive",
+                 "hessian_approximation": "limited-memory"})
     try:
         sol = opti.solve()
         ok = True

@@ -165,8 +165,7 @@ class StateEquations:
         if fn is None:
             kernel = self.dyn.function(self.kernel_name)
             x = ca.SX.sym("x", self.n_x)
-            f, G_flat = kernel(x)
-            G = ca.reshape(G_flat, self.n_u, self.n_x).T  # the kernel's G is flattened row by row
+            f, G = kernel(x)  # dyn.function gives G in its shape (n_x, n_u)
             if name == "f":
                 fn = ca.Function(f"{self.form}_f", [x], [f], ["x"], ["f"])
             elif name == "G":
