@@ -100,3 +100,10 @@ __all__ += [
     "StateEquations", "state_equations", "LinearSystem", "Linearization", "equilibrium", "linearize",
     "linearize_along", "CartesianModel", "cartesian_dynamics",
 ]
+
+# ---- sweeps on Dask (issue 14), on first use
+_USES.update({
+    "sweep": "robodyn.uses.sweep", "SweepJob": "robodyn.uses.sweep", "SweepSpec": "robodyn.uses.sweep",
+    "load_sweep_spec": "robodyn.uses.sweep", "sweep_parameters": "robodyn.uses.sweep",
+})
+__all__ += ["sweep", "SweepJob", "SweepSpec", "load_sweep_spec", "sweep_parameters"]
