@@ -720,7 +720,8 @@ def sweep(
     Examples
     --------
     >>> import robodyn as rd
-    >>> job = rd.SweepJob("min_time_scaling", rd.models.planar_2r(), qf=[1.0, 0.5], T=0.5, tau_max=[60.0, 30.0])
+    >>> job = rd.SweepJob("min_time_scaling", rd.models.planar_2r(), qf=[1.0, 0.5], T=0.5, tau_max=[60.0, 30.0],
+    ...                   backend="casadi")
     >>> table = rd.sweep(job, {"payload": [0.0, 1.0]}, client="serial")
     >>> table[["payload", "feasible"]].values.tolist()
     [[0.0, True], [1.0, True]]
@@ -802,7 +803,7 @@ def _run(job: SweepJob, todo: list, *, client: Any, chunk: int | None, workers: 
     try:
         if client is None:
             own_cluster = distributed.LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                                   processes=True, dashboard_address=None,
+                                                   processes=True, dashboard_address=":0",
                                                    silence_logs=logging.ERROR)
             client = own_client = distributed.Client(own_cluster)
         elif isinstance(client, str):
