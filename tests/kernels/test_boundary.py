@@ -96,9 +96,10 @@ def test_without_compiler_falls_back_with_one_warning(monkeypatch, rng):
     monkeypatch.setattr(kd, "_warned_no_compiler", False)
     try:
         robot = rd.models.planar_2r()
-        with pytest.warns(RuntimeWarning, match="no C compiler found.*slower.*set CC"):
+        with pytest.warns(RuntimeWarning, match="no C compiler found.*slower.*set CC") as caught:
             dyn = rd.dynamics(robot)
         assert dyn.backend == "casadi"
+        assert caught[0].filename == __file__  # it points at the user's line, not inside robodyn
         q = rng.normal(size=(3, 2))
         np.testing.assert_allclose(dyn.mass_matrix(q), rd.dynamics(robot, backend="casadi").mass_matrix(q))
         with pytest.raises(rd.KernelBuildError, match="no C compiler was found"):

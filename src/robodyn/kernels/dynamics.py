@@ -22,7 +22,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning
+from robodyn.errors import ArgumentError, KernelBuildError, KernelCacheWarning, user_stacklevel
 from robodyn.extensions.base import check_smoothing
 from robodyn.graphs.elastic import ElasticTerms
 from robodyn.graphs.registry import ELASTIC_REGISTRY, REGISTRY, STATEFUL_REGISTRY, KernelSpec, build_function
@@ -76,7 +76,8 @@ def resolve_backend(backend: str | None) -> str:
         with _lock:
             if not _warned_no_compiler:
                 _warned_no_compiler = True
-                warnings.warn(f"robodyn: no C compiler found. {SLOWDOWN_NOTE}", RuntimeWarning, stacklevel=3)
+                warnings.warn(f"robodyn: no C compiler found. {SLOWDOWN_NOTE}", RuntimeWarning,
+                              stacklevel=user_stacklevel())  # the user's line, however deep we are
         return "casadi"
     return "compiled"
 

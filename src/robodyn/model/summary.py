@@ -62,20 +62,21 @@ def summary(robot: Any) -> str:
     lines = [f"{_shown(str(robot.name))}: {robot.n} joint{'s' if robot.n != 1 else ''} ({''.join(robot.joint_types)}), source {_shown(str(robot.source or 'python'))}"]
     g = np.asarray(robot.gravity)
     lines.append(f"  gravity [{', '.join(f'{v:.4g}' for v in g)}] m/s^2, total mass {robot.masses.sum():.4g} kg")
-    header = f"  {'#':>2}  {'joint':<16} {'type':<4} {'q_min':>9} {'q_max':>9} {'qd_max':>9} {'tau_max':>9}  {'link':<16} {'mass kg':>8}"
-    lines.append(header)
-    def cut(name: str) -> str:
+    # columns as wide as the longest name (up to 48 characters, then cut with an ellipsis)
+    def cut(name: str, width: int) -> str:
         name = _shown(str(name))
-        return name if len(name) <= 16 else name[:15] + "…"
+        return name if len(name) <= width else name[: width - 1] + "…"
 
+    jw = min(max([5] + [len(_shown(str(j.name))) for j in robot.joints]), 48)
+    lw = min(max([4] + [len(_shown(str(ln))) for ln in robot.link_names]), 48)
+    header = (f"  {'#':>2}  {'joint':<{jw}} {'type':<4} {'q_min':>9} {'q_max':>9} {'qd_max':>9} {'tau_max':>9}  "
+              f"{'link':<{lw}} {'mass kg':>8}")
+    lines.append(header)
     for i, (j, b, ln) in enumerate(zip(robot.joints, robot.bodies, robot.link_names)):
-        if j.type == "R":
-            qmin, qmax = _num(j.q_min), _num(j.q_max)
-        else:
-            qmin, qmax = _num(j.q_min), _num(j.q_max)
+        qmin, qmax = _num(j.q_min), _num(j.q_max)
         lines.append(
-            f"  {i + 1:>2}  {cut(j.name):<16} {j.type:<4} {qmin:>9} {qmax:>9} {_num(j.qd_max):>9} "
-            f"{_num(j.tau_max):>9}  {cut(ln):<16} {b.mass:>8.4g}"
+            f"  {i + 1:>2}  {cut(j.name, jw):<{jw}} {j.type:<4} {qmin:>9} {qmax:>9} {_num(j.qd_max):>9} "
+            f"{_num(j.tau_max):>9}  {cut(ln, lw):<{lw}} {b.mass:>8.4g}"
         )
     lines.append("  units: R joints rad, rad/s, N·m; P joints m, m/s, N")
     if robot.dh is not None:
