@@ -18,7 +18,7 @@ from typing import Any, Mapping, NamedTuple, Sequence, Union
 from robodyn.errors import ArgumentError, short_repr
 
 __all__ = ["Report", "Section", "Paragraph", "Preformatted", "Table", "Formula", "Figure", "Block",
-           "ReportFiles", "format_number", "check_folder"]
+           "ReportFiles", "format_number", "check_folder", "image_format"]
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -213,18 +213,55 @@ class Formula:
         return body if lhs is None else f"{sp.latex(lhs, symbol_names=self.names)} = {body}"
 
 
+GIF_SIGNATURES = (b"GIF87a", b"GIF89a")
+
+
+def image_format(data: bytes) -> str | None:
+    """``"png"`` or ``"gif"`` from the first bytes of an image, None for anything else."""
+    if data.startswith(PNG_SIGNATURE):
+        return "png"
+    if data[:6] in GIF_SIGNATURES and len(data) > 13:
+        return "gif"
+    return None
+
+
 @dataclass(frozen=True)
 class Figure:
-    """A figure: PNG image bytes and a caption (embedded in HTML and Markdown as a data URI)."""
+    """A figure: image bytes and a caption, embedded in HTML as a ``data:`` URI and written as a
+    file beside the Markdown copy.
+
+    Parameters
+    ----------
+    png : bytes
+        The image: PNG (a plot), or GIF (an animation, e.g. from
+        :func:`robodyn.plots.animation_gif`); the format is read from the bytes.
+    caption : str
+    """
 
     png: bytes
     caption: str = ""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.png, (bytes, bytearray)) or not bytes(self.png).startswith(PNG_SIGNATURE):
-            raise ArgumentError(f"report: a figure must be PNG bytes, got {short_repr(self.png, 40)}")
+        if not isinstance(self.png, (bytes, bytearray)) or image_format(bytes(self.png)) is None:
+            raise ArgumentError(f"report: a figure must be PNG or GIF bytes, got {short_repr(self.png, 40)}")
         object.__setattr__(self, "png", bytes(self.png))
         _text(self.caption, "a figure caption")
+
+    @property
+    def format(self) -> str:
+        """``"png"`` or ``"gif"``."""
+        return image_format(self.png)  # type: ignore[return-value]
+
+    @property
+    def mime(self) -> str:
+        """``image/png`` or ``image/gif``."""
+        return f"image/{self.format}"
+
+    def data_uri(self) -> str:
+        """The image as a ``data:`` URI (base64)."""
+        import base64
+
+        return f"data:{self.mime};base64,{base64.b64encode(self.png).decode('ascii')}"
 
 
 Block = Union[Paragraph, Preformatted, Table, Formula, Figure]
@@ -342,8 +379,14 @@ class Report:
 
         return to_markdown(self)
 
+    def figures(self) -> list[Figure]:
+        """Every figure of the report, in order."""
+        return [b for s in self.sections for b in s.blocks if isinstance(b, Figure)]
+
     def write(self, folder: str | Path, *, stem: str = "report") -> ReportFiles:
-        """Write ``folder/<stem>.html`` and ``folder/<stem>.md`` (the folder is created).
+        """Write ``folder/<stem>.html`` (self-contained: figures as ``data:`` URIs) and
+        ``folder/<stem>.md`` with its figures as files beside it, ``folder/<stem>-figures/NN.png``
+        (or ``.gif``); the folder is created, the figure folder's old images are replaced.
 
         Raises
         ------
@@ -353,9 +396,27 @@ class Report:
         """
         folder = check_folder(folder)
         html, md = folder / f"{stem}.html", folder / f"{stem}.md"
-        for path, text in ((html, self.html()), (md, self.markdown())):
+        figures = self.figures()
+        links: list[str] = []
+        files: list[tuple[Path, bytes | str]] = []
+        if figures:
+            fig_dir = check_folder(folder / f"{stem}-figures")
+            for old in fig_dir.glob("*"):
+                if old.suffix in (".png", ".gif") and old.is_file():
+                    old.unlink()
+            for k, fig in enumerate(figures, 1):
+                name = f"{k:02d}.{fig.format}"
+                links.append(f"{stem}-figures/{name}")
+                files.append((fig_dir / name, fig.png))
+        from robodyn.report.markdown import to_markdown
+
+        files += [(html, self.html()), (md, to_markdown(self, figure_links=links))]
+        for path, content in files:
             try:
-                path.write_text(text, encoding="utf-8")
+                if isinstance(content, bytes):
+                    path.write_bytes(content)
+                else:
+                    path.write_text(content, encoding="utf-8")
             except OSError as exc:
                 raise ArgumentError(f"report: cannot write {str(path)!r}: {exc.strerror or exc}") from None
         return ReportFiles(html, md)

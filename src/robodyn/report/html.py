@@ -8,7 +8,6 @@ back with ``xml.etree``.
 
 from __future__ import annotations
 
-import base64
 import html as _html
 import re
 from typing import Any
@@ -27,6 +26,8 @@ th, td { border: 1px solid #ccc; padding: 0.15rem 0.5rem; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
 div.formula { margin: 0.4rem 0 0.4rem 1.5rem; overflow-x: auto; }
 figure { margin: 1rem 0; } figcaption { font-style: italic; }
+img { max-width: 100%; height: auto; }
+nav ol { columns: 2; font-size: 0.9rem; }
 """
 
 _KEEP = {"amp", "lt", "gt", "quot", "apos"}
@@ -104,19 +105,22 @@ def _block(b: Any) -> str:
         math = f'<code class="latex">{_esc(b.expr)}</code>' if b.is_latex else formula_mathml(b)
         return f'<div class="formula">{label}{math}</div>'
     if isinstance(b, Figure):
-        data = base64.b64encode(b.png).decode("ascii")
         cap = f"<figcaption>{_esc(b.caption)}</figcaption>" if b.caption else ""
-        return f'<figure><img src="data:image/png;base64,{data}" alt="{_esc(b.caption or "figure")}"/>{cap}</figure>'
+        return f'<figure><img src="{b.data_uri()}" alt="{_esc(b.caption or "figure")}"/>{cap}</figure>'
     raise TypeError(f"not a report block: {b!r}")  # pragma: no cover - Section.add checks
 
 
 def to_html(report: Any) -> str:
-    """The report as a self-contained HTML page (see the module docstring)."""
+    """The report as a self-contained HTML page (see the module docstring): the title, a list
+    of the titled sections linking to them (when there are more than two), the sections."""
     out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8"/>',
            f"<title>{_esc(report.title)}</title>", f"<style>{STYLE}</style>", "</head>", "<body>",
            f"<h1>{_esc(report.title)}</h1>"]
-    for section in report.sections:
-        out.append("<section>")
+    titled = [(k, s.title) for k, s in enumerate(report.sections, 1) if s.title]
+    if len(titled) > 2:
+        out.append("<nav><ol>" + "".join(f'<li><a href="#s{k}">{_esc(t)}</a></li>' for k, t in titled) + "</ol></nav>")
+    for k, section in enumerate(report.sections, 1):
+        out.append(f'<section id="s{k}">')
         if section.title:
             out.append(f"<h2>{_esc(section.title)}</h2>")
         out += [_block(b) for b in section.blocks]

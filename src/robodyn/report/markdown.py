@@ -1,14 +1,14 @@
 """A :class:`~robodyn.report.document.Report` as Markdown (CommonMark with pipe tables and
 ``$$ … $$`` math, as GitHub and most notebook viewers render them).
 
-Figures are embedded as ``data:`` URIs, so the file stands alone.
+Figures are embedded as ``data:`` URIs, so the text stands alone, or linked to files
+(``figure_links``, as :meth:`Report.write` does: the images beside the Markdown file).
 """
 
 from __future__ import annotations
 
-import base64
 import re
-from typing import Any
+from typing import Any, Sequence
 
 from robodyn.report.document import Figure, Formula, Paragraph, Preformatted, Table
 
@@ -32,7 +32,7 @@ def _table(t: Table) -> str:
     return "\n".join(lines)
 
 
-def _block(b: Any) -> str:
+def _block(b: Any, link: str | None = None) -> str:
     if isinstance(b, Paragraph):
         return "  \n".join(escape(line) for line in b.text.split("\n"))
     if isinstance(b, Preformatted):
@@ -46,16 +46,34 @@ def _block(b: Any) -> str:
         label = escape(b.label) + "\n\n" if b.label else ""
         return f"{label}$$\n{b.latex()}\n$$"
     if isinstance(b, Figure):
-        data = base64.b64encode(b.png).decode("ascii")
-        return f"![{escape(b.caption)}](data:image/png;base64,{data})"
+        return f"![{escape(b.caption)}]({link or b.data_uri()})"
     raise TypeError(f"not a report block: {b!r}")  # pragma: no cover - Section.add checks
 
 
-def to_markdown(report: Any) -> str:
-    """The report as Markdown: ``#`` title, ``##`` sections, blocks separated by blank lines."""
+def to_markdown(report: Any, *, figure_links: Sequence[str] | None = None) -> str:
+    """The report as Markdown: ``#`` title, ``##`` sections, blocks separated by blank lines.
+
+    Parameters
+    ----------
+    report : Report
+    figure_links : sequence of str, optional
+        One link (a relative path) per figure of the report, in order; default: each figure
+        embedded as a ``data:`` URI.
+    """
+    from robodyn.errors import ArgumentError
+
+    links = list(figure_links) if figure_links is not None else None
+    count = sum(isinstance(b, Figure) for s in report.sections for b in s.blocks)
+    if links is not None and len(links) != count:
+        raise ArgumentError(f"report: {len(links)} figure links for {count} figures")
     out = [f"# {escape(report.title)}"]
+    k = 0
     for section in report.sections:
         if section.title:
             out.append(f"## {escape(section.title)}")
-        out += [_block(b) for b in section.blocks]
+        for b in section.blocks:
+            link = None
+            if isinstance(b, Figure) and links is not None:
+                link, k = links[k].replace(" ", "%20").replace("(", "%28").replace(")", "%29"), k + 1
+            out.append(_block(b, link))
     return "\n\n".join(out) + "\n"
