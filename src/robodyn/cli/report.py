@@ -335,7 +335,7 @@ def add_motion_section(report: Any, model: Any, dyn: Any, q0: np.ndarray, qf: np
             "torques of the motion (solid), their gravity part (dotted), the limits (dashed)")
     if len(profiles) > 1:
         _figure(sec, torque_figure(profiles, labels, title="original against scaled"),
-                "the original motion against the scaled ones: τ(k t) = (τ(t) − g)/k² + g for a uniform scaling")
+                "the original motion against the scaled ones: scaled by k, τ_k(t) = (τ(t/k) − g)/k² + g")
     return out
 
 
