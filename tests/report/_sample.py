@@ -19,6 +19,12 @@ def tiny_png() -> bytes:
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b"\x00\x80")) + chunk(b"IEND", b"")
 
 
+def tiny_gif() -> bytes:
+    """A valid 1x1 GIF (header, screen descriptor with a 2-colour table, one image, trailer)."""
+    return (b"GIF89a" + struct.pack("<HHBBB", 1, 1, 0x80, 0, 0) + b"\x00\x00\x00\xff\xff\xff"
+            + b"," + struct.pack("<HHHHB", 0, 0, 1, 1, 0) + b"\x02\x02\x44\x01\x00" + b";")
+
+
 LC1, M1, Q1, QD1 = sp.symbols("lc1 m1 q1 qd1", real=True)
 NAMES = {LC1: "l_{c1}", M1: "m_{1}", Q1: "q_{1}", QD1: r"\dot{q}_{1}"}
 

@@ -41,7 +41,8 @@ def test_table_data_and_columns():
     (lambda: Formula(3), "report: a formula must be a SymPy expression or a LaTeX string, got 3"),
     (lambda: Formula("x^2", lhs=sp.Symbol("y")), "report: a LaTeX formula takes no lhs"),
     (lambda: Formula(sp.Symbol("x"), lhs="y"), "report: a formula's lhs must be a SymPy expression, got 'y'"),
-    (lambda: Figure(b"GIF89a"), "report: a figure must be PNG bytes, got b'GIF89a'"),
+    (lambda: Figure(b"GIF89a"), "report: a figure must be PNG or GIF bytes, got b'GIF89a'"),
+    (lambda: Figure(b"\xff\xd8\xff\xe0 jpeg"), "report: a figure must be PNG or GIF bytes"),
     (lambda: Report(3), "report: the report title must be a string, got 3"),
     (lambda: Report("r").section("s").add("text"), "report: not a report block: 'text'"),
     (lambda: Report("r").section("s").paragraph(1.5), "report: a paragraph must be a string, got 1.5"),
@@ -73,7 +74,43 @@ def test_write_creates_the_folder_and_both_files(tmp_path):
     files = r.write(tmp_path / "new" / "dir")
     assert files.html == tmp_path / "new" / "dir" / "report.html" and files.markdown.name == "report.md"
     assert files.html.read_text(encoding="utf-8") == r.html()
-    assert files.markdown.read_text(encoding="utf-8") == r.markdown()
+    md = files.markdown.read_text(encoding="utf-8")
+    # the Markdown copy links its figures as files beside it; otherwise it is the standalone text
+    assert md == r.markdown().replace(r.figures()[0].data_uri(), "report-figures/01.png")
+    assert (files.markdown.parent / "report-figures" / "01.png").read_bytes() == tiny_png()
+
+
+def test_write_figure_files_gif_and_stale_images(tmp_path):
+    from tests.report._sample import tiny_gif
+
+    r = Report("figures")
+    s = r.section("two")
+    s.figure(tiny_png(), "a plot")
+    s.figure(tiny_gif(), "an animation")
+    old = tmp_path / "report-figures"
+    old.mkdir()
+    (old / "07.png").write_bytes(tiny_png())  # from an earlier report with more figures
+    (old / "notes.txt").write_text("mine")  # not an image of the report: kept
+    files = r.write(tmp_path)
+    assert sorted(p.name for p in old.iterdir()) == ["01.png", "02.gif", "notes.txt"]
+    assert (old / "02.gif").read_bytes() == tiny_gif()
+    md = files.markdown.read_text(encoding="utf-8")
+    assert "![a plot](report-figures/01.png)" in md and "![an animation](report-figures/02.gif)" in md
+    html = files.html.read_text(encoding="utf-8")
+    assert html.count('src="data:image/png;base64,') == 1 and html.count('src="data:image/gif;base64,') == 1
+    assert [f.format for f in r.figures()] == ["png", "gif"] and r.figures()[1].mime == "image/gif"
+    # stem: another pair of files and figure folder
+    other = r.write(tmp_path, stem="tour")
+    assert other.html.name == "tour.html" and (tmp_path / "tour-figures" / "02.gif").is_file()
+
+
+def test_markdown_figure_links_must_match_the_figures():
+    from robodyn.report.markdown import to_markdown
+
+    r = sample_report()
+    assert "![a one-pixel figure](x/a%20b%28c%29.png)" in to_markdown(r, figure_links=["x/a b(c).png"])
+    with pytest.raises(ArgumentError, match="report: 2 figure links for 1 figures"):
+        to_markdown(r, figure_links=["a.png", "b.png"])
 
 
 def test_write_errors_are_robodyn_errors(tmp_path):

@@ -96,3 +96,20 @@ def test_formulas_are_presentation_mathml(page):
 ])
 def test_mathml_names(latex, name):
     assert mathml_name(latex) == name
+
+
+def test_html_lists_the_sections_when_there_are_more_than_two():
+    from robodyn.report import Report
+
+    r = Report("three")
+    for title in ("a <1>", "b", "c"):
+        r.section(title).paragraph("x")
+    r.section().paragraph("untitled: not listed")
+    root = ET.fromstring(r.html().split("\n", 1)[1])
+    links = root.findall("body/nav/ol/li/a")
+    assert [(a.get("href"), a.text) for a in links] == [("#s1", "a <1>"), ("#s2", "b"), ("#s3", "c")]
+    assert [s.get("id") for s in root.findall("body/section")] == ["s1", "s2", "s3", "s4"]
+    two = Report("two")
+    two.section("a")
+    two.section("b")
+    assert "<nav>" not in two.html()
