@@ -158,16 +158,18 @@ def numeric_structure(dyn: Any, *, samples: int = 4, seed: int = 0, rtol: float 
     for i in range(n):
         krow, lrow = [], []
         for j in range(n):
-            deps = [f"q{k + 1}" for k in range(n) if moves[k, i, j]]
+            deps = [f"q{k + 1}" for k in range(n) if moves[k, i, j] or moves[k, j, i]]  # M is symmetric
+            a, b = min(i, j) + 1, max(i, j) + 1
+            name = f"m{a}{b}" if n < 10 else f"m{a},{b}"
             if deps:
                 krow.append("variable")
-                lrow.append(f"m{i + 1}{j + 1}({', '.join(deps)})" if n < 10 else f"m{i + 1},{j + 1}")
+                lrow.append(f"{name}({', '.join(deps)})" if n < 10 else name)
             elif np.max(np.abs(M0[:, i, j])) <= tol:
                 krow.append("zero")
                 lrow.append("0")
             else:
                 krow.append("constant")
-                lrow.append(f"m{i + 1}{j + 1}" if n < 10 else f"m{i + 1},{j + 1}")
+                lrow.append(name)
         kinds.append(krow)
         labels.append(lrow)
     return kinds, labels
