@@ -1,18 +1,37 @@
-"""robodyn tour: the main job. It builds a report while it computes, prints it at the end and,
-with --out DIR, writes DIR/report.html and DIR/report.md. Run on CasADi's evaluator (nothing to
-compile); tests/test_cli.py runs it on the compiled kernels."""
+"""robodyn tour: the main job — the lecture from start to end on the built-in robots, written as a
+report folder, with a short summary on the terminal. The whole tour takes about 10–20 s (slow
+mark); the default run checks its building blocks and its error paths."""
 
 from __future__ import annotations
 
 import contextlib
 import io
+import re
 import time
 import xml.etree.ElementTree as ET
 
+import numpy as np
 import pytest
 
 import robodyn as rd
 from robodyn.cli.main import main
+from tests.cli._browser import browser_check, needs_browser
+
+TITLES = [
+    "The built-in robots",
+    "Planar 2R dynamic model  M(q) q̈ + c(q, q̇) + g(q) = τ   (Newton–Euler kernels)",
+    "The same model in closed form (SymPy, Euler–Lagrange)",
+    "planar_2r: structure of M(q), c(q, qd), g(q)",
+    "The parallelogram arm (closed chain, minimal coordinates)",
+    "Bounds on M, S, g and the eigenvalues of M (planar 2R)",
+    "Adding dynamic terms to the 2R: motors, friction, elastic joints",
+    "Simulation: the 2R released from rest, horizontal",
+    "Linearization at an equilibrium (planar 2R)",
+    "Time scaling: the lecture's 0.5 s cubic motion scaled into the torque limits",
+    "Minimum-time and minimum-energy motions (planar 2R)",
+    "Appendix: the built-in robots' summaries",
+    "Timing",
+]
 
 
 @pytest.fixture(scope="module")
@@ -22,96 +41,74 @@ def tour_out(tmp_path_factory):
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(buf):
         status = main(["tour", "--backend", "casadi", "--out", str(out)])
-    seconds = time.perf_counter() - t0
-    return status, buf.getvalue(), out, seconds
+    return status, buf.getvalue(), out, time.perf_counter() - t0
 
 
-# what the terminal shows, in this order (the old tour's content: its numbers are now tables)
-EXPECTED_IN_ORDER = [
-    "robodyn tour — the built-in robots\n\ncartesian_2p: 2 joints (PP), source dh",
-    *[f"\n{name}: " for name in rd.models.available()[1:]],
-    "\n\nPlanar 2R dynamic model  M(q) q̈ + c(q, q̇) + g(q) = τ   (Newton–Euler kernels)\n",
-    "  at a sample state: τ = M q̈ + c + g; forward dynamics q̈(q, q̇, τ) recovers q̈\n"
-    "  joint  q [rad]  q̇ [rad/s]  q̈ [rad/s²]  c(q, q̇) [N·m]  g(q) [N·m]  τ [N·m]  q̈ from τ [rad/s²]\n"
-    "  1          0.3        0.5           1         0.0813     31.7743  37.2965                  1\n"
-    "  2          0.6       -0.4           2         0.0847      3.6588   5.1987                  2\n",
-    "  M(q) [kg·m²]\n          1       2\n  1  3.8104  0.8152\n  2  0.8152    0.32\n",
-    "  S(q, q̇) (Christoffel, c = S q̇) [kg·m²/s]\n          1        2\n  1  0.1355  -0.0339\n  2  0.1694        0\n",
-    "  M symmetric positive definite: eigenvalues [0.139  3.9914]\n  kernels: casadi\n",
-    "\nAdding dynamic terms to the 2R: motors, friction, elastic joints\n",
-    "  + motors (B_m = I_m n_r²)       4.8104         0.64   38.2965    5.8387\n"
-    "  + friction                      4.8104         0.64   39.5465    5.2187\n",
-    "a deflection of [0.0159 0.0037] rad, with τ = g(q) = [31.7743  3.6588] N·m\n",
-    "\nThe same model in closed form (SymPy, Euler–Lagrange)\n  planar_2r: M(q) qdd + c(q, qd) + g(q) = u   (n = 2)\n",
-    "    m11 = I1 + I2 + lc1**2*m1 + m2*(2*c2*l1*lc2 + l1**2 + lc2**2)\n",
-    "    c[1] = -l1*lc2*m2*qd2*s2*(2*qd1 + qd2)\n",
-    "  where c1 = cos(q1), c2 = cos(q2), s2 = sin(q2), c12 = cos(q1 + q2)\n",
-    "\nplanar_2r: structure of M(q), c(q, qd), g(q)\n  M =\n    [ m11(q2)  m12(q2) ]\n",
-    "  c1     variable  q2; qd1, qd2\n",
-    "  M diagonal: no; M constant: no; c = 0: no; g = 0: no; g decoupled (g_i = g_i(q_i)): no\n",
-    "\nThe parallelogram arm (closed chain, minimal coordinates)\n    m12 = (-l1*lc4*m4 + l2*lc3*m3)*cos(q1 - q2)\n",
-    "  parallelogram: conditions for M_diagonal:\n    l1*lc4*m4 = l2*lc3*m3\n    solved: lc3 = l1*lc4*m4/(l2*m3)\n"
-    "  with it (checked by substitution: yes): M diagonal yes, M constant yes, c = 0 yes, g = 0 no, g decoupled yes\n",
-    "  its default numbers satisfy it: at q = [0.4 1.9] rad, q̇ = [ 1. -1.] rad/s (kernels compiled from the closed form)\n"
-    "  M(q) [kg·m²]\n        1       2\n  1  0.72       0\n  2     0  0.4975\n",
-    "  coordinate  c(q, q̇) [N·m]  g(q) [N·m]\n  1                       0     13.5534\n  2                       0     -2.3786\n",
-]
-
-
-def test_tour_text_content_and_order(tour_out):
+@pytest.mark.slow
+def test_tour_summary(tour_out):
     status, text, out, seconds = tour_out
     assert status == 0
-    at = 0
-    for fragment in EXPECTED_IN_ORDER:
-        k = text.find(fragment, at)
-        assert k >= 0, f"missing or out of order: {fragment!r}"
-        at = k + len(fragment)
-    assert text.endswith(f"\nreport written: {out / 'report.html'}, {out / 'report.md'}\n")
-    assert seconds < 60  # about 1 s on this machine (2 s from an empty kernel cache)
+    lines = text.splitlines()
+    assert lines[0] == "robodyn tour — the dynamic model of robot manipulators, computed"
+    expected = [
+        "  built-in robots: " + ", ".join(rd.models.available()),
+        "  planar 2R at q = [0.3 0.6] rad: τ = [37.2965  5.1987] N·m",
+        "  2R closed form: M diagonal: no; M constant: no; c = 0: no; g = 0: no",
+        "  parallelogram: M diagonal when l1*lc4*m4 = l2*lc3*m3; with its numbers M = diag[0.72   0.4975] kg·m², c = [0. 0.] N·m",
+        "  2R bounds: λ(M) in [0.1039, 4.236] kg·m²",
+        "  motors add B_m = I_m n_r² = [1.   0.32] kg·m²",
+        "  simulation: 3 s of free motion (RK4, 1 ms), T + U kept to",
+        "  linearization: hanging down marginally stable (ω = [2.9143 6.8083] rad/s), upright unstable",
+        "  time scaling: in T = 0.5 s joint 1 exceeds its limit, k = 2 fits, smallest k = 1.93 (T = 0.965 s)",
+        "  optimal motions with |τ| ≤ [60. 25.] N·m: minimum time T = 0.5",
+    ]
+    for line, start in zip(lines[1:], expected):
+        assert line.startswith(start), (line, start)
+    assert float(re.search(r"kept to (\S+);", text).group(1)) < 1e-8  # free motion keeps T + U
+    assert lines[-3].startswith("done in ")
+    assert lines[-2] == f"  {out / 'report.html'}   (open it in a browser; works offline)"
+    assert len(lines) == 14  # a summary, not the report
+    assert seconds < 90
 
 
-def test_tour_writes_html_and_markdown(tour_out):
-    _, text, out, _ = tour_out
+@pytest.mark.slow
+def test_tour_report_has_every_step(tour_out):
+    _, _, out, _ = tour_out
     page = (out / "report.html").read_text(encoding="utf-8")
     root = ET.fromstring(page.split("\n", 1)[1])
-    assert root.findtext("body/h1") == "robodyn tour — the built-in robots"
-    titles = [s.findtext("h2") for s in root.findall("body/section")]
-    assert titles == [None, "Planar 2R dynamic model  M(q) q̈ + c(q, q̇) + g(q) = τ   (Newton–Euler kernels)",
-                      "Adding dynamic terms to the 2R: motors, friction, elastic joints",
-                      "The same model in closed form (SymPy, Euler–Lagrange)",
-                      "planar_2r: structure of M(q), c(q, qd), g(q)",
-                      "The parallelogram arm (closed chain, minimal coordinates)"]
-    assert len(root.findall(".//math")) == 7 + 3 and len(root.findall(".//table")) == 3 + 1 + 1 + 2
-    assert len(root.findall("body/section")[0].findall("pre")) == len(rd.models.available())
-    assert "http" not in page.replace("http-equiv", "")
+    assert [s.findtext("h2") for s in root.findall("body/section")] == TITLES
+    assert [a.text for a in root.findall("body/nav/ol/li/a")] == TITLES
+    srcs = [img.get("src").split(";", 1)[0] for img in root.findall(".//img")]
+    # 2R and parallelogram structure, eigenvalues, simulated motion, animation, cubic motion,
+    # scaling, minimum-time, minimum-energy
+    assert srcs == ["data:image/png"] * 4 + ["data:image/gif"] + ["data:image/png"] * 4
+    assert len(root.findall(".//math")) == 7 + 3  # the 2R's M, c, g; the parallelogram's m12 and condition
+    assert "http" not in page
     md = (out / "report.md").read_text(encoding="utf-8")
-    assert md.startswith("# robodyn tour — the built-in robots\n\n```text\ncartesian_2p: 2 joints (PP)")
+    assert md.startswith("# robodyn tour — the dynamic model of robot manipulators, computed\n")
     assert "$$\nm_{11} = I_{1} + I_{2} + l_{c1}^{2} m_{1}" in md
     assert "| 1 | 0.3 | 0.5 | 1 | 0.0813 | 31.7743 | 37.2965 | 1 |" in md
+    assert "| k = 2 | 1 | 46.5584 | 11.6867 | yes |" in md
+    for k in range(1, 10):
+        assert (out / "report-figures" / f"{k:02d}.{'gif' if k == 5 else 'png'}").is_file()
 
 
-def test_tour_without_out_writes_nothing(tour_out, tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    assert main(["tour", "--backend", "casadi"]) == 0
-    text = capsys.readouterr().out
-    assert list(tmp_path.iterdir()) == []
-    assert text == tour_out[1].rsplit("\nreport written:", 1)[0]  # the same text, no files
+@pytest.mark.slow
+@needs_browser
+def test_tour_report_renders_in_chromium(tour_out, tmp_path):
+    _, _, out, _ = tour_out
+    r = browser_check(out / "report.html", tmp_path)
+    assert r["math"] == 10 and r["mathml"] == 10 and r["laid_out"] == 10
+    assert r["sub_lowered"] == r["msub"] > 10
+    assert r["mfrac"] >= 1 and r["stacked"] == r["mfrac"]  # the solved condition lc3 = l1 lc4 m4 / (l2 m3)
+    assert r["img"] == 9 and r["loaded"] == 9 and r["gif"] == 1
 
 
-def test_tour_prints_nothing_before_it_is_done(monkeypatch, capsys):
-    def fail(*args, **kwargs):
-        raise rd.SolverError("stopped on purpose")
-
-    monkeypatch.setattr(rd, "structural_conditions", fail)  # the last computation of the tour
-    assert main(["tour", "--backend", "casadi"]) == 1
-    out, err = capsys.readouterr()
-    assert out == "" and err == "SolverError: stopped on purpose\n"
-
-
+# ------------------------------------------------------------------ fast: errors and building blocks
 def test_tour_out_errors_before_computing(tmp_path, monkeypatch, capsys):
     import robodyn.cli.tour as tour
 
-    monkeypatch.setattr(tour, "tour_report", lambda *a: pytest.fail("computed before checking --out"))
+    monkeypatch.setattr(tour, "tour_report", lambda *a, **k: pytest.fail("computed before checking --out"))
     blocker = tmp_path / "file"
     blocker.write_text("")
     assert main(["tour", "--out", str(blocker)]) == 1
@@ -119,13 +116,50 @@ def test_tour_out_errors_before_computing(tmp_path, monkeypatch, capsys):
     assert out == "" and err.startswith(f"ArgumentError: report: cannot create the folder '{blocker}': File exists")
 
 
-def test_tour_imports_no_plotting_library(tmp_path):
-    import subprocess
-    import sys
+def test_tour_prints_and_writes_nothing_when_a_step_fails(tmp_path, monkeypatch, capsys):
+    def fail(*args, **kwargs):
+        raise rd.SolverError("stopped on purpose")
 
-    code = ("import sys; from robodyn.cli.main import main; "
-            f"main(['tour', '--backend', 'casadi', '--out', {str(tmp_path)!r}]); "
-            "print('matplotlib' in sys.modules)")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.rstrip().endswith("False")
+    monkeypatch.setattr(rd, "structural_conditions", fail)  # the parallelogram's step, the third
+    out_dir = tmp_path / "tour"
+    assert main(["tour", "--backend", "casadi", "--out", str(out_dir)]) == 1
+    out, err = capsys.readouterr()
+    assert out == "" and err == "SolverError: stopped on purpose\n"
+    assert list(out_dir.iterdir()) == []  # the folder was checked, nothing written
+
+
+def test_tour_default_folder():
+    from robodyn.cli.main import build_parser
+
+    args = build_parser().parse_args(["tour"])
+    assert args.out == "robodyn-tour" and args.backend == "auto"
+
+
+def test_adding_terms_and_linearization_blocks():
+    """Two of the tour's sections on the 2R: the motors' B_m on M's diagonal, the elastic rest
+    state; the hanging 2R's linearization (marginally stable, the pendulum frequencies)."""
+    from robodyn.cli.report import add_linearization_section
+    from robodyn.cli.tour import _TOUR_RATIO, _TOUR_ROTOR_INERTIA, _adding_terms
+    from robodyn.report import Report
+
+    robot = rd.models.planar_2r()
+    dyn = rd.dynamics(robot, backend="casadi")
+    q, qd, qdd = np.array([0.3, 0.6]), np.array([0.5, -0.4]), np.array([1.0, 2.0])
+    r = Report("blocks")
+    _adding_terms(r.section("terms"), robot, dyn.inverse_dynamics(q, qd, qdd), q, qd, qdd, "casadi")
+    rows = r.sections[0].blocks[0].rows
+    Bm = np.asarray(_TOUR_ROTOR_INERTIA) * np.asarray(_TOUR_RATIO) ** 2
+    M = dyn.mass_matrix(q)
+    np.testing.assert_allclose([rows[0][1], rows[0][2]], np.diag(M))
+    np.testing.assert_allclose([rows[1][1], rows[1][2]], np.diag(M) + Bm)
+    assert "(link rows, motor rows) = [ 0.      0.     31.7743  3.6588] N·m" in r.sections[0].blocks[-1].text
+    (lin,) = add_linearization_section(r, robot, dyn, [("hanging down", np.array([-np.pi / 2, 0.0]))], title="lin")
+    assert lin.stability == "marginally stable"
+    # small oscillations: ω² are the eigenvalues of M⁻¹ ∂g/∂q at the bottom
+    h = 1e-6
+    qe = np.array([-np.pi / 2, 0.0])
+    K = np.column_stack([(dyn.gravity(qe + h * e) - dyn.gravity(qe - h * e)) / (2 * h) for e in np.eye(2)])
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(dyn.mass_matrix(qe), K)).real)
+    np.testing.assert_allclose(np.unique(np.round(lin.natural_frequencies, 6)), np.sqrt(w2), rtol=1e-6)
+    table = r.sections[1].blocks[1]
+    assert table.header == ("eigenvalue", "Re λ", "Im λ", "|λ|") and len(table.rows) == 4

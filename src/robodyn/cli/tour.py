@@ -44,7 +44,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _fmt(a: np.ndarray) -> str:
-    return np.array2string(np.asarray(a), precision=4, suppress_small=True, max_line_width=100)
+    """Numbers to 4 decimals, as NumPy prints them (no ``-0.``)."""
+    return np.array2string(np.round(np.asarray(a, float), 4) + 0.0, precision=4, suppress_small=True,
+                           max_line_width=100)
 
 
 def _matrix_rows(A: np.ndarray) -> list[tuple[Any, ...]]:
