@@ -10,13 +10,15 @@ import pytest
 from robodyn.cli.main import main
 
 
-def test_tour_prints_every_builtin_and_the_2r_model(capsys):
-
+@pytest.mark.slow  # the whole lecture; tests/cli/test_tour.py checks it in detail
+def test_tour_prints_every_builtin_and_the_2r_model(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert main(["tour"]) == 0
     out = capsys.readouterr().out
     for name in ("planar_2r", "puma560", "stanford_arm"):
         assert name in out
-    assert "M(q)" in out and "g(q)" in out and "τ = M q̈ + c + g" in out
+    assert "planar 2R at q = [0.3 0.6] rad: τ = [37.2965  5.1987] N·m" in out
+    assert (tmp_path / "robodyn-tour" / "report.html").is_file()  # the default folder
 
 
 def test_show_builtin(capsys):

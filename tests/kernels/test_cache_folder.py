@@ -239,9 +239,10 @@ def test_a_read_only_folder_with_intact_libraries_is_used_silently(read_only_cac
 # ------------------------------------------------------------------ the command line
 
 
+@pytest.mark.slow  # the tour is the whole lecture (about 30 s from an empty cache)
 def test_cli_tour_with_an_unusable_cache_folder(tmp_path):
     bad, _ = _regular_file(tmp_path)
-    proc = run_python("from robodyn.cli.main import main; raise SystemExit(main(['tour']))", bad)
+    proc = run_python(f"from robodyn.cli.main import main; raise SystemExit(main(['tour', '--out', {str(tmp_path / 'tour')!r}]))", bad)
     assert proc.returncode == 0, proc.stderr
     assert "kernels: compiled" in proc.stdout
     assert proc.stderr.count("KernelCacheWarning") == 1
@@ -249,10 +250,11 @@ def test_cli_tour_with_an_unusable_cache_folder(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow  # the tour is the whole lecture
 def test_cli_tour_without_any_writable_folder_uses_casadi(tmp_path):
     code = (
         "import tempfile; tempfile.tempdir = '/dev/null'\n"
-        "from robodyn.cli.main import main; raise SystemExit(main(['tour']))\n"
+        f"from robodyn.cli.main import main; raise SystemExit(main(['tour', '--out', {str(tmp_path / 'tour')!r}]))\n"
     )
     proc = run_python(code, "/dev/null")
     assert proc.returncode == 0, proc.stderr
