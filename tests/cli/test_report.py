@@ -128,6 +128,7 @@ def test_report_bad_model_is_one_line(argv, message, tmp_path, monkeypatch, caps
     assert main(argv) == 1
     out, err = capsys.readouterr()
     assert out == "" and err.startswith(message) and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []  # no report folder for a model that does not load
 
 
 def test_report_out_errors_before_computing(tmp_path, monkeypatch, capsys):
@@ -173,7 +174,7 @@ def test_steps_show_progress_on_request_and_time_each_step(capsys):
         pass
     steps.close()
     err = capsys.readouterr().err
-    assert "demo: 0/2" in err and "first" in err and "demo: 1/2" in err and "second" in err
+    assert "demo: first [0/2 steps, 00:00]" in err and "demo: second [1/2 steps, 00:00]" in err
     assert [w for w, _ in steps.times] == ["first", "second"] and steps.times[0][1] >= 0.01
     quiet = Steps(1, show=False)
     with quiet("x"):

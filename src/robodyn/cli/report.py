@@ -67,11 +67,11 @@ class Steps:
 
         self._bar = tqdm(total=self.total, desc=self.desc, unit="step", file=sys.stderr, leave=False,
                          disable=None if self.show is None else not self.show, dynamic_ncols=True,
-                         bar_format="{desc}: {n_fmt}/{total_fmt} [{elapsed}] {postfix}")
+                         bar_format="{desc} [{n_fmt}/{total_fmt} steps, {elapsed}]")
 
     @contextlib.contextmanager
     def __call__(self, what: str) -> Iterator[None]:
-        self._bar.set_postfix_str(what, refresh=True)
+        self._bar.set_description_str(f"{self.desc}: {what}", refresh=True)
         t0 = time.perf_counter()
         try:
             yield
@@ -537,8 +537,8 @@ def run(args: argparse.Namespace) -> int:
     from robodyn.report.document import check_folder
 
     out = args.out if args.out is not None else default_folder(args.model)
+    model = load_model(args)  # a bad MODEL leaves no folder behind
     check_folder(out)  # fail before computing, not after
-    model = load_model(args)
     steps = Steps(REPORT_STEPS, desc=f"report {model.name}")
     try:
         report, summary = model_report(model, backend=None if args.backend == "auto" else args.backend, steps=steps)
