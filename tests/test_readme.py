@@ -37,7 +37,12 @@ def test_walkthrough_command_runs(line, tmp_path, monkeypatch, capsys):
     from robodyn.cli.main import main
 
     if " panda" in line:
-        pytest.importorskip("example_robot_data")
+        import robodyn as rd
+
+        try:
+            rd.models.example_robot_data_folder()
+        except rd.DescriptionError:  # the optional extra robodyn[robots] is not installed
+            pytest.skip("example-robot-data is not installed")
     monkeypatch.chdir(tmp_path)
     assert main(shlex.split(line)[1:]) == 0
     assert capsys.readouterr().out.strip()

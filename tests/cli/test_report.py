@@ -187,7 +187,12 @@ def test_steps_show_progress_on_request_and_time_each_step(capsys):
 def test_report_of_a_urdf_and_of_the_panda(tmp_path):
     """A URDF file and an example-robot-data arm; the 7-joint arm gets the numeric structure and
     no closed form, in reasonable time (about 30 s on 2 cores)."""
-    pytest.importorskip("example_robot_data")
+    import robodyn as rd
+
+    try:
+        rd.models.example_robot_data_folder()
+    except rd.DescriptionError:  # the optional extra robodyn[robots] is not installed
+        pytest.skip("example-robot-data is not installed")
     urdf = tmp_path / "one.urdf"
     urdf.write_text("""<robot name="one"><link name="base"/>
       <link name="l1"><inertial><origin xyz="0.5 0 0"/><mass value="2"/>
