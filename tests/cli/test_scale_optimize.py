@@ -45,6 +45,7 @@ def test_scale_errors_are_one_line(capsys):
 
 
 @pytest.mark.ipopt
+@pytest.mark.slow
 def test_optimize_minimum_time_and_energy(capsys, tmp_path):
     assert main(["optimize", "planar_2r", "--grid", "12", "--no-refine", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -64,3 +65,11 @@ def test_optimize_errors_are_one_line(capsys):
     assert "--T is the result of --objective time" in capsys.readouterr().err
     assert main(["optimize", "planar_2r", "--to", "0,0"]) == 1  # no torque bounds on the model
     assert "minimum time needs a finite torque bound" in capsys.readouterr().err
+
+
+@pytest.mark.ipopt
+def test_optimize_a_small_energy_problem_quickly(capsys):
+    assert main(["optimize", "planar_2r", "--objective", "energy", "--T", "1", "--grid", "6", "--no-refine",
+                 "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "Solve_Succeeded" and data["grid"] == 6 and data["T"] == 1.0

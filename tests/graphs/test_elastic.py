@@ -157,6 +157,7 @@ def test_damping_dissipates_exactly_its_power(dyn):
     np.testing.assert_allclose(E[0] - E, W, rtol=0, atol=1e-8 * abs(E[0]))
 
 
+@pytest.mark.slow
 def test_stiff_joints_track_the_rigid_robot_with_motor_inertia(arm):
     """K → ∞: the links of the elastic model follow the rigid ``(M + B_m) q̈ + c + g = τ``; the
     difference shrinks like 1/K (started at the static deflection θ = q + K⁻¹ g(q), at rest)."""

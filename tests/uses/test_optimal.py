@@ -125,6 +125,7 @@ def test_the_result_checks_itself_and_shows_its_structure(fastest):
         assert 0.0 <= a < b <= fastest.T + 1e-12 and sign in (1, -1)
 
 
+@pytest.mark.slow
 def test_the_time_energy_front_falls_with_time(dyn):
     front = rd.time_energy_front(dyn, Q0, QF, tau_max=LIM, count=3, grid=12, refine=False, substeps=2)
     T = [m.T for m in front]
@@ -133,6 +134,7 @@ def test_the_time_energy_front_falls_with_time(dyn):
     assert all(e1 > e2 for e1, e2 in zip(E[1:], E[2:]))
 
 
+@pytest.mark.slow
 def test_without_gravity_too():
     flat = rd.dynamics(rd.models.planar_2r(gravity=(0.0, 0.0, 0.0)))
     r = optimal_motion(flat, Q0, QF, objective="time", tau_max=LIM, grid=16)

@@ -70,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         "model": getattr(model, "name", args.model), "method": args.method, "dt": args.dt, "t_final": args.t_final,
         "controller": args.controller, "q0": q0, "qd0": qd0, "q_final": r.q[-1], "qd_final": r.qd[-1],
         "energy_initial": float(E[0]), "energy_final": float(E[-1]),
-        "energy_drift_relative": float(np.max(np.abs(E - E[0])) / max(abs(E[0]), 1e-300)),
+        # relative to the energy's own scale: |E(0)|, or the kinetic energy when E(0) is 0
+        "energy_drift_relative": float(np.max(np.abs(E - E[0])) / _energy_scale(E, r.kinetic_energy)),
         "peak_torque": np.abs(r.tau).max(axis=0), "wall_time": r.stats.wall_time, "compiled": r.stats.compiled,
     }
     folder = output_folder(args)
@@ -89,6 +90,12 @@ def run(args: argparse.Namespace) -> int:
     for f in data.get("files", []):
         print(f"wrote {f}")
     return 0
+
+
+def _energy_scale(E: np.ndarray, T: np.ndarray) -> float:
+    """The scale the energy drift is measured against: max(|E(0)|, max T), or 1 J when both are 0."""
+    scale = max(abs(float(E[0])), float(np.max(np.abs(T))))
+    return scale if scale > 0.0 else 1.0
 
 
 def _vec(a: Any) -> str:
