@@ -58,3 +58,17 @@ def test_model_listing_is_the_text_as_data():
     assert model_listing(sym, numeric=True).parameters == ()
     with pytest.raises(rd.ArgumentError, match="listing: 'planar_2r' is not simplified; list it with sym.text()"):
         model_listing(rs.symbolic(models.planar_2r(), simplify=False))
+
+
+def test_notebook_displays():
+    import robodyn as rd
+
+    sym = rd.symbolic(rd.models.planar_2r())
+    tex = sym._repr_latex_()
+    assert tex.startswith("$$\\begin{aligned}") and tex.endswith("\\end{aligned}$$")
+    assert tex.count("&=") == 3 and "\\\\" in tex  # M, c, g on their own aligned lines
+    robot = rd.models.planar_2r()
+    assert robot._repr_html_().startswith("<pre>") and "joint1" in robot._repr_html_()
+    assert "<pre>" in sym.structure()._repr_html_()
+    weird = robot.replace(name="<b>x</b>")
+    assert "&lt;b&gt;" in weird._repr_html_()

@@ -113,6 +113,12 @@ class Bounds:
         """``{"k0": k0, ..., "k7": k7}``."""
         return {f"k{i}": getattr(self, f"k{i}") for i in range(8)}
 
+    def _repr_html_(self) -> str:
+        """A notebook shows the text form (escaped)."""
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
+
     def __str__(self) -> str:
         f = lambda a: "(" + ", ".join(f"{x:.3g}" for x in a) + ")"  # noqa: E731
         if self.growth:

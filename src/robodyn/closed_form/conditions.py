@@ -129,6 +129,12 @@ class ConditionResult:
         coeffs = _coefficients(sub, self.goal, **self.options)
         return all(sp.expand(c) == 0 for c in coeffs)
 
+    def _repr_html_(self) -> str:
+        """A notebook shows the text form (escaped)."""
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
+
     def __str__(self) -> str:
         head = f"{self.model.name}: conditions for {self.goal}"
         if self.options:

@@ -346,8 +346,15 @@ class SymbolicModel:
 
         return model_latex(self, terms=terms, numeric=numeric)
 
-    def _repr_latex_(self) -> str:
-        return "$$" + self.latex().replace("\n", " ") + "$$" if self.n <= 4 else None  # type: ignore[return-value]
+    def _repr_latex_(self) -> str | None:
+        """The model in a notebook: one ``aligned`` block, a line per term (up to 4 joints; larger
+        models show their text form, which :meth:`text` prints in full)."""
+        if self.n > 4:
+            return None
+        lines = [ln.strip().rstrip("\\").strip() for ln in self.latex().split("\n") if ln.strip()]
+        rows = [ln.replace(" = ", " &= ", 1) if " = " in ln and not ln.startswith("\\text") else "& " + ln
+                for ln in lines]
+        return "$$\\begin{aligned}" + " \\\\ ".join(rows) + "\\end{aligned}$$"
 
     def __str__(self) -> str:
         return self.text()

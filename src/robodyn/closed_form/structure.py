@@ -94,6 +94,12 @@ class Structure:
                 f"c = 0: {yes[self.c_zero]}; g = 0: {yes[self.g_zero]}; "
                 f"g decoupled (g_i = g_i(q_i)): {yes[self.g_decoupled]}")
 
+    def _repr_html_(self) -> str:
+        """A notebook shows the text form (escaped)."""
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
+
     def __str__(self) -> str:
         labels = self.matrix_labels()
         width = max(len(s) for row in labels for s in row)

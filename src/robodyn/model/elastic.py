@@ -243,5 +243,11 @@ class ElasticJointRobot:
         lines += ["  " + line for line in r.summary().splitlines()]
         return "\n".join(lines)
 
+    def _repr_html_(self) -> str:
+        """A notebook shows the summary (names escaped)."""
+        import html
+
+        return f"<pre>{html.escape(self.summary())}</pre>"
+
     def __repr__(self) -> str:
         return f"ElasticJointRobot(name={self.name!r}, N={self.robot.n}, n={self.n})"

@@ -629,5 +629,11 @@ class Robot(RobotData):
         """A human-readable multi-line summary: joints, types, limits, masses."""
         return summary(self)
 
+    def _repr_html_(self) -> str:
+        """A notebook shows the summary (names escaped)."""
+        import html
+
+        return f"<pre>{html.escape(self.summary())}</pre>"
+
     def __repr__(self) -> str:
         return f"Robot(name={self.name!r}, n={self.n}, joint_types={''.join(self.joint_types)!r})"
