@@ -29,3 +29,15 @@ def test_derive_text_latex_numeric(capsys):
 def test_derive_errors_are_one_line(argv, message, capsys):
     assert main(argv) == 1
     assert capsys.readouterr().err == message
+
+
+def test_a_long_listing_prints_a_summary_unless_full(capsys, tmp_path, monkeypatch):
+    from robodyn.cli import derive
+
+    monkeypatch.setattr(derive, "LONG", 5)
+    assert main(["derive", "planar_2r", "--out", str(tmp_path / "2r.txt")]) == 0
+    out = capsys.readouterr().out
+    assert "M: 2×2, 4 non-zero entries" in out and "written to" in out
+    assert "m11" in (tmp_path / "2r.txt").read_text()
+    assert main(["derive", "planar_2r", "--full"]) == 0
+    assert "(derived in" in capsys.readouterr().out

@@ -38,8 +38,11 @@ def run(args: argparse.Namespace) -> int:
     from robodyn.analysis import bounds
     from robodyn.closed_form import structural_conditions, symbolic
 
+    from robodyn.cli.derive import _status
+
     source = load_model(args)  # a Robot, or a LagrangianSystem (parallelogram)
     t0 = time.perf_counter()
+    _status(f"deriving the closed form of {getattr(source, 'name', args.model)} ({source.n} coordinates) …")
     sym = symbolic(source)
     print(sym.structure())
     print(f"(structure in {time.perf_counter() - t0:.2f} s)")
@@ -53,10 +56,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_properties:
         print()
         t1 = time.perf_counter()
+        _status("checking the properties (M SPD, Ṁ − 2S skew, linearity in the parameters) …")
         small = sym.simplified
         print(sym.check_properties(regressor=small, base=small))
         print(f"(properties in {time.perf_counter() - t1:.2f} s)")
     if not args.no_bounds:
         print()
+        _status(f"bounds k0 … k7 from {args.samples} samples (compiling the kernels on first use) …")
         print(bounds(source, n_samples=args.samples, seed=args.seed))
     return 0
