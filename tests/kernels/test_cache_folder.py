@@ -268,3 +268,19 @@ def test_cli_show_with_an_unusable_cache_folder(tmp_path):
     proc = run_python("from robodyn.cli.main import main; raise SystemExit(main(['show', 'planar_2r']))", "/dev/null")
     assert proc.returncode == 0, proc.stderr
     assert "planar_2r" in proc.stdout and proc.stderr == ""
+
+
+def test_simulation_without_any_writable_folder_runs_on_casadi(monkeypatch, fresh_folders):
+    """The compiled rollout cannot be built anywhere: the same motion on CasADi's evaluator, with a warning."""
+    import tempfile
+    import warnings
+
+    monkeypatch.setenv("ROBODYN_CACHE_DIR", "/dev/null")
+    monkeypatch.setattr(tempfile, "tempdir", "/dev/null")
+    dyn = rd.dynamics(rd.models.pendulum())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = rd.simulate(dyn, [0.3], [0.0], 0.05, progress=False)
+    assert any("no folder can hold compiled kernels" in str(w.message) for w in caught)
+    ref = rd.simulate(rd.dynamics(rd.models.pendulum(), backend="casadi"), [0.3], [0.0], 0.05, progress=False)
+    np.testing.assert_allclose(r.q, ref.q, rtol=1e-12, atol=1e-14)

@@ -264,7 +264,17 @@ class StepKernels:
         fn = None
         if self.dyn.backend == "compiled":
             fp = _key(self.dyn.fingerprint, name, self.law, self.sm.n_x)
-            libs = _build.kernel_library(f"rd_{name}_{self.law}", fp, make, extra_driver=extra)
+            try:
+                libs = _build.kernel_library(f"rd_{name}_{self.law}", fp, make, extra_driver=extra)
+            except _build._NoWritableFolder as exc:  # as rd.dynamics does: CasADi's evaluator, one warning
+                import warnings
+
+                from robodyn.errors import KernelCacheWarning, user_stacklevel
+
+                warnings.warn(KernelCacheWarning(
+                    f"robodyn: {exc}; the simulation runs on CasADi's evaluator (a Python loop, much slower). "
+                    "Set ROBODYN_CACHE_DIR to a writable folder."), stacklevel=user_stacklevel())
+                fn = make()
         else:
             fn = make()
         k = Kernel(
@@ -334,8 +344,7 @@ class StepKernels:
         for a, nm in ((X, "X"), (TAU, "TAU"), (W, "W"), (P, "P"), (done, "done")):
             if not a.flags.c_contiguous:
                 raise ShapeError(f"rollout: {nm} must be C-contiguous")
-        if method == "rk4" and self.dyn.backend == "compiled":
-            self.rhs()
+        if method == "rk4" and self.dyn.backend == "compiled" and self.rhs() is not None and self._rhs_libs is not None:
             w_run = W.shape[1] * W.shape[2] if W.shape[0] > 1 else 0
             w_step = W.shape[2] if W.shape[1] > 1 else 0
             fn = self._rhs_libs[0].rd_rollout_rk4
