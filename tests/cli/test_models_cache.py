@@ -57,3 +57,13 @@ def test_cache_info_and_clear(tmp_path, monkeypatch, capsys):
     assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
     assert main(["cache", "info"]) == 0
     assert "empty" in capsys.readouterr().out
+
+
+def test_bench_times_the_kernels(capsys):
+    assert main(["bench", "pendulum", "--batch", "100", "--repeats", "1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r["kernel"] for r in data["rows"]][:3] == ["inverse_dynamics", "mass_matrix", "forward_dynamics"]
+    assert all(r["single_call_s"] > 0 for r in data["rows"])
+    with pytest.raises(SystemExit):
+        main(["bench", "pendulum", "--batch", "0"])
+    assert "must be at least 1" in capsys.readouterr().err
