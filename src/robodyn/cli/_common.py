@@ -207,3 +207,10 @@ def output_folder(args: argparse.Namespace) -> Any:
     from robodyn.report.document import check_folder
 
     return check_folder(args.out)
+
+
+def fmt_vector(a: Any) -> str:
+    """``(1.5, -0.25, ...)``: a vector for a terminal line, 4 significant digits."""
+    import numpy as np
+
+    return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(a, float)) + ")"

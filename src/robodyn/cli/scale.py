@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import (add_model_argument, add_output_options, load_model, output_folder, per_joint,
+from robodyn.cli._common import (fmt_vector as _vec, add_model_argument, add_output_options, load_model, output_folder, per_joint,
                                  positive_number, print_json, vector)
 
 
@@ -118,9 +118,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {f}")
     return 0
 
-
-def _vec(a: Any) -> str:
-    return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(a, float)) + ")"
 
 
 def _write(folder: Any, profile: Any, scaled: Any, minimal: Any, topp: Any) -> list[str]:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import (add_model_argument, add_output_options, load_model, output_folder, per_joint,
+from robodyn.cli._common import (fmt_vector as _vec, add_model_argument, add_output_options, load_model, output_folder, per_joint,
                                  positive_number, print_json, vector)
 
 
@@ -97,9 +97,6 @@ def _energy_scale(E: np.ndarray, T: np.ndarray) -> float:
     scale = max(abs(float(E[0])), float(np.max(np.abs(T))))
     return scale if scale > 0.0 else 1.0
 
-
-def _vec(a: Any) -> str:
-    return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(a, float)) + ")"
 
 
 def _write(folder: Any, r: Any, names: list[str]) -> list[str]:
