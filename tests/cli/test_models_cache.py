@@ -67,3 +67,14 @@ def test_bench_times_the_kernels(capsys):
     with pytest.raises(SystemExit):
         main(["bench", "pendulum", "--batch", "0"])
     assert "must be at least 1" in capsys.readouterr().err
+
+
+def test_show_json_gives_the_models_data(capsys):
+    assert main(["show", "puma560", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["n"] == 6 and len(data["joints"]) == 6 and data["joints"][0]["type"] == "R"
+    robot = rd.models.puma560()
+    assert data["joints"][1]["mass"] == pytest.approx(robot.bodies[1].mass)
+    assert main(["show", "flexible_joint", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["kind"] == "elastic" and len(data["stiffness"]) == 1
