@@ -36,6 +36,7 @@ from pathlib import Path
 import casadi as ca
 
 from robodyn.errors import KernelBuildError, KernelCacheWarning
+from robodyn.kernels import simd as _simd
 
 __all__ = [
     "compiler", "cache_dir", "c_source", "code_sources", "code_version", "kernel_library", "compile_library", "find_library", "is_cached",
@@ -44,7 +45,9 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-CFLAGS = ("-O2", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99")
+#: base flags; ``-ffp-contract=fast`` restores fused multiply-adds (``-std=c99`` turns them off),
+#: the CPU level's ``-march`` is added by :func:`robodyn.kernels.simd.level_flags`
+CFLAGS = ("-O2", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99", "-ffp-contract=fast")
 
 _DRIVER = r"""
 /* ---- robodyn batch driver (fixed text; FN is a robodyn-chosen identifier) ---- */
@@ -213,13 +216,22 @@ typedef struct {{
   long long bad;  /* first sample of the job that failed (status != 0) */
 }} rd_job;
 
+/* sample i of a job on the scalar path: its status */
+static int rd_one(const rd_job* job, long long i, casadi_int* iw, casadi_real* w, const casadi_real** arg,
+                  casadi_real** res) {{
+  const double* in[RD_NIN];
+  double* out[RD_NOUT];
+  int k;
+  for (k = 0; k < RD_NIN; ++k) in[k] = job->in[k] + i * job->stride[k];
+  for (k = 0; k < RD_NOUT; ++k) out[k] = job->out[k] + i * rd_out_size[k];
+  return rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
+}}
+
 static void* rd_worker(void* p) {{
   rd_job* job = (rd_job*)p;
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   long long i;
-  int k, status;
-  const double* in[RD_NIN];
-  double* out[RD_NOUT];
+  int status;
   const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
   {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > RD_NIN ? sz_arg : RD_NIN));
@@ -227,10 +239,29 @@ static void* rd_worker(void* p) {{
   iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
   w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
   if (!arg || !res || !iw || !w) {{ job->status = -1; job->bad = job->start; goto done; }}
-  for (i = job->start; i < job->stop; ++i) {{
-    for (k = 0; k < RD_NIN; ++k) in[k] = job->in[k] + i * job->stride[k];
-    for (k = 0; k < RD_NOUT; ++k) out[k] = job->out[k] + i * rd_out_size[k];
-    status = rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
+  i = job->start;
+#if RD_W > 1
+  /* blocks of RD_W samples in the vector code (rd_block); a block with a non-finite output is
+     evaluated again on the scalar path, which names the failing sample */
+  {{
+    const double* ip[RD_NIN * RD_W];
+    double* op[RD_NOUT * RD_W];
+    int k, l;
+    for (; i + RD_W <= job->stop; i += RD_W) {{
+      for (k = 0; k < RD_NIN; ++k)
+        for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = job->in[k] + (i + l) * job->stride[k];
+      for (k = 0; k < RD_NOUT; ++k)
+        for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = job->out[k] + (i + l) * rd_out_size[k];
+      if (rd_block(ip, op)) continue;
+      for (l = 0; l < RD_W; ++l) {{
+        status = rd_one(job, i + l, iw, w, arg, res);
+        if (status) {{ job->status = status; job->bad = i + l; goto done; }}
+      }}
+    }}
+  }}
+#endif
+  for (; i < job->stop; ++i) {{  /* the remainder (all samples without a block function) */
+    status = rd_one(job, i, iw, w, arg, res);
     if (status) {{ job->status = status; job->bad = i; break; }}  /* the caller raises: stop here */
   }}
 done:
@@ -251,8 +282,9 @@ CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const lo
   if (n_threads > 64) n_threads = 64;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
   for (t = 0; t < n_threads; ++t) {{
-    jobs[t].start = n * t / n_threads;
-    jobs[t].stop = n * (t + 1) / n_threads;
+    /* consecutive ranges, their bounds multiples of RD_W: the remainder is only at the end */
+    jobs[t].start = t == 0 ? 0 : (n * t / n_threads) / RD_W * RD_W;
+    jobs[t].stop = t == n_threads - 1 ? n : (n * (t + 1) / n_threads) / RD_W * RD_W;
     jobs[t].in = in; jobs[t].stride = stride; jobs[t].out = out;
     jobs[t].status = 0; jobs[t].bad = -1;
   }}
@@ -299,18 +331,32 @@ def cache_dir() -> Path:
     return base / "kernels"
 
 
-def c_source(fn: ca.Function, *, extra_driver: str = "") -> str:
+def c_source(fn: ca.Function, *, extra_driver: str = "", level: str | None = None) -> str:
     """C source of ``fn`` with the batch driver appended (any number of inputs and outputs).
 
     ``extra_driver`` is more C text appended after the driver (e.g. the rollout loop of
     :mod:`robodyn.kernels.rollout`), which may call the driver's static helpers; its author
     puts a hash of it into the fingerprint (this module's hash does not cover it).
+    ``level`` is the CPU level (:func:`robodyn.kernels.simd.cpu_level` by default): above the
+    baseline, the source holds the block function ``rd_block`` of
+    :func:`robodyn.kernels.simd.block_source` (``RD_W`` samples per call), which ``rd_batch``
+    runs over whole blocks, the remainder on CasADi's scalar code. The level is written into
+    the library (``rd_cpu_level``, checked before it is loaded).
 
     Raises
     ------
     KernelBuildError
         ``fn`` has no input or no output (a kernel has at least one of each).
     """
+    scalar, simd = _source_parts(fn, extra_driver, level)
+    return scalar[0] + simd + scalar[1]
+
+
+_LEVEL_MARK = "robodyn-cpu-level:"  # + the level: a string in every library (rd_cpu_level)
+
+
+def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tuple[tuple[str, str], str]:
+    """((CasADi's code, the driver), the vector code between them) of :func:`c_source`."""
     if fn.n_in() < 1 or fn.n_out() < 1:
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
     cg = ca.CodeGenerator(
@@ -323,8 +369,23 @@ def c_source(fn: ca.Function, *, extra_driver: str = "") -> str:
         in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
         out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
+    if level is None:
+        level = _simd.cpu_level()
+    lanes = _simd.LANES[level]
+    block = _simd.block_source(fn, lanes) if lanes > 1 else None
+    if block is None:
+        lanes = 1
+        if _simd.LANES[level] > 1:
+            log.info("kernel %s: no vector code (an operation the generator does not know); scalar path", fn.name())
     header = "#ifdef RD_WITH_PYTHON\n#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#endif\n"
-    return header + cg.dump() + driver + extra_driver
+    simd = f"\n#define RD_W {lanes}\n#define RD_SIN_COS_RANGE {_simd.SIN_COS_RANGE!r}\n"
+    if block is not None:
+        simd += _simd.VECTOR_MATH + "\n" + block + "\n"
+    simd += (
+        f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_LEVEL_MARK}{level}";\n'
+        "CASADI_SYMBOL_EXPORT int rd_lanes(void) { return RD_W; }\n"
+    )
+    return (header + cg.dump(), driver + extra_driver), simd
 
 
 @lru_cache(maxsize=None)
@@ -340,11 +401,11 @@ def _machine_tag() -> str:
 
 def code_sources() -> list[Path]:
     """The robodyn sources that shape generated code: every module of ``graphs/`` (the registry
-    included) and ``extensions/``, the model modules that feed the graphs (``model/``) and this
-    driver. Closed-form models add theirs to their fingerprint (``closed_form.numeric``)."""
+    included) and ``extensions/``, the model modules that feed the graphs (``model/``), this
+    driver and the vector-code generator (``kernels/simd.py``). Closed-form models add theirs to their fingerprint (``closed_form.numeric``)."""
     root = Path(__file__).resolve().parent.parent
     files = [p for folder in ("graphs", "extensions", "model") for p in (root / folder).rglob("*.py")]
-    return sorted(files) + [Path(__file__).resolve()]
+    return sorted(files) + [Path(__file__).resolve(), Path(_simd.__file__).resolve()]
 
 
 @lru_cache(maxsize=None)
@@ -360,8 +421,8 @@ def code_version() -> str:
 _LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
 
 
-def _flags(source_size: int = 0) -> list[str]:
-    flags = list(CFLAGS)
+def _flags(source_size: int = 0, level: str | None = None) -> list[str]:
+    flags = list(CFLAGS) + list(_simd.level_flags(_simd.cpu_level() if level is None else level))
     if source_size > _LARGE_SOURCE:
         flags[flags.index("-O2")] = "-O1"
     py_inc = python_include()
@@ -374,14 +435,21 @@ def library_name(name: str, fingerprint: str) -> str:
     """File name of kernel ``name``'s library for a robot with the given content fingerprint.
 
     The name holds a hash of the kernel, the robot, robodyn's code generator, the compiler,
-    the flags, the machine, Python and CasADi: any change gives a new file.
+    the flags, the CPU level (:func:`robodyn.kernels.simd.cpu_level`), the machine, Python and
+    CasADi: any change gives a new file.
+
+    Raises
+    ------
+    ArgumentError
+        ``$ROBODYN_CPU_LEVEL`` is malformed or above what this CPU runs.
     """
     cc = compiler()
     cc_id = cc[1] if cc else "none"
+    level = _simd.cpu_level()
     key = hashlib.sha256(
         "\0".join(
-            [name, fingerprint, code_version(), cc_id, " ".join(_flags()), _machine_tag(), sys.version,
-             ca.__version__]
+            [name, fingerprint, code_version(), cc_id, " ".join(_flags(level=level)), level, _machine_tag(),
+             sys.version, ca.__version__]
         ).encode()
     ).hexdigest()[:32]
     return f"{name}_{key}.so"
@@ -399,13 +467,13 @@ def record_path(lib_path: Path) -> Path:
 
 # ---------------------------------------------------------------------------- integrity records
 RECORD_SUFFIX = ".json"
-_RECORD_FORMAT = "robodyn-kernel-library-1"
+_RECORD_FORMAT = "robodyn-kernel-library-2"
 
 
-def _record_bytes(lib_name: str, blob: bytes) -> bytes:
+def _record_bytes(lib_name: str, blob: bytes, level: str) -> bytes:
     return json.dumps(
         {"format": _RECORD_FORMAT, "library": lib_name, "size": len(blob),
-         "sha256": hashlib.sha256(blob).hexdigest()},
+         "sha256": hashlib.sha256(blob).hexdigest(), "cpu_level": level},
         sort_keys=True,
     ).encode()
 
@@ -413,10 +481,12 @@ def _record_bytes(lib_name: str, blob: bytes) -> bytes:
 def check_library(lib_path: Path) -> str | None:
     """``None`` when the library matches its integrity record, else what is wrong (a phrase).
 
-    The record holds the library's file name, size and SHA-256. Any mismatch, a missing or
-    garbled record, and an empty, truncated or unreadable library are reported: such a file is
-    never handed to the dynamic loader (a truncated library would crash the process with
-    SIGBUS while it is being loaded).
+    The record holds the library's file name, size, SHA-256 and CPU level. Any mismatch, a
+    missing or garbled record, and an empty, truncated or unreadable library are reported: such
+    a file is never handed to the dynamic loader (a truncated library would crash the process
+    with SIGBUS while it is being loaded). So is a library whose CPU level (in its record and in
+    its bytes, ``rd_cpu_level``) is above this machine's :func:`robodyn.kernels.simd.cpu_level`
+    (its code could stop the process with an illegal instruction), or of another family.
     """
     try:
         raw = record_path(lib_path).read_bytes()
@@ -429,7 +499,7 @@ def check_library(lib_path: Path) -> str | None:
         ok = (
             isinstance(rec, dict) and rec.get("format") == _RECORD_FORMAT
             and rec.get("library") == lib_path.name and type(rec.get("size")) is int
-            and isinstance(rec.get("sha256"), str)
+            and isinstance(rec.get("sha256"), str) and isinstance(rec.get("cpu_level"), str)
         )
     except ValueError:  # not JSON (UnicodeDecodeError included)
         ok = False
@@ -445,6 +515,12 @@ def check_library(lib_path: Path) -> str | None:
         return f"it has {len(blob)} bytes, its record says {rec['size']}: truncated or overwritten"
     if hashlib.sha256(blob).hexdigest() != rec["sha256"]:
         return "its SHA-256 differs from its record: overwritten or corrupted"
+    level = rec["cpu_level"]
+    if (_LEVEL_MARK + level + "\0").encode() not in blob:
+        return f"it was not built for the CPU level {level!r} its record names"
+    here = _simd.cpu_level()
+    if _simd.level_rank(level) < 0 or _simd.level_rank(level) > _simd.level_rank(here):
+        return f"it was built for the CPU level {level!r}, which this machine does not run (its level: {here!r})"
     return None
 
 
@@ -655,26 +731,30 @@ def compile_library(
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    fn = make_function()
-    src = c_source(fn, extra_driver=extra_driver)
+    level = _simd.cpu_level()
     file = library_name(name, fingerprint)
+    fn = make_function()
+    (code, driver), simd = _source_parts(fn, extra_driver, level)
+    src = code + simd + driver
+    flags = _flags(len(code) + len(driver), level)  # -O1 for large kernels, judged by the scalar code
     for _ in range(3):  # the configured folder, the private one, (a private one made anew)
         folder = _folders.write_folder()
         try:
-            return _compile_into(folder, file, fn.name(), src, cc)
+            return _compile_into(folder, file, fn.name(), src, cc, flags, level)
         except OSError as exc:  # the folder could not be written after all (full, read-only, removed)
             _folders.mark_unusable(folder, _describe(folder, exc))
     raise _NoWritableFolder(f"kernel {name}: no folder could be written")  # pragma: no cover
 
 
-def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str, str]) -> Path:
+def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str, str], flags: list[str],
+                  level: str) -> Path:
     """Compile ``src`` into ``folder / file`` with its record; ``OSError`` when ``folder`` cannot be written."""
     lib_path = folder / file
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="build_", dir=folder, ignore_cleanup_errors=True) as tmp:
         (Path(tmp) / "kernel.c").write_text(src)
         # fixed relative file names, run inside the build folder: no path reaches the command line
-        cmd = [*shlex.split(cc[0]), *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
+        cmd = [*shlex.split(cc[0]), *flags, "-o", "kernel.so", "kernel.c", "-lm"]
         log.info("compiling kernel %s", fn_name)
         try:
             proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=600, check=False)
@@ -687,7 +767,7 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
         blob = (Path(tmp) / "kernel.so").read_bytes()
     staged: list[str] = []
     try:
-        for suffix, data in ((RECORD_SUFFIX, _record_bytes(file, blob)), (".so", blob)):
+        for suffix, data in ((RECORD_SUFFIX, _record_bytes(file, blob, level)), (".so", blob)):
             fd, name = tempfile.mkstemp(prefix=".staged_", suffix=suffix, dir=folder)
             staged.append(name)
             with os.fdopen(fd, "wb") as fh:

@@ -152,6 +152,10 @@ class Kernel:
         else:
             raise ArgumentError(f"backend must be 'compiled' or 'casadi', got {backend!r}")
 
+    def _result(self, outs: Sequence[np.ndarray]) -> Any:
+        """The results of a kernel with several outputs: a :attr:`result_type` (a plain tuple by default)."""
+        return tuple(outs) if self.result_type is tuple else self.result_type(*outs)
+
     # ------------------------------------------------------------------ checks
     def _as_input(self, a: object, k: int) -> np.ndarray:
         size = self.in_size[k]
@@ -202,7 +206,7 @@ class Kernel:
             else:
                 outs = [np.empty(s) for s in self.out_shapes]
                 if fast(*args, *outs):
-                    return self.result_type(*outs)
+                    return self._result(outs)
         if len(args) != self.n_in:
             raise TypeError(f"{self.name}() takes {self.n_in} arrays ({', '.join(self.in_names)})")
         arrays = [self._as_input(a, k) for k, a in enumerate(args)]
@@ -219,7 +223,7 @@ class Kernel:
             self._eval_single(arrays, outs)
         else:
             self._eval_batch(arrays, batch_shape, outs)
-        return outs[0] if self.n_out == 1 else self.result_type(*outs)
+        return outs[0] if self.n_out == 1 else self._result(outs)
 
     def _outputs(self, out: Any, batch_shape: tuple[int, ...]) -> list[np.ndarray]:
         """The arrays results go to: ``out`` checked, or new ones."""

@@ -1,0 +1,375 @@
+"""SIMD across samples: CPU levels, and C code for a block of samples from an SX instruction list.
+
+Two parts:
+
+* **CPU levels.** The instruction-set level a kernel library is compiled for: ``"baseline"``
+  (the compiler's default target, scalar code only), ``"x86-64-v3"`` (AVX2 + FMA, 4 lanes of
+  float64), ``"x86-64-v4"`` (AVX-512, 8 lanes) and on aarch64 ``"neon"`` (2 lanes).
+  :func:`cpu_level` is the highest level both this CPU and the compiler support, or the level
+  ``$ROBODYN_CPU_LEVEL`` asks for (never above what the CPU runs). The level is part of the
+  kernel cache key and of each library's integrity record, and it is checked before a library
+  is loaded (:func:`robodyn.kernels.build.check_library`).
+
+* **The block function.** :func:`block_source` turns a ``casadi.Function`` of SX type into C
+  straight-line code that evaluates one block of ``lanes`` samples at once with GCC/Clang
+  vector types (``__attribute__((vector_size))``): one vector instruction per SX instruction,
+  the same operations in the same order as CasADi's scalar code. ``sin`` and ``cos`` are
+  vectorised (fdlibm's kernels after a Cody–Waite reduction by π/2 in three parts: within
+  1 ulp of libm for ``|x| ≤ 1e5`` rad; beyond, or for inf/NaN, the lanes call libm — correct,
+  slower); other transcendental operations call libm lane by lane (the same functions as the
+  scalar code). An operation the generator does not know gives no block function: the kernel
+  then runs on the scalar path only (correct, never a wrong number).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shlex
+import subprocess
+from functools import lru_cache
+
+import casadi as ca
+
+from robodyn.errors import ArgumentError
+
+__all__ = [
+    "LEVELS", "LANES", "cpu_level", "detected_level", "level_flags", "level_rank", "block_source", "VECTOR_MATH",
+    "SIN_COS_RANGE",
+]
+
+#: CPU levels, lowest first, per machine family
+LEVELS: dict[str, tuple[str, ...]] = {
+    "x86_64": ("baseline", "x86-64-v3", "x86-64-v4"),
+    "aarch64": ("baseline", "neon"),
+}
+#: float64 lanes of a block at each level (1: no block function, scalar code only)
+LANES = {"baseline": 1, "x86-64-v3": 4, "x86-64-v4": 8, "neon": 2}
+_FLAGS = {
+    "baseline": (),
+    "x86-64-v3": ("-march=x86-64-v3",),
+    "x86-64-v4": ("-march=x86-64-v4", "-mprefer-vector-width=512"),
+    "neon": (),  # NEON is part of the aarch64 baseline: the vector types need no flag
+}
+#: CPU feature flags (``/proc/cpuinfo``) each x86-64 level needs (psABI levels; v2 features
+#: are implied by v3's on every CPU that has them)
+_X86_FEATURES = {
+    "x86-64-v3": {"avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "abm", "movbe", "xsave", "sse4_2", "popcnt"},
+    "x86-64-v4": {"avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl"},
+}
+#: |x| up to which the vector sin/cos take the fast path (beyond: libm per lane)
+SIN_COS_RANGE = 1e5
+
+
+def _family() -> str:
+    m = platform.machine().lower()
+    return {"amd64": "x86_64", "x64": "x86_64", "arm64": "aarch64"}.get(m, m)
+
+
+def levels() -> tuple[str, ...]:
+    """The levels of this machine's family, lowest first (``("baseline",)`` for other families)."""
+    return LEVELS.get(_family(), ("baseline",))
+
+
+def level_rank(level: str) -> int:
+    """Position of ``level`` among this machine's levels (``-1`` for a level of another family)."""
+    lv = levels()
+    return lv.index(level) if level in lv else -1
+
+
+def _cpu_flags() -> set[str] | None:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.startswith(("flags", "Features")):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        return None
+    return set()
+
+
+def _compiler_accepts(flags: tuple[str, ...]) -> bool:
+    from robodyn.kernels.build import compiler  # same layer; build imports this module at its top
+
+    cc = compiler()
+    if cc is None:
+        return False
+    if not flags:
+        return True
+    try:
+        proc = subprocess.run([*shlex.split(cc[0]), *flags, "-E", "-x", "c", "-o", os.devnull, os.devnull],
+                              capture_output=True, timeout=60, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return proc.returncode == 0
+
+
+@lru_cache(maxsize=None)
+def detected_level() -> str:
+    """The highest level this CPU runs and the compiler can target (``"baseline"`` when unknown)."""
+    family = _family()
+    if family == "x86_64":
+        flags = _cpu_flags() or set()
+        best = "baseline"
+        for level in ("x86-64-v3", "x86-64-v4"):
+            if not (_X86_FEATURES["x86-64-v3"] | _X86_FEATURES.get(level, set())) <= flags:
+                break
+            if not _compiler_accepts(_FLAGS[level]):
+                break
+            best = level
+        return best
+    if family == "aarch64":
+        flags = _cpu_flags()
+        # NEON (asimd) is mandatory on aarch64; /proc/cpuinfo lists it as "asimd"
+        return "neon" if flags is None or "asimd" in flags or not flags else "baseline"
+    return "baseline"
+
+
+def cpu_level() -> str:
+    """The level kernels are built for and loaded at: ``$ROBODYN_CPU_LEVEL`` when set, else
+    :func:`detected_level`.
+
+    Raises
+    ------
+    ArgumentError
+        ``$ROBODYN_CPU_LEVEL`` is not a level of this machine, or is above what this CPU (and the
+        compiler) support — such code would stop the process with an illegal instruction.
+    """
+    env = os.environ.get("ROBODYN_CPU_LEVEL")
+    best = detected_level()
+    if not env:
+        return best
+    level = env.strip().lower()
+    lv = levels()
+    if level not in lv:
+        raise ArgumentError(
+            f"$ROBODYN_CPU_LEVEL must be one of {', '.join(lv)} on this {_family()} machine, got {env!r}"
+        )
+    if lv.index(level) > lv.index(best):
+        raise ArgumentError(
+            f"$ROBODYN_CPU_LEVEL={env!r} is above what this CPU and compiler support ({best!r}): its code "
+            "would not run here"
+        )
+    return level
+
+
+def level_flags(level: str) -> tuple[str, ...]:
+    """Compiler flags of ``level`` (``-march=...``)."""
+    return _FLAGS[level]
+
+
+# ---------------------------------------------------------------------------- vector math (C)
+#: C text shared by every block function: the vector types (RD_W lanes, defined before it) and
+#: the vector sin/cos. fdlibm's __kernel_sin/__kernel_cos (error < 1 ulp on [-π/4, π/4]) after
+#: the reduction x = k π/2 + (y0 + y1) with π/2 in three 33-bit parts (exact products for
+#: |k| < 2^20); lanes with |x| > SIN_COS_RANGE, inf or NaN are recomputed with libm.
+VECTOR_MATH = r"""
+typedef double rd_vd __attribute__((vector_size(RD_W * 8)));
+typedef long long rd_vi __attribute__((vector_size(RD_W * 8)));
+#define RD_SPLAT(c) ((rd_vd){0} + (c))
+
+static inline rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
+
+/* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4 */
+static inline void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
+  const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
+  const double pio2_1 = 1.57079632673412561417e+00, pio2_1t = 6.07710050650619224932e-11;
+  const double pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
+  const double pio2_3 = 2.02226624871116645580e-21, pio2_3t = 8.47842766036889956997e-32;
+  rd_vd t = x * invpio2 + big;
+  rd_vd fn = t - big;
+  rd_vd r = x - fn * pio2_1, w, u;
+  (void)pio2_1t;
+  u = r; w = fn * pio2_2; r = u - w; w = fn * pio2_2t - ((u - r) - w);
+  u = r; w = fn * pio2_3; r = u - w; w = fn * pio2_3t - ((u - r) - w);
+  *y0 = r - w;
+  *y1 = (r - *y0) - w;
+  *n = (rd_vi)t & 3;
+}
+
+static inline rd_vd rd_vksin(rd_vd x, rd_vd y) {
+  const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+               S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+               S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  rd_vd z = x * x, v = z * x;
+  rd_vd r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+  return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+
+static inline rd_vd rd_vkcos(rd_vd x, rd_vd y) {
+  const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+               C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+               C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  rd_vd z = x * x;
+  rd_vd r = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  rd_vd hz = 0.5 * z, w = 1.0 - hz;
+  return w + (((1.0 - w) - hz) + (z * r - x * y));
+}
+
+/* sin and cos of every lane */
+static inline void rd_vsincos(rd_vd x, rd_vd* s, rd_vd* c) {
+  rd_vd y0, y1, ks, kc, ax;
+  rd_vi n, swap, ss, cs, slow;
+  int l, any = 0;
+  rd_vrem_pio2(x, &y0, &y1, &n);
+  ks = rd_vksin(y0, y1);
+  kc = rd_vkcos(y0, y1);
+  swap = (n & 1) != 0;
+  ss = (n & 2) << 62;             /* sin: negative in quadrants 2, 3 */
+  cs = ((n + 1) & 2) << 62;       /* cos: negative in quadrants 1, 2 */
+  *s = (rd_vd)((rd_vi)rd_vsel(swap, kc, ks) ^ ss);
+  *c = (rd_vd)((rd_vi)rd_vsel(swap, ks, kc) ^ cs);
+  ax = (rd_vd)((rd_vi)x & 0x7fffffffffffffffLL);
+  slow = ~(ax <= RD_SIN_COS_RANGE);  /* also inf and NaN (unordered: false) */
+  for (l = 0; l < RD_W; ++l) any |= (int)slow[l];
+  if (any)
+    for (l = 0; l < RD_W; ++l)
+      if (slow[l]) { (*s)[l] = sin(x[l]); (*c)[l] = cos(x[l]); }
+}
+
+static inline rd_vd rd_vsin(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return s; }
+static inline rd_vd rd_vcos(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return c; }
+static inline rd_vd rd_vfabs(rd_vd x) { return (rd_vd)((rd_vi)x & 0x7fffffffffffffffLL); }
+"""
+
+_OPS = {v: k for k, v in vars(ca).items() if k.startswith("OP_") and isinstance(v, int)}
+# vector expressions (the same operation as CasADi's scalar code, in the same order)
+_VECTOR = {
+    "OP_ASSIGN": "{0}", "OP_ADD": "({0}+{1})", "OP_SUB": "({0}-{1})", "OP_MUL": "({0}*{1})", "OP_DIV": "({0}/{1})",
+    "OP_NEG": "(-{0})", "OP_SQ": "({0}*{0})", "OP_TWICE": "(2.*{0})", "OP_INV": "(1./{0})", "OP_FABS": "rd_vfabs({0})",
+}
+# lane by lane, CasADi's own scalar expression (its helpers casadi_sign, ... are in the same file)
+_LANEWISE = {
+    "OP_EXP": "exp({0})", "OP_LOG": "log({0})", "OP_POW": "pow({0},{1})", "OP_CONSTPOW": "pow({0},{1})",
+    "OP_SQRT": "sqrt({0})", "OP_TAN": "tan({0})", "OP_ASIN": "asin({0})", "OP_ACOS": "acos({0})",
+    "OP_ATAN": "atan({0})", "OP_LT": "({0}<{1})", "OP_LE": "({0}<={1})", "OP_EQ": "({0}=={1})",
+    "OP_NE": "({0}!={1})", "OP_NOT": "(!{0})", "OP_AND": "({0}&&{1})", "OP_OR": "({0}||{1})",
+    "OP_FLOOR": "floor({0})", "OP_CEIL": "ceil({0})", "OP_FMOD": "fmod({0},{1})", "OP_SIGN": "casadi_sign({0})",
+    "OP_COPYSIGN": "copysign({0},{1})", "OP_IF_ELSE_ZERO": "({0}?{1}:0)", "OP_ERF": "erf({0})",
+    "OP_FMIN": "casadi_fmin({0},{1})", "OP_FMAX": "casadi_fmax({0},{1})", "OP_SINH": "sinh({0})",
+    "OP_COSH": "cosh({0})", "OP_TANH": "tanh({0})", "OP_ASINH": "asinh({0})", "OP_ACOSH": "acosh({0})",
+    "OP_ATANH": "atanh({0})", "OP_ATAN2": "atan2({0},{1})", "OP_LOG1P": "casadi_log1p({0})",
+    "OP_EXPM1": "casadi_expm1({0})", "OP_HYPOT": "casadi_hypot({0},{1})", "OP_REMAINDER": "remainder({0},{1})",
+}
+_BINARY = {
+    "OP_ADD", "OP_SUB", "OP_MUL", "OP_DIV", "OP_POW", "OP_CONSTPOW", "OP_LT", "OP_LE", "OP_EQ", "OP_NE", "OP_AND",
+    "OP_OR", "OP_FMOD", "OP_COPYSIGN", "OP_IF_ELSE_ZERO", "OP_FMIN", "OP_FMAX", "OP_ATAN2", "OP_HYPOT",
+    "OP_REMAINDER",
+}
+
+
+def _const(x: float) -> str:
+    if x != x:
+        return "NAN"
+    if x in (float("inf"), float("-inf")):
+        return "INFINITY" if x > 0 else "(-INFINITY)"
+    return repr(float(x))
+
+
+def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str | None:
+    """C code of ``static int NAME(const double* const* ip, double* const* op)`` that evaluates
+    ``lanes`` samples of ``fn`` at once, or ``None`` when ``fn`` cannot be vectorised (not SX,
+    an unknown operation, an output entry never written).
+
+    ``ip[k * lanes + l]`` points at input ``k`` of lane ``l``, ``op[k * lanes + l]`` at output
+    ``k`` of lane ``l``. Returns 1 when every output of every lane is finite, else 0 (the
+    caller then evaluates the block's samples on the scalar path, which names the failure).
+    The code assumes ``VECTOR_MATH`` and ``RD_W == lanes`` before it.
+    """
+    if lanes < 2 or not fn.is_a("SXFunction"):
+        return None
+    n_out, n_in = fn.n_out(), fn.n_in()
+    in_off = [sum(fn.nnz_in(j) for j in range(k)) for k in range(n_in + 1)]
+    out_off = [sum(fn.nnz_out(j) for j in range(k)) for k in range(n_out + 1)]
+    body: list[str] = []
+    written = [set() for _ in range(n_out)]
+    n_instr = fn.n_instructions()
+    ids = [_OPS.get(fn.instruction_id(k), "?") for k in range(n_instr)]
+    ins = [list(fn.instruction_input(k)) for k in range(n_instr)]
+    outs = [list(fn.instruction_output(k)) for k in range(n_instr)]
+    # sin(a) and cos(a) of one work value a (not overwritten in between): one reduction for both,
+    # the second result kept in a temp until its instruction
+    partner: dict[int, tuple[int, str]] = {}
+    pending: dict[int, int] = {}  # work index -> the unpaired sin/cos on its current value
+    temps: list[str] = []
+    for k in range(n_instr):
+        op = ids[k]
+        if op in ("OP_SIN", "OP_COS") and ins[k]:
+            a = ins[k][0]
+            j = pending.get(a)
+            if j is not None and ids[j] != op:
+                tmp = f"t{len(temps)}"
+                temps.append(tmp)
+                partner[j] = (k, tmp)
+                partner[k] = (j, tmp)
+                del pending[a]
+            else:
+                pending[a] = k
+        if op != "OP_OUTPUT":
+            for o in outs[k]:
+                pending.pop(o, None)  # a new value in that work slot
+    for k in range(n_instr):
+        op, i, o = ids[k], ins[k], outs[k]
+        if op == "OP_CONST":
+            body.append(f"w{o[0]} = RD_SPLAT({_const(fn.instruction_constant(k))});")
+        elif op == "OP_INPUT":
+            kin, nz = i
+            body.append(f"w{o[0]} = vin[{in_off[kin] + nz}];")
+        elif op == "OP_OUTPUT":
+            kout, nz = o
+            written[kout].add(nz)
+            v = f"w{i[0]}"
+            body.append(f"vout[{out_off[kout] + nz}] = {v}; chk += {v} - {v};")
+        elif op in ("OP_SIN", "OP_COS"):
+            if len(i) != 1:
+                return None
+            p = partner.get(k)
+            if p is None:
+                body.append(f"w{o[0]} = {'rd_vsin' if op == 'OP_SIN' else 'rd_vcos'}(w{i[0]});")
+            elif p[0] > k:  # the first of the pair: both now, the partner's into its temp
+                if op == "OP_SIN":
+                    body.append(f"rd_vsincos(w{i[0]}, &w{o[0]}, &{p[1]});")
+                else:
+                    body.append(f"rd_vsincos(w{i[0]}, &{p[1]}, &w{o[0]});")
+            else:
+                body.append(f"w{o[0]} = {p[1]};")
+        elif op in _VECTOR or op in _LANEWISE:
+            arity = 2 if op in _BINARY else 1
+            if len(i) < arity or len(o) != 1:
+                return None
+            args = [f"w{a}" for a in i[:arity]]
+            if op in _VECTOR:
+                body.append(f"w{o[0]} = {_VECTOR[op].format(*args)};")
+            else:
+                lane_args = [f"{a}[l]" for a in args]
+                body.append(f"for (l = 0; l < RD_W; ++l) w{o[0]}[l] = {_LANEWISE[op].format(*lane_args)};")
+        else:
+            return None
+    if any(len(written[k]) != fn.nnz_out(k) for k in range(n_out)):
+        return None
+    n_w = max(1, fn.sz_w())
+    decl = [f"  rd_vd {', '.join(f'w{j}' for j in range(s, min(n_w, s + 16)))};" for s in range(0, n_w, 16)]
+    if temps:
+        decl.append(f"  rd_vd {', '.join(temps)};")
+    return "\n".join([
+        f"/* {fn.name()}: {lanes} samples per call ({n_instr} SX instructions) */",
+        f"static int {name}(const double* const* ip, double* const* op) {{",
+        *decl,
+        f"  rd_vd vin[{max(1, in_off[n_in])}], vout[{max(1, out_off[n_out])}];",
+        "  rd_vd chk = RD_SPLAT(0.0);",
+        "  int l, ok = 1;",
+        "  long long j, k;",
+        f"  static const long long in_off[{n_in + 1}] = {{{', '.join(map(str, in_off))}}};",
+        f"  static const long long out_off[{n_out + 1}] = {{{', '.join(map(str, out_off))}}};",
+        "  /* inputs transposed into vectors: vin[in_off[k] + j][l] is entry j of input k of lane l */",
+        f"  for (k = 0; k < {n_in}; ++k)",
+        "    for (l = 0; l < RD_W; ++l)",
+        "      for (j = 0; j < in_off[k + 1] - in_off[k]; ++j) vin[in_off[k] + j][l] = ip[k * RD_W + l][j];",
+        *("  " + line for line in body),
+        f"  for (k = 0; k < {n_out}; ++k)",
+        "    for (l = 0; l < RD_W; ++l)",
+        "      for (j = 0; j < out_off[k + 1] - out_off[k]; ++j) op[k * RD_W + l][j] = vout[out_off[k] + j][l];",
+        "  for (l = 0; l < RD_W; ++l) ok &= chk[l] == 0.0;",
+        "  return ok;",
+        "}",
+    ])

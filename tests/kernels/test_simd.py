@@ -1,0 +1,239 @@
+"""SIMD across samples: the vector block equals the scalar path, sin/cos within 1 ulp of libm,
+and the CPU level of a cached library is checked before it is loaded.
+
+The batch driver runs whole blocks of ``RD_W`` samples (4 at x86-64-v3, 8 at x86-64-v4) in the
+vector code and the remainder on CasADi's scalar code; a single call is always scalar. So a
+batch compared with single calls of the same library compares the two paths sample by sample.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import warnings
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import robodyn as rd
+from robodyn.kernels import build, simd
+from robodyn.kernels.evaluate import Kernel
+
+pytestmark = pytest.mark.skipif(build.compiler() is None, reason="no C compiler")
+
+VECTOR = simd.LANES[simd.cpu_level()] > 1
+needs_vector = pytest.mark.skipif(not VECTOR, reason="this CPU (or compiler) has no vector level")
+RTOL = 1e-13
+
+
+def _kernel(fn: ca.Function, tag: str) -> Kernel:
+    libs = build.kernel_library(fn.name(), tag, lambda: fn)
+    sizes = [fn.nnz_in(k) for k in range(fn.n_in())]
+    return Kernel(fn.name(), [f"x{k}" for k in range(fn.n_in())], sizes,
+                  [f"y{k}" for k in range(fn.n_out())], [(fn.nnz_out(k),) for k in range(fn.n_out())],
+                  backend="compiled", libs=libs, threads=1)
+
+
+@pytest.fixture(scope="module")
+def sincos():
+    x = ca.SX.sym("x")
+    # sin and cos of one value (one reduction for both), and each alone (of other values)
+    fn = ca.Function("rd_test_sincos", [x], [ca.sin(x), ca.cos(x), ca.sin(2 * x), ca.cos(3 * x)])
+    return _kernel(fn, "test-simd-sincos-1")
+
+
+def _ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of a from b in units of the last place of b (0 where both are equal)."""
+    return np.abs(a - b) / np.spacing(np.abs(b))
+
+
+@needs_vector
+def test_the_library_has_the_vector_lanes_of_the_cpu_level(sincos):
+    assert sincos._libs[0].rd_lanes() == simd.LANES[simd.cpu_level()]
+
+
+def test_vector_sin_cos_are_within_one_ulp_of_libm_over_1e4_rad(sincos, rng):
+    x = np.concatenate([
+        rng.uniform(-1e4, 1e4, 40_000),
+        rng.uniform(-4.0, 4.0, 20_000),
+        # near multiples of π/2 (cancellation in the reduction), and tiny arguments
+        (np.arange(-6000, 6000) * (np.pi / 2)) * (1 + rng.uniform(-1e-15, 1e-15, 12_000)),
+        rng.uniform(-1e-8, 1e-8, 1000), [0.0, -0.0, 5e-324, np.pi / 4, -np.pi / 4, 1e4, -1e4],
+    ])
+    s, c, s2, c3 = sincos(x[:, None])
+    ref = [np.array([f(v) for v in arg]) for f, arg in ((math.sin, x), (math.cos, x), (math.sin, 2 * x), (math.cos, 3 * x))]
+    for got, want in zip((s, c, s2, c3), ref):
+        assert _ulps(got[:, 0], want).max() <= 1.0
+
+
+def test_vector_sin_cos_outside_the_fast_range_are_libm(sincos):
+    x = np.array([1e5 * 1.0001, -3e5, 1e6, 123456789.0, 1e22, -1e300, np.inf, -np.inf, np.nan, 2.5])
+    with np.errstate(invalid="ignore"):
+        s, c, _, _ = sincos(x[:, None])  # one block of 8 plus a scalar remainder
+    for k, v in enumerate(x):
+        want_s, want_c = (math.sin(v), math.cos(v)) if math.isfinite(v) else (math.nan, math.nan)
+        assert (s[k, 0] == want_s or (math.isnan(want_s) and math.isnan(s[k, 0]))), v
+        assert (c[k, 0] == want_c or (math.isnan(want_c) and math.isnan(c[k, 0]))), v
+
+
+# ---------------------------------------------------------------------------- SIMD = scalar
+def _models():
+    arm = rd.models.planar_2r()
+    return {
+        # the registry's rigid kernels (shared with the other tests of the suite)
+        "planar_2r": (arm, None),
+        # sgn, exp and the Stribeck term (lane-wise libm operations), asymmetric Coulomb, motors
+        "planar_2r friction + motors": (
+            arm.with_friction(viscous=0.1, coulomb=[[0.2, 0.3], [0.1, 0.2]], static=0.5).with_motors([0.1, 0.2], [10.0, 20.0]),
+            ("inverse_dynamics", "forward_dynamics", "inverse_dynamics_derivatives")),
+        # LuGre friction: |q̇|, the stateful registry
+        "planar_2r LuGre": (
+            arm.with_friction(model="lugre", sigma0=1e4, sigma1=100.0, viscous=0.1, coulomb=1.0, static=1.5),
+            ("inverse_dynamics", "friction_state_derivative")),
+        # the elastic registry, smoothed friction (tanh)
+        "elastic planar_2r": (rd.ElasticJointRobot(arm.with_friction(viscous=0.1, coulomb=0.2), 100.0, 0.05),
+                              ("forward_dynamics", "inverse_dynamics")),
+    }
+
+
+def _inputs(kernel: Kernel, n: int, rng) -> list[np.ndarray]:
+    return [rng.uniform(-2.0, 2.0, (n, size)) for size in kernel.in_size]
+
+
+def _check_batches(kernel: Kernel, rng, n_max: int = 17) -> None:
+    X = _inputs(kernel, n_max, rng)
+    singles = [kernel(*[x[i] for x in X]) for i in range(n_max)]
+    singles = [np.stack([s if kernel.n_out == 1 else s[k] for s in singles]) for k in range(kernel.n_out)]
+
+    def check(got, upto, what):
+        got = [got] if kernel.n_out == 1 else list(got)
+        for k, (g, s) in enumerate(zip(got, singles)):
+            s = s[:upto]
+            np.testing.assert_allclose(g, s, rtol=RTOL, atol=RTOL * max(1.0, np.abs(s).max()),
+                                       err_msg=f"{kernel.name} output {kernel.out_names[k]}, {what}")
+
+    for n in range(1, n_max + 1):  # every remainder after whole blocks
+        check(kernel(*[x[:n] for x in X]), n, f"batch of {n}")
+    # misaligned (8 bytes off the vector alignment) and strided inputs, and one broadcast input
+    mis = []
+    for x in X:
+        buf = np.empty(x.size + 1)[1:].reshape(x.shape)
+        buf[...] = x
+        mis.append(buf)
+    check(kernel(*mis), n_max, "misaligned inputs")
+    strided = [np.repeat(x, 2, axis=0)[::2] for x in X]
+    assert not strided[0].flags.c_contiguous
+    check(kernel(*strided), n_max, "strided inputs")
+    if kernel.n_in > 1:
+        first = X[0][3]
+        got = kernel(first, *[x for x in X[1:]])
+        ref = [kernel(first, *[x[i] for x in X[1:]]) for i in range(n_max)]
+        ref = [np.stack([r if kernel.n_out == 1 else r[k] for r in ref]) for k in range(kernel.n_out)]
+        got = [got] if kernel.n_out == 1 else list(got)
+        for g, r in zip(got, ref):
+            np.testing.assert_allclose(g, r, rtol=RTOL, atol=RTOL * max(1.0, np.abs(r).max()))
+
+
+@pytest.mark.parametrize("model", list(_models()))
+def test_simd_batches_equal_scalar_single_calls(model, rng):
+    robot, names = _models()[model]
+    dyn = rd.dynamics(robot, threads=1)
+    for name in names or dyn.kernel_names:
+        _check_batches(dyn.kernel(name), rng)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", list(_models()))
+def test_simd_batches_equal_scalar_on_every_kernel(model, rng):
+    robot, _ = _models()[model]
+    dyn = rd.dynamics(robot, threads=1)
+    for name in dyn.kernel_names:
+        _check_batches(dyn.kernel(name), rng)
+
+
+@pytest.mark.slow
+def test_simd_equals_scalar_on_every_kernel_of_the_panda_and_a_dh_chain_with_prismatic_joints(rng):
+    from tests._peers import erd
+
+    panda = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
+    for robot in (panda, rd.models.puma560()):
+        dyn = rd.dynamics(robot, threads=1)
+        for name in dyn.kernel_names:
+            _check_batches(dyn.kernel(name), rng, n_max=19)
+
+
+@needs_vector
+def test_a_non_finite_result_inside_a_block_names_its_sample():
+    dyn = rd.dynamics(rd.models.planar_2r(), threads=1)
+    Q = np.zeros((20, 2))
+    V = np.zeros((20, 2))
+    V[5] = 1e200  # overflows to inf (finite inputs): an error naming sample 5
+    V[2] = np.nan  # a non-finite input propagates silently (sample 2 of the same block)
+    with pytest.raises(rd.NumericalError, match=r"in sample 5 of a batch of shape \(20,\)"):
+        dyn.inverse_dynamics(Q, V, np.zeros(2))
+    V[5] = 0.0
+    tau = dyn.inverse_dynamics(Q, V, np.zeros(2))
+    assert np.isnan(tau[2]).all() and np.isfinite(np.delete(tau, 2, axis=0)).all()
+
+
+# ---------------------------------------------------------------------------- CPU levels
+def test_the_cpu_level_override_is_checked(monkeypatch):
+    monkeypatch.setenv("ROBODYN_CPU_LEVEL", "pentium")
+    with pytest.raises(rd.ArgumentError, match=r"ROBODYN_CPU_LEVEL must be one of baseline.*'pentium'"):
+        simd.cpu_level()
+    levels = simd.levels()
+    monkeypatch.setenv("ROBODYN_CPU_LEVEL", levels[-1])
+    monkeypatch.setattr(simd, "detected_level", lambda: "baseline")
+    if len(levels) > 1:
+        with pytest.raises(rd.ArgumentError, match=r"above what this CPU and compiler support \('baseline'\)"):
+            simd.cpu_level()
+    monkeypatch.setenv("ROBODYN_CPU_LEVEL", "Baseline")
+    assert simd.cpu_level() == "baseline"
+
+
+def test_each_cpu_level_has_its_own_library_name(monkeypatch):
+    names = set()
+    for level in simd.levels()[: simd.level_rank(simd.detected_level()) + 1]:
+        monkeypatch.setenv("ROBODYN_CPU_LEVEL", level)
+        names.add(build.library_name("rd_gravity", "f" * 64))
+    assert len(names) == simd.level_rank(simd.detected_level()) + 1
+
+
+@needs_vector
+def test_a_library_of_a_higher_cpu_level_is_refused_and_rebuilt_on_a_lower_one(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROBODYN_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(build, "_folders", build._Folders())
+    x = ca.SX.sym("x", 2)
+    fn = ca.Function("rd_test_level", [x], [ca.sin(x) * x[1]])
+    high = simd.cpu_level()
+    libs = build.kernel_library("rd_test_level", "test-level-1", lambda: fn)
+    assert libs[0].rd_lanes() > 1
+    high_path = build.library_path("rd_test_level", "test-level-1")
+    assert json.loads(build.record_path(high_path).read_text())["cpu_level"] == high
+    # a lower CPU (simulated): the entry it looks up holds the higher level's library (a cache
+    # shared between hosts, a copied file), with a record that matches its bytes
+    monkeypatch.setenv("ROBODYN_CPU_LEVEL", "baseline")
+    low_path = build.library_path("rd_test_level", "test-level-1")
+    assert low_path != high_path
+    shutil.copyfile(high_path, low_path)
+    rec = json.loads(build.record_path(high_path).read_text())
+    rec["library"] = low_path.name
+    build.record_path(low_path).write_text(json.dumps(rec))
+    assert "built for the CPU level" in build.check_library(low_path)
+    with pytest.warns(rd.KernelCacheWarning, match=rf"built for the CPU level '{high}'.*rebuilding"):
+        low = build.kernel_library("rd_test_level", "test-level-1", lambda: fn)
+    assert low[0].rd_lanes() == 1
+    assert json.loads(build.record_path(low_path).read_text())["cpu_level"] == "baseline"
+    assert build.check_library(low_path) is None
+    # a record that lies about the level of the bytes is refused too
+    rec = json.loads(build.record_path(low_path).read_text())
+    rec.update(cpu_level=high)
+    build.record_path(low_path).write_text(json.dumps(rec))
+    monkeypatch.setenv("ROBODYN_CPU_LEVEL", high)
+    assert "not built for the CPU level" in build.check_library(low_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        again = build.kernel_library("rd_test_level", "test-level-1", lambda: fn)  # its own entry: silent
+    assert again[0].rd_lanes() > 1
