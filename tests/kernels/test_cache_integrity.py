@@ -140,9 +140,10 @@ def test_garbage_with_a_forged_record_is_refused_by_the_loader_and_rebuilt(cache
     """A record that matches garbage (written by hand) passes the check; the loader's refusal
     is then the signal: the library is rebuilt after one warning."""
     lib = gravity_library(cache)
-    blob = b"\x7fELF" + b"\0" * 4000
+    level = json.loads(build.record_path(lib).read_text())["cpu_level"]
+    blob = b"\x7fELF" + b"\0" * 4000 + (build._LEVEL_MARK + level + "\0").encode()  # claims the level too
     lib.write_bytes(blob)
-    build.record_path(lib).write_bytes(build._record_bytes(lib.name, blob))
+    build.record_path(lib).write_bytes(build._record_bytes(lib.name, blob, level))
     assert build.check_library(lib) is None
     report = probe(cache)
     assert_numbers(report)

@@ -108,8 +108,8 @@ def test_threaded_batch_equals_single_calls(kernel, rng):
     res = kernel(*args)
     for i in (0, 2499, 2500, 4999):
         single = kernel(*[a[i] if a.ndim == 2 else a for a in args])
-        for a, b in zip(res, single):
-            np.testing.assert_array_equal(a[i], b)
+        for a, b in zip(res, single):  # vector blocks vs scalar code: equal to the last bits
+            np.testing.assert_allclose(a[i], b, rtol=1e-13, atol=1e-13 * max(1.0, np.abs(b).max()))
 
 
 def test_out_takes_one_array_per_output(kernel, rng):

@@ -314,7 +314,10 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str 
             body.append(f"w{o[0]} = RD_SPLAT({_const(fn.instruction_constant(k))});")
         elif op == "OP_INPUT":
             kin, nz = i
-            body.append(f"w{o[0]} = vin[{in_off[kin] + nz}];")
+            # lane by lane from the samples' rows (a transposition through memory would stall:
+            # scalar stores are not forwarded to a vector load)
+            lanes_txt = ", ".join(f"ip[{kin * lanes + l}][{nz}]" for l in range(lanes))
+            body.append(f"w{o[0]} = (rd_vd){{{lanes_txt}}};")
         elif op == "OP_OUTPUT":
             kout, nz = o
             written[kout].add(nz)
@@ -355,16 +358,11 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str 
         f"/* {fn.name()}: {lanes} samples per call ({n_instr} SX instructions) */",
         f"static int {name}(const double* const* ip, double* const* op) {{",
         *decl,
-        f"  rd_vd vin[{max(1, in_off[n_in])}], vout[{max(1, out_off[n_out])}];",
+        f"  rd_vd vout[{max(1, out_off[n_out])}];",
         "  rd_vd chk = RD_SPLAT(0.0);",
         "  int l, ok = 1;",
         "  long long j, k;",
-        f"  static const long long in_off[{n_in + 1}] = {{{', '.join(map(str, in_off))}}};",
         f"  static const long long out_off[{n_out + 1}] = {{{', '.join(map(str, out_off))}}};",
-        "  /* inputs transposed into vectors: vin[in_off[k] + j][l] is entry j of input k of lane l */",
-        f"  for (k = 0; k < {n_in}; ++k)",
-        "    for (l = 0; l < RD_W; ++l)",
-        "      for (j = 0; j < in_off[k + 1] - in_off[k]; ++j) vin[in_off[k] + j][l] = ip[k * RD_W + l][j];",
         *("  " + line for line in body),
         f"  for (k = 0; k < {n_out}; ++k)",
         "    for (l = 0; l < RD_W; ++l)",
