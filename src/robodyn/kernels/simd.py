@@ -164,9 +164,15 @@ def level_flags(level: str) -> tuple[str, ...]:
 #: the reduction x = k π/2 + (y0 + y1) with π/2 in three 33-bit parts (exact products for
 #: |k| < 2^20); lanes with |x| > SIN_COS_RANGE, inf or NaN are recomputed with libm.
 VECTOR_MATH = r"""
+#include <string.h>
 typedef double rd_vd __attribute__((vector_size(RD_W * 8)));
 typedef long long rd_vi __attribute__((vector_size(RD_W * 8)));
 #define RD_SPLAT(c) ((rd_vd){0} + (c))
+#if defined(__clang__)
+#define RD_SHUF(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
+#else
+#define RD_SHUF(a, b, ...) __builtin_shuffle(a, b, (rd_vi){__VA_ARGS__})
+#endif
 
 static inline rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
 
@@ -256,6 +262,43 @@ _BINARY = {
     "OP_OR", "OP_FMOD", "OP_COPYSIGN", "OP_IF_ELSE_ZERO", "OP_FMIN", "OP_FMAX", "OP_ATAN2", "OP_HYPOT",
     "OP_REMAINDER",
 }
+
+
+def _store_outputs(out_off: list[int], lanes: int) -> list[str]:
+    """C lines that write ``vout`` (one vector per output entry, lanes = samples) to the samples'
+    rows: whole groups of ``lanes`` entries transposed in registers (log2(lanes) stages of
+    shuffles, each swapping one bit of the entry index with one of the lane index) and stored
+    as one vector per sample; the last entries lane by lane."""
+    lines = []
+    for k in range(len(out_off) - 1):
+        size = out_off[k + 1] - out_off[k]
+        j = 0
+        while j + lanes <= size:
+            v = [f"vout[{out_off[k] + j + r}]" for r in range(lanes)]
+            h = 1
+            stage = 0
+            opened = 0
+            while h < lanes:
+                new = [""] * lanes
+                for r in range(lanes):
+                    if r & h:
+                        continue
+                    a, b = v[r], v[r + h]
+                    lo = ", ".join(str(p if not p & h else lanes + p - h) for p in range(lanes))
+                    hi = ", ".join(str(p + h if not p & h else lanes + p) for p in range(lanes))
+                    new[r], new[r + h] = f"s{stage}_{r}", f"s{stage}_{r + h}"
+                    opened += 1
+                    lines.append(f"{{ rd_vd s{stage}_{r} = RD_SHUF({a}, {b}, {lo}), "
+                                 f"s{stage}_{r + h} = RD_SHUF({a}, {b}, {hi});")
+                v = new
+                h *= 2
+                stage += 1
+            lines += [f"memcpy(op[{k * lanes + r}] + {j}, &{v[r]}, sizeof(rd_vd));" for r in range(lanes)]
+            lines.append("}" * opened)
+            j += lanes
+        for jj in range(j, size):
+            lines.append(" ".join(f"op[{k * lanes + r}][{jj}] = vout[{out_off[k] + jj}][{r}];" for r in range(lanes)))
+    return lines
 
 
 def _const(x: float) -> str:
@@ -361,12 +404,8 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str 
         f"  rd_vd vout[{max(1, out_off[n_out])}];",
         "  rd_vd chk = RD_SPLAT(0.0);",
         "  int l, ok = 1;",
-        "  long long j, k;",
-        f"  static const long long out_off[{n_out + 1}] = {{{', '.join(map(str, out_off))}}};",
         *("  " + line for line in body),
-        f"  for (k = 0; k < {n_out}; ++k)",
-        "    for (l = 0; l < RD_W; ++l)",
-        "      for (j = 0; j < out_off[k + 1] - out_off[k]; ++j) op[k * RD_W + l][j] = vout[out_off[k] + j][l];",
+        *("  " + line for line in _store_outputs(out_off, lanes)),
         "  for (l = 0; l < RD_W; ++l) ok &= chk[l] == 0.0;",
         "  return ok;",
         "}",
