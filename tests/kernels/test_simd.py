@@ -237,3 +237,30 @@ def test_a_library_of_a_higher_cpu_level_is_refused_and_rebuilt_on_a_lower_one(t
         warnings.simplefilter("error")
         again = build.kernel_library("rd_test_level", "test-level-1", lambda: fn)  # its own entry: silent
     assert again[0].rd_lanes() > 1
+
+
+# ---------------------------------------------------------------------------- reused result memory
+def test_large_results_reuse_memory_that_nothing_references_and_never_overwrite_live_results(rng):
+    from robodyn.kernels.evaluate import REUSE_BYTES
+
+    dyn = rd.dynamics(rd.models.planar_2r(), threads=1)
+    n = REUSE_BYTES // (4 * 8) + 1  # a (n, 2, 2) result just above the threshold
+    Q1, Q2, Q3 = (rng.uniform(-2, 2, (n, 2)) for _ in range(3))
+    addr = dyn.mass_matrix(Q1).ctypes.data  # dropped at once
+    again = dyn.mass_matrix(Q2)
+    assert again.ctypes.data == addr  # the same pages, no fresh mapping
+    np.testing.assert_allclose(again[:3], np.stack([dyn.mass_matrix(q) for q in Q2[:3]]), rtol=RTOL, atol=RTOL)
+    kept = again.copy()
+    view = again[-1]  # a view keeps its base alive: never handed out again
+    del again
+    third = dyn.mass_matrix(Q3)
+    assert third.ctypes.data != addr
+    np.testing.assert_array_equal(view, kept[-1])
+    fourth = dyn.mass_matrix(Q1)
+    assert fourth.ctypes.data not in (addr, third.ctypes.data)  # two live results: a new array
+    np.testing.assert_array_equal(view, kept[-1])
+    np.testing.assert_allclose(third[:2], np.stack([dyn.mass_matrix(q) for q in Q3[:2]]), rtol=RTOL, atol=RTOL)
+    # out= is untouched by the reuse: zero-copy into the caller's array
+    out = np.empty((n, 2, 2))
+    assert dyn.mass_matrix(Q2, out=out) is out
+    np.testing.assert_array_equal(out, kept)

@@ -15,6 +15,8 @@ import logging
 import math
 import operator
 import os
+import sys
+import threading
 from typing import Any, Sequence
 
 import casadi as ca
@@ -28,6 +30,21 @@ __all__ = ["Kernel", "default_threads", "check_threads"]
 log = logging.getLogger(__name__)
 
 _PARALLEL_MIN = 2048  # batches smaller than this run on one thread
+
+#: results of at least this many bytes reuse the memory of an earlier result that nothing
+#: references any more (fresh memory of that size comes from mmap: a page fault per 4 KiB)
+REUSE_BYTES = 1 << 20
+
+
+def _free_refs() -> int:
+    """``sys.getrefcount`` of an array held only by a shelf, seen from the loop of ``_fresh``."""
+    shelf = [np.empty(1)]
+    for a in shelf:
+        return sys.getrefcount(a)
+    raise AssertionError  # pragma: no cover
+
+
+_FREE_REFS = _free_refs()
 
 # status codes of the compiled driver (rd_single, rd_batch; see robodyn.kernels.build)
 _OK, _FAILED, _NO_MEMORY, _NONFINITE = 0, 1, -1, 2
@@ -120,6 +137,8 @@ class Kernel:
         self.backend = backend
         self.threads = default_threads() if threads is None else check_threads(threads)
         self._mapped: dict[int, ca.Function] = {}
+        self._pool: list[list[np.ndarray]] = [[] for _ in self.out_shapes]  # reusable large results
+        self._pool_lock = threading.Lock()
         self._fast = None
         self._fast_batch = None
         if backend == "compiled":
@@ -185,7 +204,12 @@ class Kernel:
         Returns one array for a kernel with one output, else a :attr:`result_type` tuple of
         arrays, each of shape ``batch + output shape``. ``out`` takes a preallocated result: one
         writeable C-contiguous float64 array, or for several outputs a sequence of such arrays
-        (one per output, in order — e.g. an earlier result), filled and returned.
+        (one per output, in order — e.g. an earlier result), filled and returned: the
+        zero-copy path. Without ``out``, a result of 1 MiB or more (:data:`REUSE_BYTES`) may
+        take the memory of an earlier result of this kernel that nothing references any more
+        (no array, view or tuple holds it): its pages are mapped already, so a large batch does
+        not page-fault on every call. A result still referenced is never reused; at most two
+        such buffers per output (of the last batch shape) are kept.
 
         Raises
         ------
@@ -229,7 +253,7 @@ class Kernel:
         """The arrays results go to: ``out`` checked, or new ones."""
         shapes = [batch_shape + s for s in self.out_shapes]
         if out is None:
-            return [np.empty(s) for s in shapes]
+            return [self._fresh(k, s) for k, s in enumerate(shapes)]
         if self.n_out == 1:
             given = [out]
         else:
@@ -247,6 +271,23 @@ class Kernel:
                 what = "out" if self.n_out == 1 else f"out[{self.out_names.index(nm)}] ({nm})"
                 raise ShapeError(f"{self.name}: {what} must be a writeable C-contiguous float64 array of shape {s}")
         return given
+
+    def _fresh(self, k: int, shape: tuple[int, ...]) -> np.ndarray:
+        """A result array for output ``k``: for large ones the memory of an earlier result that
+        nothing references any more (its pages are mapped already), else a new array."""
+        if math.prod(shape) * 8 < REUSE_BYTES:
+            return np.empty(shape)
+        with self._pool_lock:
+            shelf = self._pool[k]
+            if shelf and shelf[0].shape != shape:
+                shelf.clear()  # another batch shape: the old buffers go
+            for a in shelf:
+                if sys.getrefcount(a) <= _FREE_REFS:  # only the shelf holds it
+                    return a
+            a = np.empty(shape)
+            if len(shelf) < 2:  # the current result and the previous one (x = f(x...) loops)
+                shelf.append(a)
+            return a
 
     def _eval_single(self, arrays: list[np.ndarray], outs: list[np.ndarray]) -> None:
         if self.backend == "compiled":
