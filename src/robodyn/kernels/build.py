@@ -207,39 +207,41 @@ CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out) 
   }}
 }}
 
+/* Work shared by the threads of one rd_batch call: chunks of samples claimed in order from an
+   atomic counter (a thread slowed by other processes on its core takes fewer chunks), chunk
+   bounds multiples of RD_W counted from sample 0, so every sample goes through the same path
+   (block or remainder) whatever the number of threads: the results do not depend on it. */
 typedef struct {{
-  long long start, stop;
+  long long n, chunk;
+  long long next;       /* first sample of the next unclaimed chunk (atomic) */
+  long long stop_at;    /* the smallest failing sample found so far (atomic; n: none) */
   const double* const* in;
   const long long* stride;
   double* const* out;
+}} rd_shared;
+
+typedef struct {{
+  rd_shared* sh;
   int status;
-  long long bad;  /* first sample of the job that failed (status != 0) */
+  long long bad;  /* first sample of this thread that failed (status != 0) */
 }} rd_job;
 
-/* sample i of a job on the scalar path: its status */
-static int rd_one(const rd_job* job, long long i, casadi_int* iw, casadi_real* w, const casadi_real** arg,
+/* sample i on the scalar path: its status */
+static int rd_one(const rd_shared* sh, long long i, casadi_int* iw, casadi_real* w, const casadi_real** arg,
                   casadi_real** res) {{
   const double* in[RD_NIN];
   double* out[RD_NOUT];
   int k;
-  for (k = 0; k < RD_NIN; ++k) in[k] = job->in[k] + i * job->stride[k];
-  for (k = 0; k < RD_NOUT; ++k) out[k] = job->out[k] + i * rd_out_size[k];
+  for (k = 0; k < RD_NIN; ++k) in[k] = sh->in[k] + i * sh->stride[k];
+  for (k = 0; k < RD_NOUT; ++k) out[k] = sh->out[k] + i * rd_out_size[k];
   return rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
 }}
 
-static void* rd_worker(void* p) {{
-  rd_job* job = (rd_job*)p;
-  casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  long long i;
+/* samples [start, stop) of one chunk; the first failing sample in *bad, its status returned */
+static int rd_range(const rd_shared* sh, long long start, long long stop, long long* bad, casadi_int* iw,
+                    casadi_real* w, const casadi_real** arg, casadi_real** res) {{
+  long long i = start;
   int status;
-  const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
-  {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > RD_NIN ? sz_arg : RD_NIN));
-  res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > RD_NOUT ? sz_res : RD_NOUT));
-  iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
-  w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
-  if (!arg || !res || !iw || !w) {{ job->status = -1; job->bad = job->start; goto done; }}
-  i = job->start;
 #if RD_W > 1
   /* blocks of RD_W samples in the vector code (rd_block); a block with a non-finite output is
      evaluated again on the scalar path, which names the failing sample */
@@ -247,22 +249,57 @@ static void* rd_worker(void* p) {{
     const double* ip[RD_NIN * RD_W];
     double* op[RD_NOUT * RD_W];
     int k, l;
-    for (; i + RD_W <= job->stop; i += RD_W) {{
+    for (; i + RD_W <= stop; i += RD_W) {{
       for (k = 0; k < RD_NIN; ++k)
-        for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = job->in[k] + (i + l) * job->stride[k];
+        for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = sh->in[k] + (i + l) * sh->stride[k];
       for (k = 0; k < RD_NOUT; ++k)
-        for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = job->out[k] + (i + l) * rd_out_size[k];
+        for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = sh->out[k] + (i + l) * rd_out_size[k];
       if (rd_block(ip, op)) continue;
       for (l = 0; l < RD_W; ++l) {{
-        status = rd_one(job, i + l, iw, w, arg, res);
-        if (status) {{ job->status = status; job->bad = i + l; goto done; }}
+        status = rd_one(sh, i + l, iw, w, arg, res);
+        if (status) {{ *bad = i + l; return status; }}
       }}
     }}
   }}
 #endif
-  for (; i < job->stop; ++i) {{  /* the remainder (all samples without a block function) */
-    status = rd_one(job, i, iw, w, arg, res);
-    if (status) {{ job->status = status; job->bad = i; break; }}  /* the caller raises: stop here */
+  for (; i < stop; ++i) {{  /* the remainder (all samples of a kernel without a block function) */
+    status = rd_one(sh, i, iw, w, arg, res);
+    if (status) {{ *bad = i; return status; }}
+  }}
+  return 0;
+}}
+
+static void* rd_worker(void* p) {{
+  rd_job* job = (rd_job*)p;
+  rd_shared* sh = job->sh;
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
+  {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > RD_NIN ? sz_arg : RD_NIN));
+  res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > RD_NOUT ? sz_res : RD_NOUT));
+  iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
+  w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
+  if (!arg || !res || !iw || !w) {{
+    job->status = -1;
+    job->bad = __atomic_load_n(&sh->next, __ATOMIC_RELAXED);
+    if (job->bad > sh->n) job->bad = sh->n;
+    __atomic_store_n(&sh->stop_at, 0, __ATOMIC_RELAXED);  /* the others stop: the caller raises */
+    goto done;
+  }}
+  for (;;) {{
+    long long start = __atomic_fetch_add(&sh->next, sh->chunk, __ATOMIC_RELAXED), bad = -1, seen;
+    int status;
+    if (start >= sh->n || start > __atomic_load_n(&sh->stop_at, __ATOMIC_RELAXED)) break;
+    status = rd_range(sh, start, start + sh->chunk < sh->n ? start + sh->chunk : sh->n, &bad, iw, w, arg, res);
+    if (status) {{
+      /* chunks are claimed in order: this is the first failure of this thread; samples after
+         the smallest failure found by any thread need not be evaluated */
+      job->status = status; job->bad = bad;
+      seen = __atomic_load_n(&sh->stop_at, __ATOMIC_RELAXED);
+      while (bad < seen && !__atomic_compare_exchange_n(&sh->stop_at, &seen, bad, 0, __ATOMIC_RELAXED,
+                                                          __ATOMIC_RELAXED)) {{}}
+      break;
+    }}
   }}
 done:
   free((void*)arg); free(res); free(iw); free(w);
@@ -272,33 +309,30 @@ done:
 /* Evaluates n samples: input k of sample i at in[k] + i * stride[k] (stride 0 broadcasts one
    sample), output k at out[k] + i * rd_out_size[k]. Returns the status of the first failing
    sample (0 when none failed) and stores its index in *first_bad (samples after a failure may
-   be left unevaluated). */
+   be left unevaluated). The calling thread is one of the n_threads workers. */
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
                                   double* const* out, int n_threads, long long* first_bad) {{
+  rd_shared sh;
   rd_job jobs[64];
   pthread_t threads[64];
-  int t;
+  int t, started[64], best = -1;
   if (n_threads < 1) n_threads = 1;
   if (n_threads > 64) n_threads = 64;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
-  for (t = 0; t < n_threads; ++t) {{
-    /* consecutive ranges, their bounds multiples of RD_W: the remainder is only at the end */
-    jobs[t].start = t == 0 ? 0 : (n * t / n_threads) / RD_W * RD_W;
-    jobs[t].stop = t == n_threads - 1 ? n : (n * (t + 1) / n_threads) / RD_W * RD_W;
-    jobs[t].in = in; jobs[t].stride = stride; jobs[t].out = out;
-    jobs[t].status = 0; jobs[t].bad = -1;
-  }}
-  if (n_threads == 1) {{
-    rd_worker(&jobs[0]);
-  }} else {{
-    for (t = 0; t < n_threads; ++t)
-      if (pthread_create(&threads[t], 0, rd_worker, &jobs[t])) {{ rd_worker(&jobs[t]); threads[t] = 0; }}
-    for (t = 0; t < n_threads; ++t) if (threads[t]) pthread_join(threads[t], 0);
-  }}
-  /* jobs cover consecutive ranges: the first failing job holds the first failing sample */
+  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out;
+  /* about 16 chunks per thread (balance), at least 256 samples (few atomic claims), whole blocks */
+  sh.chunk = n_threads == 1 ? n : n / (16 * n_threads);
+  if (sh.chunk < 256) sh.chunk = 256;
+  sh.chunk = (sh.chunk + RD_W - 1) / RD_W * RD_W;
+  for (t = 0; t < n_threads; ++t) {{ jobs[t].sh = &sh; jobs[t].status = 0; jobs[t].bad = -1; started[t] = 0; }}
+  for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
+  rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
+  for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
   for (t = 0; t < n_threads; ++t)
-    if (jobs[t].status) {{ if (first_bad) *first_bad = jobs[t].bad; return jobs[t].status; }}
-  return 0;
+    if (jobs[t].status && (best < 0 || jobs[t].bad < jobs[best].bad)) best = t;
+  if (best < 0) return 0;
+  if (first_bad) *first_bad = jobs[best].bad;
+  return jobs[best].status;
 }}
 """
 
