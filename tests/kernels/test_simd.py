@@ -264,3 +264,42 @@ def test_large_results_reuse_memory_that_nothing_references_and_never_overwrite_
     out = np.empty((n, 2, 2))
     assert dyn.mass_matrix(Q2, out=out) is out
     np.testing.assert_array_equal(out, kept)
+
+
+# ---------------------------------------------------------------------------- SIMD across runs
+def _rollout(sk, x0, W, P, n_steps, threads=1):
+    B = x0.shape[0]
+    X = np.full((B, n_steps + 1, sk.n_x), np.nan)
+    X[:, 0] = x0
+    TAU = np.full((B, n_steps + 1, sk.n_u), np.nan)
+    done = np.full(B, -1, np.int64)
+    sk.rollout("rk4", X, TAU, W, P, done, 0, n_steps, final=True, threads=threads)
+    return X, TAU, done
+
+
+def test_rk4_rollout_blocks_of_runs_equal_the_scalar_loop_run_by_run(rng):
+    from robodyn.kernels.rollout import StepKernels
+
+    arm = rd.models.planar_2r().with_friction(viscous=0.1, coulomb=0.2, static=0.3)
+    sk = StepKernels(rd.dynamics(arm, threads=1), "pd_gravity")
+    B, N = 11, 200  # one block (4 or 8 runs) and a remainder run on the scalar path
+    x0 = rng.uniform(-1, 1, (B, sk.n_x))
+    W = rng.uniform(-1, 1, (B, 1, sk.n_w1))  # a set-point per run, held
+    P = np.concatenate([[1e-3], -50 * np.ones(sk.n_u), 50 * np.ones(sk.n_u), 40 * np.ones(2), 4 * np.ones(2)])
+    assert P.size == sk.n_p
+    sk.rhs()
+    assert sk._rhs_libs[0].rd_lanes() == simd.LANES[simd.cpu_level()]  # the vector right-hand side
+    x0[3, 2:] = [1e200, -1e200]  # run 3 overflows at once (stops at step 0); its block goes on
+    with np.errstate(all="ignore"):
+        X, TAU, done = _rollout(sk, x0, W, P, N)
+        two = _rollout(sk, x0, W, P, N, threads=2)
+    assert done[3] == 0 and (np.delete(done, 3) == -1).all()
+    for r in range(B):  # each run alone: the scalar loop
+        with np.errstate(all="ignore"):
+            Xr, TAUr, doner = _rollout(sk, x0[r:r + 1], W[r:r + 1], P, N)
+        assert doner[0] == done[r]
+        stop = N + 1 if done[r] < 0 else done[r] + 2
+        np.testing.assert_allclose(X[r, :stop], Xr[0, :stop], rtol=1e-12, atol=1e-12, err_msg=f"run {r}")
+        np.testing.assert_allclose(TAU[r, :stop - 1], TAUr[0, :stop - 1], rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(np.isnan(X[r]), np.isnan(Xr[0]))  # nothing written after the stop
+    np.testing.assert_array_equal(two[0], X)  # threads split at whole blocks: identical

@@ -135,59 +135,160 @@ typedef struct {
   int final, status;
 } rd_rk4_job;
 
-static void* rd_rk4_worker(void* arg_) {
-  rd_rk4_job* job = (rd_rk4_job*)arg_;
-  casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  long long r, k, i;
+typedef struct {
+  const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
+  double *k1, *k2, *k3, *k4, *xs, *tau_s;  /* one run's stage buffers; RD_W runs' with blocks */
+  double *zero;                              /* a finite dummy state and stage input */
+} rd_rk4_buf;
+
+/* run r on the scalar path */
+static void rd_rk4_run(rd_rk4_job* job, long long r, rd_rk4_buf* b) {
   const long long nx = rd_out_size[0], nu = rd_out_size[1], ns = rd_in_size[1];
   const double h = job->P[0];
   const double* in[3];
   double* out[2];
-  double *k1, *k2, *k3, *k4, *xs, *tau_s;
-  const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
-  FN_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > 3 ? sz_arg : 3));
-  res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > 2 ? sz_res : 2));
-  iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
-  w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
-  k1 = (double*)malloc(sizeof(double) * (5 * nx + nu + 1));
-  if (!arg || !res || !iw || !w || !k1) { job->status = -1; goto done; }
-  k2 = k1 + nx; k3 = k2 + nx; k4 = k3 + nx; xs = k4 + nx; tau_s = xs + nx;
+  double *k1 = b->k1, *k2 = b->k2, *k3 = b->k3, *k4 = b->k4, *xs = b->xs, *tau_s = b->tau_s;
+  double* X = job->X + r * job->x_run;
+  double* TAU = job->TAU + r * job->tau_run;
+  const double* W = job->W + r * job->w_run;
+  long long k, i;
   in[2] = job->P;
-  for (r = job->r0; r < job->r1; ++r) {
-    double* X = job->X + r * job->x_run;
-    double* TAU = job->TAU + r * job->tau_run;
-    const double* W = job->W + r * job->w_run;
-    if (job->done[r] >= 0) continue;  /* stopped in an earlier chunk */
-    for (k = job->k_start; k < job->k_stop; ++k) {
-      const double* x = X + k * nx;
-      const double* w0 = W + k * job->w_step;
-      const double* wh = job->w_len == 3 * ns ? w0 + ns : w0;
-      const double* w1 = job->w_len == 3 * ns ? w0 + 2 * ns : w0;
-      double* xn = X + (k + 1) * nx;
-      int bad;
-      in[0] = x; in[1] = w0; out[0] = k1; out[1] = TAU + k * nu;
-      bad = rd_eval(in, out, iw, w, arg, res);
-      for (i = 0; i < nx; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
-      in[0] = xs; in[1] = wh; out[0] = k2; out[1] = tau_s;
-      bad |= rd_eval(in, out, iw, w, arg, res);
-      for (i = 0; i < nx; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
-      out[0] = k3;
-      bad |= rd_eval(in, out, iw, w, arg, res);
-      for (i = 0; i < nx; ++i) xs[i] = x[i] + h * k3[i];
-      in[1] = w1; out[0] = k4;
-      bad |= rd_eval(in, out, iw, w, arg, res);
-      for (i = 0; i < nx; ++i) xn[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-      if (bad || !rd_all_finite(xn, nx) || !rd_all_finite(TAU + k * nu, nu)) { job->done[r] = k; break; }
+  for (k = job->k_start; k < job->k_stop; ++k) {
+    const double* x = X + k * nx;
+    const double* w0 = W + k * job->w_step;
+    const double* wh = job->w_len == 3 * ns ? w0 + ns : w0;
+    const double* w1 = job->w_len == 3 * ns ? w0 + 2 * ns : w0;
+    double* xn = X + (k + 1) * nx;
+    int bad;
+    in[0] = x; in[1] = w0; out[0] = k1; out[1] = TAU + k * nu;
+    bad = rd_eval(in, out, b->iw, b->w, b->arg, b->res);
+    for (i = 0; i < nx; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
+    in[0] = xs; in[1] = wh; out[0] = k2; out[1] = tau_s;
+    bad |= rd_eval(in, out, b->iw, b->w, b->arg, b->res);
+    for (i = 0; i < nx; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
+    out[0] = k3;
+    bad |= rd_eval(in, out, b->iw, b->w, b->arg, b->res);
+    for (i = 0; i < nx; ++i) xs[i] = x[i] + h * k3[i];
+    in[1] = w1; out[0] = k4;
+    bad |= rd_eval(in, out, b->iw, b->w, b->arg, b->res);
+    for (i = 0; i < nx; ++i) xn[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    if (bad || !rd_all_finite(xn, nx) || !rd_all_finite(TAU + k * nu, nu)) { job->done[r] = k; return; }
+  }
+}
+
+/* the torque at the last state (k_stop) of run r */
+static void rd_rk4_final(rd_rk4_job* job, long long r, rd_rk4_buf* b) {
+  const long long nx = rd_out_size[0], nu = rd_out_size[1];
+  const double* in[3];
+  double* out[2];
+  long long k = job->k_stop;
+  in[0] = job->X + r * job->x_run + k * nx; in[1] = job->W + r * job->w_run + k * job->w_step; in[2] = job->P;
+  out[0] = b->k1; out[1] = job->TAU + r * job->tau_run + k * nu;
+  if (rd_eval(in, out, b->iw, b->w, b->arg, b->res) || !rd_all_finite(out[1], nu)) job->done[r] = k;
+}
+
+#if RD_W > 1
+/* runs r0 .. r0 + RD_W - 1 at once: each stage is one call of the vector right-hand side
+   (rd_block), the same arithmetic per run as rd_rk4_run. A run that stops (or had stopped)
+   is fed a finite dummy state and writes to scratch from then on. */
+static void rd_rk4_block(rd_rk4_job* job, long long r0, rd_rk4_buf* b) {
+  const long long nx = rd_out_size[0], nu = rd_out_size[1], ns = rd_in_size[1];
+  const double h = job->P[0];
+  const double* ip[3 * RD_W];
+  double* op[2 * RD_W];
+  double* X[RD_W];
+  double* TAU[RD_W];
+  const double* W[RD_W];
+  int live[RD_W], l;
+  long long k, i;
+  for (l = 0; l < RD_W; ++l) {
+    X[l] = job->X + (r0 + l) * job->x_run;
+    TAU[l] = job->TAU + (r0 + l) * job->tau_run;
+    W[l] = job->W + (r0 + l) * job->w_run;
+    live[l] = job->done[r0 + l] < 0;
+    ip[2 * RD_W + l] = job->P;
+  }
+  for (k = job->k_start; k < job->k_stop; ++k) {
+    int any = 0;
+    for (l = 0; l < RD_W; ++l) any |= live[l];
+    if (!any) return;
+    /* stage 1 */
+    for (l = 0; l < RD_W; ++l) {
+      const double* w0 = W[l] + k * job->w_step;
+      ip[l] = live[l] ? X[l] + k * nx : b->zero;
+      ip[RD_W + l] = live[l] ? w0 : b->zero;
+      op[l] = b->k1 + l * nx;
+      op[RD_W + l] = live[l] ? TAU[l] + k * nu : b->tau_s + l * nu;
     }
-    if (job->final && job->done[r] < 0) {
-      k = job->k_stop;
-      in[0] = X + k * nx; in[1] = W + k * job->w_step; out[0] = k1; out[1] = TAU + k * nu;
-      if (rd_eval(in, out, iw, w, arg, res) || !rd_all_finite(out[1], nu)) job->done[r] = k;
+    rd_block(ip, op);
+    for (l = 0; l < RD_W; ++l) {
+      const double* x = ip[l];
+      for (i = 0; i < nx; ++i) b->xs[l * nx + i] = x[i] + 0.5 * h * b->k1[l * nx + i];
+    }
+    /* stages 2 and 3 at t + h/2 */
+    for (l = 0; l < RD_W; ++l) {
+      const double* w0 = ip[RD_W + l];
+      ip[l] = b->xs + l * nx;
+      ip[RD_W + l] = live[l] && job->w_len == 3 * ns ? w0 + ns : w0;
+      op[l] = b->k2 + l * nx;
+      op[RD_W + l] = b->tau_s + l * nu;
+    }
+    rd_block(ip, op);
+    for (l = 0; l < RD_W; ++l) {
+      const double* x = live[l] ? X[l] + k * nx : b->zero;
+      for (i = 0; i < nx; ++i) b->xs[l * nx + i] = x[i] + 0.5 * h * b->k2[l * nx + i];
+      op[l] = b->k3 + l * nx;
+    }
+    rd_block(ip, op);
+    /* stage 4 at t + h */
+    for (l = 0; l < RD_W; ++l) {
+      const double* x = live[l] ? X[l] + k * nx : b->zero;
+      const double* w0 = live[l] ? W[l] + k * job->w_step : b->zero;
+      for (i = 0; i < nx; ++i) b->xs[l * nx + i] = x[i] + h * b->k3[l * nx + i];
+      ip[RD_W + l] = live[l] && job->w_len == 3 * ns ? w0 + 2 * ns : w0;
+      op[l] = b->k4 + l * nx;
+    }
+    rd_block(ip, op);
+    for (l = 0; l < RD_W; ++l) {
+      const double *x, *k1 = b->k1 + l * nx, *k2 = b->k2 + l * nx, *k3 = b->k3 + l * nx, *k4 = b->k4 + l * nx;
+      double* xn;
+      if (!live[l]) continue;
+      x = X[l] + k * nx;
+      xn = X[l] + (k + 1) * nx;
+      for (i = 0; i < nx; ++i) xn[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+      if (!rd_all_finite(xn, nx) || !rd_all_finite(TAU[l] + k * nu, nu)) { job->done[r0 + l] = k; live[l] = 0; }
     }
   }
+}
+#endif
+
+static void* rd_rk4_worker(void* arg_) {
+  rd_rk4_job* job = (rd_rk4_job*)arg_;
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  long long r;
+  const long long nx = rd_out_size[0], nu = rd_out_size[1], ns = rd_in_size[1];
+  rd_rk4_buf b;
+  FN_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  b.arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > 3 ? sz_arg : 3));
+  b.res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > 2 ? sz_res : 2));
+  b.iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
+  b.w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
+  b.k1 = (double*)malloc(sizeof(double) * ((5 * nx + nu) * RD_W + 1));
+  b.zero = (double*)calloc((size_t)(nx + 3 * ns + 1), sizeof(double));
+  if (!b.arg || !b.res || !b.iw || !b.w || !b.k1 || !b.zero) { job->status = -1; goto done; }
+  b.k2 = b.k1 + nx * RD_W; b.k3 = b.k2 + nx * RD_W; b.k4 = b.k3 + nx * RD_W; b.xs = b.k4 + nx * RD_W;
+  b.tau_s = b.xs + nx * RD_W;
+  r = job->r0;
+#if RD_W > 1
+  for (; r + RD_W <= job->r1; r += RD_W) rd_rk4_block(job, r, &b);
+#endif
+  for (; r < job->r1; ++r)
+    if (job->done[r] < 0) rd_rk4_run(job, r, &b);  /* else: stopped in an earlier chunk */
+  if (job->final)
+    for (r = job->r0; r < job->r1; ++r)
+      if (job->done[r] < 0) rd_rk4_final(job, r, &b);
 done:
-  free((void*)arg); free(res); free(iw); free(w); free(k1);
+  free((void*)b.arg); free(b.res); free(b.iw); free(b.w); free(b.k1); free(b.zero);
   return 0;
 }
 
@@ -202,8 +303,10 @@ CASADI_SYMBOL_EXPORT int rd_rollout_rk4(long long n_runs, long long k_start, lon
   if (n_threads > 64) n_threads = 64;
   if (n_threads > n_runs) n_threads = (int)(n_runs > 0 ? n_runs : 1);
   for (t = 0; t < n_threads; ++t) {
-    rd_rk4_job j = {n_runs * t / n_threads, n_runs * (t + 1) / n_threads, k_start, k_stop, x_run, tau_run,
-                    w_run, w_step, w_len, W, P, X, TAU, done, final, 0};
+    /* run ranges of whole blocks from run 0: each run takes the same path whatever the threads */
+    long long a = t == 0 ? 0 : (n_runs * t / n_threads) / RD_W * RD_W;
+    long long z = t == n_threads - 1 ? n_runs : (n_runs * (t + 1) / n_threads) / RD_W * RD_W;
+    rd_rk4_job j = {a, z, k_start, k_stop, x_run, tau_run, w_run, w_step, w_len, W, P, X, TAU, done, final, 0};
     jobs[t] = j;
   }
   if (n_threads == 1) {
