@@ -7,9 +7,15 @@ sample, the median over repeats of: robodyn batched (10^5 samples, 1 and 2 threa
 single call from Python, Pinocchio called in a Python loop (for the derivative kernels
 ``computeRNEADerivatives`` / ``computeABADerivatives``), Pinocchio's ``rneaInParallel`` /
 ``abaInParallel`` (ModelPool, same thread counts) and MuJoCo's ``mj_inverse`` / ``mj_forward``
-in a Python loop (on the same URDF, visual and collision geometry stripped). Then the ratios.
-Also the kernel build time (empty cache) and the load time from the cache. The implementations
-run in turn within each repeat (interleaved), so a slow phase of a shared machine hits all alike.
+in a Python loop (on the same URDF, visual and collision geometry stripped), and Pinocchio
+compiled natively: ``benchmarks/pin_native.cpp``, built here with ``-O3 -march=native`` against
+the headers of the ``pin`` wheel (header-only; the model is exported from the Python model and
+checked against it), timed in its own process per repeat. Then the ratios. Also the kernel build
+time (empty cache) and the load time from the cache, the thread scaling of the batched kernels
+(10^4 and 10^5 samples) and the machine's limits: the fused multiply-add throughput and the
+streaming bandwidth, with each kernel's arithmetic and memory bound per sample beside its time.
+The implementations run in turn within each repeat, in a random order each time (interleaved),
+so a slow phase of a shared machine hits all alike.
 """
 
 from __future__ import annotations
@@ -17,9 +23,13 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import random
 import re
+import shutil
 import statistics
+import subprocess
 import sys
+import sysconfig
 import tempfile
 import time
 from pathlib import Path
@@ -38,17 +48,112 @@ ROBOTS = {
 
 
 def interleaved_medians(fns, repeats: int) -> list[float]:
-    """Median time of each callable, the callables run in turn within every repeat, so that a
-    slow phase of a shared machine hits all of them alike (ratios stay fair)."""
+    """Median time of each callable, the callables run in turn within every repeat, in a new
+    random order each time, so that a slow phase of a shared machine hits all of them alike
+    (ratios stay fair). A callable that returns a number reports its own time (seconds)."""
     for fn in fns:
         fn()  # warm-up
     times: list[list[float]] = [[] for _ in fns]
+    order = list(range(len(fns)))
     for _ in range(repeats):
-        for k, fn in enumerate(fns):
+        random.shuffle(order)
+        for k in order:
             t0 = time.perf_counter()
-            fn()
-            times[k].append(time.perf_counter() - t0)
+            own = fns[k]()
+            t = time.perf_counter() - t0
+            times[k].append(own if isinstance(own, float) else t)
     return [statistics.median(t) for t in times]
+
+
+# ---------------------------------------------------------------------------- Pinocchio, native
+HARNESS = Path(__file__).resolve().parent / "pin_native.cpp"
+
+
+def _include_dirs() -> list[str] | None:
+    """Pinocchio's, Boost's (the cmeel prefix of the ``pin`` wheel) and Eigen's headers."""
+    prefix = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "include"
+    eigen = [p for p in (prefix / "eigen3", Path(sysconfig.get_paths()["purelib"]) / "casadi" / "include" / "eigen3",
+                         Path("/usr/include/eigen3")) if (p / "Eigen" / "Core").exists()]
+    if not (prefix / "pinocchio" / "multibody.hpp").exists() or not eigen:
+        return None
+    return [str(prefix), str(eigen[0])]
+
+
+def build_native(folder: Path) -> tuple[Path | None, str]:
+    """Compile the harness (-O3 -march=native); ``(binary, "")`` or ``(None, why not)``."""
+    cxx = shutil.which(os.environ.get("CXX", "c++"))
+    inc = _include_dirs()
+    if cxx is None or inc is None:
+        return None, "no C++ compiler" if cxx is None else "pin wheel headers or Eigen not found"
+    exe = folder / "pin_native"
+    # the definitions Pinocchio's CMake package gives its users (no template instantiation
+    # declarations: everything is compiled here, natively)
+    defs = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+            "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
+    cmd = [cxx, "-O3", "-march=native", "-DNDEBUG", "-std=c++17", *defs, *(f"-I{d}" for d in inc), str(HARNESS), "-o", str(exe)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        return None, "does not compile: " + (proc.stderr.strip().splitlines() or ["?"])[-1][:80]
+    return exe, ""
+
+
+def export_model(model, path: Path) -> None:
+    """One joint a line for the harness: type, parent, placement, inertia (and axis)."""
+    lines = []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kind = joint.shortname().replace("JointModel", "")
+        if kind not in ("RX", "RY", "RZ", "PX", "PY", "PZ", "RevoluteUnaligned", "PrismaticUnaligned"):
+            raise ValueError(f"joint {model.names[j]}: {kind} is not supported by the harness")
+        M, Y = model.jointPlacements[j], model.inertias[j]
+        nums = [*M.rotation.reshape(-1), *M.translation, Y.mass, *Y.lever, *Y.inertia.reshape(-1)]
+        if kind.endswith("Unaligned"):
+            nums += list(joint.extract().axis)
+        lines.append(f"{kind} {model.parents[j]} " + " ".join(repr(float(v)) for v in nums))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def export_samples(path: Path, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> None:
+    head = np.array([Q.shape[1], Q.shape[0]], float)
+    path.write_bytes(np.concatenate([head, Q.ravel(), V.ravel(), A.ravel()]).tobytes())
+
+
+def native_check(exe: Path, files: tuple[Path, Path], pin, model, q, v, a) -> str:
+    """'' when the harness's model gives Pinocchio's numbers for sample 0, else what differs."""
+    out = subprocess.run([str(exe), *map(str, files), "check"], capture_output=True, text=True, check=True).stdout
+    tau, qdd, m = (np.array(line.split(), float) for line in out.strip().splitlines())
+    data = model.createData()
+    ref_tau = pin.rnea(model, data, q, v, a)
+    ref_qdd = pin.aba(model, data, q, v, a)
+    ref_m = pin.crba(model, data, q)[np.triu_indices(model.nv)]
+    for nm, got, ref in (("rnea", tau, ref_tau), ("aba", qdd, ref_qdd), ("crba", m, ref_m)):
+        if not np.allclose(got, ref, rtol=1e-9, atol=1e-9):
+            return f"{nm} of the exported model differs from Pinocchio's"
+    return ""
+
+
+def native_time(exe: Path, files: tuple[Path, Path], algo: str) -> float:
+    """Seconds per sample of one pass over the samples (measured inside the harness)."""
+    out = subprocess.run([str(exe), *map(str, files), algo, "1"], capture_output=True, text=True, check=True).stdout
+    return float(out.split()[1]) * 1e-9
+
+
+def machine_limits(exe: Path | None) -> dict[str, float]:
+    if exe is None:
+        return {}
+    out = subprocess.run([str(exe), "limits"], capture_output=True, text=True, check=True).stdout
+    return {k: float(v) for k, v in (line.split() for line in out.strip().splitlines())}
+
+
+def op_counts(fn) -> tuple[int, int]:
+    """(floating-point operations, bytes in and out per sample) of a kernel's SX function:
+    every arithmetic instruction counted once (a multiply-add pair may fuse into one FMA)."""
+    import casadi as ca
+
+    io = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+    n_ops = sum(1 for k in range(fn.n_instructions()) if fn.instruction_id(k) not in io)
+    n_bytes = 8 * (sum(fn.nnz_in(k) for k in range(fn.n_in())) + sum(fn.nnz_out(k) for k in range(fn.n_out())))
+    return n_ops, n_bytes
 
 
 def pin_setup(path: Path, lock: tuple[str, ...]):
@@ -77,7 +182,8 @@ def mujoco_setup(path: Path, n: int):
     return mujoco, model, ""
 
 
-def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tuple[str, str, float | None, str]]:
+def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path | None = None, native_note: str = "",
+                limits: dict[str, float] | None = None) -> list[tuple[str, str, float | None, str]]:
     rel, tip, lock = ROBOTS[name]
     path = erd(rel)
     robot = rd.Robot.from_urdf(path, tip=tip)
@@ -113,6 +219,20 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
     Qt, Vt, At = (np.asfortranarray(X[:n_batch].T) for X in (Q, V, A))
     mj, mjm, mj_note = mujoco_setup(path, n)
     mjd = mj.MjData(mjm) if mj is not None else None
+    files = None
+    if native is not None:
+        folder = Path(tempfile.mkdtemp(prefix="pin_native_"))
+        files = (folder / "model.txt", folder / "samples.bin")
+        try:
+            export_model(model, files[0])
+            export_samples(files[1], Q, V, A)
+            native_note = native_check(native, files, pin, model, Q[0], V[0], A[0])
+        except (ValueError, subprocess.CalledProcessError) as exc:
+            native_note = str(exc)[:80]
+        if native_note:
+            files = None
+    n_small = min(10_000, n_batch)
+    small = [a[:n_small] for a in (Q, V, A)]
 
     for algo, args, pin_fn, par in (
         ("inverse_dynamics", (Q, V, A), pin.rnea, getattr(pin, "rneaInParallel", None)),
@@ -124,9 +244,12 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
         f1, f2 = getattr(dyn1, algo), getattr(dyn2, algo)
         single = [a[0] for a in args]
         loop_args = [a[:n_loop] for a in args]
+        few = small[:len(args)]
         cases: list[tuple[str, object, int]] = [
             ("robodyn batched, 1 thread", lambda: f1(*args), n_batch),
             ("robodyn batched, 2 threads", lambda: f2(*args), n_batch),
+            (f"robodyn batched {n_small} samples, 1 thread", lambda: f1(*few), n_small),
+            (f"robodyn batched {n_small} samples, 2 threads", lambda: f2(*few), n_small),
         ]
 
         def rd_loop():
@@ -151,6 +274,10 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
             for th in (1, 2):
                 cases.append((f"Pinocchio {par.__name__}, {th} thread{'s' if th > 1 else ''}",
                               lambda th=th: par(th, pool, *pargs), n_batch))
+        native_algo = {"inverse_dynamics": "rnea", "mass_matrix": "crba", "forward_dynamics": "aba"}.get(algo)
+        if native_algo is not None and files is not None:
+            cases.append(("Pinocchio C++ -O3 -march=native (one thread)",
+                          lambda a=native_algo: native_time(native, files, a), 1))
         if mj is not None and algo in ("inverse_dynamics", "forward_dynamics"):
             idx = slice(0, n)
             if algo == "inverse_dynamics":
@@ -174,6 +301,14 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int) -> list[tupl
             rows.append((algo, label, t / count, ""))
         if mj is None and algo in ("inverse_dynamics", "forward_dynamics"):
             rows.append((algo, "MuJoCo", None, mj_note))
+        if native_algo is not None and files is None:
+            rows.append((algo, "Pinocchio C++ -O3 -march=native", None, native_note or "not built"))
+        if limits:
+            n_ops, n_bytes = op_counts(dyn1.function(algo))
+            flops_per_ns = 2 * limits["fma_per_ns"] * limits["lanes"]  # an FMA is two operations
+            rows.append((algo, f"limit: arithmetic ({n_ops} operations, all fused, all lanes)", n_ops / flops_per_ns * 1e-9, ""))
+            rows.append((algo, f"limit: memory ({n_bytes} bytes in and out, streaming writes)",
+                         n_bytes / limits["write_gbs"] * 1e-9, ""))
     return rows
 
 
@@ -192,10 +327,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--loop", type=int, default=5_000)
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args(argv)
-    print(f"# robodyn {rd.__version__} benchmark — {time.strftime('%Y-%m-%d')} — {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs, Python {platform.python_version()}; medians of {args.repeats} repeats")
-    for name in args.robots:
-        rows = bench_robot(name, args.batch, args.loop, args.repeats)
+    from robodyn.kernels.simd import cpu_level
+
+    with tempfile.TemporaryDirectory() as tmp:
+        native, native_note = build_native(Path(tmp))
+        limits = machine_limits(native)
+        print(f"# robodyn {rd.__version__} benchmark — {time.strftime('%Y-%m-%d')} — {platform.processor() or platform.machine()}, "
+              f"{os.cpu_count()} CPUs, Python {platform.python_version()}, kernels at CPU level {cpu_level()}; "
+              f"medians of {args.repeats} repeats; load average {os.getloadavg()[0]:.1f}")
+        if limits:
+            print(f"# machine limits (one core): {limits['fma_per_ns']:.2f} vector FMA/ns of {int(limits['lanes'])} "
+                  f"lanes = {2 * limits['fma_per_ns'] * limits['lanes']:.1f} GFLOP/s; streaming writes "
+                  f"{limits['write_gbs']:.1f} GB/s, copy {limits['copy_gbs']:.1f} GB/s (read + write)")
+        else:
+            print(f"# Pinocchio C++ and the machine limits: {native_note}")
+        for name in args.robots:
+            _print_robot(name, bench_robot(name, args.batch, args.loop, args.repeats, native, native_note, limits))
+    return 0
+
+
+def _print_robot(name: str, rows: list) -> None:
+    if True:
         print(f"\n## {name}\n")
         print("| kernel | implementation | per sample | ratio (peer / robodyn 1 thread) |")
         print("|---|---|---|---|")
@@ -205,7 +357,16 @@ def main(argv: list[str] | None = None) -> int:
             if algo in base and t is not None and not impl.startswith("robodyn batched, 1"):
                 ratio = f"{t / base[algo]:.2f}×"
             print(f"| {algo} | {impl} | {fmt_time(t) if t is not None else note} | {ratio} |")
-    return 0
+        scaling = [(r[0], r[1], r[2]) for r in rows if r[1].startswith("robodyn batched") and r[2]]
+        times = {(a, i): t for a, i, t in scaling}
+        for algo in dict.fromkeys(a for a, _, _ in scaling):
+            parts = []
+            for one, two in (("robodyn batched, 1 thread", "robodyn batched, 2 threads"),) + tuple(
+                    (i, i.replace("1 thread", "2 threads")) for a, i, _ in scaling if a == algo and "samples, 1" in i):
+                if (algo, one) in times and (algo, two) in times:
+                    parts.append(f"{one.replace('robodyn batched', '').replace(', 1 thread', '').strip(' ,') or 'full batch'}: "
+                                 f"{times[(algo, one)] / times[(algo, two)]:.2f}×")
+            print(f"\nthread scaling of {algo} (1 thread / 2 threads): {'; '.join(parts)}")
 
 
 if __name__ == "__main__":

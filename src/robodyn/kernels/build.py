@@ -406,7 +406,9 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
     if level is None:
         level = _simd.cpu_level()
     lanes = _simd.LANES[level]
-    block = _simd.block_source(fn, lanes) if lanes > 1 else None
+    code = cg.dump()
+    large = len(code) + len(driver) + len(extra_driver) > _LARGE_SOURCE  # compiled at -O1 (see _flags)
+    block = _simd.block_source(fn, lanes, quick_build=large and _QUICK_BLOCKS) if lanes > 1 else None
     if block is None:
         lanes = 1
         if _simd.LANES[level] > 1:
@@ -419,7 +421,7 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
         f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_LEVEL_MARK}{level}";\n'
         "CASADI_SYMBOL_EXPORT int rd_lanes(void) { return RD_W; }\n"
     )
-    return (header + cg.dump(), driver + extra_driver), simd
+    return (header + code, driver + extra_driver), simd
 
 
 @lru_cache(maxsize=None)
@@ -452,6 +454,7 @@ def code_version() -> str:
     return h.hexdigest()
 
 
+_QUICK_BLOCKS = True  # the block function of a large kernel unoptimised (see simd.block_source)
 _LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
 
 

@@ -174,10 +174,17 @@ typedef long long rd_vi __attribute__((vector_size(RD_W * 8)));
 #define RD_SHUF(a, b, ...) __builtin_shuffle(a, b, (rd_vi){__VA_ARGS__})
 #endif
 
-static inline rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
+#if defined(__GNUC__) && !defined(__clang__)
+#define RD_QUICK __attribute__((optimize("O0")))
+#else
+#define RD_QUICK
+#endif
+#define RD_INLINE static inline __attribute__((always_inline))
+
+RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
 
 /* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4 */
-static inline void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
+RD_INLINE void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
   const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
   const double pio2_1 = 1.57079632673412561417e+00, pio2_1t = 6.07710050650619224932e-11;
   const double pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
@@ -193,7 +200,7 @@ static inline void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
   *n = (rd_vi)t & 3;
 }
 
-static inline rd_vd rd_vksin(rd_vd x, rd_vd y) {
+RD_INLINE rd_vd rd_vksin(rd_vd x, rd_vd y) {
   const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
                S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
                S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
@@ -202,7 +209,7 @@ static inline rd_vd rd_vksin(rd_vd x, rd_vd y) {
   return x - ((z * (0.5 * y - v * r) - y) - v * S1);
 }
 
-static inline rd_vd rd_vkcos(rd_vd x, rd_vd y) {
+RD_INLINE rd_vd rd_vkcos(rd_vd x, rd_vd y) {
   const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
                C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
                C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
@@ -213,7 +220,7 @@ static inline rd_vd rd_vkcos(rd_vd x, rd_vd y) {
 }
 
 /* sin and cos of every lane */
-static inline void rd_vsincos(rd_vd x, rd_vd* s, rd_vd* c) {
+RD_INLINE void rd_vsincos(rd_vd x, rd_vd* s, rd_vd* c) {
   rd_vd y0, y1, ks, kc, ax;
   rd_vi n, swap, ss, cs, slow;
   int l, any = 0;
@@ -233,9 +240,9 @@ static inline void rd_vsincos(rd_vd x, rd_vd* s, rd_vd* c) {
       if (slow[l]) { (*s)[l] = sin(x[l]); (*c)[l] = cos(x[l]); }
 }
 
-static inline rd_vd rd_vsin(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return s; }
-static inline rd_vd rd_vcos(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return c; }
-static inline rd_vd rd_vfabs(rd_vd x) { return (rd_vd)((rd_vi)x & 0x7fffffffffffffffLL); }
+RD_INLINE rd_vd rd_vsin(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return s; }
+RD_INLINE rd_vd rd_vcos(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return c; }
+RD_INLINE rd_vd rd_vfabs(rd_vd x) { return (rd_vd)((rd_vi)x & 0x7fffffffffffffffLL); }
 """
 
 _OPS = {v: k for k, v in vars(ca).items() if k.startswith("OP_") and isinstance(v, int)}
@@ -309,7 +316,7 @@ def _const(x: float) -> str:
     return repr(float(x))
 
 
-def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str | None:
+def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", quick_build: bool = False) -> str | None:
     """C code of ``static int NAME(const double* const* ip, double* const* op)`` that evaluates
     ``lanes`` samples of ``fn`` at once, or ``None`` when ``fn`` cannot be vectorised (not SX,
     an unknown operation, an output entry never written).
@@ -317,7 +324,11 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str 
     ``ip[k * lanes + l]`` points at input ``k`` of lane ``l``, ``op[k * lanes + l]`` at output
     ``k`` of lane ``l``. Returns 1 when every output of every lane is finite, else 0 (the
     caller then evaluates the block's samples on the scalar path, which names the failure).
-    The code assumes ``VECTOR_MATH`` and ``RD_W == lanes`` before it.
+    The code assumes ``VECTOR_MATH`` and ``RD_W == lanes`` before it. ``quick_build`` (for the
+    largest kernels) asks GCC not to optimise the block function (``optimize("O0")``; the vector
+    helpers are still inlined): its register allocation over thousands of live vector values
+    would otherwise dominate the build, and the unoptimised vector code is still faster per
+    sample than the optimised scalar code.
     """
     if lanes < 2 or not fn.is_a("SXFunction"):
         return None
@@ -399,7 +410,7 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block") -> str 
         decl.append(f"  rd_vd {', '.join(temps)};")
     return "\n".join([
         f"/* {fn.name()}: {lanes} samples per call ({n_instr} SX instructions) */",
-        f"static int {name}(const double* const* ip, double* const* op) {{",
+        f"{'RD_QUICK ' if quick_build else ''}static int {name}(const double* const* ip, double* const* op) {{",
         *decl,
         f"  rd_vd vout[{max(1, out_off[n_out])}];",
         "  rd_vd chk = RD_SPLAT(0.0);",
