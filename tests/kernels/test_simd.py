@@ -303,3 +303,14 @@ def test_rk4_rollout_blocks_of_runs_equal_the_scalar_loop_run_by_run(rng):
         np.testing.assert_allclose(TAU[r, :stop - 1], TAUr[0, :stop - 1], rtol=1e-12, atol=1e-12)
         np.testing.assert_array_equal(np.isnan(X[r]), np.isnan(Xr[0]))  # nothing written after the stop
     np.testing.assert_array_equal(two[0], X)  # threads split at whole blocks: identical
+
+
+@needs_vector
+def test_the_unoptimised_block_of_a_large_kernel_equals_the_scalar_path(monkeypatch, rng):
+    """Large kernels get a block function GCC does not optimise (their build time): same numbers."""
+    monkeypatch.setattr(build, "_LARGE_SOURCE", 0)  # every kernel counts as large here
+    fn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=0.1, coulomb=0.2), backend="casadi").function(
+        "inverse_dynamics")
+    (code, driver), vector = build._source_parts(fn, "", simd.cpu_level())
+    assert "RD_QUICK static int rd_block" in vector
+    _check_batches(_kernel(fn, "test-simd-quick-1"), rng)
