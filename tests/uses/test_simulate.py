@@ -100,7 +100,9 @@ def test_batch_equals_single_runs(r2):
     for b in range(3):
         one = rd.simulate(r2, q0[b], [0.1, 0.0], 0.1, torque=tau[b])
         for name in ("q", "qd", "qdd", "tau", "kinetic_energy", "potential_energy"):
-            np.testing.assert_array_equal(getattr(batch, name)[b], getattr(one, name))
+            # quantities evaluated afterwards in batches (q̈, energies) meet the vector kernels at
+            # other block positions than in a single run: equal to the last bits, not bit for bit
+            np.testing.assert_allclose(getattr(batch, name)[b], getattr(one, name), rtol=1e-13, atol=1e-13)
 
 
 def test_methods_agree(pend):
