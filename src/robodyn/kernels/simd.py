@@ -34,7 +34,7 @@ import casadi as ca
 from robodyn.errors import ArgumentError
 
 __all__ = [
-    "LEVELS", "LANES", "cpu_level", "detected_level", "level_flags", "level_rank", "block_source", "VECTOR_MATH",
+    "LEVELS", "LANES", "levels", "cpu_level", "detected_level", "level_flags", "level_rank", "block_source", "VECTOR_MATH",
     "SIN_COS_RANGE",
 ]
 
