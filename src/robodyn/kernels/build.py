@@ -36,6 +36,7 @@ from pathlib import Path
 import casadi as ca
 
 from robodyn.errors import KernelBuildError, KernelCacheWarning
+from robodyn.kernels import simd as _simd
 
 __all__ = [
     "compiler", "cache_dir", "c_source", "code_sources", "code_version", "kernel_library", "compile_library", "find_library", "is_cached",
@@ -44,7 +45,9 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-CFLAGS = ("-O2", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99")
+#: base flags; ``-ffp-contract=fast`` restores fused multiply-adds (``-std=c99`` turns them off),
+#: the CPU level's ``-march`` is added by :func:`robodyn.kernels.simd.level_flags`
+CFLAGS = ("-O2", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99", "-ffp-contract=fast")
 
 _DRIVER = r"""
 /* ---- robodyn batch driver (fixed text; FN is a robodyn-chosen identifier) ---- */
@@ -204,34 +207,99 @@ CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out) 
   }}
 }}
 
+/* Work shared by the threads of one rd_batch call: chunks of samples claimed in order from an
+   atomic counter (a thread slowed by other processes on its core takes fewer chunks), chunk
+   bounds multiples of RD_W counted from sample 0, so every sample goes through the same path
+   (block or remainder) whatever the number of threads: the results do not depend on it. */
 typedef struct {{
-  long long start, stop;
+  long long n, chunk;
+  long long next;       /* first sample of the next unclaimed chunk (atomic) */
+  long long stop_at;    /* the smallest failing sample found so far (atomic; n: none) */
   const double* const* in;
   const long long* stride;
   double* const* out;
+}} rd_shared;
+
+typedef struct {{
+  rd_shared* sh;
   int status;
-  long long bad;  /* first sample of the job that failed (status != 0) */
+  long long bad;  /* first sample of this thread that failed (status != 0) */
 }} rd_job;
+
+/* sample i on the scalar path: its status */
+static int rd_one(const rd_shared* sh, long long i, casadi_int* iw, casadi_real* w, const casadi_real** arg,
+                  casadi_real** res) {{
+  const double* in[RD_NIN];
+  double* out[RD_NOUT];
+  int k;
+  for (k = 0; k < RD_NIN; ++k) in[k] = sh->in[k] + i * sh->stride[k];
+  for (k = 0; k < RD_NOUT; ++k) out[k] = sh->out[k] + i * rd_out_size[k];
+  return rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
+}}
+
+/* samples [start, stop) of one chunk; the first failing sample in *bad, its status returned */
+static int rd_range(const rd_shared* sh, long long start, long long stop, long long* bad, casadi_int* iw,
+                    casadi_real* w, const casadi_real** arg, casadi_real** res) {{
+  long long i = start;
+  int status;
+#if RD_W > 1
+  /* blocks of RD_W samples in the vector code (rd_block); a block with a non-finite output is
+     evaluated again on the scalar path, which names the failing sample */
+  {{
+    const double* ip[RD_NIN * RD_W];
+    double* op[RD_NOUT * RD_W];
+    int k, l;
+    for (; i + RD_W <= stop; i += RD_W) {{
+      for (k = 0; k < RD_NIN; ++k)
+        for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = sh->in[k] + (i + l) * sh->stride[k];
+      for (k = 0; k < RD_NOUT; ++k)
+        for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = sh->out[k] + (i + l) * rd_out_size[k];
+      if (rd_block(ip, op)) continue;
+      for (l = 0; l < RD_W; ++l) {{
+        status = rd_one(sh, i + l, iw, w, arg, res);
+        if (status) {{ *bad = i + l; return status; }}
+      }}
+    }}
+  }}
+#endif
+  for (; i < stop; ++i) {{  /* the remainder (all samples of a kernel without a block function) */
+    status = rd_one(sh, i, iw, w, arg, res);
+    if (status) {{ *bad = i; return status; }}
+  }}
+  return 0;
+}}
 
 static void* rd_worker(void* p) {{
   rd_job* job = (rd_job*)p;
+  rd_shared* sh = job->sh;
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  long long i;
-  int k, status;
-  const double* in[RD_NIN];
-  double* out[RD_NOUT];
   const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
   {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > RD_NIN ? sz_arg : RD_NIN));
   res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > RD_NOUT ? sz_res : RD_NOUT));
   iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
   w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
-  if (!arg || !res || !iw || !w) {{ job->status = -1; job->bad = job->start; goto done; }}
-  for (i = job->start; i < job->stop; ++i) {{
-    for (k = 0; k < RD_NIN; ++k) in[k] = job->in[k] + i * job->stride[k];
-    for (k = 0; k < RD_NOUT; ++k) out[k] = job->out[k] + i * rd_out_size[k];
-    status = rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
-    if (status) {{ job->status = status; job->bad = i; break; }}  /* the caller raises: stop here */
+  if (!arg || !res || !iw || !w) {{
+    job->status = -1;
+    job->bad = __atomic_load_n(&sh->next, __ATOMIC_RELAXED);
+    if (job->bad > sh->n) job->bad = sh->n;
+    __atomic_store_n(&sh->stop_at, 0, __ATOMIC_RELAXED);  /* the others stop: the caller raises */
+    goto done;
+  }}
+  for (;;) {{
+    long long start = __atomic_fetch_add(&sh->next, sh->chunk, __ATOMIC_RELAXED), bad = -1, seen;
+    int status;
+    if (start >= sh->n || start > __atomic_load_n(&sh->stop_at, __ATOMIC_RELAXED)) break;
+    status = rd_range(sh, start, start + sh->chunk < sh->n ? start + sh->chunk : sh->n, &bad, iw, w, arg, res);
+    if (status) {{
+      /* chunks are claimed in order: this is the first failure of this thread; samples after
+         the smallest failure found by any thread need not be evaluated */
+      job->status = status; job->bad = bad;
+      seen = __atomic_load_n(&sh->stop_at, __ATOMIC_RELAXED);
+      while (bad < seen && !__atomic_compare_exchange_n(&sh->stop_at, &seen, bad, 0, __ATOMIC_RELAXED,
+                                                          __ATOMIC_RELAXED)) {{}}
+      break;
+    }}
   }}
 done:
   free((void*)arg); free(res); free(iw); free(w);
@@ -241,32 +309,30 @@ done:
 /* Evaluates n samples: input k of sample i at in[k] + i * stride[k] (stride 0 broadcasts one
    sample), output k at out[k] + i * rd_out_size[k]. Returns the status of the first failing
    sample (0 when none failed) and stores its index in *first_bad (samples after a failure may
-   be left unevaluated). */
+   be left unevaluated). The calling thread is one of the n_threads workers. */
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
                                   double* const* out, int n_threads, long long* first_bad) {{
+  rd_shared sh;
   rd_job jobs[64];
   pthread_t threads[64];
-  int t;
+  int t, started[64], best = -1;
   if (n_threads < 1) n_threads = 1;
   if (n_threads > 64) n_threads = 64;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
-  for (t = 0; t < n_threads; ++t) {{
-    jobs[t].start = n * t / n_threads;
-    jobs[t].stop = n * (t + 1) / n_threads;
-    jobs[t].in = in; jobs[t].stride = stride; jobs[t].out = out;
-    jobs[t].status = 0; jobs[t].bad = -1;
-  }}
-  if (n_threads == 1) {{
-    rd_worker(&jobs[0]);
-  }} else {{
-    for (t = 0; t < n_threads; ++t)
-      if (pthread_create(&threads[t], 0, rd_worker, &jobs[t])) {{ rd_worker(&jobs[t]); threads[t] = 0; }}
-    for (t = 0; t < n_threads; ++t) if (threads[t]) pthread_join(threads[t], 0);
-  }}
-  /* jobs cover consecutive ranges: the first failing job holds the first failing sample */
+  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out;
+  /* about 16 chunks per thread (balance), at least 256 samples (few atomic claims), whole blocks */
+  sh.chunk = n_threads == 1 ? n : n / (16 * n_threads);
+  if (sh.chunk < 256) sh.chunk = 256;
+  sh.chunk = (sh.chunk + RD_W - 1) / RD_W * RD_W;
+  for (t = 0; t < n_threads; ++t) {{ jobs[t].sh = &sh; jobs[t].status = 0; jobs[t].bad = -1; started[t] = 0; }}
+  for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
+  rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
+  for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
   for (t = 0; t < n_threads; ++t)
-    if (jobs[t].status) {{ if (first_bad) *first_bad = jobs[t].bad; return jobs[t].status; }}
-  return 0;
+    if (jobs[t].status && (best < 0 || jobs[t].bad < jobs[best].bad)) best = t;
+  if (best < 0) return 0;
+  if (first_bad) *first_bad = jobs[best].bad;
+  return jobs[best].status;
 }}
 """
 
@@ -299,18 +365,32 @@ def cache_dir() -> Path:
     return base / "kernels"
 
 
-def c_source(fn: ca.Function, *, extra_driver: str = "") -> str:
+def c_source(fn: ca.Function, *, extra_driver: str = "", level: str | None = None) -> str:
     """C source of ``fn`` with the batch driver appended (any number of inputs and outputs).
 
     ``extra_driver`` is more C text appended after the driver (e.g. the rollout loop of
     :mod:`robodyn.kernels.rollout`), which may call the driver's static helpers; its author
     puts a hash of it into the fingerprint (this module's hash does not cover it).
+    ``level`` is the CPU level (:func:`robodyn.kernels.simd.cpu_level` by default): above the
+    baseline, the source holds the block function ``rd_block`` of
+    :func:`robodyn.kernels.simd.block_source` (``RD_W`` samples per call), which ``rd_batch``
+    runs over whole blocks, the remainder on CasADi's scalar code. The level is written into
+    the library (``rd_cpu_level``, checked before it is loaded).
 
     Raises
     ------
     KernelBuildError
         ``fn`` has no input or no output (a kernel has at least one of each).
     """
+    scalar, simd = _source_parts(fn, extra_driver, level)
+    return scalar[0] + simd + scalar[1]
+
+
+_LEVEL_MARK = "robodyn-cpu-level:"  # + the level: a string in every library (rd_cpu_level)
+
+
+def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tuple[tuple[str, str], str]:
+    """((CasADi's code, the driver), the vector code between them) of :func:`c_source`."""
     if fn.n_in() < 1 or fn.n_out() < 1:
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
     cg = ca.CodeGenerator(
@@ -323,8 +403,25 @@ def c_source(fn: ca.Function, *, extra_driver: str = "") -> str:
         in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
         out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
+    if level is None:
+        level = _simd.cpu_level()
+    lanes = _simd.LANES[level]
+    code = cg.dump()
+    large = len(code) + len(driver) + len(extra_driver) > _LARGE_SOURCE  # compiled at -O1 (see _flags)
+    block = _simd.block_source(fn, lanes, quick_build=large and _QUICK_BLOCKS) if lanes > 1 else None
+    if block is None:
+        lanes = 1
+        if _simd.LANES[level] > 1:
+            log.info("kernel %s: no vector code (an operation the generator does not know); scalar path", fn.name())
     header = "#ifdef RD_WITH_PYTHON\n#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#endif\n"
-    return header + cg.dump() + driver + extra_driver
+    simd = f"\n#define RD_W {lanes}\n#define RD_SIN_COS_RANGE {_simd.SIN_COS_RANGE!r}\n"
+    if block is not None:
+        simd += _simd.VECTOR_MATH + "\n" + block + "\n"
+    simd += (
+        f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_LEVEL_MARK}{level}";\n'
+        "CASADI_SYMBOL_EXPORT int rd_lanes(void) { return RD_W; }\n"
+    )
+    return (header + code, driver + extra_driver), simd
 
 
 @lru_cache(maxsize=None)
@@ -340,11 +437,11 @@ def _machine_tag() -> str:
 
 def code_sources() -> list[Path]:
     """The robodyn sources that shape generated code: every module of ``graphs/`` (the registry
-    included) and ``extensions/``, the model modules that feed the graphs (``model/``) and this
-    driver. Closed-form models add theirs to their fingerprint (``closed_form.numeric``)."""
+    included) and ``extensions/``, the model modules that feed the graphs (``model/``), this
+    driver and the vector-code generator (``kernels/simd.py``). Closed-form models add theirs to their fingerprint (``closed_form.numeric``)."""
     root = Path(__file__).resolve().parent.parent
     files = [p for folder in ("graphs", "extensions", "model") for p in (root / folder).rglob("*.py")]
-    return sorted(files) + [Path(__file__).resolve()]
+    return sorted(files) + [Path(__file__).resolve(), Path(_simd.__file__).resolve()]
 
 
 @lru_cache(maxsize=None)
@@ -357,11 +454,12 @@ def code_version() -> str:
     return h.hexdigest()
 
 
+_QUICK_BLOCKS = True  # the block function of a large kernel unoptimised (see simd.block_source)
 _LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
 
 
-def _flags(source_size: int = 0) -> list[str]:
-    flags = list(CFLAGS)
+def _flags(source_size: int = 0, level: str | None = None) -> list[str]:
+    flags = list(CFLAGS) + list(_simd.level_flags(_simd.cpu_level() if level is None else level))
     if source_size > _LARGE_SOURCE:
         flags[flags.index("-O2")] = "-O1"
     py_inc = python_include()
@@ -374,14 +472,21 @@ def library_name(name: str, fingerprint: str) -> str:
     """File name of kernel ``name``'s library for a robot with the given content fingerprint.
 
     The name holds a hash of the kernel, the robot, robodyn's code generator, the compiler,
-    the flags, the machine, Python and CasADi: any change gives a new file.
+    the flags, the CPU level (:func:`robodyn.kernels.simd.cpu_level`), the machine, Python and
+    CasADi: any change gives a new file.
+
+    Raises
+    ------
+    ArgumentError
+        ``$ROBODYN_CPU_LEVEL`` is malformed or above what this CPU runs.
     """
     cc = compiler()
     cc_id = cc[1] if cc else "none"
+    level = _simd.cpu_level()
     key = hashlib.sha256(
         "\0".join(
-            [name, fingerprint, code_version(), cc_id, " ".join(_flags()), _machine_tag(), sys.version,
-             ca.__version__]
+            [name, fingerprint, code_version(), cc_id, " ".join(_flags(level=level)), level, _machine_tag(),
+             sys.version, ca.__version__]
         ).encode()
     ).hexdigest()[:32]
     return f"{name}_{key}.so"
@@ -399,13 +504,13 @@ def record_path(lib_path: Path) -> Path:
 
 # ---------------------------------------------------------------------------- integrity records
 RECORD_SUFFIX = ".json"
-_RECORD_FORMAT = "robodyn-kernel-library-1"
+_RECORD_FORMAT = "robodyn-kernel-library-2"
 
 
-def _record_bytes(lib_name: str, blob: bytes) -> bytes:
+def _record_bytes(lib_name: str, blob: bytes, level: str) -> bytes:
     return json.dumps(
         {"format": _RECORD_FORMAT, "library": lib_name, "size": len(blob),
-         "sha256": hashlib.sha256(blob).hexdigest()},
+         "sha256": hashlib.sha256(blob).hexdigest(), "cpu_level": level},
         sort_keys=True,
     ).encode()
 
@@ -413,10 +518,12 @@ def _record_bytes(lib_name: str, blob: bytes) -> bytes:
 def check_library(lib_path: Path) -> str | None:
     """``None`` when the library matches its integrity record, else what is wrong (a phrase).
 
-    The record holds the library's file name, size and SHA-256. Any mismatch, a missing or
-    garbled record, and an empty, truncated or unreadable library are reported: such a file is
-    never handed to the dynamic loader (a truncated library would crash the process with
-    SIGBUS while it is being loaded).
+    The record holds the library's file name, size, SHA-256 and CPU level. Any mismatch, a
+    missing or garbled record, and an empty, truncated or unreadable library are reported: such
+    a file is never handed to the dynamic loader (a truncated library would crash the process
+    with SIGBUS while it is being loaded). So is a library whose CPU level (in its record and in
+    its bytes, ``rd_cpu_level``) is above this machine's :func:`robodyn.kernels.simd.cpu_level`
+    (its code could stop the process with an illegal instruction), or of another family.
     """
     try:
         raw = record_path(lib_path).read_bytes()
@@ -429,7 +536,7 @@ def check_library(lib_path: Path) -> str | None:
         ok = (
             isinstance(rec, dict) and rec.get("format") == _RECORD_FORMAT
             and rec.get("library") == lib_path.name and type(rec.get("size")) is int
-            and isinstance(rec.get("sha256"), str)
+            and isinstance(rec.get("sha256"), str) and isinstance(rec.get("cpu_level"), str)
         )
     except ValueError:  # not JSON (UnicodeDecodeError included)
         ok = False
@@ -445,6 +552,12 @@ def check_library(lib_path: Path) -> str | None:
         return f"it has {len(blob)} bytes, its record says {rec['size']}: truncated or overwritten"
     if hashlib.sha256(blob).hexdigest() != rec["sha256"]:
         return "its SHA-256 differs from its record: overwritten or corrupted"
+    level = rec["cpu_level"]
+    if (_LEVEL_MARK + level + "\0").encode() not in blob:
+        return f"it was not built for the CPU level {level!r} its record names"
+    here = _simd.cpu_level()
+    if _simd.level_rank(level) < 0 or _simd.level_rank(level) > _simd.level_rank(here):
+        return f"it was built for the CPU level {level!r}, which this machine does not run (its level: {here!r})"
     return None
 
 
@@ -655,26 +768,30 @@ def compile_library(
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    fn = make_function()
-    src = c_source(fn, extra_driver=extra_driver)
+    level = _simd.cpu_level()
     file = library_name(name, fingerprint)
+    fn = make_function()
+    (code, driver), simd = _source_parts(fn, extra_driver, level)
+    src = code + simd + driver
+    flags = _flags(len(code) + len(driver), level)  # -O1 for large kernels, judged by the scalar code
     for _ in range(3):  # the configured folder, the private one, (a private one made anew)
         folder = _folders.write_folder()
         try:
-            return _compile_into(folder, file, fn.name(), src, cc)
+            return _compile_into(folder, file, fn.name(), src, cc, flags, level)
         except OSError as exc:  # the folder could not be written after all (full, read-only, removed)
             _folders.mark_unusable(folder, _describe(folder, exc))
     raise _NoWritableFolder(f"kernel {name}: no folder could be written")  # pragma: no cover
 
 
-def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str, str]) -> Path:
+def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str, str], flags: list[str],
+                  level: str) -> Path:
     """Compile ``src`` into ``folder / file`` with its record; ``OSError`` when ``folder`` cannot be written."""
     lib_path = folder / file
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="build_", dir=folder, ignore_cleanup_errors=True) as tmp:
         (Path(tmp) / "kernel.c").write_text(src)
         # fixed relative file names, run inside the build folder: no path reaches the command line
-        cmd = [*shlex.split(cc[0]), *_flags(len(src)), "-o", "kernel.so", "kernel.c", "-lm"]
+        cmd = [*shlex.split(cc[0]), *flags, "-o", "kernel.so", "kernel.c", "-lm"]
         log.info("compiling kernel %s", fn_name)
         try:
             proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=600, check=False)
@@ -687,7 +804,7 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
         blob = (Path(tmp) / "kernel.so").read_bytes()
     staged: list[str] = []
     try:
-        for suffix, data in ((RECORD_SUFFIX, _record_bytes(file, blob)), (".so", blob)):
+        for suffix, data in ((RECORD_SUFFIX, _record_bytes(file, blob, level)), (".so", blob)):
             fd, name = tempfile.mkstemp(prefix=".staged_", suffix=suffix, dir=folder)
             staged.append(name)
             with os.fdopen(fd, "wb") as fh:
