@@ -336,10 +336,13 @@ def _guarded(fn: Callable[[], Any], seconds: float) -> Any:
 @pytest.mark.parametrize("case_id, reader, source, fragment", CORPUS, ids=[c[0] for c in CORPUS])
 def test_corpus(case_id, reader, source, fragment, tmp_path):
     src = source(tmp_path) if callable(source) else source
-    t0 = time.perf_counter()
+    # the budget is this process's CPU time (the work of the reader), not the wall clock, which
+    # other jobs on a shared machine stretch (measured 0.5 s alone, 2.9 s wall under load);
+    # _guarded's wall-clock timeout still catches a stall
+    t0 = time.process_time()
     with pytest.raises(rd.RobodynError) as info:
         _guarded(lambda: _run(reader, src), 10.0)
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     assert type(info.value) is rd.DescriptionError
     message = str(info.value)
     assert fragment in message
@@ -446,9 +449,9 @@ def _links_document(n: int, *, shape: str) -> str:
 def test_100k_links_parse_quickly():
     doc = _links_document(100_000, shape="star")
     assert len(doc) > 5_000_000
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the machine may be shared (see test_corpus)
     root = _parse_document(doc, "URDF")
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     assert len(root.findall("link")) == 100_002
     assert elapsed < 5.0, f"parsing 100k links took {elapsed:.2f} s"  # measured 0.5 s
 
@@ -456,9 +459,9 @@ def test_100k_links_parse_quickly():
 def test_100k_links_load_without_stalling(tmp_path):
     p = tmp_path / "big.urdf"
     p.write_text(_links_document(100_000, shape="star"))
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the machine may be shared (see test_corpus)
     robot = rd.load(p, tip="tip")
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     assert robot.n == 1 and robot.joint_names == ("j",)
     assert elapsed < 10.0, f"loading 100k links took {elapsed:.2f} s"  # measured 2 s
 
