@@ -36,3 +36,15 @@ def test_analyze_errors_are_one_line(capsys):
     assert capsys.readouterr().err == "ArgumentError: bounds: seed must be a non-negative integer, got -1\n"
     assert main(["analyze", "parallelogram", "--tip", "t"]) == 1
     assert capsys.readouterr().err == "DescriptionError: --tip applies to URDF files only, not to 'parallelogram'\n"
+
+
+def test_analyze_json_gives_the_structure_and_the_bounds(capsys):
+    import json
+
+    assert main(["analyze", "planar_2r", "--json", "--samples", "100"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["M"][1][1] == "m22" and data["M_diagonal"] is False
+    assert 0 < data["bounds"]["k0"] < data["bounds"]["k1"]
+    assert main(["analyze", "parallelogram", "--json", "--no-bounds"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert "bounds" not in data and data["n"] == 2

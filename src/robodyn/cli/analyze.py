@@ -27,6 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--no-bounds", action="store_true", help="skip the bounds")
     p.add_argument("--no-properties", action="store_true", help="skip the properties check")
+    p.add_argument("--json", action="store_true",
+                   help="print the structure (entries' labels and flags) and the bounds as JSON")
     p.add_argument("--conditions", action="store_true",
                    help="also print the structural conditions (M diagonal/constant, g = 0, g decoupled)")
     p.set_defaults(func=run)
@@ -41,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
     from robodyn.cli.derive import _status
 
     source = load_model(args)  # a Robot, or a LagrangianSystem (parallelogram)
+    if args.json:
+        return _json(args, source, symbolic, bounds)
     t0 = time.perf_counter()
     _status(f"deriving the closed form of {getattr(source, 'name', args.model)} ({source.n} coordinates) …")
     sym = symbolic(source)
@@ -64,4 +68,30 @@ def run(args: argparse.Namespace) -> int:
         print()
         _status(f"bounds k0 … k7 from {args.samples} samples (compiling the kernels on first use) …")
         print(bounds(source, n_samples=args.samples, seed=args.seed))
+    return 0
+
+
+def _json(args: argparse.Namespace, source: object, symbolic: object, bounds: object) -> int:
+    """The structure and the bounds as JSON (the properties and conditions stay text-only)."""
+    import dataclasses
+
+    import numpy as np
+
+    from robodyn.cli._common import print_json
+    from robodyn.cli.derive import _status
+
+    _status("deriving the closed form …")
+    st = symbolic(source).structure()
+    data: dict = {
+        "model": st.name, "n": st.n, "exact": st.exact,
+        "M": st.matrix_labels(), "c": [e.label for e in st.c], "g": [e.label for e in st.g],
+        "M_diagonal": st.M_diagonal, "M_constant": st.M_constant, "c_zero": st.c_zero, "g_zero": st.g_zero,
+        "g_decoupled": st.g_decoupled,
+    }
+    if not args.no_bounds:
+        _status(f"bounds k0 … k7 from {args.samples} samples …")
+        b = bounds(source, n_samples=args.samples, seed=args.seed)
+        data["bounds"] = {f.name: getattr(b, f.name) for f in dataclasses.fields(b)
+                          if isinstance(getattr(b, f.name), (float, int, np.ndarray, np.floating))}
+    print_json(data)
     return 0
