@@ -115,3 +115,12 @@ def test_coulomb_friction_is_a_constant_torque_along_the_path():
     fine = rd.inverse_dynamics_along(rd.dynamics(arm.with_friction(coulomb=[2.0, 1.0])), rough.trajectory,
                                      tau_max=[40.0, 15.0])
     assert np.all(fine.peak() <= np.array([40.0, 15.0]) * 1.03)
+
+
+def test_bad_limits_are_robodyn_errors(dyn):
+    with pytest.raises(rd.ShapeError, match=r"qd_max must be a scalar or have shape \(2,\)"):
+        time_optimal_scaling(dyn, WAYPOINTS, tau_max=50.0, qd_max=[1.0, 2.0, 3.0])
+    with pytest.raises(rd.ArgumentError, match=r"qdd_max must be positive numbers \(rad/s² or m/s²\)"):
+        time_optimal_scaling(dyn, WAYPOINTS, tau_max=50.0, qdd_max=["a", "b"])
+    with pytest.raises(rd.ShapeError, match=r"qd_max must be a scalar or have shape \(2,\)"):
+        rd.optimal_motion(dyn, WAYPOINTS[0], WAYPOINTS[-1], tau_max=50.0, qd_max=[1.0, 2.0, 3.0])

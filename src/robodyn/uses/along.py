@@ -148,18 +148,24 @@ def torque_limits(dyn: Any, tau_max: Any = None) -> np.ndarray:
         if limits is None:
             return np.full(n, np.inf)
         return np.asarray(limits.tau_max, float).copy()
-    if isinstance(tau_max, (str, bytes)) or np.iscomplexobj(tau_max):
-        raise ArgumentError(f"tau_max must be positive numbers (N·m or N), got {short_repr(tau_max)}")
+    return positive_limits(tau_max, n, "tau_max", "N·m or N")
+
+
+def positive_limits(value: Any, n: int, what: str, unit: str) -> np.ndarray:
+    """A limit given by a user, ``(n,)``: a scalar for every joint or one value per joint, each
+    > 0 (``inf`` for none); :class:`robodyn.ArgumentError` / :class:`robodyn.ShapeError` otherwise."""
+    if isinstance(value, (str, bytes)) or np.iscomplexobj(value):
+        raise ArgumentError(f"{what} must be positive numbers ({unit}), got {short_repr(value)}")
     try:
-        a = np.array(tau_max, dtype=float)
+        a = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise ArgumentError(f"tau_max must be positive numbers (N·m or N), got {short_repr(tau_max)}") from None
+        raise ArgumentError(f"{what} must be positive numbers ({unit}), got {short_repr(value)}") from None
     if a.ndim == 0:
         a = np.full(n, float(a))
     if a.shape != (n,):
-        raise ShapeError(f"tau_max must be a scalar or have shape ({n},) (one per joint), got shape {a.shape}")
+        raise ShapeError(f"{what} must be a scalar or have shape ({n},) (one per joint), got shape {a.shape}")
     if np.any(np.isnan(a)) or not np.all(a > 0.0):
-        raise ArgumentError(f"tau_max must be > 0 for every joint (inf for none), got {short_repr(a.tolist())}")
+        raise ArgumentError(f"{what} must be > 0 for every joint (inf for none), got {short_repr(a.tolist())}")
     return a
 
 
@@ -247,7 +253,7 @@ def _elastic_along(dyn: Any, traj: Trajectory, tau_max: Any) -> TorqueProfile:
     if tau_max is None:
         limits = np.asarray(model.robot.limits.tau_max, float).copy()
     else:
-        limits = _limits_for(tau_max, N)
+        limits = positive_limits(tau_max, N, "tau_max", "N·m or N")
     res = dyn.link_inverse_dynamics(*traj.jet(4))
     g = dyn.gravity(np.concatenate([traj.q, res.theta], axis=-1))[..., :N]
     has_friction = model.robot.friction is not None
@@ -258,15 +264,6 @@ def _elastic_along(dyn: Any, traj: Trajectory, tau_max: Any) -> TorqueProfile:
         a.setflags(write=False)
     names = tuple(model.robot.joint_names)
     return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, names, dyn, has_friction, None, res.theta)
-
-
-def _limits_for(tau_max: Any, n: int) -> np.ndarray:
-    class _N:  # torque_limits reads only .n when limits are given
-        pass
-
-    obj = _N()
-    obj.n = n  # type: ignore[attr-defined]
-    return torque_limits(obj, tau_max)
 
 
 def is_lugre(dyn: Any) -> bool:

@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from robodyn.errors import ArgumentError, ShapeError, SolverError, short_repr
-from robodyn.uses.along import torque_limits
+from robodyn.uses.along import positive_limits, torque_limits
 from robodyn.uses.trajectories import Trajectory, cubic
 
 __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
@@ -325,13 +325,10 @@ def optimal_motion(
         T = float(T)
     elif T is not None:
         raise ArgumentError("optimal_motion: T is the result of objective='time'; give it only for 'energy'")
-    limits_src = dyn if elastic is None else None
     if elastic is None:
-        L = torque_limits(limits_src, tau_max)
-    else:
-        L = np.full(nu, np.inf) if tau_max is None else np.broadcast_to(np.asarray(tau_max, float), (nu,)).copy()
-        if np.any(~(L > 0)):
-            raise ArgumentError(f"tau_max must be > 0 for every input, got {L.tolist()}")
+        L = torque_limits(dyn, tau_max)
+    else:  # the N motor torques: no default bound
+        L = np.full(nu, np.inf) if tau_max is None else positive_limits(tau_max, nu, "tau_max", "N·m or N")
     if objective == "time" and not np.all(np.isfinite(L)):
         raise ArgumentError("optimal_motion: minimum time needs a finite torque bound on every input; give tau_max")
     robot = dyn.robot if elastic is None else elastic.robot
@@ -340,9 +337,7 @@ def optimal_motion(
         if elastic is not None:
             V = np.concatenate([V, np.full(nu, np.inf)])
     else:
-        V = np.broadcast_to(np.asarray(qd_max, float), (n,)).copy()
-        if np.any(~(V > 0)):
-            raise ArgumentError(f"qd_max must be > 0 for every coordinate, got {V.tolist()}")
+        V = positive_limits(qd_max, n, "qd_max", "rad/s or m/s")
 
     x0 = np.concatenate([_rest_state(dyn, elastic, q0), np.zeros(n)])
     xf = np.concatenate([_rest_state(dyn, elastic, qf), np.zeros(n)])

@@ -40,7 +40,7 @@ import numpy as np
 from scipy.interpolate import PPoly
 
 from robodyn.errors import ArgumentError, ShapeError, SolverError
-from robodyn.uses.along import _check_model, torque_limits
+from robodyn.uses.along import _check_model, positive_limits, torque_limits
 from robodyn.uses.trajectories import Trajectory, spline
 
 __all__ = ["time_optimal_scaling", "TimeOptimal"]
@@ -48,19 +48,11 @@ __all__ = ["time_optimal_scaling", "TimeOptimal"]
 _BIG = 1e12  # a bound on x = ṡ² and |u| that keeps every program bounded; reaching it is an error
 
 
-def _limits(value: Any, n: int, what: str, default: np.ndarray | None) -> np.ndarray:
+def _limits(value: Any, n: int, what: str, unit: str, default: np.ndarray | None) -> np.ndarray:
+    """``value`` checked (:func:`robodyn.uses.along.positive_limits`), or ``default`` (inf: none)."""
     if value is None:
         return np.full(n, np.inf) if default is None else np.asarray(default, float).copy()
-    a = np.array(value, dtype=float) if not isinstance(value, (str, bytes)) else None
-    if a is None or a.dtype.kind != "f":
-        raise ArgumentError(f"{what} must be positive numbers, got {value!r:.80}")
-    if a.ndim == 0:
-        a = np.full(n, float(a))
-    if a.shape != (n,):
-        raise ShapeError(f"{what} must be a scalar or have shape ({n},) (one per joint), got shape {a.shape}")
-    if np.any(np.isnan(a)) or not np.all(a > 0.0):
-        raise ArgumentError(f"{what} must be > 0 for every joint (inf for none), got {a.tolist()}")
-    return a
+    return positive_limits(value, n, what, unit)
 
 
 @dataclass(frozen=True)
@@ -192,8 +184,8 @@ def time_optimal_scaling(
             "torque non-linear in ṡ²; only Coulomb friction is supported here"
         )
     L = torque_limits(dyn, tau_max)
-    V = _limits(qd_max, n, "qd_max", robot.limits.qd_max if robot is not None else None)
-    Acc = _limits(qdd_max, n, "qdd_max", None)
+    V = _limits(qd_max, n, "qd_max", "rad/s or m/s", robot.limits.qd_max if robot is not None else None)
+    Acc = _limits(qdd_max, n, "qdd_max", "rad/s² or m/s²", None)
     S = traj.duration
     s = np.union1d(np.linspace(0.0, S, int(grid) + 1), traj.breakpoints)
     q = traj.evaluate(s, 0)
