@@ -29,7 +29,20 @@ from robodyn.kernels.evaluate import Kernel
 __all__ = ["StepKernels", "ROLLOUT_DRIVER", "StepOut", "RhsOut"]
 
 #: the rollout loop appended to the batch driver (FN: the step function's identifier)
-ROLLOUT_DRIVER = r"""
+_RUN_JOBS = r"""
+/* Runs worker(job t) for t < n (n <= 64): on this thread for n = 1, else one pthread each (a
+   thread that cannot be created runs its job here). */
+static void rd_run_jobs(void* (*worker)(void*), void* jobs, size_t size, int n) {
+  pthread_t threads[64];
+  int t;
+  if (n == 1) { worker(jobs); return; }
+  for (t = 0; t < n; ++t)
+    if (pthread_create(&threads[t], 0, worker, (char*)jobs + t * size)) { worker((char*)jobs + t * size); threads[t] = 0; }
+  for (t = 0; t < n; ++t) if (threads[t]) pthread_join(threads[t], 0);
+}
+"""
+
+ROLLOUT_DRIVER = _RUN_JOBS + r"""
 /* ---- robodyn rollout loop (fixed text) ----
    The step function FN(x, w, p) -> (x_next, tau) is applied n_steps times per run.
    Run r's states are X[r * x_run + k * NX] (k = 0 .. n_total, X[.., k_start] given), its torques
@@ -93,7 +106,6 @@ CASADI_SYMBOL_EXPORT int rd_rollout(long long n_runs, long long k_start, long lo
                                     const double* W, long long w_run, long long w_step, const double* P,
                                     long long* done, int n_threads) {
   rd_roll_job jobs[64];
-  pthread_t threads[64];
   int t;
   if (n_threads < 1) n_threads = 1;
   if (n_threads > 64) n_threads = 64;
@@ -103,13 +115,7 @@ CASADI_SYMBOL_EXPORT int rd_rollout(long long n_runs, long long k_start, long lo
                      w_run, w_step, W, P, X, TAU, done, final, 0};
     jobs[t] = j;
   }
-  if (n_threads == 1) {
-    rd_roll_worker(&jobs[0]);
-  } else {
-    for (t = 0; t < n_threads; ++t)
-      if (pthread_create(&threads[t], 0, rd_roll_worker, &jobs[t])) { rd_roll_worker(&jobs[t]); threads[t] = 0; }
-    for (t = 0; t < n_threads; ++t) if (threads[t]) pthread_join(threads[t], 0);
-  }
+  rd_run_jobs(rd_roll_worker, jobs, sizeof(rd_roll_job), n_threads);
   for (t = 0; t < n_threads; ++t) if (jobs[t].status) return jobs[t].status;
   return 0;
 }
@@ -121,7 +127,7 @@ CASADI_SYMBOL_EXPORT int rd_rollout(long long n_runs, long long k_start, long lo
 #: instruction cache); calling the one right-hand side four times keeps its code hot. Measured
 #: on the Panda (PD + gravity, 1 kHz): 3.6 µs per step fused, see benchmarks/bench_simulate.py
 #: for the staged figure. The arithmetic is the fused graph's, operation for operation.
-STAGED_RK4_DRIVER = r"""
+STAGED_RK4_DRIVER = _RUN_JOBS + r"""
 /* ---- robodyn staged RK4 loop (fixed text) ----
    FN(x, w, p) -> (xdot, tau) is the closed-loop right-hand side (one stage input w of
    rd_in_size[1] doubles); a step's input holds one stage input (held over the step) or three
@@ -297,7 +303,6 @@ CASADI_SYMBOL_EXPORT int rd_rollout_rk4(long long n_runs, long long k_start, lon
                                         const double* W, long long w_run, long long w_step, long long w_len,
                                         const double* P, long long* done, int n_threads) {
   rd_rk4_job jobs[64];
-  pthread_t threads[64];
   int t;
   if (n_threads < 1) n_threads = 1;
   if (n_threads > 64) n_threads = 64;
@@ -309,13 +314,7 @@ CASADI_SYMBOL_EXPORT int rd_rollout_rk4(long long n_runs, long long k_start, lon
     rd_rk4_job j = {a, z, k_start, k_stop, x_run, tau_run, w_run, w_step, w_len, W, P, X, TAU, done, final, 0};
     jobs[t] = j;
   }
-  if (n_threads == 1) {
-    rd_rk4_worker(&jobs[0]);
-  } else {
-    for (t = 0; t < n_threads; ++t)
-      if (pthread_create(&threads[t], 0, rd_rk4_worker, &jobs[t])) { rd_rk4_worker(&jobs[t]); threads[t] = 0; }
-    for (t = 0; t < n_threads; ++t) if (threads[t]) pthread_join(threads[t], 0);
-  }
+  rd_run_jobs(rd_rk4_worker, jobs, sizeof(rd_rk4_job), n_threads);
   for (t = 0; t < n_threads; ++t) if (jobs[t].status) return jobs[t].status;
   return 0;
 }
