@@ -214,3 +214,22 @@ def fmt_vector(a: Any) -> str:
     import numpy as np
 
     return "(" + ", ".join(f"{x:.4g}" for x in np.asarray(a, float)) + ")"
+
+
+def motion_endpoints(args: argparse.Namespace, n: int, command: str, lecture_limits: Any) -> tuple[Any, Any, Any, bool]:
+    """``(q0, qf, tau_max, lecture)`` of ``--from/--to/--tau-max`` (n values each, ``--from``
+    default 0); without ``--from/--to`` on ``planar_2r``, the lecture's motion (hanging down to
+    link 1 horizontal, link 2 up) with ``lecture_limits`` unless ``--tau-max`` is given."""
+    import numpy as np
+
+    from robodyn.errors import ArgumentError
+    from robodyn.uses.lecture import LECTURE_GOAL, LECTURE_START
+
+    tau_max = per_joint(args.tau_max, n, "--tau-max")
+    if args.model == "planar_2r" and args.q0 is None and args.qf is None:
+        limits = np.asarray(lecture_limits, float) if tau_max is None else tau_max
+        return np.array(LECTURE_START), np.array(LECTURE_GOAL), limits, True
+    if args.qf is None:
+        raise ArgumentError(f"{command}: give the goal --to (comma-separated, one value per joint)")
+    q0 = per_joint(args.q0, n, "--from") if args.q0 is not None else np.zeros(n)
+    return q0, per_joint(args.qf, n, "--to"), tau_max, False

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import (fmt_vector as _vec, add_model_argument, add_output_options, load_model, output_folder, per_joint,
+from robodyn.cli._common import (fmt_vector as _vec, motion_endpoints, add_model_argument, add_output_options, load_model, output_folder, per_joint,
                                  positive_number, print_json, vector)
 
 
@@ -45,23 +45,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import robodyn as rd
     from robodyn.errors import ArgumentError
-    from robodyn.uses.lecture import LECTURE_GOAL, LECTURE_START
 
     model = load_model(args)
     dyn = rd.dynamics(model)
     nu = len(model.inputs)
-    n_links = nu
-    lecture = args.model == "planar_2r" and args.q0 is None and args.qf is None
-    if lecture:
-        q0, qf = np.array(LECTURE_START), np.array(LECTURE_GOAL)
-        tau_max = per_joint(args.tau_max, nu, "--tau-max")
-        tau_max = np.array([60.0, 25.0]) if tau_max is None else tau_max
-    else:
-        if args.qf is None:
-            raise ArgumentError("optimize: give the goal --to (comma-separated, one value per joint)")
-        q0 = per_joint(args.q0, n_links, "--from") if args.q0 is not None else np.zeros(n_links)
-        qf = per_joint(args.qf, n_links, "--to")
-        tau_max = per_joint(args.tau_max, nu, "--tau-max")
+    q0, qf, tau_max, _ = motion_endpoints(args, nu, "optimize", (60.0, 25.0))  # nu: the links of elastic joints
     qd_max = per_joint(args.qd_max, dyn.n, "--qd-max")
     if args.objective == "energy" and args.T is None:
         raise ArgumentError("optimize: --objective energy needs the duration --T")

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import (fmt_vector as _vec, add_model_argument, add_output_options, load_model, output_folder, per_joint,
+from robodyn.cli._common import (fmt_vector as _vec, motion_endpoints, add_model_argument, add_output_options, load_model, output_folder, per_joint,
                                  positive_number, print_json, vector)
 
 
@@ -39,24 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import robodyn as rd
     from robodyn.errors import ArgumentError
-    from robodyn.uses.lecture import LECTURE_GOAL, LECTURE_LIMITS, LECTURE_START
+    from robodyn.uses.lecture import LECTURE_LIMITS
 
     model = load_model(args)
     dyn = rd.dynamics(model)
     n = dyn.n
-    lecture = args.model == "planar_2r" and args.q0 is None and args.qf is None
-    if lecture:
-        q0, qf = np.array(LECTURE_START), np.array(LECTURE_GOAL)
-        tau_max = per_joint(args.tau_max, n, "--tau-max")
-        tau_max = np.array(LECTURE_LIMITS) if tau_max is None else tau_max
-        T = 0.5 if args.T is None else args.T
-    else:
-        if args.qf is None:
-            raise ArgumentError("scale: give the goal --to (comma-separated, one value per joint)")
-        q0 = per_joint(args.q0, n, "--from") if args.q0 is not None else np.zeros(n)
-        qf = per_joint(args.qf, n, "--to")
-        tau_max = per_joint(args.tau_max, n, "--tau-max")
-        T = 1.0 if args.T is None else args.T
+    q0, qf, tau_max, lecture = motion_endpoints(args, n, "scale", LECTURE_LIMITS)
+    T = args.T if args.T is not None else (0.5 if lecture else 1.0)
     if args.samples < 2:
         raise ArgumentError(f"--samples must be at least 2, got {args.samples}")
     build = rd.trajectories.cubic if args.profile == "cubic" else rd.trajectories.quintic
