@@ -187,9 +187,9 @@ def _check_model(dyn: Any, traj: Any, what: str, *, elastic: bool = False) -> No
         raise ShapeError(f"{what}: the trajectory has {traj.n} joints, the model {n}")
 
 
-def _names(dyn: Any) -> tuple[str, ...]:
-    model = dyn.model
-    names = getattr(model, "joint_names", None) or getattr(model, "coordinates", None)
+def coordinate_names(dyn: Any) -> tuple[str, ...]:
+    """The model's coordinate names (a robot's joint names), ``q1 … qn`` when it has none."""
+    names = getattr(dyn.model, "coordinates", None)
     return tuple(names) if names else tuple(f"q{i + 1}" for i in range(dyn.n))
 
 
@@ -243,7 +243,7 @@ def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -
     inertial = tau - g - fr
     for a in (tau, g, fr, inertial):
         a.setflags(write=False)
-    return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, _names(dyn), dyn, has_friction, z)
+    return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, coordinate_names(dyn), dyn, has_friction, z)
 
 
 def _elastic_along(dyn: Any, traj: Trajectory, tau_max: Any) -> TorqueProfile:

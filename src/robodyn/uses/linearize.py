@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from robodyn.errors import ArgumentError, ShapeError, SolverError
+from robodyn.uses.along import coordinate_names
 from robodyn.uses.state_space import check_dynamics, real_array
 
 __all__ = ["LinearSystem", "Linearization", "linearize", "equilibrium", "linearize_along", "input_map"]
@@ -40,11 +41,6 @@ def input_map(dyn: Any) -> np.ndarray:
     if isinstance(dyn.terms, ElasticTerms):
         return np.vstack([np.zeros((n - n_u, n_u)), np.eye(n_u)])
     return np.eye(n, n_u)
-
-
-def _coordinates(dyn: Any) -> tuple[str, ...]:
-    names = getattr(dyn.model, "coordinates", None)
-    return tuple(names) if names is not None else tuple(f"q{i}" for i in range(dyn.terms.dims.n))
 
 
 def _listing(names: tuple[str, ...], values: np.ndarray) -> str:
@@ -217,7 +213,7 @@ def equilibrium(dyn: Any, u_e: Any, q_guess: Any, *, tol: float = 1e-10, max_ite
     q = _single("q_guess", q_guess, n, where).copy()
     if not (isinstance(tol, (int, float)) and tol > 0) or not (isinstance(max_iter, int) and max_iter >= 1):
         raise ArgumentError(f"{where}: tol must be > 0 and max_iter an int >= 1, got {tol!r}, {max_iter!r}")
-    names = _coordinates(dyn)
+    names = coordinate_names(dyn)
     target = input_map(dyn) @ u_e
     r = _rest_forces(dyn, q) - target
     scale = max(1.0, float(np.abs(u_e).max(initial=0.0)), float(np.abs(r + target).max(initial=0.0)))
@@ -311,7 +307,7 @@ def linearize(dyn: Any, q_e: Any, u_e: Any = None, *, tol: float = 1e-8) -> Line
     residual = r0 - Bu @ u_e
     scale = max(1.0, float(np.abs(r0).max()), float(np.abs(u_e).max(initial=0.0)))
     if np.abs(residual).max() > tol * scale:
-        names = _coordinates(dyn)
+        names = coordinate_names(dyn)
         if given:
             raise ArgumentError(
                 f"{where}: u_e does not hold q_e at rest: the residual ID(q_e, 0, 0) − u_e (N·m or N) is "
@@ -405,7 +401,7 @@ def linearize_along(dyn: Any, traj: Any, q: Any = None, qd: Any = None, qdd: Any
         k = int(np.argmax(bad))
         raise ArgumentError(
             f"{where}: the motion is not one of the model at t = {t[k]:g} s (sample {k}): the generalized "
-            f"forces on the unactuated coordinates are {_listing(_coordinates(dyn), residual[k])} (must be 0)"
+            f"forces on the unactuated coordinates are {_listing(coordinate_names(dyn), residual[k])} (must be 0)"
         )
     x = np.concatenate([q, qd], axis=1)
     A, B = dyn.state_jacobians(x, u)
