@@ -62,6 +62,7 @@ def browser_check(html: Path, tmp_path: Path) -> dict[str, Any]:
     probe.write_text(page.replace("</body>", CHECK + "</body>"), encoding="utf-8")
     proc = subprocess.run(
         [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-extensions",
+         "--disable-quic", "--disable-background-networking", "--disable-component-update", "--disable-sync",
          f"--user-data-dir={tmp_path / 'chromium-profile'}", "--virtual-time-budget=20000", "--dump-dom",
          probe.as_uri()],
         capture_output=True, text=True, timeout=120, check=False)
