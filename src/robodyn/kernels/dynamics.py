@@ -8,6 +8,7 @@ falls back to CasADi's evaluator after one warning.
 
 from __future__ import annotations
 
+import collections
 import functools
 import hashlib
 import logging
@@ -456,7 +457,14 @@ _install_methods(ElasticDynamics, "dynamics", ELASTIC_REGISTRY)
 _install_methods(StatefulDynamics, "dynamics", STATEFUL_REGISTRY)
 
 
-_cache: "weakref.WeakKeyDictionary[Any, dict[tuple, _KernelSet]]" = weakref.WeakKeyDictionary()
+# The objects of rd.dynamics/rd.kinematics, per model and options. A kernel set holds its model
+# (dyn.model), so the cache holds the sets only weakly (a strong value would keep every model
+# ever passed alive: a WeakKeyDictionary whose values refer to their keys never frees) and
+# keeps the most recently used ones alive in a small LRU, so that ``rd.dynamics(robot)`` in a
+# loop finds the same object instead of loading the kernels again.
+_cache: "weakref.WeakKeyDictionary[Any, dict[tuple, weakref.ref[_KernelSet]]]" = weakref.WeakKeyDictionary()
+_recent: "collections.OrderedDict[int, _KernelSet]" = collections.OrderedDict()
+_RECENT = 16
 
 
 def _cached(cls: type, robot: Any, backend: str | None, threads: int | None, smoothing: float | None = None) -> Any:
@@ -483,10 +491,15 @@ def _cached(cls: type, robot: Any, backend: str | None, threads: int | None, smo
     smoothing = check_smoothing(smoothing)
     per_robot = _cache.setdefault(robot, {})
     key = (cls, choice, resolve_backend(choice), threads, smoothing)
-    obj = per_robot.get(key)
+    ref = per_robot.get(key)
+    obj = ref() if ref is not None else None
     if obj is None:
         obj = cls(robot, backend=choice, threads=threads, smoothing=smoothing)
-        per_robot[key] = obj
+        per_robot[key] = weakref.ref(obj)
+    _recent[id(obj)] = obj
+    _recent.move_to_end(id(obj))
+    while len(_recent) > _RECENT:
+        _recent.popitem(last=False)
     return obj
 
 
