@@ -29,9 +29,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from robodyn.errors import DescriptionError, short_repr
+from robodyn.errors import DescriptionError
 from robodyn.model.protocol import dynamics_of
-from robodyn.model.robot import Robot
+from robodyn.model.robot import Robot, real_array
 
 __all__ = ["ElasticJointRobot"]
 
@@ -39,12 +39,7 @@ __all__ = ["ElasticJointRobot"]
 def _diagonal(value: Any, n: int, where: str, what: str, unit: str, *, strict: bool) -> np.ndarray:
     """A read-only ``(n,)`` float64 copy of a scalar or per-joint ``value``, checked finite and
     ``> 0`` (``strict``) or ``>= 0``."""
-    if np.iscomplexobj(value) or isinstance(value, (str, bytes)):
-        raise DescriptionError(f"{where}: {what} must be real numbers, got {short_repr(value)}")
-    try:
-        a = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DescriptionError(f"{where}: {what} must be real numbers, got {short_repr(value)}") from None
+    a = real_array(value, f"{where}: {what} must be real numbers")
     if a.ndim == 0:
         a = np.full(n, float(a))
     if a.shape != (n,):

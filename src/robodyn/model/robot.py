@@ -51,15 +51,21 @@ _INF = math.inf
 _quiet_singular: contextvars.ContextVar[str | None] = contextvars.ContextVar("robodyn_singular", default=None)
 
 
+def real_array(value: Any, refusal: str) -> np.ndarray:
+    """``value`` as a float64 array, or ``DescriptionError(f"{refusal}, got {value}")`` for
+    complex numbers (NumPy would drop their imaginary part), text and what NumPy cannot convert."""
+    if np.iscomplexobj(value) or isinstance(value, (str, bytes)):
+        raise DescriptionError(f"{refusal}, got {short_repr(value)}")
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise DescriptionError(f"{refusal}, got {short_repr(value)}") from None
+
+
 def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
     """One number per joint (a scalar is repeated), float64; the values are checked by
     :func:`robodyn.description.validate.validate_robot` when the robot is built."""
-    if np.iscomplexobj(value) or isinstance(value, (str, bytes)):
-        raise DescriptionError(f"{what}: expected a number or {n} numbers, got {short_repr(value)}")
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DescriptionError(f"{what}: expected a number or {n} numbers, got {short_repr(value)}") from None
+    arr = real_array(value, f"{what}: expected a number or {n} numbers")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
@@ -69,12 +75,7 @@ def _per_joint(value: Any, n: int, what: str) -> np.ndarray:
 
 def _coulomb_levels(value: Any, n: int, what: str) -> np.ndarray:
     """Coulomb levels ``(n, 2)`` (q̇ > 0, q̇ < 0) from one number, ``(n,)`` or ``(n, 2)``."""
-    if np.iscomplexobj(value) or isinstance(value, (str, bytes)):
-        raise DescriptionError(f"{what}: expected a number, {n} numbers or {n} pairs, got {short_repr(value)}")
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise DescriptionError(f"{what}: expected a number, {n} numbers or {n} pairs, got {short_repr(value)}") from None
+    arr = real_array(value, f"{what}: expected a number, {n} numbers or {n} pairs")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape == (n,):
@@ -89,12 +90,7 @@ def _freeze_fields(obj: Any, names: tuple[str, ...], what: str) -> None:
     """Replace array fields of a frozen dataclass by read-only float64 copies."""
     for f in names:
         v = getattr(obj, f)
-        if isinstance(v, (str, bytes)) or np.iscomplexobj(v):
-            raise DescriptionError(f"{what} {f}: expected real numbers, got {short_repr(v)}")
-        try:
-            arr = np.array(v, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise DescriptionError(f"{what} {f}: expected real numbers, got {short_repr(v)}") from None
+        arr = real_array(v, f"{what} {f}: expected real numbers")
         arr.setflags(write=False)
         object.__setattr__(obj, f, arr)
 
