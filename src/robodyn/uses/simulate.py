@@ -423,7 +423,7 @@ def simulate(
     show = _progress_wanted(progress, B * n_steps)
 
     if method in FIXED and kind is None:
-        sk.step(method)  # built (or loaded) before the clock starts
+        sk.loop_kernel(method)  # built (or loaded) before the clock starts
     elif method in FIXED:
         sk.rhs()
     else:
@@ -437,7 +437,7 @@ def simulate(
             compiled = False
         else:
             X, TAU, fail = _fixed_compiled(sk, method, x0, np.ascontiguousarray(W), P, n_steps, threads, show)
-            compiled = sk.step(method).backend == "compiled"
+            compiled = sk.loop_kernel(method).backend == "compiled"
             nfev = (n_steps * (4 if method == "rk4" else 1),) * B
         njev = nlu = (0,) * B
     else:
@@ -449,8 +449,8 @@ def simulate(
 
     if fail is not None:
         k_good, run, why = fail
-        partial = _result(dyn, sk, t[:k_good + 1], X[:, :k_good + 1], TAU[:, :k_good + 1], batch, stats,
-                          partial=True)
+        cut = tuple(a[:, :k_good + 1] for a in X) if isinstance(X, tuple) else X[:, :k_good + 1]
+        partial = _result(dyn, sk, t[:k_good + 1], cut, TAU[:, :k_good + 1], batch, stats, partial=True)
         at = run if not batch else (run if len(batch) == 1 else tuple(int(i) for i in np.unravel_index(run, batch)))
         t_bad = float(t[min(k_good + 1, n_steps)])
         where = f"run {at} of a batch of shape {batch}" if batch else "the run"
@@ -496,24 +496,27 @@ def _first_failure(done: np.ndarray) -> tuple[int, int] | None:
 
 
 def _fixed_compiled(sk: StepKernels, method: str, x0: np.ndarray, W: np.ndarray, P: np.ndarray, n_steps: int,
-                    threads: int, show: bool | None) -> tuple[np.ndarray, np.ndarray, Any]:
+                    threads: int, show: bool | None) -> tuple[tuple[np.ndarray, ...], np.ndarray, Any]:
+    """The compiled loop: it writes the result's arrays q, q̇, z and τ itself (no copies)."""
     B, n_x = x0.shape
-    X = np.empty((B, n_steps + 1, n_x))
+    n, n_z = sk.sm.n, sk.sm.n_z
+    Q, QD, Z = np.empty((B, n_steps + 1, n)), np.empty((B, n_steps + 1, n)), np.empty((B, n_steps + 1, n_z))
     TAU = np.empty((B, n_steps + 1, sk.n_u))
-    X[:, 0] = x0
+    Q[:, 0], QD[:, 0], Z[:, 0] = x0[:, :n], x0[:, n:2 * n], x0[:, 2 * n:]
     done = np.full(B, -1, dtype=np.int64)
-    sk.step(method)  # built before the clock of the progress bar starts
+    sk.loop_kernel(method)  # built before the clock of the progress bar starts
     chunk = n_steps if show is False else max(1, -(-n_steps // _CHUNKS))
     with _bar(show, n_steps, f"simulate ({method})") as bar:
         k = 0
         while k < n_steps:
             stop = min(n_steps, k + chunk)
-            sk.rollout(method, X, TAU, W, P, done, k, stop, final=stop == n_steps, threads=min(threads, B))
+            sk.rollout(method, (Q, QD, Z), TAU, W, P, done, k, stop, final=stop == n_steps, threads=min(threads, B))
             bar.update(stop - k)
             k = stop
             if (done >= 0).all():
                 break
     first = _first_failure(done)
+    X = (Q, QD, Z)
     if first is None:
         return X, TAU, None
     k_bad, r = first
@@ -712,12 +715,16 @@ def _adaptive(sk: StepKernels, scipy_method: str, law: str, kind: Any, controlle
 
 
 # ---------------------------------------------------------------------------- results
-def _result(dyn: Any, sk: StepKernels, t: np.ndarray, X: np.ndarray, TAU: np.ndarray, batch: tuple[int, ...],
+def _result(dyn: Any, sk: StepKernels, t: np.ndarray, X: Any, TAU: np.ndarray, batch: tuple[int, ...],
             stats: SolverStats, *, partial: bool = False) -> SimulationResult:
-    n, n_z = sk.sm.n, sk.sm.n_z
-    q = np.ascontiguousarray(X[..., :n])
-    qd = np.ascontiguousarray(X[..., n:2 * n])
-    z = np.ascontiguousarray(X[..., 2 * n:])
+    """The result from the states (one array ``(B, N, n_x)`` or the arrays ``(Q, QD, Z)``) and torques."""
+    n = sk.sm.n
+    if isinstance(X, tuple):  # written by the compiled loop: already the result's arrays
+        q, qd, z = (np.ascontiguousarray(a) for a in X)
+    else:
+        q = np.ascontiguousarray(X[..., :n])
+        qd = np.ascontiguousarray(X[..., n:2 * n])
+        z = np.ascontiguousarray(X[..., 2 * n:])
     tau = np.ascontiguousarray(TAU)
 
     def shaped(a: np.ndarray) -> np.ndarray:
