@@ -116,3 +116,57 @@ def test_asymmetric_coulomb_levels_follow_the_joint_velocity():
         rd.models.planar_2r().with_friction(coulomb=np.ones((2, 3)))
     with pytest.raises(rd.DescriptionError, match=r"friction coulomb: must not be negative"):
         rd.models.planar_2r().with_friction(coulomb=[[0.5, -0.2], [0.3, 0.3]])
+
+
+def rtb_puma_with_drives():
+    """The toolbox's PUMA 560 with its drives (rotor inertias J_m, gear ratios G, viscous B),
+    Coulomb friction off, and robodyn's model of the same numbers (toolbox rows with
+    strict=False, ``with_motors(J_m, G)``, link-side viscous friction G² B)."""
+    p = rtb.models.DH.Puma560().nofriction(coulomb=True, viscous=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rd.DescriptionWarning)
+        robot = rd.Robot.from_dh(dh_rows(p), name="puma", strict=False)
+    G = np.array([L.G for L in p.links])
+    robot = robot.with_motors([L.Jm for L in p.links], G).with_friction(viscous=G**2 * np.array([L.B for L in p.links]))
+    return p, robot
+
+
+@pytest.mark.slow
+def test_simulate_follows_the_toolbox_fdyn_under_pd_gravity():
+    """The same model and the same PD + gravity law: rd.simulate (RK4 at 1 kHz) and the toolbox's
+    fdyn (SciPy's RK45 at rtol 1e-11) reach the same state after 0.2 s, to RK4's error (it
+    shrinks as h⁴); the models' accelerations agree to rounding. About 3 s (the toolbox's
+    Python dynamics, 120 RK45 steps), plus building the kernels."""
+    p, robot = rtb_puma_with_drives()
+    dyn = rd.dynamics(robot)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        q, qd, tau = rng.uniform(-1.5, 1.5, 6), rng.uniform(-1, 1, 6), rng.uniform(-20, 20, 6)
+        close(dyn.forward_dynamics(q, qd, tau), p.accel(q, qd, tau))
+    kp = np.array([200.0, 200.0, 200.0, 20.0, 20.0, 20.0])
+    kd = np.array([20.0, 20.0, 20.0, 2.0, 2.0, 2.0])
+    q0 = np.array([0.0, -0.6, 0.4, 0.3, -0.4, 0.5])
+    q_ref = q0 + np.array([0.5, -0.3, 0.4, -0.6, 0.5, -0.4])
+
+    def law(r, t, q, qd):
+        return kp * (q_ref - q) - kd * qd + r.gravload(q)
+
+    T = 0.2
+    ref = p.fdyn(T, q0, law, solver_args={"rtol": 1e-11, "atol": 1e-12})
+    assert ref.t[-1] == T and len(ref.t) > 20
+    ctrl = rd.controllers.PDGravity(kp, kd, q_ref=q_ref)
+    res = rd.simulate(dyn, q0, np.zeros(6), T, controller=ctrl, saturate=False, progress=False)
+    moved = np.abs(res.q[-1] - q0)
+    assert moved.min() > 0.1  # every joint moves
+    err = np.max(np.abs(res.q[-1] - ref.q[-1]))
+    assert err < 2e-10  # 4.2e-11 rad measured
+    np.testing.assert_allclose(res.qd[-1], ref.qd[-1], rtol=0, atol=1e-8)  # 1.1e-9 rad/s measured
+    # the difference is RK4's own error: halving the step divides it by about 2⁴ (18 measured)
+    fine = rd.simulate(dyn, q0, np.zeros(6), T, dt=5e-4, controller=ctrl, saturate=False, progress=False)
+    assert np.max(np.abs(fine.q[-1] - ref.q[-1])) < err / 8
+    # a wrong model is seen at this tolerance: 1 % more rotor inertia on joint 1 (3.4e-4 rad apart)
+    heavier = robot.with_motors(np.array([L.Jm for L in p.links]) * np.r_[1.01, np.ones(5)],
+                                [L.G for L in p.links])
+    off = rd.simulate(rd.dynamics(heavier, backend="casadi"), q0, np.zeros(6), T, controller=ctrl, saturate=False,
+                      progress=False)
+    assert np.max(np.abs(off.q[-1] - ref.q[-1])) > 1e-5
