@@ -52,14 +52,47 @@ def _python_rk4(dyn, x0, tau, dt, n_steps, method="rk4"):
 
 
 # ---------------------------------------------------------------------------- physics
+def _energy_error(res):
+    """``max_t |E(t) − E(0)|``, J."""
+    E = res.energy
+    return np.max(np.abs(E - E[..., :1]), axis=-1)
+
+
+def _refinement_ratios(simulate_at, steps):
+    """Energy errors at each step of ``steps`` (coarse to fine) and the ratios of neighbours:
+    about 2⁴ = 16 per halving when the error is RK4's truncation of a conservative model."""
+    errors = np.array([_energy_error(simulate_at(h)) for h in steps])
+    return errors, errors[:-1] / errors[1:]
+
+
 def test_energy_is_conserved_on_the_2r(r2):
     res = rd.simulate(r2, [0.3, 0.2], [0.0, 0.0], 10.0)  # RK4 at 1 kHz, tau = 0, no friction
     assert res.q.shape == (10001, 2) and res.t[-1] == 10.0
     assert res.kinetic_energy.max() > 10.0  # it does move
-    assert _drift(res) <= 1e-8
+    assert _drift(res) <= 1e-8  # 9.3e-9 of E(0) = 11.5 J measured; 2.3e-9 of max T = 46.7 J
+    assert _energy_error(res) <= 1e-8 * res.kinetic_energy.max()
     # a large (chaotic) swing drifts more at this step: 3e-8 of E(0), measured
     big = rd.simulate(r2, [2.0, 1.0], [0.0, 0.0], 10.0)
     assert 1e-9 < _drift(big) < 1e-7
+
+
+def test_the_energy_drift_is_rk4_truncation_it_shrinks_as_h4(r2):
+    """The drift is the integrator's, not the model's: halving the step divides it by ~16
+    (RK4's local error O(h⁵), global O(h⁴)); a model that does not conserve energy — here the
+    classic wrong Coriolis term Ṁ q̇ (the −∂T/∂q of Lagrange's equations dropped), applied as
+    c_wrong − c = Sᵀ q̇ through a Python controller — keeps its drift whatever the step."""
+    steps = (4e-3, 2e-3, 1e-3)
+    errors, ratios = _refinement_ratios(lambda h: rd.simulate(r2, [0.3, 0.2], [0.0, 0.0], 10.0, dt=h), steps)
+    assert np.all((ratios > 12) & (ratios < 20)), ratios  # 14.9, 15.4 measured
+    assert errors[-1] < 2e-7  # 1.1e-7 J at 1 ms over 10 s
+
+    def wrong_coriolis(t, q, qd):  # M q̈ + Ṁ q̇ + g = 0: dE/dt = −½ q̇ᵀ Ṁ q̇ ≠ 0
+        return -np.einsum("...ji,...j->...i", r2.coriolis_matrix(q, qd), qd)
+
+    bad_errors, bad_ratios = _refinement_ratios(
+        lambda h: rd.simulate(r2, [0.3, 0.2], [0.0, 0.0], 1.0, dt=h, controller=wrong_coriolis, progress=False),
+        steps[:2])
+    assert bad_errors[-1] > 1.0 and np.all(bad_ratios < 2), (bad_errors, bad_ratios)  # O(1) J, ratio ≈ 1
 
 
 @pytest.mark.slow
@@ -72,10 +105,24 @@ def test_energy_is_conserved_on_a_urdf_arm():
     free = rd.simulate(rd.dynamics(robot.with_gravity((0, 0, 0))), q0, [0.5, -0.3, 0.4, 0.2, -0.5, 0.6, 0.8], 10.0,
                        saturate=False)
     assert free.kinetic_energy.max() > 0.1 and _drift(free) <= 1e-8
-    # falling from the ready pose under gravity (T up to 88 J, a whipping wrist): 5.7e-7 measured
-    fall = rd.simulate(rd.dynamics(robot), [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], np.zeros(7), 10.0,
-                       saturate=False)
+    # falling from the ready pose under gravity (T up to 88 J, the wrist whipping at up to ~100
+    # rad/s): 7.0e-7 of E(0) measured, RK4's truncation: over the first second (before the
+    # chaotic falls of different steps part) the error shrinks as h⁴ (ratios 17.6, 15.5, 16.9)
+    dyn = rd.dynamics(robot)
+    ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+    fall = rd.simulate(dyn, ready, np.zeros(7), 10.0, saturate=False)
     assert fall.kinetic_energy.max() > 10.0 and _drift(fall) <= 2e-6
+    _, ratios = _refinement_ratios(lambda h: rd.simulate(dyn, ready, np.zeros(7), 1.0, dt=h, saturate=False),
+                                   (1e-3, 5e-4, 2.5e-4, 1.25e-4))
+    assert np.all((ratios > 12) & (ratios < 22)), ratios
+    # the UR5 falling from a bent pose (T up to 103 J, not chaotic over 10 s): 7.3e-8 of E(0),
+    # 4.2e-8 of max T at 1 kHz; ratios 14.2, 15.3 over the whole 10 s
+    ur5 = rd.dynamics(rd.Robot.from_urdf(erd("ur_description/urdf/ur5_robot.urdf")))
+    bent = [0.0, -1.2, 1.0, -0.5, 0.8, 0.3]
+    errors, ratios = _refinement_ratios(lambda h: rd.simulate(ur5, bent, np.zeros(6), 10.0, dt=h, saturate=False),
+                                        (2e-3, 1e-3, 5e-4))
+    assert np.all((ratios > 12) & (ratios < 20)), ratios
+    assert errors[1] < 1e-7 * 103.0
 
 
 def test_compiled_loop_equals_a_python_rk4_loop(r2):
