@@ -1,6 +1,9 @@
-"""Simulation speed: robodyn's compiled RK4 loop against MuJoCo's native ``rollout``.
+"""Simulation speed: robodyn's compiled RK4 loop against MuJoCo's native ``rollout`` and the
+Robotics Toolbox's ``fdyn``.
 
-Run:  .venv/bin/pip install -e ".[bench]" && .venv/bin/python benchmarks/bench_simulate.py
+Run:  .venv/bin/pip install -e ".[bench,test]" && .venv/bin/python benchmarks/bench_simulate.py
+      (``--only mujoco`` or ``--only rtb`` for one part; ``uptime`` beside the figures: the
+      machine's load changes them, the ratios of interleaved repeats less so)
 
 The Panda of example-robot-data (7 joints, fingers locked at 0 in both: fixed joints in the
 URDF given to MuJoCo, visual and collision geometry stripped), RK4 at dt = 1 ms, PD plus
@@ -10,6 +13,17 @@ in each RK4 stage by both). Joint damping, friction loss, armature and limits ar
 (robodyn's Panda has none). Cases: one run of 10 s, and 1000 runs of 1 s in one batch, both on
 one thread. Medians of interleaved repeats; the final states of the two are compared (the same
 model and law should give the same motion). Never a timed test.
+
+The Robotics Toolbox part: its PUMA 560 (``rtb.models.DH.Puma560()`` with its drives — rotor
+inertias J_m, gear ratios G, viscous friction B —, Coulomb friction off: a discontinuity its
+adaptive integrator crawls through) and robodyn's model of the same numbers (the toolbox's rows
+with ``strict=False``, ``with_motors(J_m, G)``, link-side viscous friction G² B; checked against
+``p.accel``), PD plus gravity compensation (the toolbox: a Python torque function with
+``gravload``), no saturation. ``fdyn`` integrates with SciPy's RK45 at its default tolerances
+(rtol 1e-3, atol 1e-6), and again at rtol 1e-8, atol 1e-10 (accuracy like RK4 at 1 kHz); robodyn
+runs RK4 at 1 kHz. Each side's span is printed; the ratio is of the cost per simulated second.
+The error column is each run's distance to robodyn's RK4 at 0.125 ms at the end of its span.
+Skipped when roboticstoolbox-python is not installed.
 """
 
 from __future__ import annotations
@@ -92,11 +106,19 @@ def mujoco_model(path: Path):
     return mujoco, model
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--runs", type=int, default=1000)
-    args = ap.parse_args(argv)
+def header(args: argparse.Namespace, extra: str = "") -> None:
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    print(f"# robodyn {rd.__version__} simulation benchmark — {time.strftime('%Y-%m-%d %H:%M')} — {cpu_name()}, "
+          f"{os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, Python "
+          f"{platform.python_version()}{extra}; medians of {args.repeats} interleaved repeats, one thread")
+
+
+def mujoco_part(args: argparse.Namespace) -> None:
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        print("MuJoCo is not installed (pip install -e '.[bench]'): its comparison is skipped")
+        return
     path = erd(URDF)
     robot = rd.Robot.from_urdf(path, tip="panda_link8")
     dyn = rd.dynamics(robot, threads=1)
@@ -124,12 +146,17 @@ def main(argv: list[str] | None = None) -> int:
     out_batch = np.empty((args.runs, 1000, nstate))
 
     results = {}
+    loops: dict[str, list[float]] = {"rd_one": [], "rd_batch": []}
 
     def rd_one():
+        results["rd_one"] = None  # the previous result is not kept alive during the call
         results["rd_one"] = rd.simulate(dyn, Q0, np.zeros(7), 10.0, controller=ctrl, threads=1, progress=False)
+        loops["rd_one"].append(results["rd_one"].stats.wall_time)
 
     def rd_batch():
+        results["rd_batch"] = None
         results["rd_batch"] = rd.simulate(dyn, q0_batch, np.zeros(7), 1.0, controller=ctrl, threads=1, progress=False)
+        loops["rd_batch"].append(results["rd_batch"].stats.wall_time)
 
     def mj_one():
         rollout.rollout(mjm, data, s_one, np.ascontiguousarray(np.broadcast_to(Q_REF, (1, 10_000, 7))),
@@ -143,8 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     rd_one()
     t_build = time.perf_counter() - t_build
     med = interleaved_medians([rd_one, mj_one, rd_batch, mj_batch], args.repeats)
-    loop_one = results["rd_one"].stats.wall_time
-    loop_batch = results["rd_batch"].stats.wall_time
+    loop_one = statistics.median(loops["rd_one"][-args.repeats:])  # the C loop (and its output arrays)
+    loop_batch = statistics.median(loops["rd_batch"][-args.repeats:])
     # the same motion? (MuJoCo's state rows are after each step: row k is t = (k + 1) dt)
     q_rd = results["rd_one"].q[-1]
     q_mj = out_one[0, -1, 1:1 + 7]
@@ -153,9 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     traj_rd = results["rd_one"].q[1:1001]
     traj_mj = out_one[0, :1000, 1:8]
 
-    print(f"# robodyn {rd.__version__} simulation benchmark — {time.strftime('%Y-%m-%d')} — {cpu_name()}, "
-          f"{os.cpu_count()} CPUs, Python {platform.python_version()}, MuJoCo {mujoco.__version__}; "
-          f"medians of {args.repeats} interleaved repeats, one thread")
+    header(args, f", MuJoCo {mujoco.__version__}")
     print(f"(first simulate call, kernels built or loaded from the cache: {t_build:.2f} s)\n")
     print("| case | robodyn rd.simulate (whole call) | robodyn C loop alone | MuJoCo rollout | ratio MuJoCo / robodyn (whole, loop) |")
     print("|---|---|---|---|---|")
@@ -167,6 +192,157 @@ def main(argv: list[str] | None = None) -> int:
           f"MuJoCo {med[1] / 1e4 * 1e6:.2f} µs")
     print(f"same motion: max |q_robodyn − q_MuJoCo| over the first second {np.max(np.abs(traj_rd - traj_mj)):.1e} rad, "
           f"at 10 s {np.max(np.abs(q_rd - q_mj)):.1e} rad; batch at 1 s {np.max(np.abs(qb_rd - qb_mj)):.1e} rad")
+    targets = ((med[1] / med[0], 5.0, "one run, whole call"), (med[3] / med[2], 10.0, f"{args.runs} runs, whole call"))
+    for got, want, what in targets:
+        print(f"target ≥ {want:g}× ({what}): {got:.1f}× — {'met' if got >= want else 'NOT met'}")
+
+
+# ---------------------------------------------------------------------------- Robotics Toolbox
+RTB_KP = np.array([200.0, 200.0, 200.0, 20.0, 20.0, 20.0])
+RTB_KD = np.array([20.0, 20.0, 20.0, 2.0, 2.0, 2.0])
+RTB_Q0 = np.array([0.0, -0.6, 0.4, 0.3, -0.4, 0.5])
+RTB_QREF = RTB_Q0 + np.array([0.5, -0.3, 0.4, -0.6, 0.5, -0.4])
+
+
+def rtb_puma():
+    """The toolbox's PUMA 560 with its drives (Coulomb off) and robodyn's model of its numbers."""
+    import warnings
+
+    import roboticstoolbox as rtb
+
+    p = rtb.models.DH.Puma560().nofriction(coulomb=True, viscous=False)
+    rows = [rd.DHLink(a=L.a, alpha=L.alpha, d=L.d, offset=L.offset, mass=L.m, com=L.r, inertia=L.I,
+                      q_min=L.qlim[0], q_max=L.qlim[1], name=f"j{k + 1}") for k, L in enumerate(p.links)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rd.DescriptionWarning)  # link 1's lone I_yy, link 3's moments
+        robot = rd.Robot.from_dh(rows, name="puma560_rtb", strict=False)
+    G = np.array([L.G for L in p.links])
+    robot = robot.with_motors([L.Jm for L in p.links], G).with_friction(viscous=G**2 * np.array([L.B for L in p.links]))
+    return rtb, p, robot
+
+
+def _sine_reference(t: np.ndarray):
+    """q_r(t) = q0 + A sin(ω t) per joint, and its two derivatives (the toolbox gets the same
+    functions exactly, robodyn samples of them at 1 ms, interpolated by cubic Hermite splines)."""
+    A = np.array([0.6, 0.4, 0.5, 0.8, 0.7, 0.9])
+    w = np.array([2.0, 2.5, 3.0, 3.5, 4.0, 4.5])
+    t = np.asarray(t, float)[..., None]
+    return RTB_Q0 + A * np.sin(w * t), A * w * np.cos(w * t), -A * w**2 * np.sin(w * t)
+
+
+def rtb_part(args: argparse.Namespace) -> None:
+    try:
+        rtb, p, robot = rtb_puma()
+    except ImportError:
+        print("roboticstoolbox-python is not installed (pip install -e '.[test]'): its comparison is skipped")
+        return
+    dyn = rd.dynamics(robot, threads=1)
+    rng = np.random.default_rng(3)
+    acc = max(np.max(np.abs(dyn.forward_dynamics(q, qd, u) - p.accel(q, qd, u)))
+              for q, qd, u in (rng.uniform(-1.5, 1.5, (3, 6)) * [[1], [1], [10]] for _ in range(3)))
+    span = 10.0
+    t_ref = np.arange(int(round(span / 1e-3)) + 2) * 1e-3
+    ref_q, ref_qd, ref_qdd = _sine_reference(t_ref)
+    ct_kp, ct_kd = np.full(6, 100.0), np.full(6, 20.0)
+
+    def pd_law(r, t, q, qd):
+        return RTB_KP * (RTB_QREF - q) - RTB_KD * qd + r.gravload(q)
+
+    def ct_law(r, t, q, qd):  # the toolbox's full rne at the commanded acceleration
+        qr, qdr, qddr = _sine_reference(t)
+        return r.rne(q, qd, qddr + ct_kd * (qdr - qd) + ct_kp * (qr - q))
+
+    cases = (
+        ("PD + gravity to a set-point (the arm settles within ~1 s)", pd_law,
+         rd.controllers.PDGravity(RTB_KP, RTB_KD, q_ref=RTB_QREF)),
+        ("computed torque along q0 + A sin(ωt), ω = 2 … 4.5 rad/s (the arm keeps moving)", ct_law,
+         rd.controllers.ComputedTorque(ct_kp, ct_kd, reference=(t_ref, ref_q, ref_qd, ref_qdd))),
+    )
+    header(args, f", roboticstoolbox {getattr(rtb, '__version__', '?')}")
+    print(f"PUMA 560 (toolbox data with drives, Coulomb off), no saturation; robodyn's model against p.accel: "
+          f"{acc:.1e} rad/s²")
+    summary = []
+    for title, law, ctrl in cases:
+        out: dict[str, object] = {}
+
+        def rd_run(ctrl=ctrl, out=out):
+            out["rd"] = rd.simulate(dyn, RTB_Q0, np.zeros(6), span, controller=ctrl, saturate=False, threads=1,
+                                    progress=False)
+
+        rd_med = interleaved_medians([rd_run], args.repeats)[0]
+        rd_res = out["rd"]
+        ref = rd.simulate(dyn, RTB_Q0, np.zeros(6), span, dt=1.25e-4, controller=ctrl, saturate=False, progress=False)
+
+        def err_at(t: float, q: np.ndarray, ref=ref) -> float:
+            return float(np.max(np.abs(q - ref.q[int(round(t / 1.25e-4))])))
+
+        rows = [("robodyn rd.simulate, RK4 at 1 kHz (compiled)", span, rd_med, f"{len(rd_res.t) - 1} steps",
+                 rd_res.stats.nfev[0], err_at(span, rd_res.q[-1]))]
+        ratios = {}
+        for label, opts, rspan in (("default rtol 1e-3, atol 1e-6", {}, min(span, args.rtb_span)),
+                                   ("rtol 1e-8, atol 1e-10", {"rtol": 1e-8, "atol": 1e-10},
+                                    min(span, args.rtb_tight_span))):
+            calls = [0]
+
+            def counted(r, t, q, qd, law=law, calls=calls):
+                calls[0] += 1
+                return law(r, t, q, qd)
+
+            times = []
+            for _ in range(max(1, args.rtb_repeats)):
+                calls[0] = 0
+                t0 = time.perf_counter()
+                tg = p.fdyn(rspan, RTB_Q0, counted, solver_args=opts)
+                times.append(time.perf_counter() - t0)
+            wall = statistics.median(times)
+            rows.append((f"Robotics Toolbox fdyn (RK45, {label})", rspan, wall, f"{len(tg.t) - 1} steps", calls[0],
+                         err_at(rspan, tg.q[-1])))
+            ratios[label] = (wall / rspan) / (rd_med / span)
+        box: dict[str, object] = {}
+
+        def rk45(ctrl=ctrl, box=box):
+            box["r"] = rd.simulate(dyn, RTB_Q0, np.zeros(6), span, method="rk45", controller=ctrl, saturate=False,
+                                   progress=False, rtol=1e-3, atol=1e-6)
+
+        t_rk45 = interleaved_medians([rk45], max(1, args.repeats // 2))[0]
+        r = box["r"]
+        rows.append(("robodyn rd.simulate rk45 (SciPy's RK45 on the compiled rhs, rtol 1e-3, atol 1e-6)", span,
+                     t_rk45, "adaptive", r.stats.nfev[0], err_at(span, r.q[-1])))
+        print(f"\n{title}\n")
+        print("| run | simulated span | wall time | per simulated second | steps | rhs evaluations | "
+              "max |q − reference| at the span's end |")
+        print("|---|---|---|---|---|---|---|")
+        for label, sp, wall, steps, nfev, err in rows:
+            print(f"| {label} | {sp:g} s | {wall * 1e3:.1f} ms | {wall / sp * 1e3:.2f} ms | {steps} | {nfev} | "
+                  f"{err:.1e} rad |")
+        per_eval_rd = rd_med / rows[0][4]
+        per_eval_rtb = rows[1][2] / rows[1][4]
+        print(f"\nper right-hand-side evaluation (model + controller): robodyn {per_eval_rd * 1e6:.2f} µs (in the "
+              f"RK4 loop), toolbox {per_eval_rtb * 1e6:.0f} µs: {per_eval_rtb / per_eval_rd:.0f}×")
+        print("ratio toolbox fdyn / rd.simulate per simulated second: " + ", ".join(
+            f"{v:.3g}× ({k})" for k, v in ratios.items()))
+        summary.append((title, ratios))
+    print("\n(the reference of the error column: robodyn's RK4 at 0.125 ms)")
+    for title, ratios in summary:
+        got = ratios["default rtol 1e-3, atol 1e-6"]
+        print(f"target ≥ 1e4× ({title.split(' (')[0]}, fdyn at its default tolerances): {got:.3g}× — "
+              f"{'met' if got >= 1e4 else 'NOT met'}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--only", choices=("all", "mujoco", "rtb"), default="all")
+    ap.add_argument("--rtb-span", type=float, default=10.0, help="span of the toolbox's fdyn at its default tolerances, s")
+    ap.add_argument("--rtb-tight-span", type=float, default=10.0, help="span of fdyn at rtol 1e-8, s")
+    ap.add_argument("--rtb-repeats", type=int, default=1)
+    args = ap.parse_args(argv)
+    if args.only in ("all", "mujoco"):
+        mujoco_part(args)
+        print()
+    if args.only in ("all", "rtb"):
+        rtb_part(args)
     return 0
 
 
