@@ -325,3 +325,16 @@ def test_elastic_models_simulate_stably(name, method):
     assert drift < (2e-5 if method == "rk4" else 1e-5), drift
     # the links and motors did exchange energy (the spring moved)
     assert np.ptp(res.q[:, 0] - res.q[:, N]) > 0.02
+
+
+def test_adaptive_methods_record_the_applied_torques(pend, r2):
+    """The torques on the grid of an adaptive run (one batched evaluation after the solve):
+    the held samples, and the controller's law at the recorded states."""
+    tau = np.linspace(-1.0, 1.0, 100)[:, None]
+    res = rd.simulate(pend, [0.2], [0.0], 0.1, torque=tau, method="rk45")
+    np.testing.assert_array_equal(res.tau[:-1], tau)
+    np.testing.assert_array_equal(res.tau[-1], tau[-1])
+    ctrl = rd.controllers.PDGravity([30.0, 20.0], [5.0, 4.0], q_ref=[0.5, -0.2])
+    run = rd.simulate(r2, [0.1, 0.3], [0.0, 0.0], 0.2, controller=ctrl, method="dop853", saturate=False)
+    law = [30.0, 20.0] * (np.array([0.5, -0.2]) - run.q) - [5.0, 4.0] * run.qd + r2.gravity(run.q)
+    np.testing.assert_allclose(run.tau, law, rtol=1e-12, atol=1e-12)

@@ -696,10 +696,13 @@ def _adaptive(sk: StepKernels, scipy_method: str, law: str, kind: Any, controlle
                         why = trouble[-1] if trouble else f"could not go on: the solver failed ({sol.message})"
                         raise _Stop(max(a, a + got - 1), r, why)
                     bar.update(b - a)
-                # the applied torques on the grid
-                for k in range(N + 1):
-                    seg_w = None if Wr is None else np.ascontiguousarray(Wr[min(k, Wr.shape[0] - 1)])
-                    TAU[r, k] = rhs(X[r, k], w_of(float(t[k]), X[r, k], seg_w), P).tau
+                # the applied torques on the grid: one batched call (a Python controller: per sample)
+                if kind == "python":
+                    for k in range(N + 1):
+                        TAU[r, k] = rhs(X[r, k], w_of(float(t[k]), X[r, k], None), P).tau
+                else:
+                    Wg = sampler(t) if sampler is not None else Wr[np.minimum(np.arange(N + 1), Wr.shape[0] - 1)]
+                    TAU[r] = rhs(np.ascontiguousarray(X[r]), np.ascontiguousarray(Wg), P).tau
             except _Stop as stop:
                 k_good = max(0, stop.k)
                 for k in range(k_good + 1):
