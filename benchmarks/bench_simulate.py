@@ -317,8 +317,9 @@ def rtb_part(args: argparse.Namespace) -> None:
                   f"{err:.1e} rad |")
         per_eval_rd = rd_med / rows[0][4]
         per_eval_rtb = rows[1][2] / rows[1][4]
-        print(f"\nper right-hand-side evaluation (model + controller): robodyn {per_eval_rd * 1e6:.2f} µs (in the "
-              f"RK4 loop), toolbox {per_eval_rtb * 1e6:.0f} µs: {per_eval_rtb / per_eval_rd:.0f}×")
+        print(f"\nper right-hand-side evaluation (model + controller; wall time / evaluations): robodyn "
+              f"{per_eval_rd * 1e6:.2f} µs (RK4, whole call), toolbox {per_eval_rtb * 1e6:.0f} µs (fdyn, default "
+              f"tolerances): {per_eval_rtb / per_eval_rd:.0f}×")
         print("ratio toolbox fdyn / rd.simulate per simulated second: " + ", ".join(
             f"{v:.3g}× ({k})" for k, v in ratios.items()))
         summary.append((title, ratios))
