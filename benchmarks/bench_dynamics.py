@@ -132,6 +132,26 @@ def native_check(exe: Path, files: tuple[Path, Path], pin, model, q, v, a) -> st
     return ""
 
 
+# the derivative rows of the native harness: robodyn kernel -> harness algorithm
+NATIVE_DERIVATIVES = {"inverse_dynamics_derivatives": "rnea_derivatives",
+                      "forward_dynamics_derivatives": "aba_derivatives"}
+
+
+def native_derivatives_check(exe: Path, files: tuple[Path, Path], pin, model, q, v, a) -> str:
+    """'' when the harness's computeRNEADerivatives / computeABADerivatives (``a`` as the torques)
+    give the Python module's ∂/∂q, ∂/∂v for sample 0, else what differs."""
+    out = subprocess.run([str(exe), *map(str, files), "check_derivatives"], capture_output=True, text=True,
+                         check=True).stdout
+    got = [np.array(line.split(), float).reshape(model.nv, model.nv) for line in out.strip().splitlines()]
+    data = model.createData()
+    ref = [np.array(x) for x in pin.computeRNEADerivatives(model, data, q, v, a)[:2]]
+    ref += [np.array(x) for x in pin.computeABADerivatives(model, data, q, v, a)[:2]]
+    for nm, g, r in zip(("dtau_dq", "dtau_dv", "ddq_dq", "ddq_dv"), got, ref):
+        if not np.allclose(g, r, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(r).max())):
+            return f"native {nm} differs from Pinocchio's Python module"
+    return ""
+
+
 def native_time(exe: Path, files: tuple[Path, Path], algo: str) -> float:
     """Seconds per sample of one pass over the samples (measured inside the harness)."""
     out = subprocess.run([str(exe), *map(str, files), algo, "1"], capture_output=True, text=True, check=True).stdout
@@ -227,6 +247,7 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
             export_model(model, files[0])
             export_samples(files[1], Q, V, A)
             native_note = native_check(native, files, pin, model, Q[0], V[0], A[0])
+            native_note = native_note or native_derivatives_check(native, files, pin, model, Q[0], V[0], A[0])
         except (ValueError, subprocess.CalledProcessError) as exc:
             native_note = str(exc)[:80]
         if native_note:
@@ -275,6 +296,7 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
                 cases.append((f"Pinocchio {par.__name__}, {th} thread{'s' if th > 1 else ''}",
                               lambda th=th: par(th, pool, *pargs), n_batch))
         native_algo = {"inverse_dynamics": "rnea", "mass_matrix": "crba", "forward_dynamics": "aba"}.get(algo)
+        native_algo = native_algo or NATIVE_DERIVATIVES.get(algo)
         if native_algo is not None and files is not None:
             cases.append(("Pinocchio C++ -O3 -march=native (one thread)",
                           lambda a=native_algo: native_time(native, files, a), 1))

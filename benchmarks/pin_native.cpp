@@ -3,6 +3,10 @@
 //
 //   pin_native MODEL_FILE SAMPLES_FILE ALGO REPEATS   -> one line: "ALGO <median ns per sample>"
 //   pin_native MODEL_FILE SAMPLES_FILE check          -> tau, qdd of sample 0, M(q0) upper triangle
+//   pin_native MODEL_FILE SAMPLES_FILE check_derivatives -> ∂τ/∂q, ∂τ/∂v, ∂q̈/∂q, ∂q̈/∂v of sample 0
+//                                                        (row-major, one matrix a line; A as τ for ABA)
+//   ALGO: rnea, crba, aba, rnea_derivatives (computeRNEADerivatives), aba_derivatives
+//         (computeABADerivatives, with A as the torques, as the Python loop of the benchmark)
 //   pin_native limits                                 -> FMA throughput and streaming bandwidth
 //
 // MODEL_FILE: one joint a line, "TYPE parent R(9, row-major) t(3) mass lever(3) I(9) [axis(3)]",
@@ -12,6 +16,8 @@
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -132,6 +138,44 @@ static void bandwidth(double& write_gbs, double& copy_gbs) {
   if (a[n / 2] + b[n / 3] == 42.0) std::puts("");
 }
 
+// ---------------------------------------------------------------- derivative algorithms
+typedef Eigen::Map<const Eigen::VectorXd> CVec;
+
+// The derivative rows: computeRNEADerivatives / computeABADerivatives over the samples, or the
+// check of sample 0. Returns false when `algo` is not one of them.
+static bool derivatives(const std::string& algo, const Model& model, Data& data, const double* Q, const double* V,
+                        const double* A, long nv, long n, int repeats) {
+  Eigen::MatrixXd dq = Eigen::MatrixXd::Zero(nv, nv), dv = dq, da = dq;
+  if (algo == "check_derivatives") {
+    computeRNEADerivatives(model, data, CVec(Q, nv), CVec(V, nv), CVec(A, nv), dq, dv, da);
+    Eigen::MatrixXd rq = dq, rv = dv;
+    computeABADerivatives(model, data, CVec(Q, nv), CVec(V, nv), CVec(A, nv), dq, dv, da);
+    for (const Eigen::MatrixXd* m : {&rq, &rv, &dq, &dv}) {
+      for (long i = 0; i < nv; ++i) for (long j = 0; j < nv; ++j) std::printf("%.17g ", (*m)(i, j));
+      std::printf("\n");
+    }
+    return true;
+  }
+  if (algo != "rnea_derivatives" && algo != "aba_derivatives") return false;
+  const bool rnea_d = algo == "rnea_derivatives";
+  std::vector<double> times;
+  double sink = 0;
+  for (int r = 0; r < repeats; ++r) {
+    double t0 = now();
+    for (long k = 0; k < n; ++k) {
+      if (rnea_d)
+        computeRNEADerivatives(model, data, CVec(Q + k * nv, nv), CVec(V + k * nv, nv), CVec(A + k * nv, nv), dq, dv, da);
+      else
+        computeABADerivatives(model, data, CVec(Q + k * nv, nv), CVec(V + k * nv, nv), CVec(A + k * nv, nv), dq, dv, da);
+      sink += dq(0, 0);
+    }
+    times.push_back((now() - t0) / n);
+  }
+  std::sort(times.begin(), times.end());
+  std::printf("%s %.3f %g\n", algo.c_str(), times[times.size() / 2] * 1e9, sink * 0);
+  return true;
+}
+
 int main(int argc, char** argv) {
   if (argc == 2 && std::string(argv[1]) == "limits") {
     double w, c;
@@ -161,6 +205,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   int repeats = argc > 4 ? std::atoi(argv[4]) : 1;
+  if (derivatives(algo, model, data, Q, V, A, nv, n, repeats)) return 0;
   std::vector<double> times;
   double sink = 0;
   for (int r = 0; r < repeats; ++r) {

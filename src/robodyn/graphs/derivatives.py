@@ -27,13 +27,18 @@ from __future__ import annotations
 
 import casadi as ca
 
+from robodyn.errors import ArgumentError
 from robodyn.graphs.forward import ldlt_solve
 from robodyn.graphs.joint_space import JointSpaceModel
 from robodyn.graphs.rnea_derivatives import rnea_derivatives
 from robodyn.graphs.spatial import SX, const
 from robodyn.graphs.terms import RigidBodyTerms
 
-__all__ = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives"]
+__all__ = ["inverse_dynamics_derivatives", "forward_dynamics_derivatives", "analytic", "METHODS"]
+
+#: ``method=`` of the builders: ``"auto"`` (analytic where it applies, else AD), ``"analytic"``,
+#: ``"ad"`` (reverse-mode AD of the Newton–Euler graph, every model)
+METHODS = ("auto", "analytic", "ad")
 
 
 def _state_jacobian(tau: SX, q: SX, qd: SX) -> SX:
@@ -50,6 +55,18 @@ def analytic(model: JointSpaceModel) -> bool:
     return isinstance(terms, RigidBodyTerms) and terms.rotors is None
 
 
+def _use_analytic(model: JointSpaceModel, method: str) -> bool:
+    """``method`` resolved for ``model`` (see :data:`METHODS`)."""
+    if method not in METHODS:
+        raise ArgumentError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
+    if method == "analytic" and not analytic(model):
+        kind = "the complete rotor model" if isinstance(model.terms, RigidBodyTerms) else type(model.terms).__name__
+        raise ArgumentError(
+            f"{model.terms.name}: method='analytic' needs a rigid-body serial chain without the complete rotor "
+            f"model, this model has {kind}; use method='ad' or 'auto'")
+    return method == "analytic" or (method == "auto" and analytic(model))
+
+
 def _analytic(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, SX, SX]:
     """``(∂τ/∂q, ∂τ/∂q̇, M + B, τ_rigid)`` by the analytic passes, friction slope and ``B`` added."""
     dq, dqd, M, tau = rnea_derivatives(model.terms.robot, q, qd, qdd)
@@ -61,7 +78,8 @@ def _analytic(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, S
     return dq, dqd, M, tau
 
 
-def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, SX]:
+def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX, *,
+                                 method: str = "auto") -> tuple[SX, SX, SX]:
     """``(∂τ/∂q, ∂τ/∂q̇, M + B)``, each ``(n, n)``; ``M + B`` symmetric.
 
     Parameters
@@ -70,15 +88,18 @@ def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX)
         With its extension states bound (:meth:`JointSpaceModel.with_state`) when it has any.
     q, qd, qdd : SX (n, 1)
         Joint positions (rad, m), velocities (rad/s, m/s), accelerations (rad/s², m/s²).
+    method : {"auto", "analytic", "ad"}
+        ``"auto"``: the analytic derivatives where they apply (:func:`analytic`), else AD.
     """
-    if analytic(model):
+    if _use_analytic(model, method):
         return _analytic(model, q, qd, qdd)[:3]
     n = model.n
     J = _state_jacobian(model.inverse_dynamics(q, qd, qdd), q, qd)
     return J[:, :n], J[:, n:], model.mass_matrix(q)
 
 
-def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX) -> tuple[SX, SX, SX]:
+def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX, *,
+                                 method: str = "auto") -> tuple[SX, SX, SX]:
     """``(∂q̈/∂q, ∂q̈/∂q̇, (M + B)⁻¹)``, each ``(n, n)``.
 
     Parameters
@@ -87,6 +108,8 @@ def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX)
         With its extension states bound (:meth:`JointSpaceModel.with_state`) when it has any.
     q, qd, tau : SX (n, 1)
         Joint positions (rad, m), velocities (rad/s, m/s), torques (N·m, N).
+    method : {"auto", "analytic", "ad"}
+        As for :func:`inverse_dynamics_derivatives`.
 
     Notes
     -----
@@ -95,7 +118,7 @@ def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX)
     """
     n = model.n
     a = SX.sym("a", n)  # the acceleration, substituted by q̈ = FD(q, q̇, τ) after differentiation
-    if analytic(model):
+    if _use_analytic(model, method):
         dq, dqd, M, tau_a = _analytic(model, q, qd, a)
         bias = ca.substitute(tau_a, a, SX.zeros(n, 1))  # c + g: the passes at q̈ = 0
         fr = model.extension_torque(qd)
