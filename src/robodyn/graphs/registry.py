@@ -399,7 +399,9 @@ def _specs() -> list[KernelSpec]:
             inverse_dynamics_derivatives,
             "Derivatives of the inverse dynamics ``(∂τ/∂q, ∂τ/∂q̇, M + B_m)`` (as Pinocchio's "
             "``computeRNEADerivatives``).",
-            "CasADi AD of the Newton–Euler graph; M from the CRBA",
+            "analytic recursive derivatives of the Newton–Euler algorithm (Carpentier & Mansard 2018; "
+            "M from the same passes) for rigid-body chains, reverse-mode AD of the Newton–Euler graph for "
+            "the complete rotor model and closed forms",
             _FRICTION_SLOPE_NOTE.format("∂τ/∂q̇"),
         ),
         KernelSpec(
@@ -412,8 +414,8 @@ def _specs() -> list[KernelSpec]:
             forward_dynamics_derivatives,
             "Derivatives of the forward dynamics ``(∂q̈/∂q, ∂q̈/∂q̇, (M + B_m)⁻¹)`` (as Pinocchio's "
             "``computeABADerivatives``).",
-            "implicit function theorem on the inverse dynamics: −(M + B_m)⁻¹ ∂τ/∂(q, q̇) at q̈ = FD(q, q̇, τ), "
-            "one LDLᵀ factorization",
+            "implicit function theorem on the inverse dynamics: −(M + B_m)⁻¹ ∂τ/∂(q, q̇) at q̈ = FD(q, q̇, τ) "
+            "(∂τ/∂(q, q̇), M and c + g from the passes of inverse_dynamics_derivatives), one LDLᵀ factorization",
             _FRICTION_SLOPE_NOTE.format("∂q̈/∂q̇"),
             nonfinite_cause=SINGULAR_MASS,
         ),
@@ -482,8 +484,9 @@ def _state_specs(gen: str = _TAU) -> list[KernelSpec]:
             state.state_jacobians,
             "Jacobians ``A = ∂ẋ/∂x = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]`` and ``B = ∂ẋ/∂u = [[0], [M⁻¹ B_u]]`` "
             "of the velocity-form state equations at ``(x, u)``.",
-            "rigid robots: the forward-dynamics derivatives (implicit function theorem on the Newton–Euler "
-            "graph); elastic joints and extension states: CasADi AD of f + G u",
+            "rigid robots: the forward-dynamics derivatives (implicit function theorem on the inverse "
+            "dynamics, its analytic recursive derivatives for rigid-body chains); elastic joints and extension "
+            "states: CasADi AD of f + G u",
             _STATE_NOTE + " " + _FRICTION_SLOPE_NOTE.format("∂q̈/∂q̇"),
             input_sizes=x_rule, nonfinite_cause=SINGULAR_MASS,
         ),

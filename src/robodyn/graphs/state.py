@@ -33,7 +33,8 @@ evaluated at ``q̇ = M⁻¹ p`` (one LDLᵀ solve).
 
 The Jacobians ``A = ∂ẋ/∂x``, ``B = ∂ẋ/∂u`` of the velocity form at ``(x, u)`` come, for rigid
 robots, from the forward-dynamics derivatives (:func:`robodyn.graphs.derivatives.forward_dynamics_derivatives`,
-the implicit function theorem on the Newton–Euler graph): ``A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]``,
+the implicit function theorem on the inverse dynamics, whose derivatives are the analytic
+recursive ones for rigid-body chains): ``A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]]``,
 ``B = [[0], [M⁻¹]]``; for elastic robots and models with extension states by AD of ``f + G u``.
 """
 
