@@ -28,7 +28,6 @@ from __future__ import annotations
 import casadi as ca
 
 from robodyn.errors import ArgumentError
-from robodyn.graphs.forward import ldlt_solve
 from robodyn.graphs.joint_space import JointSpaceModel
 from robodyn.graphs.rnea_derivatives import rnea_derivatives
 from robodyn.graphs.spatial import SX, const
@@ -98,6 +97,70 @@ def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX,
     return J[:, :n], J[:, n:], model.mass_matrix(q)
 
 
+def _ldlt(M: SX) -> tuple[list, list]:
+    """``M = L D Lᵀ`` unrolled (M SPD, no pivoting, structural zeros of M kept out): the strictly
+    lower ``L`` as rows of SX scalars and ``1/D`` (the only divisions: n of them)."""
+    n = M.shape[0]
+    L = [[SX(1, 1)] * n for _ in range(n)]
+    dinv = [SX(1, 1)] * n
+    D = [SX(1, 1)] * n
+    for j in range(n):
+        d = M[j, j]
+        for k in range(j):
+            d = d - L[j][k] * L[j][k] * D[k]
+        D[j] = d
+        dinv[j] = 1 / d
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k] * D[k]
+            L[i][j] = s * dinv[j]
+    return L, dinv
+
+
+def _ldlt_solve(L: list, dinv: list, b: SX) -> SX:
+    """``M⁻¹ b`` ``(n, 1)`` from :func:`_ldlt`."""
+    n = len(dinv)
+    y = [SX(1, 1)] * n
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s
+    x = [SX(1, 1)] * n
+    for i in range(n - 1, -1, -1):
+        s = y[i] * dinv[i]
+        for k in range(i + 1, n):
+            s = s - L[k][i] * x[k]
+        x[i] = s
+    return ca.vertcat(*x)
+
+
+def _ldlt_inverse(L: list, dinv: list) -> SX:
+    """``M⁻¹`` ``(n, n)`` from :func:`_ldlt`, symmetric by construction: column c solved for rows
+    ``i ≥ c`` only (back substitution from the last row needs no others), then mirrored."""
+    n = len(dinv)
+    Minv = SX(n, n)
+    for c in range(n):
+        y = [SX(1, 1)] * n
+        y[c] = SX(1)
+        for i in range(c + 1, n):
+            s = SX(1, 1)
+            for k in range(c, i):
+                s = s - L[i][k] * y[k]
+            y[i] = s
+        x = [SX(1, 1)] * n
+        for i in range(n - 1, c - 1, -1):
+            s = y[i] * dinv[i]
+            for k in range(i + 1, n):
+                s = s - L[k][i] * x[k]
+            x[i] = s
+        for i in range(c, n):
+            Minv[i, c] = x[i]
+            Minv[c, i] = x[i]
+    return Minv
+
+
 def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX, *,
                                  method: str = "auto") -> tuple[SX, SX, SX]:
     """``(∂q̈/∂q, ∂q̈/∂q̇, (M + B)⁻¹)``, each ``(n, n)``.
@@ -114,7 +177,11 @@ def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX,
     Notes
     -----
     On the analytic path one set of passes gives ``M``, the bias ``c + g`` (the passes at
-    ``q̈ = 0``) and, at ``q̈ = FD(q, q̇, τ)``, ``∂ID/∂(q, q̇)``.
+    ``q̈ = 0``) and, at ``q̈ = FD(q, q̇, τ)``, ``∂ID/∂(q, q̇)``. One LDLᵀ factorization gives
+    ``q̈`` (a solve) and ``(M + B)⁻¹`` (symmetric, half of it solved); ``∂q̈/∂(q, q̇) = −(M + B)⁻¹
+    ∂ID/∂(q, q̇)`` is then a matrix product: as many operations as ``2n`` more solves, but n
+    divisions in all instead of ``n`` per right-hand side, and independent sums instead of
+    substitution chains (on the Panda 6 980 → 6 7xx operations, 168 → 7 divisions).
     """
     n = model.n
     a = SX.sym("a", n)  # the acceleration, substituted by q̈ = FD(q, q̇, τ) after differentiation
@@ -122,11 +189,14 @@ def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX,
         dq, dqd, M, tau_a = _analytic(model, q, qd, a)
         bias = ca.substitute(tau_a, a, SX.zeros(n, 1))  # c + g: the passes at q̈ = 0
         fr = model.extension_torque(qd)
-        qdd = ldlt_solve(M, (tau if fr is None else tau - fr) - bias)
+        L, dinv = _ldlt(M)
+        qdd = _ldlt_solve(L, dinv, (tau if fr is None else tau - fr) - bias)
         J = ca.substitute(ca.horzcat(dq, dqd), a, qdd)
     else:
         M = model.mass_matrix(q)
-        qdd = ldlt_solve(M, model.net_torque(q, qd, tau))
+        L, dinv = _ldlt(M)
+        qdd = _ldlt_solve(L, dinv, model.net_torque(q, qd, tau))
         J = ca.substitute(_state_jacobian(model.inverse_dynamics(q, qd, a), q, qd), a, qdd)
-    X = ldlt_solve(M, ca.horzcat(-J, SX.eye(n)))
-    return X[:, :n], X[:, n:2 * n], X[:, 2 * n:]
+    Minv = _ldlt_inverse(L, dinv)
+    X = -(Minv @ J)
+    return X[:, :n], X[:, n:], Minv
