@@ -185,8 +185,12 @@ def rnea_passes(robot: Any, q: SX, qd: SX, qdd: SX, *, gravity: np.ndarray | Non
         cw = p + R @ const(body.com)
         hw = m * cw
         Io = _rotate_sym(R, np.asarray(body.inertia, float))
-        if m != 0.0:
-            Io = Io + m * (ca.dot(cw, cw) * SX.eye(3) - 0.5 * _outer_sym(cw, cw))
+        if m != 0.0:  # + (h·c_w) 1 − h c_wᵀ, symmetric as h = m c_w
+            hc = ca.dot(hw, cw)
+            for r in range(3):
+                for c in range(r, 3):
+                    Io[r, c] = Io[r, c] - hw[r] * cw[c] + (hc if r == c else 0.0)
+                    Io[c, r] = Io[r, c]
         Yi = _Inertia(m, hw, Io)
         hi = Yi.apply(v)
         fi = _add6(Yi.apply(a), cross_force(v[0], v[1], hi[0], hi[1]))
