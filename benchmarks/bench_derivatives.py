@@ -18,6 +18,11 @@ the median over interleaved repeats (random order in every repeat) of:
 the ratios against robodyn (targets of issue #10: ≥ 5× the Python loop, ≥ 2× the native C++),
 the operation counts of both graphs and the load average. The forward-dynamics derivatives take
 the third sample array as the torques (as ``bench_dynamics.py``).
+
+``--instructions`` adds the machine instructions per sample of both compiled kernels, counted by
+valgrind's callgrind inside the kernels' batch loop (``rd_batch``): repeatable under load, unlike
+the times. Valgrind has no AVX-512, so those kernels are built at CPU level x86-64-v3 (AVX2, 4
+lanes) in a cache folder of their own.
 """
 
 from __future__ import annotations
@@ -66,6 +71,43 @@ def ad_dynamics(robot) -> rd.Dynamics:
         dyn._registry[name] = dataclasses.replace(
             REGISTRY[name], build=lambda m, *args, build=build: build(m, *args, method="ad"))
     return dyn
+
+
+def _robot(name: str):
+    rel, tip, _ = ROBOTS[name]
+    return rd.Robot.from_urdf(erd(rel), tip=tip)
+
+
+def _one_call(name: str, kernel: str, method: str, n: int) -> None:
+    """The process callgrind runs: build (or load) the kernel, then two batch calls of n samples."""
+    robot = _robot(name)
+    dyn = rd.dynamics(robot, threads=1) if method == "analytic" else ad_dynamics(robot)
+    dyn.build((kernel,))
+    X = np.random.default_rng(0).uniform(-1.0, 1.0, size=(3, n, robot.n))
+    f = getattr(dyn, kernel)
+    f(*X)
+    f(*X)
+
+
+def instructions(name: str, kernel: str, method: str, n: int = 2000) -> float | None:
+    """Machine instructions per sample in ``rd_batch`` (callgrind), or None without valgrind."""
+    import re
+    import shutil
+    import subprocess
+
+    if shutil.which("valgrind") is None:
+        return None
+    env = dict(os.environ, ROBODYN_CPU_LEVEL="x86-64-v3",
+               ROBODYN_CACHE_DIR=os.path.join(tempfile.gettempdir(), "robodyn-bench-derivatives-v3"))
+    # build outside valgrind first (the compiler under valgrind would take minutes)
+    subprocess.run([sys.executable, __file__, "--one", name, kernel, method, "10"], env=env, check=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.run(
+            ["valgrind", "--tool=callgrind", "--collect-atstart=no", "--toggle-collect=rd_batch",
+             f"--callgrind-out-file={tmp}/cg.out", sys.executable, __file__, "--one", name, kernel, method, str(n)],
+            env=env, capture_output=True, text=True, check=True)
+    m = re.search(r"Collected : (\d+)", proc.stderr)
+    return int(m.group(1)) / (2 * n) if m else None
 
 
 def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path | None, native_note: str):
@@ -124,10 +166,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--batch", type=int, default=100_000)
     ap.add_argument("--loop", type=int, default=5_000)
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--instructions", action="store_true",
+                    help="also count the instructions per sample of both kernels with valgrind (slow)")
+    ap.add_argument("--one", nargs=4, metavar=("ROBOT", "KERNEL", "METHOD", "N"), help=argparse.SUPPRESS)
     ap.add_argument("--native", type=Path, default=None,
                     help="a pin_native binary built before (by bench_dynamics.build_native); default: build it "
                          "here (minutes on a busy machine)")
     args = ap.parse_args(argv)
+    if args.one:
+        _one_call(*args.one[:3], int(args.one[3]))
+        return 0
     from robodyn.kernels.simd import cpu_level
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -146,6 +194,15 @@ def main(argv: list[str] | None = None) -> int:
                 ratio = f"{t / base[kernel]:.2f}×" if t is not None and not label.endswith("(analytic)") else ""
                 shown = fmt_time(t) if t is not None else (note[0] if note else "")
                 print(f"| {kernel} | {label} | {shown} | {ratio} |")
+            if args.instructions:
+                for kernel in KERNELS:
+                    counts = {m: instructions(name, kernel, m) for m in ("analytic", "ad")}
+                    if None in counts.values():
+                        print(f"\n{kernel}: no instruction counts (valgrind missing or no summary)")
+                        continue
+                    print(f"\n{kernel}: {counts['analytic']:.0f} instructions per sample (analytic), "
+                          f"{counts['ad']:.0f} (AD graphs): {counts['ad'] / counts['analytic']:.2f}× "
+                          "(callgrind, x86-64-v3)")
     return 0
 
 
