@@ -138,3 +138,27 @@ def test_analytic_graphs_are_smaller():
     terms = RigidBodyTerms(robot)
     (fa, _), _, _ = _functions(robot, "inverse")
     assert _ops(build_function(terms, "inverse_dynamics_derivatives")) == _ops(fa)
+
+
+@pytest.mark.parametrize("damped", [False, True])
+def test_elastic_analytic_derivatives_equal_ad(damped, rng):
+    """The elastic-joint kernels: analytic link rows + AD of the transmission and friction equal
+    forward-mode AD of the whole graph (to 1e-12 of the largest entry); the analytic graphs are smaller."""
+    from robodyn.graphs.elastic import ElasticTerms
+    from robodyn.graphs.state import elastic_forward_dynamics_derivatives, elastic_inverse_dynamics_derivatives
+
+    arm = rd.models.planar_2r_elastic()
+    arm = arm.with_damping([0.4, 0.7]) if damped else arm
+    model = JointSpaceModel(ElasticTerms(arm))
+    n, N = model.n, model.terms.N
+    q, qd, x = (ca.SX.sym(s, n) for s in ("q", "qd", "x"))
+    tau = ca.SX.sym("tau", N)
+    for build, last in ((elastic_inverse_dynamics_derivatives, x), (elastic_forward_dynamics_derivatives, tau)):
+        fa, fd = (ca.Function(m, [q, qd, last], ca.cse([ca.densify(g) for g in build(model, q, qd, last, method=m)]))
+                  for m in ("analytic", "ad"))
+        for _ in range(3):
+            args = [rng.uniform(-1.5, 1.5, n), rng.uniform(-2, 2, n), rng.uniform(-3, 3, last.shape[0])]
+            for a, d in zip(fa(*args), fd(*args)):
+                a, d = np.array(a), np.array(d)
+                np.testing.assert_allclose(a, d, rtol=0, atol=REL * max(1.0, np.abs(d).max()))
+        assert _ops(fa) < _ops(fd)

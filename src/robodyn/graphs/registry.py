@@ -797,7 +797,8 @@ def _elastic_state_specs() -> list[KernelSpec]:
         state.elastic_inverse_dynamics_derivatives,
         "Derivatives ``(∂τ/∂q, ∂τ/∂q̇, blockdiag(M, B_m))`` of the 2N generalized forces "
         "``inverse_dynamics``.",
-        "CasADi AD of the links' Newton–Euler graph and the transmission torques", notes,
+        "analytic recursive derivatives of the links' Newton–Euler algorithm, CasADi AD of the transmission "
+        "and friction torques", notes,
     ), KernelSpec(
         "forward_dynamics_derivatives", ("q", "qd", "tau"),
         (Output("dqdd_dq", ("n", "n"), "1/s²", "∂q̈/∂(q, θ)"),
@@ -806,7 +807,8 @@ def _elastic_state_specs() -> list[KernelSpec]:
         state.elastic_forward_dynamics_derivatives,
         "Derivatives ``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`` of the 2N accelerations ``forward_dynamics`` under "
         "the N motor torques.",
-        "CasADi AD of the elastic forward-dynamics graph", notes,
+        "implicit function theorem on the link rows (analytic link derivatives at q̈, one LDLᵀ), CasADi AD "
+        "of the motor rows", notes,
         input_sizes={"tau": "n_u"}, nonfinite_cause=SINGULAR_MASS,
     )]
 

@@ -41,12 +41,15 @@ recursive ones for rigid-body chains): ``A = [[0, I], [∂q̈/∂q, ∂q̈/∂q�
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
-from robodyn.graphs.derivatives import forward_dynamics_derivatives
+from robodyn.errors import ArgumentError
+from robodyn.graphs.derivatives import METHODS, _ldlt, _ldlt_inverse, _ldlt_solve, forward_dynamics_derivatives
 from robodyn.graphs.elastic import ElasticTerms
 from robodyn.graphs.forward import ldlt_solve
 from robodyn.graphs.joint_space import JointSpaceModel
-from robodyn.graphs.spatial import SX
+from robodyn.graphs.rnea_derivatives import rnea_derivatives
+from robodyn.graphs.spatial import SX, const
 
 __all__ = [
     "n_z", "state_size", "velocity_state_equations", "momentum_state_equations", "state_jacobians",
@@ -186,14 +189,72 @@ def _jac_x(expr: SX, q: SX, qd: SX) -> tuple[SX, SX]:
     return J[:, :n], J[:, n:]
 
 
-def elastic_inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, SX]:
-    """``(∂τ/∂q, ∂τ/∂q̇, M_2N)`` of the 2N-coordinate inverse dynamics of an elastic-joint robot."""
-    dq, dqd = _jac_x(model.terms.inverse_dynamics(q, qd, qdd, smoothing=model.smoothing), q, qd)
-    return dq, dqd, model.terms.mass_matrix(q)
+def _elastic_analytic(model: JointSpaceModel, method: str) -> bool:
+    """Whether the elastic derivative kernels take the analytic link derivatives (the links are a
+    rigid-body chain without the complete rotor model), by ``method`` as in
+    :func:`robodyn.graphs.derivatives.inverse_dynamics_derivatives`."""
+    links = model.terms.links
+    ok = links.rotors is None
+    if method not in METHODS:
+        raise ArgumentError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
+    if method == "analytic" and not ok:
+        raise ArgumentError(f"{model.terms.name}: method='analytic' needs links without the complete rotor model")
+    return ok and method != "ad"
 
 
-def elastic_forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX) -> tuple[SX, SX, SX]:
-    """``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`` of an elastic-joint robot: ``(2N, 2N)``, ``(2N, 2N)``, ``(2N, N)``."""
-    qdd = model.terms.forward_dynamics(q, qd, tau, smoothing=model.smoothing)
-    dq, dqd = _jac_x(qdd, q, qd)
-    return dq, dqd, ca.jacobian(qdd, tau)
+def _link_blocks(dq_l: SX, dqd_l: SX) -> tuple[SX, SX]:
+    """The links' ``(N, N)`` derivatives placed in the ``(2N, 2N)`` blocks of ``(q, θ)``."""
+    N = dq_l.shape[0]
+    Z = SX(N, N)
+    return ca.blockcat([[dq_l, Z], [Z, Z]]), ca.blockcat([[dqd_l, Z], [Z, Z]])
+
+
+def elastic_inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX, *,
+                                         method: str = "auto") -> tuple[SX, SX, SX]:
+    """``(∂τ/∂q, ∂τ/∂q̇, M_2N)`` of the 2N-coordinate inverse dynamics of an elastic-joint robot.
+
+    The links' Newton–Euler rows by the analytic recursive derivatives
+    (:mod:`robodyn.graphs.rnea_derivatives`; ``method="ad"``: forward-mode AD of the whole graph),
+    the transmission ``(e, −e)`` and the motor-side friction ``(0, τ_f(θ̇))`` by AD (linear and
+    diagonal terms).
+    """
+    t = model.terms
+    if not _elastic_analytic(model, method):
+        dq, dqd = _jac_x(t.inverse_dynamics(q, qd, qdd, smoothing=model.smoothing), q, qd)
+        return dq, dqd, t.mass_matrix(q)
+    N = t.N
+    dq_l, dqd_l, M_l, _ = rnea_derivatives(t.links.robot, q[:N], qd[:N], qdd[:N])
+    dq, dqd = _link_blocks(dq_l, dqd_l)
+    rq, rqd = _jac_x(t.elastic_torque(q, qd) + t.friction_torque(qd, smoothing=model.smoothing), q, qd)
+    return dq + rq, dqd + rqd, ca.diagcat(M_l, const(np.diag(t.model.motor_inertia)))
+
+
+def elastic_forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX, *,
+                                         method: str = "auto") -> tuple[SX, SX, SX]:
+    """``(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ)`` of an elastic-joint robot: ``(2N, 2N)``, ``(2N, 2N)``, ``(2N, N)``.
+
+    Link rows ``q̈ = M⁻¹ (−c − g − e)``: ``−M⁻¹ (∂(c + g)/∂x + ∂e/∂x)`` with the analytic link
+    derivatives at ``q̈`` (the implicit function theorem, as for rigid robots); motor rows
+    ``θ̈ = B_m⁻¹ (τ + e − τ_f(θ̇))`` and ``∂q̈/∂τ = (0; B_m⁻¹)`` by AD. ``method="ad"``: forward-mode
+    AD of the whole forward-dynamics graph.
+    """
+    t = model.terms
+    if not _elastic_analytic(model, method):
+        qdd = t.forward_dynamics(q, qd, tau, smoothing=model.smoothing)
+        dq, dqd = _jac_x(qdd, q, qd)
+        return dq, dqd, ca.jacobian(qdd, tau)
+    N = t.N
+    a = SX.sym("a", N)  # the link accelerations, substituted after differentiation
+    dq_l, dqd_l, M_l, tau_a = rnea_derivatives(t.links.robot, q[:N], qd[:N], a)
+    bias = ca.substitute(tau_a, a, SX.zeros(N, 1))  # c + g of the links
+    e = t.elastic_torque(q, qd)[:N]
+    L, dinv = _ldlt(M_l)
+    qdd_l = _ldlt_solve(L, dinv, -bias - e)
+    dq, dqd = _link_blocks(ca.substitute(dq_l, a, qdd_l), dqd_l)
+    eq, eqd = _jac_x(e, q, qd)
+    Minv = _ldlt_inverse(L, dinv)
+    link_q, link_qd = -(Minv @ (dq[:N, :] + eq)), -(Minv @ (dqd[:N, :] + eqd))
+    thdd = t.forward_dynamics(q, qd, tau, smoothing=model.smoothing)[N:]  # affine in τ: cheap
+    mq, mqd = _jac_x(thdd, q, qd)
+    return (ca.vertcat(link_q, mq), ca.vertcat(link_qd, mqd),
+            ca.vertcat(SX(N, tau.shape[0]), ca.jacobian(thdd, tau)))
