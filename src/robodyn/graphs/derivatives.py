@@ -6,8 +6,9 @@ Inverse dynamics ``τ = ID(q, q̇, q̈)``: ``∂τ/∂q``, ``∂τ/∂q̇`` and 
   rotor model), with or without the simplified motors (``B``) and friction: the analytic
   recursive derivatives of :mod:`robodyn.graphs.rnea_derivatives` (Carpentier & Mansard 2018),
   which give ``M`` from the same passes; the friction adds its slope ``∂τ_f/∂q̇`` (diagonal,
-  by AD of the friction graph alone), the motors ``B`` to ``M``. On the Panda 4 799 operations
-  instead of 8 678 for the reverse-mode AD below (UR5: 2 533 instead of 4 253; measured
+  by AD of the friction graph alone), the motors ``B`` to ``M``. On the Panda 4 771 operations
+  instead of 8 678 for the reverse-mode AD below (UR5: 2 517 instead of 4 253; the forward
+  dynamics derivatives 6 870 instead of 11 023, UR5 3 848 instead of 5 670; measured
   2026-12-16, after CSE).
 * Every other model (closed-form terms, the complete rotor model's augmented tree): reverse-mode
   AD of the Newton–Euler graph (motor inertia and friction included), ``M + B`` from the
@@ -99,7 +100,7 @@ def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX,
 
 def _ldlt(M: SX) -> tuple[list, list]:
     """``M = L D Lᵀ`` unrolled (M SPD, no pivoting, structural zeros of M kept out): the strictly
-    lower ``L`` as rows of SX scalars and ``1/D`` (the only divisions: n of them)."""
+    lower ``L`` as rows of SX scalars and ``1/D``."""
     n = M.shape[0]
     L = [[SX(1, 1)] * n for _ in range(n)]
     dinv = [SX(1, 1)] * n
@@ -179,9 +180,9 @@ def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX,
     On the analytic path one set of passes gives ``M``, the bias ``c + g`` (the passes at
     ``q̈ = 0``) and, at ``q̈ = FD(q, q̇, τ)``, ``∂ID/∂(q, q̇)``. One LDLᵀ factorization gives
     ``q̈`` (a solve) and ``(M + B)⁻¹`` (symmetric, half of it solved); ``∂q̈/∂(q, q̇) = −(M + B)⁻¹
-    ∂ID/∂(q, q̇)`` is then a matrix product: as many operations as ``2n`` more solves, but n
-    divisions in all instead of ``n`` per right-hand side, and independent sums instead of
-    substitution chains (on the Panda 6 980 → 6 7xx operations, 168 → 7 divisions).
+    ∂ID/∂(q, q̇)`` is then a matrix product: as many operations as ``2n`` more solves, but no
+    divisions and independent sums instead of substitution chains (on the Panda 6 980 → 6 898
+    operations, 145 → 62 divisions: CasADi turns some ``x · (1/d)`` back into ``x / d``).
     """
     n = model.n
     a = SX.sym("a", n)  # the acceleration, substituted by q̈ = FD(q, q̇, τ) after differentiation
