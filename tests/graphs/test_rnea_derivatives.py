@@ -104,6 +104,21 @@ def test_analytic_rnea_derivatives_are_central_differences(rng):
         np.testing.assert_allclose(got[k], fd, rtol=0, atol=1e-7 * max(1.0, np.abs(fd).max()))
 
 
+def test_every_anchor_frame_gives_the_same_derivatives(rng):
+    """The passes are coordinate-free: written in the frame of any body, the same values."""
+    robot = rd.models.stanford_arm().with_gravity([1.0, 2.0, -9.0])
+    n = robot.n
+    syms = [ca.SX.sym(s, n) for s in ("q", "qd", "qdd")]
+    fs = [ca.Function("f", syms, [ca.densify(g) for g in rnea_derivatives(robot, *syms, anchor=k)]) for k in (0, 2, n - 1)]
+    x = [rng.uniform(-1.5, 1.5, size=n) for _ in range(3)]
+    ref = [np.array(v) for v in fs[0](*x)]
+    for f in fs[1:]:
+        for a, d in zip(f(*x), ref):
+            np.testing.assert_allclose(np.array(a), d, rtol=0, atol=REL * max(1.0, np.abs(d).max()))
+    with pytest.raises(ArgumentError, match=r"stanford.*anchor must be a body index in 0\.\.5, got 6"):
+        rnea_derivatives(robot, *syms, anchor=6)
+
+
 def test_paths_and_method_argument():
     """auto takes the analytic path for rigid chains (motors of the simplified model and friction
     included) and AD for the complete rotor model and closed forms; method='analytic' refuses those."""
