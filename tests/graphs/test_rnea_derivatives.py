@@ -109,7 +109,8 @@ def test_every_anchor_frame_gives_the_same_derivatives(rng):
     robot = rd.models.stanford_arm().with_gravity([1.0, 2.0, -9.0])
     n = robot.n
     syms = [ca.SX.sym(s, n) for s in ("q", "qd", "qdd")]
-    fs = [ca.Function("f", syms, [ca.densify(g) for g in rnea_derivatives(robot, *syms, anchor=k)]) for k in (0, 2, n - 1)]
+    fs = [ca.Function("f", syms, [ca.densify(g) for g in rnea_derivatives(robot, *syms, anchor=k)])
+          for k in (0, 2, n - 1)]
     x = [rng.uniform(-1.5, 1.5, size=n) for _ in range(3)]
     ref = [np.array(v) for v in fs[0](*x)]
     for f in fs[1:]:
