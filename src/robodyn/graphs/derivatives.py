@@ -26,6 +26,9 @@ jump at ``q̇ = 0`` has no derivative), with ``smoothing = ε`` it is that of ``
 
 from __future__ import annotations
 
+import threading
+from typing import Any
+
 import casadi as ca
 
 from robodyn.errors import ArgumentError
@@ -67,9 +70,35 @@ def _use_analytic(model: JointSpaceModel, method: str) -> bool:
     return method == "analytic" or (method == "auto" and analytic(model))
 
 
+def _anchor(robot: Any) -> int:
+    """The frame of the analytic passes with the fewer operations after CSE, body 1 or body 2
+    (:func:`robodyn.graphs.rnea_derivatives.rnea_passes`; on the Panda body 2: 4 513 instead of
+    4 771 operations, on the UR5 body 1: 2 517 instead of 3 072; ties to body 1)."""
+    if robot.n < 2:
+        return 0
+    key = robot.fingerprint()
+    if key in _ANCHORS:
+        return _ANCHORS[key]
+    counts = []
+    for anchor in (0, 1):
+        syms = [SX.sym(s, robot.n) for s in ("q", "qd", "qdd")]
+        out = ca.cse([ca.densify(g) for g in rnea_derivatives(robot, *syms, anchor=anchor)[:3]])
+        fn = ca.Function("probe", syms, out)
+        counts.append(sum(1 for k in range(fn.n_instructions()) if fn.instruction_id(k) not in _IO))
+    with _ANCHORS_LOCK:
+        _ANCHORS[key] = int(counts[1] < counts[0])
+    return _ANCHORS[key]
+
+
+_IO = (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST)
+_ANCHORS: dict[str, int] = {}  #: robot fingerprint -> anchor (graph building is deterministic)
+_ANCHORS_LOCK = threading.Lock()
+
+
 def _analytic(model: JointSpaceModel, q: SX, qd: SX, qdd: SX) -> tuple[SX, SX, SX, SX]:
     """``(∂τ/∂q, ∂τ/∂q̇, M + B, τ_rigid)`` by the analytic passes, friction slope and ``B`` added."""
-    dq, dqd, M, tau = rnea_derivatives(model.terms.robot, q, qd, qdd)
+    robot = model.terms.robot
+    dq, dqd, M, tau = rnea_derivatives(robot, q, qd, qdd, anchor=_anchor(robot))
     fr = model.extension_torque(qd)
     if fr is not None:
         dqd = dqd + ca.jacobian(fr, qd)
