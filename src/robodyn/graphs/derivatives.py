@@ -6,9 +6,9 @@ Inverse dynamics ``τ = ID(q, q̇, q̈)``: ``∂τ/∂q``, ``∂τ/∂q̇`` and 
   rotor model), with or without the simplified motors (``B``) and friction: the analytic
   recursive derivatives of :mod:`robodyn.graphs.rnea_derivatives` (Carpentier & Mansard 2018),
   which give ``M`` from the same passes; the friction adds its slope ``∂τ_f/∂q̇`` (diagonal,
-  by AD of the friction graph alone), the motors ``B`` to ``M``. On the Panda 4 771 operations
+  by AD of the friction graph alone), the motors ``B`` to ``M``. On the Panda 4 513 operations
   instead of 8 678 for the reverse-mode AD below (UR5: 2 517 instead of 4 253; the forward
-  dynamics derivatives 6 870 instead of 11 023, UR5 3 848 instead of 5 670; measured
+  dynamics derivatives 6 673 instead of 11 023, UR5 3 848 instead of 5 670; measured
   2026-12-16, after CSE).
 * Every other model (closed-form terms, the complete rotor model's augmented tree): reverse-mode
   AD of the Newton–Euler graph (motor inertia and friction included), ``M + B`` from the

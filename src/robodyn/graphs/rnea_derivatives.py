@@ -35,7 +35,8 @@ Frame: the relations are coordinate-free (dot products of spatial vectors, cross
 of inertias), so any one frame serves for all of them; the passes use that of body 1 (``anchor``,
 the first joint's child frame) rather than the base: the first joint's rotation drops out of every
 pose, the first axis is a constant and only gravity, ``a_0 = (0, −R_1ᵀ g)``, turns with ``q_1``
-(on the Panda 4 771 operations instead of 5 907 in base coordinates).
+(on the Panda 4 771 operations instead of 5 907 in base coordinates; body 2 gives 4 513, and
+:mod:`robodyn.graphs.derivatives` takes the better of bodies 1 and 2 per robot).
 
 Only rigid-body serial chains of :class:`robodyn.graphs.terms.RigidBodyTerms` (no complete rotor
 model) take this path; :mod:`robodyn.graphs.derivatives` chooses.
