@@ -45,6 +45,12 @@ __all__ = [
 DEFAULT_SAMPLES = 501
 MAX_ORDER = 4  #: the highest derivative the attributes give (q⁗)
 _NAMES = ("q", "qd", "qdd", "qddd", "qdddd")
+#: evaluation per piece (matrix products) when the sorted times fall on at most this many pieces
+_FEW_PIECES = 64
+_MAX_DEGREE = 40  # of the falling-factorial table below (a spline's pieces have degree <= 9)
+#: _FALLING[d, r] = (r + d)! / r!: the factor of the coefficient of (t − x)^(r+d) in the d-th derivative
+_FALLING = np.array([[math.perm(r + d, d) for r in range(_MAX_DEGREE + 1)] for d in range(_MAX_DEGREE + 1)], float)
+_POWER_OF_2 = np.frexp(_FALLING)[0] == 0.5  # a product by these is exact in either order
 
 
 # ---------------------------------------------------------------------------- argument checks
@@ -203,20 +209,89 @@ class Trajectory:
             raise ShapeError(f"t must be a scalar or a 1-d array of times, got shape {tt.shape}")
         self._check_times(np.atleast_1d(tt))
         tc = np.clip(np.atleast_1d(tt), 0.0, self.duration)
-        values = self._pp(tc, nu=int(derivative))  # (N, ..., n)
-        values = np.moveaxis(values, 0, -2)
-        return values[..., 0, :] if tt.ndim == 0 else np.ascontiguousarray(values)
+        (values,) = self._values(tc, (int(derivative),))
+        return values[..., 0, :] if tt.ndim == 0 else values
 
     __call__ = evaluate
+
+    def _values(self, t: np.ndarray, orders: Sequence[int]) -> list[np.ndarray]:
+        """The derivatives ``orders`` at the times ``t`` (1-d, inside ``[0, T]``), each ``(..., N, n)``
+        C-contiguous.
+
+        Sorted times on few pieces (every grid of a polynomial, profile or spline): per piece,
+        the powers of ``t − x_j`` once for all orders (a Vandermonde matrix) times each order's
+        coefficients, one matrix product per order and piece. Otherwise SciPy's evaluation. The
+        piece is the one to the right at a breakpoint (the last one at ``T``), as SciPy's.
+        """
+        pp = self._pp
+        c = pp.c  # (k, m, ..., n), highest power first
+        k, m = c.shape[0], c.shape[1]
+        N = t.size
+        tail = c.shape[2:]
+        width = math.prod(tail)
+        if k - 1 > _MAX_DEGREE or (N > 1 and not bool(np.all(t[1:] >= t[:-1]))):
+            starts = None  # unsorted times (or a huge degree): SciPy's per-point search
+        elif m == 1:
+            starts = np.array([0, N])
+        else:
+            starts = np.concatenate([[0], np.searchsorted(t, pp.x[1:m], side="left"), [N]])
+            if np.count_nonzero(np.diff(starts)) > _FEW_PIECES:
+                starts = None
+        if starts is None:
+            return [np.ascontiguousarray(np.moveaxis(pp(t, nu=d), 0, -2)) for d in orders]
+        outs = [np.zeros((N, width)) for _ in orders]
+        cr = c.reshape(k, m, width)[::-1]  # lowest power first: cr[p, j] multiplies (t − x_j)^p
+        for j in range(m):
+            lo, hi = int(starts[j]), int(starts[j + 1])
+            if hi <= lo:
+                continue
+            # SciPy's sums, term by term in its order — the same numbers to the last bit (a
+            # rest-to-rest motion keeps the exact zero velocity at its ends that Coulomb
+            # friction's sgn(q̇) sees): Σ_p (c_p z_p) f_p from +0.0, z_p = (t − x_j)^p by
+            # repeated products, f_p the falling factorial of the derivative (folded into c_p
+            # when it is a power of two, which is exact)
+            Z = np.empty((k, hi - lo))
+            Z[0] = 1.0
+            if k > 1:
+                np.subtract(t[lo:hi], pp.x[j], out=Z[1])
+            for p in range(2, k):
+                np.multiply(Z[p - 1], Z[1], out=Z[p])
+            acc = np.empty((width, hi - lo))
+            term = np.empty((width, hi - lo))
+            for out, d in zip(outs, orders):
+                if d >= k:
+                    continue  # beyond the degree: exact zeros
+                for p in range(d, k):
+                    f = float(_FALLING[d, p - d])
+                    exact = bool(_POWER_OF_2[d, p - d])
+                    dest = acc if p == d else term
+                    np.multiply((cr[p, j] * f if exact and f != 1.0 else cr[p, j])[:, None], Z[p - d], out=dest)
+                    if not exact:
+                        dest *= f
+                    if p > d:
+                        acc += term
+                acc += 0.0  # the sum from +0.0: a zero is +0.0 (the partial sums differ at most so)
+                out[lo:hi] = acc.T
+        if not tail[:-1]:
+            return outs  # (N, n): one trajectory
+        return [np.ascontiguousarray(np.moveaxis(o.reshape(N, *tail), 0, -2)) for o in outs]
 
     def derivative_on_grid(self, order: int) -> np.ndarray:
         """The ``order``-th derivative on the grid :attr:`t`, ``(..., N, n)`` (cached, read-only)."""
         a = self._cache.get(order)
         if a is None:
-            a = self.evaluate(self.t, order)
-            a.setflags(write=False)
-            self._cache[order] = a
+            self._fill_cache((order,))
+            a = self._cache[order]
         return a
+
+    def _fill_cache(self, orders: Sequence[int]) -> None:
+        """Evaluate the missing ``orders`` on the grid in one pass (shared powers of t)."""
+        missing = [d for d in orders if d not in self._cache]
+        if not missing:
+            return
+        for d, a in zip(missing, self._values(self.t, missing)):
+            a.setflags(write=False)
+            self._cache[d] = a
 
     q = property(lambda self: self.derivative_on_grid(0), doc="Positions on the grid, (..., N, n).")
     qd = property(lambda self: self.derivative_on_grid(1), doc="Velocities on the grid, (..., N, n).")
@@ -226,6 +301,7 @@ class Trajectory:
 
     def jet(self, order: int = MAX_ORDER) -> tuple[np.ndarray, ...]:
         """``(q, q̇, …)`` up to the derivative ``order`` on the grid, each ``(..., N, n)``."""
+        self._fill_cache(range(order + 1))
         return tuple(self.derivative_on_grid(k) for k in range(order + 1))
 
     @property
