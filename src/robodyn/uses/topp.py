@@ -16,9 +16,12 @@ linear program; a forward pass from rest takes the largest admissible ``u_i`` ke
 does); between them the torque can exceed a limit by an amount that shrinks as the grid is
 refined (O(Δs)): check the result with :func:`robodyn.inverse_dynamics_along`.
 
-Why robodyn has its own: the two-variable programs are solved exactly by enumerating the
-vertices of their polygons (vectorised, no LP library), and the torque coefficients come from
-the compiled kernels in three batched calls for the whole grid. The TOPP-RA library
+Why robodyn has its own: the two-variable programs are solved exactly by Fourier–Motzkin
+elimination (no LP library); the torque coefficients ``a, b, c`` of the whole grid come from one
+batched kernel call, and the sequential passes and the composition of the result run in C
+compiled beside that kernel (one small library per model, built and cached like every kernel;
+its C text is fixed, no user input reaches it). Without a compiler (the ``"casadi"`` backend)
+the same computations run in Python and NumPy, with the same numbers. The TOPP-RA library
 (``toppra``) is the reference in the tests and the benchmark.
 
 Friction: Coulomb friction is a constant torque along the path (ṡ ≥ 0) and is included;
@@ -32,7 +35,10 @@ reachability analysis", IEEE Trans. Robotics 34(3), 2018.
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
 import math
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,6 +52,129 @@ from robodyn.uses.trajectories import Trajectory, spline
 __all__ = ["time_optimal_scaling", "TimeOptimal"]
 
 _BIG = 1e12  # a bound on x = ṡ² and |u| that keeps every program bounded; reaching it is an error
+_MAX_PATH_ORDER = 32  # path pieces of more coefficients are composed in NumPy (the C helper's buffers)
+
+#: The C helpers appended to the coefficient kernel's library (fixed text, robodyn's own
+#: identifiers only). ``rd_topp_passes`` is :func:`_passes_python` and ``rd_topp_compose`` is
+#: :func:`_compose_python`, operation for operation (no fused multiply-adds), so that both give
+#: the same numbers.
+_TOPP_C = r"""
+/* ---- robodyn time-optimal path scaling: reachability passes, composed motion (fixed text) ---- */
+#include <math.h>
+#if defined(__clang__)
+#pragma clang fp contract(off)
+#define RD_TOPP_EXACT
+#elif defined(__GNUC__)
+#define RD_TOPP_EXACT __attribute__((optimize("fp-contract=off")))
+#else
+#define RD_TOPP_EXACT
+#endif
+
+/* Stage i (0 <= i < K1) has the m rows A u + B x <= C (row-major, m per stage) and
+   w[i] = 1/(2 delta_i). Backward: the interval [lo_i, hi_i] of x_i from which the end is
+   reachable at rest (lo_K1 = hi_K1 = 0), each bound the projection of the stage's polygon (its
+   own rows and x + 2 delta u in [lo_i+1, hi_i+1]) by Fourier-Motzkin elimination of u. Forward,
+   from x_0 = 0: the largest admissible u_i keeping x_i+1 in its interval.
+   Returns 0, else *where = the stage and 1 (the end is unreachable from it), 2 (no limit bounds
+   the speed), 3 (not reachable from rest at s = 0), 4 (no admissible acceleration, numerical). */
+RD_TOPP_EXACT int rd_topp_passes(long long K1, long long m, const double* A, const double* B, const double* C,
+                                 const double* w, double big, double* lo, double* hi, double* x, double* u,
+                                 long long* where) {
+  long long i, p, q;
+  lo[K1] = 0.0;
+  hi[K1] = 0.0;
+  for (i = K1 - 1; i >= 0; --i) {
+    const double *a = A + i * m, *b = B + i * m, *c = C + i * m;
+    double h = INFINITY, l = -INFINITY, wi = w[i], hn = hi[i + 1], ln = lo[i + 1], r, al, be;
+    int bad = 0;
+    for (p = 0; p < m; ++p) {
+      if (a[p] == 0.0) {            /* b x <= c */
+        if (b[p] > 0.0) { r = c[p] / b[p]; if (r < h) h = r; }
+        else if (b[p] < 0.0) { r = c[p] / b[p]; if (r > l) l = r; }
+        else if (c[p] < 0.0) bad = 1;
+        continue;
+      }
+      if (a[p] > 0.0) {             /* u <= pc - pb x: with every lower bound of u */
+        double pb = b[p] / a[p], pc = c[p] / a[p];
+        for (q = 0; q < m; ++q) {
+          if (!(a[q] < 0.0)) continue;
+          al = pb - b[q] / a[q];
+          be = pc - c[q] / a[q];
+          if (al > 0.0) { r = be / al; if (r < h) h = r; }
+          else if (al < 0.0) { r = be / al; if (r > l) l = r; }
+          else if (be < -1e-12 * (1.0 + fabs(be))) bad = 1;
+        }
+        al = pb - wi;               /* and u >= (lo_i+1 - x) w */
+        be = pc - ln * wi;
+      } else {                      /* u >= qc - qb x and u <= (hi_i+1 - x) w */
+        al = wi - b[p] / a[p];
+        be = hn * wi - c[p] / a[p];
+      }
+      if (al > 0.0) { r = be / al; if (r < h) h = r; }
+      else if (al < 0.0) { r = be / al; if (r > l) l = r; }
+      else if (be < 0.0) bad = 1;
+    }
+    if (bad || !(l <= h + 1e-12 * (1.0 + fabs(h)))) { *where = i; return 1; }
+    if (h >= big * 0.999) { *where = i; return 2; }
+    if (0.0 > l) l = 0.0;
+    lo[i] = l;
+    hi[i] = l > h ? l : h;
+  }
+  if (lo[0] > 1e-12 * (hi[0] > 1.0 ? hi[0] : 1.0)) { *where = 0; return 3; }
+  x[0] = 0.0;
+  for (i = 0; i < K1; ++i) {
+    const double *a = A + i * m, *b = B + i * m, *c = C + i * m;
+    double xi = x[i], wi = w[i], ub = (hi[i + 1] - xi) * wi, lb = (lo[i + 1] - xi) * wi, v, ui, xn;
+    for (p = 0; p < m; ++p) {
+      if (a[p] > 0.0) { v = c[p] / a[p] - (b[p] / a[p]) * xi; if (v < ub) ub = v; }
+      else if (a[p] < 0.0) { v = c[p] / a[p] - (b[p] / a[p]) * xi; if (v > lb) lb = v; }
+    }
+    if (lb > ub + 1e-9 * (fabs(ub) + 1.0)) { *where = i; return 4; }
+    ui = lb > ub ? lb : ub;
+    xn = xi + ui / wi;
+    if (lo[i + 1] > xn) xn = lo[i + 1];
+    if (hi[i + 1] < xn) xn = hi[i + 1];
+    x[i + 1] = xn;
+    u[i] = (xn - xi) * wi;
+  }
+  return 0;
+}
+
+/* q(s(tau)) on each stage i, joint j: the path's piece (kq coefficients, highest power first, in
+   s - x_piece; pc is (kq, P, n)) composed with s - x_piece = w0 + w1 tau + w2 tau^2 by Horner:
+   acc <- acc (w0 + w1 tau + w2 tau^2) + c_k, lowest power of tau first. out: (2 kq - 1, N, n),
+   highest power first. Returns 1 when kq is beyond the buffers. */
+#define RD_TOPP_MAXC 64
+RD_TOPP_EXACT int rd_topp_compose(long long kq, long long P, long long n, long long N, const double* pc,
+                                  const long long* piece, const double* w0, const double* w1, const double* w2,
+                                  double* out) {
+  long long i, j, k, r, len, deg = 2 * (kq - 1);
+  double acc[RD_TOPP_MAXC], nxt[RD_TOPP_MAXC], v;
+  if (kq < 1 || deg + 1 > RD_TOPP_MAXC) return 1;
+  for (i = 0; i < N; ++i) {
+    for (j = 0; j < n; ++j) {
+      const double* cp = pc + piece[i] * n + j;
+      acc[0] = cp[0];
+      len = 1;
+      for (k = 1; k < kq; ++k) {
+        for (r = 0; r < len + 2; ++r) {
+          v = 0.0;
+          if (r < len) v += acc[r] * w0[i];
+          if (r >= 1 && r - 1 < len) v += acc[r - 1] * w1[i];
+          if (r >= 2) v += acc[r - 2] * w2[i];
+          nxt[r] = v;
+        }
+        nxt[0] += cp[k * P * n];
+        len += 2;
+        for (r = 0; r < len; ++r) acc[r] = nxt[r];
+      }
+      for (r = 0; r <= deg; ++r) out[((deg - r) * N + i) * n + j] = r < len ? acc[r] : 0.0;
+    }
+  }
+  return 0;
+}
+"""
+_TOPP_C_HASH = hashlib.sha256(_TOPP_C.encode()).hexdigest()
 
 
 def _limits(value: Any, n: int, what: str, unit: str, default: np.ndarray | None) -> np.ndarray:
@@ -107,30 +236,6 @@ def _path(path: Any, n: int) -> Trajectory:
     return spline(s, w, smooth=4, rest=False)
 
 
-def _x_interval(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[float, float] | None:
-    """The interval of x for which some u satisfies ``a u + b x ≤ c`` (all rows), or ``None``.
-
-    Fourier–Motzkin elimination of u, exact: a row with ``a_p > 0`` bounds u from above by
-    ``(c_p − b_p x)/a_p``, one with ``a_q < 0`` from below; every such pair gives
-    ``(b_p/a_p − b_q/a_q) x ≤ c_p/a_p − c_q/a_q``, and rows with ``a = 0`` bound x directly.
-    The interval is the projection of the feasible polygon on the x axis.
-    """
-    pos, neg, zero = a > 0.0, a < 0.0, a == 0.0
-    rp_b, rp_c = b[pos] / a[pos], c[pos] / a[pos]
-    rq_b, rq_c = b[neg] / a[neg], c[neg] / a[neg]
-    alpha = np.concatenate([(rp_b[:, None] - rq_b[None, :]).ravel(), b[zero]])
-    beta = np.concatenate([(rp_c[:, None] - rq_c[None, :]).ravel(), c[zero]])
-    tol = 1e-12 * (1.0 + np.abs(beta))
-    up, down, flat = alpha > 0.0, alpha < 0.0, alpha == 0.0
-    if np.any(beta[flat] < -tol[flat]):
-        return None
-    hi = float(np.min(beta[up] / alpha[up])) if up.any() else math.inf
-    lo = float(np.max(beta[down] / alpha[down])) if down.any() else -math.inf
-    if lo > hi + 1e-12 * (1.0 + abs(hi)):
-        return None
-    return lo, max(hi, lo)
-
-
 def time_optimal_scaling(
     dyn: Any, path: Any, *, tau_max: Any = None, qd_max: Any = None, qdd_max: Any = None, grid: int = 200,
     samples: int | None = None,
@@ -188,43 +293,18 @@ def time_optimal_scaling(
     Acc = _limits(qdd_max, n, "qdd_max", "rad/s² or m/s²", None)
     S = traj.duration
     s = np.union1d(np.linspace(0.0, S, int(grid) + 1), traj.breakpoints)
-    q = traj.evaluate(s, 0)
-    qs = traj.evaluate(s, 1)
-    qss = traj.evaluate(s, 2)
-    # torque coefficients from the kernels (three batched calls)
-    Mt = dyn.mass_matrix(q)
-    a = np.einsum("kij,kj->ki", Mt, qs)
-    b = np.einsum("kij,kj->ki", Mt, qss) + dyn.coriolis(q, qs)
-    c = dyn.gravity(q)
+    q, qs, qss = traj._values(s, (0, 1, 2))
+    helper = _helper(dyn)
+    if helper is not None:  # the torque coefficients from one batched kernel call
+        a, b, c = helper.coefficients(q, qs, qss)
+    else:  # three (CasADi's evaluator)
+        Mt = dyn.mass_matrix(q)
+        a = np.einsum("kij,kj->ki", Mt, qs)
+        b = np.einsum("kij,kj->ki", Mt, qss) + dyn.coriolis(q, qs)
+        c = dyn.gravity(q)
     if fr is not None:
         sg = np.sign(qs)
         c = c + (0.5 * (fr.coulomb[:, 0] + fr.coulomb[:, 1]) + 0.5 * (fr.coulomb[:, 0] - fr.coulomb[:, 1]) * sg) * sg
-    # constraint rows A u + B x ≤ C at every grid point: (K, m)
-    rows_A, rows_B, rows_C = [], [], []
-
-    def add(Ar: np.ndarray, Br: np.ndarray, Cr: np.ndarray) -> None:
-        keep = ~np.isinf(Cr).all(axis=0)  # a joint without this limit: no rows
-        Cr = np.where(np.isinf(Cr), 1e30, Cr)[:, keep]  # inf where q' = 0: never binding
-        rows_A.append(Ar[:, keep]), rows_B.append(Br[:, keep]), rows_C.append(Cr)
-
-    K = s.size
-    tl = np.broadcast_to(L, (K, n))
-    add(a, b, tl - c)
-    add(-a, -b, tl + c)
-    with np.errstate(divide="ignore"):
-        vmax2 = np.where(qs != 0.0, (V / np.abs(np.where(qs != 0.0, qs, 1.0))) ** 2, np.inf)
-    add(np.zeros((K, n)), np.ones((K, n)), vmax2)
-    al = np.broadcast_to(Acc, (K, n))
-    add(qs, qss, al)
-    add(-qs, -qss, al)
-    # bounds that keep the programs bounded: x ≥ 0, x ≤ BIG, |u| ≤ BIG
-    add(np.zeros((K, 1)), -np.ones((K, 1)), np.zeros((K, 1)))
-    add(np.zeros((K, 1)), np.ones((K, 1)), np.full((K, 1), _BIG))
-    add(np.ones((K, 1)), np.zeros((K, 1)), np.full((K, 1), _BIG))
-    add(-np.ones((K, 1)), np.zeros((K, 1)), np.full((K, 1), _BIG))
-    A = np.concatenate(rows_A, axis=1)
-    B = np.concatenate(rows_B, axis=1)
-    C = np.concatenate(rows_C, axis=1)
 
     # stage feasibility at x = 0 (at rest: only c must fit) — a clear message when it does not
     rest_bad = np.any(np.abs(c) > L * (1.0 + 1e-12), axis=1)
@@ -236,24 +316,195 @@ def time_optimal_scaling(
             f"beyond its limit {L[j]:.6g}: no motion along this path stays within the limits"
         )
 
+    A, B, C = _rows(a[:-1], b[:-1], c[:-1], qs[:-1], qss[:-1], L, V, Acc)
     delta = np.diff(s)
-    lo, hi, x, u = _passes(A[:-1], B[:-1], C[:-1], delta, s)
+    if helper is not None:
+        lo, hi, x, u = helper.passes(A, B, C, delta, s)
+    else:
+        lo, hi, x, u = _passes_python(A, B, C, delta, s)
     sd = np.sqrt(np.maximum(x, 0.0))
     dt = 2 * delta / np.maximum(sd[:-1] + sd[1:], 1e-300)
     if not np.all(np.isfinite(dt)):
         raise SolverError("time_optimal_scaling: a stage with zero speed at both ends (the limits allow no motion)")
     t = np.concatenate([[0.0], np.cumsum(dt)])
-    motion = _compose(traj, s, sd, u, t, samples)
+    motion = _compose(traj, s, sd, u, t, samples, helper)
     return TimeOptimal(motion, float(t[-1]), s, sd, u, t, np.stack([lo, hi], axis=1))
 
 
-def _passes(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
+def _rows(a: np.ndarray, b: np.ndarray, c: np.ndarray, qs: np.ndarray, qss: np.ndarray, L: np.ndarray,
+          V: np.ndarray, Acc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The limits at the stages' grid points as rows ``A u + B x ≤ C``, each ``(K − 1, m)``.
+
+    Per joint with a finite limit: ``±(a u + b x + c) ≤ τ_max`` (two rows), ``x ≤ (q̇_max/|q'|)²``
+    (one; ``1e30`` where ``q' = 0``: never binding), ``±(q' u + q'' x) ≤ q̈_max`` (two); then
+    ``x ≥ 0``, ``x ≤ BIG``, ``|u| ≤ BIG``, which keep every program bounded.
+    """
+    K1 = a.shape[0]
+    fL, fA = np.isfinite(L), np.isfinite(Acc)
+    with np.errstate(divide="ignore"):
+        vmax2 = np.where(qs != 0.0, (V / np.abs(np.where(qs != 0.0, qs, 1.0))) ** 2, np.inf)
+    inf_v = np.isinf(vmax2)
+    fV = ~inf_v.all(axis=0)
+    nT, nV, nA = int(fL.sum()), int(fV.sum()), int(fA.sum())
+    m = 2 * nT + nV + 2 * nA + 4
+    A, B, C = np.empty((K1, m)), np.empty((K1, m)), np.empty((K1, m))
+    o = 0
+    if nT:
+        aT, bT, cT, LT = (a, b, c, L) if nT == a.shape[1] else (a[:, fL], b[:, fL], c[:, fL], L[fL])
+        A[:, o:o + nT], B[:, o:o + nT], C[:, o:o + nT] = aT, bT, LT - cT
+        o += nT
+        np.negative(aT, out=A[:, o:o + nT]), np.negative(bT, out=B[:, o:o + nT])
+        C[:, o:o + nT] = LT + cT
+        o += nT
+    if nV:
+        A[:, o:o + nV], B[:, o:o + nV] = 0.0, 1.0
+        C[:, o:o + nV] = np.where(inf_v[:, fV], 1e30, vmax2[:, fV])
+        o += nV
+    if nA:
+        sA, ssA, AA = (qs, qss, Acc) if nA == qs.shape[1] else (qs[:, fA], qss[:, fA], Acc[fA])
+        A[:, o:o + nA], B[:, o:o + nA], C[:, o:o + nA] = sA, ssA, AA
+        o += nA
+        np.negative(sA, out=A[:, o:o + nA]), np.negative(ssA, out=B[:, o:o + nA])
+        C[:, o:o + nA] = AA
+        o += nA
+    # x ≥ 0, x ≤ BIG, u ≤ BIG, −u ≤ BIG
+    A[:, o:], B[:, o:], C[:, o:] = (0.0, 0.0, 1.0, -1.0), (-1.0, 1.0, 0.0, 0.0), (0.0, _BIG, _BIG, _BIG)
+    return A, B, C
+
+
+def _unreachable(s: np.ndarray, i: int) -> SolverError:
+    return SolverError(
+        f"time_optimal_scaling: the end cannot be reached at rest from s = {s[i]:.4g} "
+        "within the limits (the path is not feasible there)"
+    )
+
+
+def _unbounded() -> ArgumentError:
+    return ArgumentError("time_optimal_scaling: no limit bounds the speed along the path; give tau_max, qd_max or qdd_max")
+
+
+def _not_from_rest() -> SolverError:
+    return SolverError("time_optimal_scaling: the path cannot be followed from rest within the limits")
+
+
+def _no_acceleration(s: np.ndarray, i: int) -> SolverError:
+    return SolverError(f"time_optimal_scaling: no admissible acceleration at s = {s[i]:.4g} (numerical)")
+
+
+# ---------------------------------------------------------------------------- the compiled helper
+class _Helper:
+    """The compiled pieces of one model: the coefficient kernel ``(q, q', q'') -> (a, b, c)``
+    and, in its library, ``rd_topp_passes`` and ``rd_topp_compose`` (:data:`_TOPP_C`)."""
+
+    def __init__(self, kernel: Any, lib: ctypes.CDLL) -> None:
+        self.kernel = kernel
+        ll, vp, dbl = ctypes.c_longlong, ctypes.c_void_p, ctypes.c_double
+        self._passes = lib.rd_topp_passes
+        self._passes.argtypes = [ll, ll, vp, vp, vp, vp, dbl, vp, vp, vp, vp, vp]
+        self._passes.restype = ctypes.c_int
+        self._compose = lib.rd_topp_compose
+        self._compose.argtypes = [ll, ll, ll, ll, vp, vp, vp, vp, vp, vp]
+        self._compose.restype = ctypes.c_int
+
+    def coefficients(self, q: np.ndarray, qs: np.ndarray, qss: np.ndarray) -> tuple[np.ndarray, ...]:
+        return tuple(self.kernel(q, qs, qss))
+
+    def passes(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:func:`_passes_python` in C."""
+        K1, m = A.shape
+        w = 1.0 / (2.0 * delta)
+        lo, hi, x = np.empty(K1 + 1), np.empty(K1 + 1), np.empty(K1 + 1)
+        u = np.empty(K1)
+        where = ctypes.c_longlong(-1)
+        status = self._passes(K1, m, A.ctypes.data, B.ctypes.data, C.ctypes.data, w.ctypes.data, _BIG,
+                              lo.ctypes.data, hi.ctypes.data, x.ctypes.data, u.ctypes.data, ctypes.byref(where))
+        if status == 1:
+            raise _unreachable(s, where.value)
+        if status == 2:
+            raise _unbounded()
+        if status == 3:
+            raise _not_from_rest()
+        if status == 4:
+            raise _no_acceleration(s, where.value)
+        return lo, hi, x, u
+
+    def compose(self, pc: np.ndarray, piece: np.ndarray, w0: np.ndarray, w1: np.ndarray, w2: np.ndarray) -> np.ndarray | None:
+        """:func:`_compose_python`'s coefficients in C (``None`` when the path's pieces are too long)."""
+        kq, P, n = pc.shape
+        N = piece.size
+        if kq > _MAX_PATH_ORDER:
+            return None
+        out = np.empty((2 * kq - 1, N, n))
+        status = self._compose(kq, P, n, N, pc.ctypes.data, piece.ctypes.data, w0.ctypes.data, w1.ctypes.data,
+                               w2.ctypes.data, out.ctypes.data)
+        return out if status == 0 else None
+
+
+_helpers: dict[str, _Helper | None] = {}
+_helpers_lock = threading.Lock()
+
+
+def _coefficient_spec() -> Any:
+    from robodyn.graphs.registry import KernelSpec, Output
+
+    unit = "N·m (R) or N (P)"
+    return KernelSpec(
+        "topp_coefficients", ("q", "qd", "qdd"),
+        (Output("a", ("n",), unit + " per unit of s̈", "(M + B_m) q'"),
+         Output("b", ("n",), unit + " per unit of ṡ²", "(M + B_m) q'' + c(q, q')"),
+         Output("c", ("n",), unit, "g(q)")),
+        _coefficient_graph,
+        "The torque ``τ = a s̈ + b ṡ² + c`` along a path ``q(s)`` at ``(q, q', q'')``: ``a = (M + B_m) q'``, "
+        "``b = (M + B_m) q'' + c(q, q')``, ``c = g(q)``.",
+        "CRBA (+ B_m) and Newton–Euler",
+    )
+
+
+def _coefficient_graph(m: Any, q: Any, qs: Any, qss: Any) -> tuple[Any, Any, Any]:
+    import casadi as ca
+
+    M = m.mass_matrix(q)
+    return (ca.mtimes(M, qs), ca.mtimes(M, qss) + m.terms.rigid_torque(q, qs, None, gravity=False),
+            m.terms.rigid_torque(q, None, None))
+
+
+def _helper(dyn: Any) -> _Helper | None:
+    """The compiled helper of ``dyn``'s model, built (or loaded from the kernel cache) on first
+    use; ``None`` on CasADi's evaluator or when no folder can hold the library."""
+    if dyn.backend != "compiled":
+        return None
+    key = dyn.fingerprint
+    with _helpers_lock:
+        if key in _helpers:
+            return _helpers[key]
+        from robodyn.graphs.registry import build_function
+        from robodyn.kernels import build as _build
+        from robodyn.kernels.dynamics import make_kernel
+
+        spec = _coefficient_spec()
+        fp = hashlib.sha256("\0".join([dyn.fingerprint, "topp", _TOPP_C_HASH, repr(spec.outputs)]).encode()).hexdigest()
+        try:
+            libs = _build.kernel_library(f"rd_{spec.name}", fp, lambda: build_function(dyn.terms, spec),
+                                         extra_driver=_TOPP_C)
+        except _build._NoWritableFolder:
+            helper = None  # rd.dynamics has warned about the folder; the NumPy passes run instead
+        else:
+            helper = _Helper(make_kernel(spec, dyn.terms.dims, libs=libs, threads=dyn.threads), libs[0])
+        _helpers[key] = helper
+        return helper
+
+
+def _passes_python(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
     """The backward (controllable sets) and forward (greedy) passes of reachability analysis.
 
     Stage i has the rows ``A u + B x ≤ C`` (its limits) and ``lo_{i+1} ≤ x + 2Δ_i u ≤ hi_{i+1}``.
-    The part of :func:`_x_interval` that needs only the stage's own rows (their pairs, for every
-    stage at once) is computed before the sequential pass, which then adds the pairs with the
-    two rows of ``K_{i+1}`` — a few vector operations per stage.
+    The interval of x_i is the projection of that polygon by Fourier–Motzkin elimination of u
+    (exact): a row with ``a_p > 0`` bounds u from above by ``(c_p − b_p x)/a_p``, one with
+    ``a_q < 0`` from below; every such pair gives ``(b_p/a_p − b_q/a_q) x ≤ c_p/a_p − c_q/a_q``,
+    and rows with ``a = 0`` bound x directly. The part that needs only the stage's own rows
+    (their pairs, for every stage at once) is computed before the sequential pass, which then
+    adds the pairs with the two rows of ``K_{i+1}``. The compiled helper (``rd_topp_passes``)
+    is the same computation in C; this one runs on CasADi's evaluator (no compiler).
     """
     K1 = A.shape[0]  # stages
     pos, neg, zero = A > 0.0, A < 0.0, A == 0.0
@@ -286,10 +537,7 @@ def _passes(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: n
     hi_l, lo_l, bad_l = hi_f.tolist(), lo_f.tolist(), bad_f.tolist()
 
     def unreachable(i: int) -> SolverError:
-        return SolverError(
-            f"time_optimal_scaling: the end cannot be reached at rest from s = {s[i]:.4g} "
-            "within the limits (the path is not feasible there)"
-        )
+        return _unreachable(s, i)
 
     lo = [0.0] * (K1 + 1)
     hi = [0.0] * (K1 + 1)  # K_N = {0}: rest at the end
@@ -319,11 +567,11 @@ def _passes(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: n
         if not l_ <= h + 1e-12 * (1.0 + abs(h)):
             raise unreachable(i)
         if h >= _BIG * 0.999:
-            raise ArgumentError("time_optimal_scaling: no limit bounds the speed along the path; give tau_max, qd_max or qdd_max")
+            raise _unbounded()
         l_ = max(l_, 0.0)
         lo[i], hi[i] = l_, max(h, l_)
     if lo[0] > 1e-12 * max(hi[0], 1.0):
-        raise SolverError("time_optimal_scaling: the path cannot be followed from rest within the limits")
+        raise _not_from_rest()
 
     # forward pass: the largest u keeping x_{i+1} in K_{i+1}
     x = [0.0] * (K1 + 1)
@@ -337,7 +585,7 @@ def _passes(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: n
         for qb, qc in Q[i]:
             lb = max(lb, qc - qb * xi)
         if lb > ub + 1e-9 * (abs(ub) + 1.0):
-            raise SolverError(f"time_optimal_scaling: no admissible acceleration at s = {s[i]:.4g} (numerical)")
+            raise _no_acceleration(s, i)
         ui = max(ub, lb)
         xn = min(max(xi + ui / wi, lo[i + 1]), hi[i + 1])
         x[i + 1] = xn
@@ -346,26 +594,38 @@ def _passes(A: np.ndarray, B: np.ndarray, C: np.ndarray, delta: np.ndarray, s: n
     return lo, hi, x, u
 
 
-def _compose(traj: Trajectory, s: np.ndarray, sd: np.ndarray, u: np.ndarray, t: np.ndarray, samples: int | None) -> Trajectory:
+def _compose(traj: Trajectory, s: np.ndarray, sd: np.ndarray, u: np.ndarray, t: np.ndarray, samples: int | None,
+             helper: _Helper | None = None) -> Trajectory:
     """``q(s(t))`` as exact piecewise polynomials: on each stage ``s(τ) = s_i + ṡ_i τ + ½ u_i τ²``
     and the path is one polynomial piece of ``traj`` (its breakpoints are grid points)."""
     pp = traj.pp
-    deg_q = pp.c.shape[0] - 1
-    deg = 2 * deg_q
-    N = s.size - 1
-    n = traj.n
     piece = np.clip(np.searchsorted(pp.x, s[:-1], side="right") - 1, 0, pp.x.size - 2)
-    cq = pp.c[:, piece, :]  # (deg_q + 1, N, n), highest power first, in (s − x_b)
     # (s − x_b)(τ) = w0 + w1 τ + w2 τ², per stage
-    w = np.stack([s[:-1] - pp.x[piece], sd[:-1], 0.5 * u])[:, :, None]  # (3, N, 1)
-    acc = cq[0][None].copy()  # Horner in τ, lowest power first: acc = acc · w + c_m
+    w0, w1, w2 = s[:-1] - pp.x[piece], sd[:-1], 0.5 * u
+    c = None
+    if helper is not None:
+        c = helper.compose(np.ascontiguousarray(pp.c, dtype=float), piece.astype(np.int64), w0,
+                           np.ascontiguousarray(w1), w2)
+    if c is None:
+        c = _compose_python(pp.c, piece, w0, w1, w2)
+    return Trajectory(PPoly(c, t, extrapolate=False), samples=samples)
+
+
+def _compose_python(pc: np.ndarray, piece: np.ndarray, w0: np.ndarray, w1: np.ndarray, w2: np.ndarray) -> np.ndarray:
+    """The coefficients ``(2 deg_q + 1, N, n)`` (highest power first) of the path's pieces
+    ``pc[:, piece]`` composed with ``w0 + w1 τ + w2 τ²``: Horner in τ, lowest power first,
+    ``acc ← acc · (w0 + w1 τ + w2 τ²) + c_m`` (``rd_topp_compose`` in C)."""
+    deg_q = pc.shape[0] - 1
+    N, n = piece.size, pc.shape[2]
+    cq = pc[:, piece, :]  # (deg_q + 1, N, n), highest power first, in (s − x_b)
+    w = np.stack([w0, w1, w2])[:, :, None]  # (3, N, 1)
+    acc = cq[0][None].copy()
     for m in range(1, deg_q + 1):
         nxt = np.zeros((acc.shape[0] + 2, N, n))
         for j in range(3):
             nxt[j: j + acc.shape[0]] += acc * w[j]
         nxt[0] += cq[m]
         acc = nxt
-    coef = np.zeros((deg + 1, N, n))
+    coef = np.zeros((2 * deg_q + 1, N, n))
     coef[: acc.shape[0]] = acc
-    c = coef[::-1]  # PPoly: highest power first
-    return Trajectory(PPoly(c, t, extrapolate=False), samples=samples)
+    return coef[::-1]  # PPoly: highest power first
