@@ -124,3 +124,50 @@ def test_bad_limits_are_robodyn_errors(dyn):
         time_optimal_scaling(dyn, WAYPOINTS, tau_max=50.0, qdd_max=["a", "b"])
     with pytest.raises(rd.ShapeError, match=r"qd_max must be a scalar or have shape \(2,\)"):
         rd.optimal_motion(dyn, WAYPOINTS[0], WAYPOINTS[-1], tau_max=50.0, qd_max=[1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("limits", [
+    dict(L=[40.0, 15.0], V=[np.inf, np.inf], A=[np.inf, np.inf]),
+    dict(L=[60.0, 20.0], V=[4.0, 4.0], A=[20.0, 15.0]),
+    dict(L=[np.inf, 25.0], V=[1.0, np.inf], A=[3.0, np.inf]),
+])
+def test_the_compiled_passes_and_composition_are_the_python_ones_to_the_last_bit(dyn, limits):
+    from robodyn.uses import topp
+
+    helper = topp._helper(dyn)
+    if helper is None:
+        pytest.skip("no compiled kernels")
+    path = topp._path(WAYPOINTS, 2)
+    s = np.union1d(np.linspace(0.0, path.duration, 151), path.breakpoints)
+    q, qs, qss = path._values(s, (0, 1, 2))
+    a, b, c = helper.coefficients(q, qs, qss)
+    # the one kernel's coefficients are those of the three registry kernels
+    M = dyn.mass_matrix(q)
+    np.testing.assert_allclose(a, np.einsum("kij,kj->ki", M, qs), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(b, np.einsum("kij,kj->ki", M, qss) + dyn.coriolis(q, qs), rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(c, dyn.gravity(q), rtol=1e-13, atol=1e-13)
+    A, B, C = topp._rows(a[:-1], b[:-1], c[:-1], qs[:-1], qss[:-1], *(np.array(limits[k]) for k in "LVA"))
+    delta = np.diff(s)
+    ours, ref = helper.passes(A, B, C, delta, s), topp._passes_python(A, B, C, delta, s)
+    assert all(np.array_equal(x, y) for x, y in zip(ours, ref))
+    x, u = ref[2], ref[3]
+    assert x[0] == 0.0 and x[-1] == 0.0 and np.all(x[1:-1] > 0.0)
+    pp = path.pp
+    piece = np.clip(np.searchsorted(pp.x, s[:-1], side="right") - 1, 0, pp.x.size - 2)
+    w = (s[:-1] - pp.x[piece], np.sqrt(x[:-1]), 0.5 * u)
+    assert np.array_equal(helper.compose(np.ascontiguousarray(pp.c), piece.astype(np.int64), *w),
+                          topp._compose_python(pp.c, piece, *w))
+
+
+def test_casadis_evaluator_gives_the_same_motion(dyn):
+    """Without compiled kernels the coefficients come from three kernel calls and the passes run
+    in Python: the same minimum time (to rounding) and the same errors."""
+    slow = rd.dynamics(rd.models.planar_2r(), backend="casadi")
+    for limits in (dict(tau_max=[40.0, 15.0]), dict(tau_max=[60.0, 20.0], qd_max=[4.0, 4.0], qdd_max=[20.0, 15.0])):
+        a = time_optimal_scaling(dyn, WAYPOINTS, grid=120, **limits)
+        b = time_optimal_scaling(slow, WAYPOINTS, grid=120, **limits)
+        assert a.duration == pytest.approx(b.duration, rel=1e-12)
+        np.testing.assert_allclose(a.sd, b.sd, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(a.trajectory.pp.c, b.trajectory.pp.c, rtol=1e-9, atol=1e-10)
+    with pytest.raises(rd.ArgumentError, match="no limit bounds the speed"):
+        time_optimal_scaling(slow, WAYPOINTS, grid=20)

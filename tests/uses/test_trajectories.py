@@ -197,3 +197,32 @@ def test_bad_trajectory_files_name_the_file(tmp_path):
     p.write_text("")
     with pytest.raises(rd.DescriptionError, match="must end in .npz or .csv"):
         tr.load(p)
+
+
+def _scipy(traj, t, d):
+    """SciPy's own evaluation of the trajectory's PPoly, ``(..., N, n)``."""
+    return np.moveaxis(traj.pp(np.asarray(t, float), nu=d), 0, -2)
+
+
+@pytest.mark.parametrize("name", list(builders()) + ["batch", "one_piece_7_joints", "many_pieces"])
+def test_the_fast_evaluation_is_scipys_to_the_last_bit(name):
+    rng = np.random.default_rng(11)
+    if name == "batch":
+        traj = tr.cubic(rng.normal(size=(3, 2, 4)), rng.normal(size=(3, 2, 4)), 1.3, samples=57)
+    elif name == "one_piece_7_joints":
+        traj = tr.quintic(np.zeros(7), rng.normal(size=7), 2.0, samples=10_000)
+    elif name == "many_pieces":  # more pieces than the per-piece path takes: SciPy's search
+        traj = tr.from_samples(np.linspace(0.0, 1.0, 300), rng.normal(size=(300, 2)))
+    else:
+        traj = builders()[name].with_grid(samples=777)
+    for d in range(7):  # beyond the degree too (exact zeros)
+        got = traj.evaluate(traj.t, d)
+        assert got.flags.c_contiguous and got.shape == traj.batch_shape + (traj.t.size, traj.n)
+        assert np.array_equal(got, _scipy(traj, traj.t, d)), (name, d)
+        assert not np.signbit(got[got == 0.0]).any()  # SciPy's sums start at +0.0
+    assert all(np.array_equal(a, _scipy(traj, traj.t, d)) for d, a in enumerate(traj.jet(4)))
+    # unsorted times (SciPy's search) and a scalar time
+    t = traj.t[::-1][::7]
+    assert np.array_equal(traj.evaluate(t, 1), _scipy(traj, t, 1))
+    assert np.array_equal(traj.evaluate(0.3 * traj.duration, 2), _scipy(traj, [0.3 * traj.duration], 2)[..., 0, :])
+
