@@ -1,6 +1,6 @@
 """Timing of the trajectory uses against their targets and against TOPP-RA, in one process.
 
-Run:  .venv/bin/pip install -e ".[bench]" && .venv/bin/python benchmarks/bench_uses.py
+Run:  .venv/bin/pip install -e ".[bench]" && .venv/bin/python benchmarks/bench_uses.py [--only topp,along]
 
 Issue 11's targets (medians of interleaved repeats; the machine's CPU count printed beside):
 
@@ -80,14 +80,22 @@ def topp_vs_toppra(repeats: int) -> list[str]:
 
 
 def along(repeats: int) -> list[str]:
+    """The whole call from a fresh trajectory (its samples q, q̇, q̈ evaluated inside, as a user
+    meets it), interleaved with the same call on samples evaluated before and with its two
+    kernel calls alone (what the rest is overhead on)."""
     panda = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
     dyn = rd.dynamics(panda)
     q0 = np.zeros(7)
     qf = np.array([0.5, -0.4, 0.3, -2.0, 0.2, 1.6, 0.8])
     traj = rd.trajectories.quintic(q0, qf, 2.0, samples=10_000)
-    traj.jet(2)  # the samples exist before timing (they belong to the trajectory)
-    (t,) = interleaved([lambda: rd.inverse_dynamics_along(dyn, traj)], repeats)
-    return [f"inverse dynamics along a 10⁴-sample Panda trajectory: {t * 1e3:.2f} ms (target < 3 ms)"]
+    q, qd, qdd = traj.jet(2)
+    whole = lambda: rd.inverse_dynamics_along(dyn, traj.with_grid(samples=10_000))  # noqa: E731
+    prepared = lambda: rd.inverse_dynamics_along(dyn, traj)  # noqa: E731
+    kernels = lambda: (dyn.inverse_dynamics(q, qd, qdd), dyn.gravity(q))  # noqa: E731
+    a, b, c = interleaved([whole, prepared, kernels], repeats)
+    return [f"inverse dynamics along a 10⁴-sample Panda trajectory (target < 3 ms): {a * 1e3:.2f} ms for the "
+            f"whole call (trajectory evaluation included), {b * 1e3:.2f} ms on samples evaluated before; "
+            f"its two kernel calls alone {c * 1e3:.2f} ms"]
 
 
 def optimal(repeats: int) -> list[str]:
@@ -111,15 +119,21 @@ def optimal(repeats: int) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--only", default="topp,along,optimal", help="comma-separated sections (default: all)")
     args = ap.parse_args(argv)
+    only = set(args.only.split(","))
+    load = ", load average %.2f %.2f %.2f" % os.getloadavg() if hasattr(os, "getloadavg") else ""
     print(f"# robodyn {rd.__version__} uses — {time.strftime('%Y-%m-%d')} — {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs, Python {platform.python_version()}; medians of {args.repeats} interleaved repeats\n")
-    print("## time-optimal path scaling (planar 2R, |τ| ≤ (40, 15) N·m)\n")
-    print("\n".join(topp_vs_toppra(args.repeats)))
-    print("\n## inverse dynamics along a trajectory\n")
-    print("\n".join(along(args.repeats)))
-    print("\n## optimal motion\n")
-    print("\n".join(optimal(args.repeats)))
+          f"{os.cpu_count()} CPUs{load}, Python {platform.python_version()}; medians of {args.repeats} interleaved repeats\n")
+    if "topp" in only:
+        print("## time-optimal path scaling (planar 2R, |τ| ≤ (40, 15) N·m)\n")
+        print("\n".join(topp_vs_toppra(args.repeats)) + "\n")
+    if "along" in only:
+        print("## inverse dynamics along a trajectory\n")
+        print("\n".join(along(args.repeats)) + "\n")
+    if "optimal" in only:
+        print("## optimal motion\n")
+        print("\n".join(optimal(args.repeats)))
     return 0
 
 

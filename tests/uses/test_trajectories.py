@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.interpolate import PPoly
 
 import robodyn as rd
 from robodyn.uses import trajectories as tr
@@ -204,13 +205,16 @@ def _scipy(traj, t, d):
     return np.moveaxis(traj.pp(np.asarray(t, float), nu=d), 0, -2)
 
 
-@pytest.mark.parametrize("name", list(builders()) + ["batch", "one_piece_7_joints", "many_pieces"])
+@pytest.mark.parametrize("name", list(builders()) + ["batch", "one_piece_7_joints", "many_pieces", "negative_zeros"])
 def test_the_fast_evaluation_is_scipys_to_the_last_bit(name):
     rng = np.random.default_rng(11)
     if name == "batch":
         traj = tr.cubic(rng.normal(size=(3, 2, 4)), rng.normal(size=(3, 2, 4)), 1.3, samples=57)
     elif name == "one_piece_7_joints":
         traj = tr.quintic(np.zeros(7), rng.normal(size=7), 2.0, samples=10_000)
+    elif name == "negative_zeros":  # −0.0 coefficients: SciPy's sums give +0.0
+        c = np.array([[[-0.0, 1.0]], [[-0.0, -0.0]], [[-0.0, 2.0]]])
+        traj = rd.Trajectory(PPoly(c, [0.0, 1.0]), samples=11)
     elif name == "many_pieces":  # more pieces than the per-piece path takes: SciPy's search
         traj = tr.from_samples(np.linspace(0.0, 1.0, 300), rng.normal(size=(300, 2)))
     else:
@@ -218,8 +222,8 @@ def test_the_fast_evaluation_is_scipys_to_the_last_bit(name):
     for d in range(7):  # beyond the degree too (exact zeros)
         got = traj.evaluate(traj.t, d)
         assert got.flags.c_contiguous and got.shape == traj.batch_shape + (traj.t.size, traj.n)
-        assert np.array_equal(got, _scipy(traj, traj.t, d)), (name, d)
-        assert not np.signbit(got[got == 0.0]).any()  # SciPy's sums start at +0.0
+        ref = _scipy(traj, traj.t, d)
+        assert np.array_equal(got, ref) and np.array_equal(np.signbit(got), np.signbit(ref)), (name, d)
     assert all(np.array_equal(a, _scipy(traj, traj.t, d)) for d, a in enumerate(traj.jet(4)))
     # unsorted times (SciPy's search) and a scalar time
     t = traj.t[::-1][::7]

@@ -229,18 +229,22 @@ def inverse_dynamics_along(dyn: Any, traj: Trajectory, *, tau_max: Any = None) -
     if isinstance(dyn, ElasticDynamics):
         return _elastic_along(dyn, traj, tau_max)
     limits = torque_limits(dyn, tau_max)
-    q, qd, qdd = traj.q, traj.qd, traj.qdd
+    q, qd, qdd = traj.jet(2)  # one pass over the trajectory's pieces for the three
     robot = getattr(dyn, "robot", None)
     has_friction = robot is not None and robot.friction is not None
     z = lugre_states(dyn, traj.t, qd) if is_lugre(dyn) else None
     if z is None:
         tau = dyn.inverse_dynamics(q, qd, qdd)
-        fr = dyn.friction_torque(qd) if has_friction else np.zeros_like(traj.q)
+        fr = dyn.friction_torque(qd) if has_friction else None
     else:
         tau = dyn.inverse_dynamics(q, qd, qdd, z)
         fr = dyn.friction_torque(qd, z)
     g = dyn.gravity(q)
-    inertial = tau - g - fr
+    inertial = np.subtract(tau, g)
+    if fr is None:
+        fr = np.zeros(tau.shape)  # (τ − g − 0 is τ − g to the last bit)
+    else:
+        inertial -= fr
     for a in (tau, g, fr, inertial):
         a.setflags(write=False)
     return TorqueProfile(traj, traj.t, tau, g, fr, inertial, limits, coordinate_names(dyn), dyn, has_friction, z)

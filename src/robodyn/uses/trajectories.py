@@ -261,16 +261,22 @@ class Trajectory:
             for out, d in zip(outs, orders):
                 if d >= k:
                     continue  # beyond the degree: exact zeros
-                for p in range(d, k):
+                first = cr[d, j] * _FALLING[d, 0]  # z_0 = 1: the first term is c_d d! (as (c_d · 1) d!)
+                if d + 1 == k:
+                    acc[...] = first[:, None]
+                for p in range(d + 1, k):
                     f = float(_FALLING[d, p - d])
                     exact = bool(_POWER_OF_2[d, p - d])
-                    dest = acc if p == d else term
+                    dest = acc if p == d + 1 else term
                     np.multiply((cr[p, j] * f if exact and f != 1.0 else cr[p, j])[:, None], Z[p - d], out=dest)
                     if not exact:
                         dest *= f
-                    if p > d:
+                    if p == d + 1:
+                        acc += first[:, None]  # t_0 + t_1 = t_1 + t_0 (exactly)
+                    else:
                         acc += term
-                acc += 0.0  # the sum from +0.0: a zero is +0.0 (the partial sums differ at most so)
+                if np.any((first == 0.0) & np.signbit(first)):
+                    acc += 0.0  # SciPy's sum starts at +0.0: only a −0.0 first term can leave a −0.0
                 out[lo:hi] = acc.T
         if not tail[:-1]:
             return outs  # (N, n): one trajectory
