@@ -239,7 +239,7 @@ class Trajectory:
                 starts = None
         if starts is None:
             return [np.ascontiguousarray(np.moveaxis(pp(t, nu=d), 0, -2)) for d in orders]
-        outs = [np.zeros((N, width)) for _ in orders]
+        outs = [np.empty((N, width)) if d < k else np.zeros((N, width)) for d in orders]  # every row is written
         cr = c.reshape(k, m, width)[::-1]  # lowest power first: cr[p, j] multiplies (t − x_j)^p
         for j in range(m):
             lo, hi = int(starts[j]), int(starts[j + 1])
