@@ -82,20 +82,24 @@ def topp_vs_toppra(repeats: int) -> list[str]:
 def along(repeats: int) -> list[str]:
     """The whole call from a fresh trajectory (its samples q, q̇, q̈ evaluated inside, as a user
     meets it), interleaved with the same call on samples evaluated before and with its two
-    kernel calls alone (what the rest is overhead on)."""
+    kernel calls alone (what the rest is overhead on); with the default threads and with one
+    (on a loaded machine a threaded batch waits for its slowest thread)."""
     panda = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
-    dyn = rd.dynamics(panda)
     q0 = np.zeros(7)
     qf = np.array([0.5, -0.4, 0.3, -2.0, 0.2, 1.6, 0.8])
     traj = rd.trajectories.quintic(q0, qf, 2.0, samples=10_000)
     q, qd, qdd = traj.jet(2)
-    whole = lambda: rd.inverse_dynamics_along(dyn, traj.with_grid(samples=10_000))  # noqa: E731
-    prepared = lambda: rd.inverse_dynamics_along(dyn, traj)  # noqa: E731
-    kernels = lambda: (dyn.inverse_dynamics(q, qd, qdd), dyn.gravity(q))  # noqa: E731
-    a, b, c = interleaved([whole, prepared, kernels], repeats)
-    return [f"inverse dynamics along a 10⁴-sample Panda trajectory (target < 3 ms): {a * 1e3:.2f} ms for the "
-            f"whole call (trajectory evaluation included), {b * 1e3:.2f} ms on samples evaluated before; "
-            f"its two kernel calls alone {c * 1e3:.2f} ms"]
+    out = []
+    for threads in (None, 1):
+        dyn = rd.dynamics(panda, threads=threads)
+        whole = lambda: rd.inverse_dynamics_along(dyn, traj.with_grid(samples=10_000))  # noqa: E731
+        prepared = lambda: rd.inverse_dynamics_along(dyn, traj)  # noqa: E731
+        kernels = lambda: (dyn.inverse_dynamics(q, qd, qdd), dyn.gravity(q))  # noqa: E731
+        a, b, c = interleaved([whole, prepared, kernels], repeats)
+        out.append(f"inverse dynamics along a 10⁴-sample Panda trajectory, {dyn.threads or 'default'} thread(s) "
+                   f"(target < 3 ms): {a * 1e3:.2f} ms for the whole call (trajectory evaluation included), "
+                   f"{b * 1e3:.2f} ms on samples evaluated before; its two kernel calls alone {c * 1e3:.2f} ms")
+    return out
 
 
 def optimal(repeats: int) -> list[str]:
