@@ -393,11 +393,6 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
     """((CasADi's code, the driver), the vector code between them) of :func:`c_source`."""
     if fn.n_in() < 1 or fn.n_out() < 1:
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
-    cg = ca.CodeGenerator(
-        "rd_kernel.c",
-        {"with_header": False, "casadi_real": "double", "casadi_int": "long long int", "verbose": False},
-    )
-    cg.add(fn)
     driver = _DRIVER.format(
         fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(),
         in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
@@ -406,9 +401,19 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
     if level is None:
         level = _simd.cpu_level()
     lanes = _simd.LANES[level]
-    code = cg.dump()
-    large = len(code) + len(driver) + len(extra_driver) > _LARGE_SOURCE  # compiled at -O1 (see _flags)
-    block = _simd.block_source(fn, lanes, quick_build=large and _QUICK_BLOCKS) if lanes > 1 else None
+    # the scalar path (single calls, a batch's remainder): robodyn's own code from the SX
+    # instruction list, in pieces (simd.scalar_source), else CasADi's code
+    scalar = _simd.scalar_source(fn) if _OWN_SCALAR else None
+    if scalar is not None:
+        code = _simd.SCALAR_MATH + "\n" + scalar + "\n" + _SCALAR_ENTRY.format(fn=fn.name())
+    else:
+        cg = ca.CodeGenerator(
+            "rd_kernel.c",
+            {"with_header": False, "casadi_real": "double", "casadi_int": "long long int", "verbose": False},
+        )
+        cg.add(fn)
+        code = cg.dump()
+    block = _simd.block_source(fn, lanes) if lanes > 1 else None
     if block is None:
         lanes = 1
         if _simd.LANES[level] > 1:
@@ -454,8 +459,21 @@ def code_version() -> str:
     return h.hexdigest()
 
 
-_QUICK_BLOCKS = True  # the block function of a large kernel unoptimised (see simd.block_source)
+_OWN_SCALAR = True  # the scalar path from robodyn's generator (simd.scalar_source), not CasADi's C code
 _LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
+
+#: CasADi's entry points over robodyn's scalar code (the driver and the rollout loops call them)
+_SCALAR_ENTRY = r"""
+static int {fn}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w) {{
+  *sz_arg = 0; *sz_res = 0; *sz_iw = 0; *sz_w = 0;
+  return 0;
+}}
+static int {fn}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {{
+  (void)iw; (void)w; (void)mem;
+  rd_scalar(arg, res);
+  return 0;
+}}
+"""
 
 
 def _flags(source_size: int = 0, level: str | None = None) -> list[str]:

@@ -265,8 +265,12 @@ class _KernelSet:
             missing = list(names)
         for nm in missing:  # graph construction is Python-bound: do it first, serially
             self._flat_function(nm)
+        # the largest compilations first (longest processing time first): the last one to
+        # finish is then a small one, not a derivative kernel started when the others are done
+        size = {nm: self._flat_function(nm).n_instructions() for nm in missing}
+        order = sorted(names, key=lambda nm: -size.get(nm, 0))
         with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
-            list(ex.map(self.kernel, names))
+            list(ex.map(self.kernel, order))
         return self
 
 

@@ -35,7 +35,7 @@ from robodyn.errors import ArgumentError
 
 __all__ = [
     "LEVELS", "LANES", "levels", "cpu_level", "detected_level", "level_flags", "level_rank", "block_source", "VECTOR_MATH",
-    "SIN_COS_RANGE",
+    "SIN_COS_RANGE", "CHUNK", "SCALAR_MATH", "scalar_source",
 ]
 
 #: CPU levels, lowest first, per machine family
@@ -251,7 +251,7 @@ _VECTOR = {
     "OP_ASSIGN": "{0}", "OP_ADD": "({0}+{1})", "OP_SUB": "({0}-{1})", "OP_MUL": "({0}*{1})", "OP_DIV": "({0}/{1})",
     "OP_NEG": "(-{0})", "OP_SQ": "({0}*{0})", "OP_TWICE": "(2.*{0})", "OP_INV": "(1./{0})", "OP_FABS": "rd_vfabs({0})",
 }
-# lane by lane, CasADi's own scalar expression (its helpers casadi_sign, ... are in the same file)
+# lane by lane, CasADi's own scalar expression (its helpers casadi_sign, ...: in CasADi's code or SCALAR_MATH)
 _LANEWISE = {
     "OP_EXP": "exp({0})", "OP_LOG": "log({0})", "OP_POW": "pow({0},{1})", "OP_CONSTPOW": "pow({0},{1})",
     "OP_SQRT": "sqrt({0})", "OP_TAN": "tan({0})", "OP_ASIN": "asin({0})", "OP_ACOS": "acos({0})",
@@ -316,46 +316,64 @@ def _const(x: float) -> str:
     return repr(float(x))
 
 
-def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", quick_build: bool = False) -> str | None:
-    """C code of ``static int NAME(const double* const* ip, double* const* op)`` that evaluates
-    ``lanes`` samples of ``fn`` at once, or ``None`` when ``fn`` cannot be vectorised (not SX,
-    an unknown operation, an output entry never written).
+#: SX instructions per piece of a large kernel's code (see :func:`block_source`), and the size
+#: above which a kernel is cut into pieces (smaller ones stay one function: a piece boundary
+#: costs a little speed, and their build time is no problem)
+CHUNK = 200
+SPLIT_ABOVE = 4000
 
-    ``ip[k * lanes + l]`` points at input ``k`` of lane ``l``, ``op[k * lanes + l]`` at output
-    ``k`` of lane ``l``. Returns 1 when every output of every lane is finite, else 0 (the
-    caller then evaluates the block's samples on the scalar path, which names the failure).
-    The code assumes ``VECTOR_MATH`` and ``RD_W == lanes`` before it. ``quick_build`` (for the
-    largest kernels) asks GCC not to optimise the block function (``optimize("O0")``; the vector
-    helpers are still inlined): its register allocation over thousands of live vector values
-    would otherwise dominate the build, and the unoptimised vector code is still faster per
-    sample than the optimised scalar code.
-    """
-    if lanes < 2 or not fn.is_a("SXFunction"):
-        return None
-    n_out, n_in = fn.n_out(), fn.n_in()
-    in_off = [sum(fn.nnz_in(j) for j in range(k)) for k in range(n_in + 1)]
+#: C text of the scalar code's helpers (:func:`scalar_source`): CasADi's definitions of the
+#: operations C has no operator for, under the names its code generator uses
+SCALAR_MATH = r"""
+#include <math.h>
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+#ifndef CASADI_SYMBOL_EXPORT
+#define CASADI_SYMBOL_EXPORT
+#endif
+static inline double casadi_sign(double x) { return x < 0 ? -1 : x > 0 ? 1 : x; }
+static inline double casadi_fmin(double x, double y) { return fmin(x, y); }
+static inline double casadi_fmax(double x, double y) { return fmax(x, y); }
+static inline double casadi_log1p(double x) { return log1p(x); }
+static inline double casadi_expm1(double x) { return expm1(x); }
+static inline double casadi_hypot(double x, double y) { return hypot(x, y); }
+"""
+
+_Stmt = tuple[str, tuple[int, ...], tuple[int, ...]]  # C text, work slots read, work slots written
+
+
+def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | None:
+    """The C statements of ``fn``'s instruction list for ``lanes`` samples (1: scalar ``double``
+    code), each with the work slots it reads and writes, and the output offsets; ``None`` when
+    an operation is unknown or an output entry is never written."""
+    n_out = fn.n_out()
     out_off = [sum(fn.nnz_out(j) for j in range(k)) for k in range(n_out + 1)]
-    body: list[str] = []
+    n_w = max(1, fn.sz_w())
+    stmts: list[_Stmt] = []
     written = [set() for _ in range(n_out)]
     n_instr = fn.n_instructions()
     ids = [_OPS.get(fn.instruction_id(k), "?") for k in range(n_instr)]
     ins = [list(fn.instruction_input(k)) for k in range(n_instr)]
     outs = [list(fn.instruction_output(k)) for k in range(n_instr)]
-    # sin(a) and cos(a) of one work value a (not overwritten in between): one reduction for both,
-    # the second result kept in a temp until its instruction
-    partner: dict[int, tuple[int, str]] = {}
+    # vector code: sin(a) and cos(a) of one work value a (not overwritten in between) share one
+    # reduction, the second result kept in a temp slot (after CasADi's, n_w + i) until its
+    # instruction; scalar code calls libm for each (GCC fuses the pair into sincos)
+    partner: dict[int, tuple[int, int]] = {}
     pending: dict[int, int] = {}  # work index -> the unpaired sin/cos on its current value
-    temps: list[str] = []
-    for k in range(n_instr):
+    n_temps = 0
+    for k in range(n_instr if lanes > 1 else 0):
         op = ids[k]
         if op in ("OP_SIN", "OP_COS") and ins[k]:
             a = ins[k][0]
             j = pending.get(a)
             if j is not None and ids[j] != op:
-                tmp = f"t{len(temps)}"
-                temps.append(tmp)
-                partner[j] = (k, tmp)
-                partner[k] = (j, tmp)
+                partner[j] = (k, n_w + n_temps)
+                partner[k] = (j, n_w + n_temps)
+                n_temps += 1
                 del pending[a]
             else:
                 pending[a] = k
@@ -365,59 +383,171 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", quick_b
     for k in range(n_instr):
         op, i, o = ids[k], ins[k], outs[k]
         if op == "OP_CONST":
-            body.append(f"w{o[0]} = RD_SPLAT({_const(fn.instruction_constant(k))});")
+            c = _const(fn.instruction_constant(k))
+            stmts.append((f"w{o[0]} = {f'RD_SPLAT({c})' if lanes > 1 else c};", (), (o[0],)))
         elif op == "OP_INPUT":
             kin, nz = i
-            # lane by lane from the samples' rows (a transposition through memory would stall:
-            # scalar stores are not forwarded to a vector load)
-            lanes_txt = ", ".join(f"ip[{kin * lanes + l}][{nz}]" for l in range(lanes))
-            body.append(f"w{o[0]} = (rd_vd){{{lanes_txt}}};")
+            if lanes > 1:
+                # lane by lane from the samples' rows (a transposition through memory would
+                # stall: scalar stores are not forwarded to a vector load)
+                lanes_txt = ", ".join(f"ip[{kin * lanes + l}][{nz}]" for l in range(lanes))
+                stmts.append((f"w{o[0]} = (rd_vd){{{lanes_txt}}};", (), (o[0],)))
+            else:
+                stmts.append((f"w{o[0]} = ip[{kin}][{nz}];", (), (o[0],)))
         elif op == "OP_OUTPUT":
             kout, nz = o
             written[kout].add(nz)
-            v = f"w{i[0]}"
-            body.append(f"vout[{out_off[kout] + nz}] = {v}; chk += {v} - {v};")
+            if lanes > 1:
+                stmts.append((f"vout[{out_off[kout] + nz}] = w{i[0]};", (i[0],), ()))
+            else:
+                stmts.append((f"op[{kout}][{nz}] = w{i[0]};", (i[0],), ()))
         elif op in ("OP_SIN", "OP_COS"):
             if len(i) != 1:
                 return None
             p = partner.get(k)
-            if p is None:
-                body.append(f"w{o[0]} = {'rd_vsin' if op == 'OP_SIN' else 'rd_vcos'}(w{i[0]});")
+            if lanes == 1:
+                stmts.append((f"w{o[0]} = {op[3:].lower()}(w{i[0]});", (i[0],), (o[0],)))
+            elif p is None:
+                stmts.append((f"w{o[0]} = {'rd_vsin' if op == 'OP_SIN' else 'rd_vcos'}(w{i[0]});", (i[0],), (o[0],)))
             elif p[0] > k:  # the first of the pair: both now, the partner's into its temp
-                if op == "OP_SIN":
-                    body.append(f"rd_vsincos(w{i[0]}, &w{o[0]}, &{p[1]});")
-                else:
-                    body.append(f"rd_vsincos(w{i[0]}, &{p[1]}, &w{o[0]});")
+                s_, c_ = (o[0], p[1]) if op == "OP_SIN" else (p[1], o[0])
+                stmts.append((f"rd_vsincos(w{i[0]}, &w{s_}, &w{c_});", (i[0],), (o[0], p[1])))
             else:
-                body.append(f"w{o[0]} = {p[1]};")
+                stmts.append((f"w{o[0]} = w{p[1]};", (p[1],), (o[0],)))
         elif op in _VECTOR or op in _LANEWISE:
             arity = 2 if op in _BINARY else 1
             if len(i) < arity or len(o) != 1:
                 return None
             args = [f"w{a}" for a in i[:arity]]
             if op in _VECTOR:
-                body.append(f"w{o[0]} = {_VECTOR[op].format(*args)};")
-            else:
+                text = _VECTOR[op] if lanes > 1 or op != "OP_FABS" else "fabs({0})"
+                stmts.append((f"w{o[0]} = {text.format(*args)};", tuple(i[:arity]), (o[0],)))
+            elif lanes > 1:
                 lane_args = [f"{a}[l]" for a in args]
-                body.append(f"for (l = 0; l < RD_W; ++l) w{o[0]}[l] = {_LANEWISE[op].format(*lane_args)};")
+                stmts.append((f"for (l = 0; l < RD_W; ++l) w{o[0]}[l] = {_LANEWISE[op].format(*lane_args)};",
+                              tuple(i[:arity]), (o[0],)))
+            else:
+                stmts.append((f"w{o[0]} = {_LANEWISE[op].format(*args)};", tuple(i[:arity]), (o[0],)))
         else:
             return None
     if any(len(written[k]) != fn.nnz_out(k) for k in range(n_out)):
         return None
-    n_w = max(1, fn.sz_w())
-    decl = [f"  rd_vd {', '.join(f'w{j}' for j in range(s, min(n_w, s + 16)))};" for s in range(0, n_w, 16)]
-    if temps:
-        decl.append(f"  rd_vd {', '.join(temps)};")
+    return stmts, out_off
+
+
+def _pieces(stmts: list[_Stmt], chunk: int | None, *, name: str, vtype: str, params: str, args: str,
+            quick_build: bool) -> tuple[list[str], list[str], int]:
+    """(C definitions of the piece functions, the calls of them in order, the size of the work
+    array ``W`` the caller declares) for ``stmts`` cut into pieces of ``chunk`` statements."""
+    if chunk is None:
+        chunk = CHUNK if len(stmts) > SPLIT_ABOVE else max(1, len(stmts))
+    if chunk < 1:
+        raise ArgumentError(f"chunk must be a positive number of instructions, got {chunk}")
+    pieces = [stmts[s:s + chunk] for s in range(0, len(stmts), chunk)] or [[]]
+    # liveness across pieces: a slot is live at a point when its next access is a read
+    live: set[int] = set()
+    live_out: list[set[int]] = [set() for _ in pieces]
+    live_in: list[set[int]] = [set() for _ in pieces]
+    for c in range(len(pieces) - 1, -1, -1):
+        wrote = {w for _, _, ws in pieces[c] for w in ws}
+        live_out[c] = live & wrote
+        for _, rs, ws in reversed(pieces[c]):
+            live.difference_update(ws)
+            live.update(rs)
+        live_in[c] = live & {w for _, rs, _ in pieces[c] for w in rs}  # read here before written
+    many = len(pieces) > 1
+    defs: list[str] = []
+    for c, piece in enumerate(pieces):
+        used = sorted({w for _, rs, ws in piece for w in (*rs, *ws)})
+        attr = "RD_QUICK " if quick_build else ""
+        attr += "static __attribute__((noinline)) " if many else "static inline __attribute__((always_inline)) "
+        defs.append(f"{attr}void {name}_{c}({vtype}* restrict W, {params}) {{")
+        defs += [f"  {vtype} {', '.join(f'w{j}' for j in used[s:s + 16])};" for s in range(0, len(used), 16)]
+        defs.append("  int l; (void)l; (void)W;")
+        defs += [f"  w{j} = W[{j}];" for j in sorted(live_in[c])]
+        defs += ["  " + text for text, _, _ in piece]
+        defs += [f"  W[{j}] = w{j};" for j in sorted(live_out[c])]
+        defs.append("}")
+    crossing = set().union(*live_out)
+    calls = [f"{name}_{c}(W, {args});" for c in range(len(pieces))]
+    return defs, calls, (max(crossing) + 1) if crossing else 1
+
+
+def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: int | None = None,
+                 quick_build: bool = False) -> str | None:
+    """C code of ``static int NAME(const double* const* ip, double* const* op)`` that evaluates
+    ``lanes`` samples of ``fn`` at once, or ``None`` when ``fn`` cannot be vectorised (not SX,
+    an unknown operation, an output entry never written).
+
+    ``ip[k * lanes + l]`` points at input ``k`` of lane ``l``, ``op[k * lanes + l]`` at output
+    ``k`` of lane ``l``. Returns 1 when every output of every lane is finite, else 0 (the
+    caller then evaluates the block's samples on the scalar path, which names the failure).
+    The code assumes ``VECTOR_MATH`` and ``RD_W == lanes`` before it.
+
+    **Pieces.** The instruction list of a large kernel (more than :data:`SPLIT_ABOVE`
+    instructions) is cut into pieces of ``chunk`` instructions (default :data:`CHUNK`), each a function of its own (not inlined) whose values live in registers; a
+    value one piece computes and a later one reads goes through a work array in memory (``W``,
+    indexed by CasADi's work slot), the outputs through ``vout``. GCC's register allocation costs
+    more than linear time in the size of a function: over thousands of live vector values (the
+    derivative kernels) it dominated the build, so these blocks used to be compiled unoptimised;
+    in pieces, an optimised block builds in about linear time, at the cost of a store and an L1
+    load per value that crosses a boundary. The same operations in the same order: the pieces
+    change where values are kept, not the arithmetic (but a multiply and an add in different
+    pieces are not fused: results differ from one piece's in the last bits). ``quick_build`` asks GCC not to optimise the block (``optimize("O0")``, for
+    comparison; the build no longer uses it).
+    """
+    if lanes < 2 or not fn.is_a("SXFunction"):
+        return None
+    parts = _statements(fn, lanes)
+    if parts is None:
+        return None
+    stmts, out_off = parts
+    n_total = out_off[-1]
+    defs, calls, n_w = _pieces(stmts, chunk, name=name, vtype="rd_vd",
+                               params="rd_vd* restrict vout, const double* const* ip", args="vout, ip",
+                               quick_build=quick_build)
     return "\n".join([
-        f"/* {fn.name()}: {lanes} samples per call ({n_instr} SX instructions) */",
+        f"/* {fn.name()}: {lanes} samples per call ({fn.n_instructions()} SX instructions, {len(calls)} pieces) */",
+        *defs,
         f"{'RD_QUICK ' if quick_build else ''}static int {name}(const double* const* ip, double* const* op) {{",
-        *decl,
-        f"  rd_vd vout[{max(1, out_off[n_out])}];",
+        f"  rd_vd W[{n_w}];",
+        f"  rd_vd vout[{max(1, n_total)}];",
         "  rd_vd chk = RD_SPLAT(0.0);",
         "  int l, ok = 1;",
-        *("  " + line for line in body),
+        *("  " + c for c in calls),
+        # inf - inf and NaN - NaN are NaN: chk stays 0 in a lane only when all its outputs are finite
+        f"  for (l = 0; l < {n_total}; ++l) chk += vout[l] - vout[l];",
         *("  " + line for line in _store_outputs(out_off, lanes)),
         "  for (l = 0; l < RD_W; ++l) ok &= chk[l] == 0.0;",
         "  return ok;",
+        "}",
+    ])
+
+
+def scalar_source(fn: ca.Function, *, name: str = "rd_scalar", chunk: int | None = None) -> str | None:
+    """C code of ``static void NAME(const double* const* ip, double* const* op)`` that evaluates
+    one sample of ``fn`` (``ip[k]``: input ``k``, ``op[k]``: output ``k``), or ``None`` when the
+    generator does not know an operation of ``fn`` (then CasADi's own C code is used).
+
+    The same statements as :func:`block_source` on ``double`` (``sin``/``cos`` from libm, other
+    operations as CasADi's code generator writes them: the same arithmetic as CasADi's C code),
+    in pieces of ``chunk`` instructions, so a large kernel's scalar code builds optimised in
+    about linear time. Assumes ``SCALAR_MATH`` before it.
+    """
+    if not fn.is_a("SXFunction"):
+        return None
+    parts = _statements(fn, 1)
+    if parts is None:
+        return None
+    stmts, _ = parts
+    defs, calls, n_w = _pieces(stmts, chunk, name=name, vtype="double",
+                               params="double* const* op, const double* const* ip", args="op, ip",
+                               quick_build=False)
+    return "\n".join([
+        f"/* {fn.name()}: one sample per call ({fn.n_instructions()} SX instructions, {len(calls)} pieces) */",
+        *defs,
+        f"static void {name}(const double* const* ip, double* const* op) {{",
+        f"  double W[{n_w}];",
+        *("  " + c for c in calls),
         "}",
     ])
