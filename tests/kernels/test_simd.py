@@ -305,12 +305,28 @@ def test_rk4_rollout_blocks_of_runs_equal_the_scalar_loop_run_by_run(rng):
     np.testing.assert_array_equal(two[0], X)  # threads split at whole blocks: identical
 
 
-@needs_vector
-def test_the_unoptimised_block_of_a_large_kernel_equals_the_scalar_path(monkeypatch, rng):
-    """Large kernels get a block function GCC does not optimise (their build time): same numbers."""
-    monkeypatch.setattr(build, "_LARGE_SOURCE", 0)  # every kernel counts as large here
-    fn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=0.1, coulomb=0.2), backend="casadi").function(
-        "inverse_dynamics")
-    (code, driver), vector = build._source_parts(fn, "", simd.cpu_level())
-    assert "RD_QUICK static int rd_block" in vector
-    _check_batches(_kernel(fn, "test-simd-quick-1"), rng)
+def test_kernels_in_pieces_equal_one_piece_and_casadis_own_code(monkeypatch, rng):
+    """Large kernels are cut into pieces (values across a boundary go through memory); robodyn's
+    scalar code replaces CasADi's C code. Both keep the numbers: here every kernel counts as
+    large (pieces of 7 instructions), against one piece with CasADi's scalar code."""
+    fn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=0.1, coulomb=[[0.2, 0.3], [0.1, 0.2]], static=0.5),
+                     backend="casadi").function("inverse_dynamics")
+    monkeypatch.setattr(simd, "SPLIT_ABOVE", 0)
+    monkeypatch.setattr(simd, "CHUNK", 7)
+    (code, _), vector = build._source_parts(fn, "", simd.cpu_level())
+    n_pieces = -(-fn.n_instructions() // 7)
+    assert f"rd_scalar_{n_pieces - 1}(W, op, ip);" in code and f"rd_scalar_{n_pieces}(" not in code
+    assert "casadi_f0" not in code  # not CasADi's code
+    if VECTOR:
+        assert f"rd_block_{n_pieces - 1}(W, vout, ip);" in vector
+    pieces = _kernel(fn, "test-simd-pieces-1")
+    _check_batches(pieces, rng)  # vector pieces = scalar pieces (batch sizes 1-17, strides)
+    monkeypatch.setattr(simd, "SPLIT_ABOVE", 10**9)
+    monkeypatch.setattr(build, "_OWN_SCALAR", False)
+    assert "casadi_f0" in build._source_parts(fn, "", simd.cpu_level())[0][0]
+    whole = _kernel(fn, "test-simd-casadi-code-1")
+    X = _inputs(pieces, 17, rng)
+    X[1][3] = 0.0  # sgn(0) = 0 (Coulomb, Stribeck) on both
+    for a, b in ((pieces(*X), whole(*X)), (pieces(*[x[5] for x in X]), whole(*[x[5] for x in X]))):
+        np.testing.assert_allclose(a, b, rtol=RTOL, atol=RTOL * np.abs(b).max())
+    assert np.ptp(pieces(*X)) > 0  # not a constant

@@ -174,11 +174,6 @@ typedef long long rd_vi __attribute__((vector_size(RD_W * 8)));
 #define RD_SHUF(a, b, ...) __builtin_shuffle(a, b, (rd_vi){__VA_ARGS__})
 #endif
 
-#if defined(__GNUC__) && !defined(__clang__)
-#define RD_QUICK __attribute__((optimize("O0")))
-#else
-#define RD_QUICK
-#endif
 #define RD_INLINE static inline __attribute__((always_inline))
 
 RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
@@ -435,8 +430,7 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
     return stmts, out_off
 
 
-def _pieces(stmts: list[_Stmt], chunk: int | None, *, name: str, vtype: str, params: str, args: str,
-            quick_build: bool) -> tuple[list[str], list[str], int]:
+def _pieces(stmts: list[_Stmt], chunk: int | None, *, name: str, vtype: str, params: str, args: str) -> tuple[list[str], list[str], int]:
     """(C definitions of the piece functions, the calls of them in order, the size of the work
     array ``W`` the caller declares) for ``stmts`` cut into pieces of ``chunk`` statements."""
     if chunk is None:
@@ -459,8 +453,7 @@ def _pieces(stmts: list[_Stmt], chunk: int | None, *, name: str, vtype: str, par
     defs: list[str] = []
     for c, piece in enumerate(pieces):
         used = sorted({w for _, rs, ws in piece for w in (*rs, *ws)})
-        attr = "RD_QUICK " if quick_build else ""
-        attr += "static __attribute__((noinline)) " if many else "static inline __attribute__((always_inline)) "
+        attr = "static __attribute__((noinline)) " if many else "static inline __attribute__((always_inline)) "
         defs.append(f"{attr}void {name}_{c}({vtype}* restrict W, {params}) {{")
         defs += [f"  {vtype} {', '.join(f'w{j}' for j in used[s:s + 16])};" for s in range(0, len(used), 16)]
         defs.append("  int l; (void)l; (void)W;")
@@ -473,8 +466,7 @@ def _pieces(stmts: list[_Stmt], chunk: int | None, *, name: str, vtype: str, par
     return defs, calls, (max(crossing) + 1) if crossing else 1
 
 
-def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: int | None = None,
-                 quick_build: bool = False) -> str | None:
+def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: int | None = None) -> str | None:
     """C code of ``static int NAME(const double* const* ip, double* const* op)`` that evaluates
     ``lanes`` samples of ``fn`` at once, or ``None`` when ``fn`` cannot be vectorised (not SX,
     an unknown operation, an output entry never written).
@@ -493,8 +485,7 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: 
     in pieces, an optimised block builds in about linear time, at the cost of a store and an L1
     load per value that crosses a boundary. The same operations in the same order: the pieces
     change where values are kept, not the arithmetic (but a multiply and an add in different
-    pieces are not fused: results differ from one piece's in the last bits). ``quick_build`` asks GCC not to optimise the block (``optimize("O0")``, for
-    comparison; the build no longer uses it).
+    pieces are not fused: results differ from one piece's in the last bits).
     """
     if lanes < 2 or not fn.is_a("SXFunction"):
         return None
@@ -504,12 +495,11 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: 
     stmts, out_off = parts
     n_total = out_off[-1]
     defs, calls, n_w = _pieces(stmts, chunk, name=name, vtype="rd_vd",
-                               params="rd_vd* restrict vout, const double* const* ip", args="vout, ip",
-                               quick_build=quick_build)
+                               params="rd_vd* restrict vout, const double* const* ip", args="vout, ip")
     return "\n".join([
         f"/* {fn.name()}: {lanes} samples per call ({fn.n_instructions()} SX instructions, {len(calls)} pieces) */",
         *defs,
-        f"{'RD_QUICK ' if quick_build else ''}static int {name}(const double* const* ip, double* const* op) {{",
+        f"static int {name}(const double* const* ip, double* const* op) {{",
         f"  rd_vd W[{n_w}];",
         f"  rd_vd vout[{max(1, n_total)}];",
         "  rd_vd chk = RD_SPLAT(0.0);",
@@ -541,8 +531,7 @@ def scalar_source(fn: ca.Function, *, name: str = "rd_scalar", chunk: int | None
         return None
     stmts, _ = parts
     defs, calls, n_w = _pieces(stmts, chunk, name=name, vtype="double",
-                               params="double* const* op, const double* const* ip", args="op, ip",
-                               quick_build=False)
+                               params="double* const* op, const double* const* ip", args="op, ip")
     return "\n".join([
         f"/* {fn.name()}: one sample per call ({fn.n_instructions()} SX instructions, {len(calls)} pieces) */",
         *defs,
