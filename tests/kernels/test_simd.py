@@ -330,3 +330,46 @@ def test_kernels_in_pieces_equal_one_piece_and_casadis_own_code(monkeypatch, rng
     for a, b in ((pieces(*X), whole(*X)), (pieces(*[x[5] for x in X]), whole(*[x[5] for x in X]))):
         np.testing.assert_allclose(a, b, rtol=RTOL, atol=RTOL * np.abs(b).max())
     assert np.ptp(pieces(*X)) > 0  # not a constant
+
+
+# ---------------------------------------------------------------------------- persistent workers
+def test_the_worker_pool_serves_repeated_concurrent_and_forked_batches(rng):
+    """Batches of more than one thread run on workers that persist between calls: the same bits
+    for 1, 2 and 3 threads on every call, a second Python thread's batch meanwhile (the pool is
+    busy: it starts its own threads), and a forked child (no workers there: it starts afresh)."""
+    import multiprocessing
+    import threading
+
+    dyn = {t: rd.dynamics(rd.models.planar_2r(), threads=t) for t in (1, 2, 3)}
+    Q, V, A = (rng.uniform(-2, 2, (4099, 2)) for _ in range(3))  # above the threaded minimum, a remainder
+    ref = dyn[1].inverse_dynamics(Q, V, A)
+    for _ in range(20):
+        for t in (2, 3):
+            np.testing.assert_array_equal(dyn[t].inverse_dynamics(Q, V, A), ref)
+    errors = []
+
+    def other():
+        try:
+            for _ in range(30):
+                np.testing.assert_array_equal(dyn[2].inverse_dynamics(Q, V, A), ref)
+        except Exception as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=other) for _ in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(timeout=60)
+    assert not errors and not any(th.is_alive() for th in threads)
+    _FORKED[:] = [dyn[2]]
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:  # the child inherits the loaded libraries, not their workers
+        got = pool.apply_async(_batch_in_child, (Q, V, A)).get(timeout=60)
+    np.testing.assert_array_equal(got, ref)
+
+
+_FORKED: list = []  # the kernel set a forked child uses
+
+
+def _batch_in_child(Q, V, A):
+    return _FORKED[0].inverse_dynamics(Q, V, A)

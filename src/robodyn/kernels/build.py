@@ -306,6 +306,78 @@ done:
   return 0;
 }}
 
+/* Persistent workers: started by the first batch that asks for more than one thread, parked on a
+   condition variable between batches (starting threads for every call cost 20-100 us: a tenth
+   of a 10^4-sample batch). One batch at a time uses them (a concurrent batch from another
+   Python thread starts its own threads, as before); a forked child starts afresh. */
+#define RD_MAX_THREADS 64
+static pthread_mutex_t rd_pool_use = PTHREAD_MUTEX_INITIALIZER;  /* held by the batch using the pool */
+static pthread_mutex_t rd_pool_m = PTHREAD_MUTEX_INITIALIZER;    /* guards the fields below */
+static pthread_cond_t rd_pool_go = PTHREAD_COND_INITIALIZER, rd_pool_done = PTHREAD_COND_INITIALIZER;
+static int rd_pool_size = 0;       /* workers started (ids 1..rd_pool_size) */
+static long long rd_pool_gen = 0;  /* batches handed to the pool so far */
+static int rd_pool_want = 0;       /* threads of the current batch, the caller included */
+static int rd_pool_left = 0;       /* pool workers of the current batch still working */
+static rd_job* rd_pool_jobs = 0;
+static int rd_pool_forked = 0;
+static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id was started */
+
+static void rd_pool_child(void) {{  /* after fork: no workers in the child */
+  pthread_mutex_init(&rd_pool_use, 0); pthread_mutex_init(&rd_pool_m, 0);
+  pthread_cond_init(&rd_pool_go, 0); pthread_cond_init(&rd_pool_done, 0);
+  rd_pool_size = 0; rd_pool_want = 0; rd_pool_left = 0;
+}}
+
+static void* rd_pool_main(void* p) {{
+  int id = (int)(long long)p;
+  long long seen;
+  pthread_mutex_lock(&rd_pool_m);
+  seen = rd_pool_born[id];  /* a batch handed out after its start is one it takes part in */
+  for (;;) {{
+    while (rd_pool_gen == seen) pthread_cond_wait(&rd_pool_go, &rd_pool_m);
+    seen = rd_pool_gen;
+    if (id < rd_pool_want) {{
+      rd_job* job = &rd_pool_jobs[id];
+      pthread_mutex_unlock(&rd_pool_m);
+      rd_worker(job);
+      pthread_mutex_lock(&rd_pool_m);
+      if (--rd_pool_left == 0) pthread_cond_signal(&rd_pool_done);
+    }}
+  }}
+  return 0;
+}}
+
+/* jobs[0] on this thread, jobs[1..n_threads-1] on the pool; 0 when the pool is busy */
+static int rd_pool_run(rd_job* jobs, int n_threads) {{
+  pthread_attr_t attr;
+  if (pthread_mutex_trylock(&rd_pool_use)) return 0;
+  pthread_mutex_lock(&rd_pool_m);
+  if (!rd_pool_forked) rd_pool_forked = pthread_atfork(0, 0, rd_pool_child) == 0 ? 1 : -1;
+  pthread_attr_init(&attr);
+  pthread_attr_setdetachstate(&attr, PTHREAD_CREATE_DETACHED);
+  while (rd_pool_size < n_threads - 1) {{
+    pthread_t th;
+    rd_pool_born[rd_pool_size + 1] = rd_pool_gen;
+    if (pthread_create(&th, &attr, rd_pool_main, (void*)(long long)(rd_pool_size + 1))) break;
+    ++rd_pool_size;
+  }}
+  pthread_attr_destroy(&attr);
+  /* a worker that could not be started: the others do its share (its job stays empty) */
+  rd_pool_want = n_threads <= rd_pool_size + 1 ? n_threads : rd_pool_size + 1;
+  rd_pool_left = rd_pool_want - 1;
+  rd_pool_jobs = jobs;
+  ++rd_pool_gen;
+  pthread_cond_broadcast(&rd_pool_go);
+  pthread_mutex_unlock(&rd_pool_m);
+  rd_worker(&jobs[0]);
+  pthread_mutex_lock(&rd_pool_m);
+  while (rd_pool_left > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
+  rd_pool_jobs = 0;
+  pthread_mutex_unlock(&rd_pool_m);
+  pthread_mutex_unlock(&rd_pool_use);
+  return 1;
+}}
+
 /* Evaluates n samples: input k of sample i at in[k] + i * stride[k] (stride 0 broadcasts one
    sample), output k at out[k] + i * rd_out_size[k]. Returns the status of the first failing
    sample (0 when none failed) and stores its index in *first_bad (samples after a failure may
@@ -313,11 +385,11 @@ done:
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
                                   double* const* out, int n_threads, long long* first_bad) {{
   rd_shared sh;
-  rd_job jobs[64];
-  pthread_t threads[64];
-  int t, started[64], best = -1;
+  rd_job jobs[RD_MAX_THREADS];
+  pthread_t threads[RD_MAX_THREADS];
+  int t, started[RD_MAX_THREADS], best = -1;
   if (n_threads < 1) n_threads = 1;
-  if (n_threads > 64) n_threads = 64;
+  if (n_threads > RD_MAX_THREADS) n_threads = RD_MAX_THREADS;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
   sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out;
   /* about 16 chunks per thread (balance), at least 256 samples (few atomic claims), whole blocks */
@@ -325,9 +397,12 @@ CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const lo
   if (sh.chunk < 256) sh.chunk = 256;
   sh.chunk = (sh.chunk + RD_W - 1) / RD_W * RD_W;
   for (t = 0; t < n_threads; ++t) {{ jobs[t].sh = &sh; jobs[t].status = 0; jobs[t].bad = -1; started[t] = 0; }}
-  for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
-  rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
-  for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
+  if (n_threads == 1) rd_worker(&jobs[0]);
+  else if (!rd_pool_run(jobs, n_threads)) {{  /* the pool is busy with another batch: threads of our own */
+    for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
+    rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
+    for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
+  }}
   for (t = 0; t < n_threads; ++t)
     if (jobs[t].status && (best < 0 || jobs[t].bad < jobs[best].bad)) best = t;
   if (best < 0) return 0;
