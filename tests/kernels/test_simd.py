@@ -373,3 +373,27 @@ _FORKED: list = []  # the kernel set a forked child uses
 
 def _batch_in_child(Q, V, A):
     return _FORKED[0].inverse_dynamics(Q, V, A)
+
+
+@needs_vector
+def test_streamed_results_equal_the_scalar_path(monkeypatch, rng):
+    """Large results of wide rows are streamed to memory (non-temporal stores, staged per block):
+    here every batch streams, for batch sizes 1-17, misaligned and strided inputs, and into an
+    ``out=`` that is off the vector boundary by one double."""
+    monkeypatch.setattr(build, "STREAM_BYTES", 0)
+    monkeypatch.setattr(build, "STREAM_ROW", 1)
+    fn = rd.dynamics(rd.models.planar_3r(), backend="casadi").function("inverse_dynamics_derivatives")
+    (_, driver), vector = build._source_parts(fn, "", simd.cpu_level())
+    assert "#define RD_STREAM_BYTES 0LL" in driver and "rd_block_stream(" in vector
+    kernel = _kernel(fn, "test-simd-stream-1")
+    _check_batches(kernel, rng)
+    X = _inputs(kernel, 21, rng)
+    ref = [kernel(*[x[i] for x in X]) for i in range(21)]
+    outs = []
+    for size in kernel.out_sizes:
+        buf = np.empty(21 * size + 1)[1:].reshape(21, size)  # 8 bytes off a 16-byte boundary at least
+        outs.append(buf)
+    got = kernel(*X, out=outs)
+    for k in range(kernel.n_out):
+        want = np.stack([r[k] for r in ref])
+        np.testing.assert_allclose(got[k], want, rtol=RTOL, atol=RTOL * np.abs(want).max())

@@ -60,6 +60,9 @@ _DRIVER = r"""
 /* status codes: 0 evaluated; 1 the CasADi function failed; -1 no memory for work arrays;
    RD_NONFINITE an output holds inf/NaN although every input of the sample is finite */
 #define RD_NONFINITE 2
+/* batches whose results take at least this many bytes stream them to memory (see rd_batch) */
+#define RD_STREAM_BYTES {stream_bytes}LL
+#define RD_STREAM_ROW {stream_row}
 
 /* doubles per sample of each input and each output */
 static const long long rd_in_size[RD_NIN] = {{{in_sizes}}};
@@ -218,6 +221,7 @@ typedef struct {{
   const double* const* in;
   const long long* stride;
   double* const* out;
+  int stream;           /* blocks stream their rows to memory (rd_block_stream) */
 }} rd_shared;
 
 typedef struct {{
@@ -254,7 +258,8 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
         for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = sh->in[k] + (i + l) * sh->stride[k];
       for (k = 0; k < RD_NOUT; ++k)
         for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = sh->out[k] + (i + l) * rd_out_size[k];
-      if (rd_block(ip, op)) continue;
+      if (sh->stream ? rd_block_stream(ip, op) : rd_block(ip, op)) continue;
+      if (sh->stream) RD_STREAM_FENCE();  /* the streamed rows before the scalar path's stores */
       for (l = 0; l < RD_W; ++l) {{
         status = rd_one(sh, i + l, iw, w, arg, res);
         if (status) {{ *bad = i + l; return status; }}
@@ -302,6 +307,9 @@ static void* rd_worker(void* p) {{
     }}
   }}
 done:
+#if RD_W > 1
+  if (sh->stream) RD_STREAM_FENCE();  /* this thread's streamed rows visible before it reports */
+#endif
   free((void*)arg); free(res); free(iw); free(w);
   return 0;
 }}
@@ -391,7 +399,17 @@ CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const lo
   if (n_threads < 1) n_threads = 1;
   if (n_threads > RD_MAX_THREADS) n_threads = RD_MAX_THREADS;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
-  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out;
+  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out; sh.stream = 0;
+#if RD_W > 1
+  /* large results (beyond the caches, not read again soon) of wide rows (a mass matrix, not a
+     torque vector: for short rows the staging costs more than it saves) are streamed to memory */
+  if (RD_STREAMING) {{
+    long long row = 0;
+    int k;
+    for (k = 0; k < RD_NOUT; ++k) row += rd_out_size[k];
+    sh.stream = row >= RD_STREAM_ROW && n * row * 8 >= RD_STREAM_BYTES;
+  }}
+#endif
   /* about 16 chunks per thread (balance), at least 256 samples (few atomic claims), whole blocks */
   sh.chunk = n_threads == 1 ? n : n / (16 * n_threads);
   if (sh.chunk < 256) sh.chunk = 256;
@@ -469,7 +487,7 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
     if fn.n_in() < 1 or fn.n_out() < 1:
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
     driver = _DRIVER.format(
-        fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(),
+        fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(), stream_bytes=STREAM_BYTES, stream_row=STREAM_ROW,
         in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
         out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
@@ -534,6 +552,11 @@ def code_version() -> str:
     return h.hexdigest()
 
 
+#: results of a batch of at least this many bytes are written with non-temporal (streaming)
+#: stores: beyond the caches of both cores (a result of that size is not read again soon)
+STREAM_BYTES = 4 << 20
+#: ... when a sample's results hold at least this many doubles (wide rows)
+STREAM_ROW = 32
 _OWN_SCALAR = True  # the scalar path from robodyn's generator (simd.scalar_source), not CasADi's C code
 _LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
 
