@@ -21,6 +21,7 @@ so a slow phase of a shared machine hits all alike.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import platform
 import random
@@ -45,6 +46,19 @@ ROBOTS = {
     "panda": ("panda_description/urdf/panda.urdf", "panda_link8", ("panda_finger_joint1", "panda_finger_joint2")),
     "ur5": ("ur_description/urdf/ur5_robot.urdf", None, ()),
 }
+
+
+class _KernelTimes(logging.Handler):
+    """Collects the "kernel NAME ready in T s" records of one build (the time of each kernel's
+    own compilation, measured in its thread while the others compile in parallel)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.times: dict[str, float] = {}
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if record.msg == "kernel %s ready in %.2f s":
+            self.times[record.args[0]] = float(record.args[1])
 
 
 def interleaved_medians(fns, repeats: int) -> list[float]:
@@ -196,8 +210,17 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
     with tempfile.TemporaryDirectory() as tmp:
         old = os.environ.get("ROBODYN_CACHE_DIR")
         os.environ["ROBODYN_CACHE_DIR"] = tmp
+        per_kernel = _KernelTimes()
+        logger = logging.getLogger("robodyn.kernels.dynamics")
+        level = logger.level
+        logger.addHandler(per_kernel)
+        logger.setLevel(logging.INFO)
         t0 = time.perf_counter()
-        rd.Dynamics(robot).build()
+        try:
+            rd.Dynamics(robot).build()
+        finally:
+            logger.removeHandler(per_kernel)
+            logger.setLevel(level)
         t_build = time.perf_counter() - t0
         t0 = time.perf_counter()
         rd.Dynamics(robot).build()
@@ -208,6 +231,8 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
             os.environ["ROBODYN_CACHE_DIR"] = old
     rows.append(("build", "robodyn, all kernels, empty cache (s)", t_build, ""))
     rows.append(("build", "robodyn, all kernels, from cache (s)", t_load, ""))
+    for nm, t in sorted(per_kernel.times.items(), key=lambda kv: -kv[1]):
+        rows.append(("build", f"{nm} (s, its own compilation, 2 in parallel)", t, ""))
 
     dyn1 = rd.dynamics(robot, threads=1)
     dyn2 = rd.dynamics(robot, threads=2)
