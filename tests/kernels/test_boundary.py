@@ -41,7 +41,7 @@ def test_batch_equals_loop_of_single_calls(robot, rng):
     Q = rng.normal(size=(5000, 6))  # large enough for the threaded path
     M = dyn.mass_matrix(Q)
     for k in (0, 1, 2499, 4999):
-        # batches run blocks of samples in vector code, single calls CasADi's scalar code: the
+        # batches run blocks of samples in vector code, single calls the scalar code: the
         # same operations, fused multiply-adds and sin/cos may differ in the last bits
         np.testing.assert_allclose(M[k], dyn.mass_matrix(Q[k]), rtol=1e-13, atol=1e-13 * np.abs(M[k]).max())
 

@@ -2,7 +2,8 @@
 and the CPU level of a cached library is checked before it is loaded.
 
 The batch driver runs whole blocks of ``RD_W`` samples (4 at x86-64-v3, 8 at x86-64-v4) in the
-vector code and the remainder on CasADi's scalar code; a single call is always scalar. So a
+vector code and the remainder on scalar code (robodyn's, from the same instruction list); a
+single call is always scalar. So a
 batch compared with single calls of the same library compares the two paths sample by sample.
 """
 

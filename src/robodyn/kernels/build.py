@@ -1,6 +1,8 @@
 """CasADi graph → C source → shared library, compiled once and cached on disk.
 
-The generated file holds CasADi's code for one function plus a fixed batch driver
+The generated file holds the scalar code of one function (robodyn's, from its SX instruction
+list, :func:`robodyn.kernels.simd.scalar_source`; CasADi's generated code for an operation that
+generator does not know), the vector block code, plus a fixed batch driver
 (``rd_single``, ``rd_batch`` and the Python-object entries ``rd_py_call``, ``rd_py_batch``)
 written here for any number of inputs and outputs. Only identifiers chosen by robodyn appear in
 the source and on the compiler command line; the cache key is a SHA-256 of the model's
@@ -467,7 +469,7 @@ def c_source(fn: ca.Function, *, extra_driver: str = "", level: str | None = Non
     ``level`` is the CPU level (:func:`robodyn.kernels.simd.cpu_level` by default): above the
     baseline, the source holds the block function ``rd_block`` of
     :func:`robodyn.kernels.simd.block_source` (``RD_W`` samples per call), which ``rd_batch``
-    runs over whole blocks, the remainder on CasADi's scalar code. The level is written into
+    runs over whole blocks, the remainder on the scalar code. The level is written into
     the library (``rd_cpu_level``, checked before it is loaded).
 
     Raises
@@ -483,7 +485,7 @@ _LEVEL_MARK = "robodyn-cpu-level:"  # + the level: a string in every library (rd
 
 
 def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tuple[tuple[str, str], str]:
-    """((CasADi's code, the driver), the vector code between them) of :func:`c_source`."""
+    """((the scalar code, the driver), the vector code between them) of :func:`c_source`."""
     if fn.n_in() < 1 or fn.n_out() < 1:
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
     driver = _DRIVER.format(
