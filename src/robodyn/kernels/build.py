@@ -327,7 +327,8 @@ static pthread_cond_t rd_pool_go = PTHREAD_COND_INITIALIZER, rd_pool_done = PTHR
 static int rd_pool_size = 0;       /* workers started (ids 1..rd_pool_size) */
 static long long rd_pool_gen = 0;  /* batches handed to the pool so far */
 static int rd_pool_want = 0;       /* threads of the current batch, the caller included */
-static int rd_pool_left = 0;       /* pool workers of the current batch still working */
+static int rd_pool_busy = 0;       /* pool workers inside the current batch */
+static int rd_pool_closed = 1;     /* the current batch takes no more workers */
 static rd_job* rd_pool_jobs = 0;
 static int rd_pool_forked = 0;
 static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id was started */
@@ -335,7 +336,7 @@ static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id wa
 static void rd_pool_child(void) {{  /* after fork: no workers in the child */
   pthread_mutex_init(&rd_pool_use, 0); pthread_mutex_init(&rd_pool_m, 0);
   pthread_cond_init(&rd_pool_go, 0); pthread_cond_init(&rd_pool_done, 0);
-  rd_pool_size = 0; rd_pool_want = 0; rd_pool_left = 0;
+  rd_pool_size = 0; rd_pool_want = 0; rd_pool_busy = 0; rd_pool_closed = 1;
 }}
 
 static void* rd_pool_main(void* p) {{
@@ -346,12 +347,16 @@ static void* rd_pool_main(void* p) {{
   for (;;) {{
     while (rd_pool_gen == seen) pthread_cond_wait(&rd_pool_go, &rd_pool_m);
     seen = rd_pool_gen;
-    if (id < rd_pool_want) {{
+    /* a worker woken after the caller has finished the batch stays out (the batch and its
+       jobs may be gone): the caller never waits for a worker that another process keeps off
+       the CPU and that would find no work left */
+    if (id < rd_pool_want && !rd_pool_closed) {{
       rd_job* job = &rd_pool_jobs[id];
+      ++rd_pool_busy;
       pthread_mutex_unlock(&rd_pool_m);
       rd_worker(job);
       pthread_mutex_lock(&rd_pool_m);
-      if (--rd_pool_left == 0) pthread_cond_signal(&rd_pool_done);
+      if (--rd_pool_busy == 0) pthread_cond_signal(&rd_pool_done);
     }}
   }}
   return 0;
@@ -374,14 +379,16 @@ static int rd_pool_run(rd_job* jobs, int n_threads) {{
   pthread_attr_destroy(&attr);
   /* a worker that could not be started: the others do its share (its job stays empty) */
   rd_pool_want = n_threads <= rd_pool_size + 1 ? n_threads : rd_pool_size + 1;
-  rd_pool_left = rd_pool_want - 1;
+  rd_pool_busy = 0;
+  rd_pool_closed = 0;
   rd_pool_jobs = jobs;
   ++rd_pool_gen;
   pthread_cond_broadcast(&rd_pool_go);
   pthread_mutex_unlock(&rd_pool_m);
-  rd_worker(&jobs[0]);
+  rd_worker(&jobs[0]);  /* returns when no chunk is left to claim */
   pthread_mutex_lock(&rd_pool_m);
-  while (rd_pool_left > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
+  rd_pool_closed = 1;   /* late workers stay out; those inside finish their chunks */
+  while (rd_pool_busy > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
   rd_pool_jobs = 0;
   pthread_mutex_unlock(&rd_pool_m);
   pthread_mutex_unlock(&rd_pool_use);
