@@ -2,7 +2,8 @@
 and the CPU level of a cached library is checked before it is loaded.
 
 The batch driver runs whole blocks of ``RD_W`` samples (4 at x86-64-v3, 8 at x86-64-v4) in the
-vector code and the remainder on CasADi's scalar code; a single call is always scalar. So a
+vector code and the remainder on scalar code (robodyn's, from the same instruction list); a
+single call is always scalar. So a
 batch compared with single calls of the same library compares the two paths sample by sample.
 """
 
@@ -305,12 +306,95 @@ def test_rk4_rollout_blocks_of_runs_equal_the_scalar_loop_run_by_run(rng):
     np.testing.assert_array_equal(two[0], X)  # threads split at whole blocks: identical
 
 
+def test_kernels_in_pieces_equal_one_piece_and_casadis_own_code(monkeypatch, rng):
+    """Large kernels are cut into pieces (values across a boundary go through memory); robodyn's
+    scalar code replaces CasADi's C code. Both keep the numbers: here every kernel counts as
+    large (pieces of 7 instructions), against one piece with CasADi's scalar code."""
+    fn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=0.1, coulomb=[[0.2, 0.3], [0.1, 0.2]], static=0.5),
+                     backend="casadi").function("inverse_dynamics")
+    monkeypatch.setattr(simd, "SPLIT_ABOVE", 0)
+    monkeypatch.setattr(simd, "CHUNK", 7)
+    (code, _), vector = build._source_parts(fn, "", simd.cpu_level())
+    n_pieces = -(-fn.n_instructions() // 7)
+    assert f"rd_scalar_{n_pieces - 1}(W, op, ip);" in code and f"rd_scalar_{n_pieces}(" not in code
+    assert "casadi_f0" not in code  # not CasADi's code
+    if VECTOR:
+        assert f"rd_block_{n_pieces - 1}(W, vout, ip);" in vector
+    pieces = _kernel(fn, "test-simd-pieces-1")
+    _check_batches(pieces, rng)  # vector pieces = scalar pieces (batch sizes 1-17, strides)
+    monkeypatch.setattr(simd, "SPLIT_ABOVE", 10**9)
+    monkeypatch.setattr(build, "_OWN_SCALAR", False)
+    assert "casadi_f0" in build._source_parts(fn, "", simd.cpu_level())[0][0]
+    whole = _kernel(fn, "test-simd-casadi-code-1")
+    X = _inputs(pieces, 17, rng)
+    X[1][3] = 0.0  # sgn(0) = 0 (Coulomb, Stribeck) on both
+    for a, b in ((pieces(*X), whole(*X)), (pieces(*[x[5] for x in X]), whole(*[x[5] for x in X]))):
+        np.testing.assert_allclose(a, b, rtol=RTOL, atol=RTOL * np.abs(b).max())
+    assert np.ptp(pieces(*X)) > 0  # not a constant
+
+
+# ---------------------------------------------------------------------------- persistent workers
+def test_the_worker_pool_serves_repeated_concurrent_and_forked_batches(rng):
+    """Batches of more than one thread run on workers that persist between calls: the same bits
+    for 1, 2 and 3 threads on every call, a second Python thread's batch meanwhile (the pool is
+    busy: it starts its own threads), and a forked child (no workers there: it starts afresh)."""
+    import multiprocessing
+    import threading
+
+    dyn = {t: rd.dynamics(rd.models.planar_2r(), threads=t) for t in (1, 2, 3)}
+    Q, V, A = (rng.uniform(-2, 2, (4099, 2)) for _ in range(3))  # above the threaded minimum, a remainder
+    ref = dyn[1].inverse_dynamics(Q, V, A)
+    for _ in range(20):
+        for t in (2, 3):
+            np.testing.assert_array_equal(dyn[t].inverse_dynamics(Q, V, A), ref)
+    errors = []
+
+    def other():
+        try:
+            for _ in range(30):
+                np.testing.assert_array_equal(dyn[2].inverse_dynamics(Q, V, A), ref)
+        except Exception as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=other) for _ in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(timeout=60)
+    assert not errors and not any(th.is_alive() for th in threads)
+    _FORKED[:] = [dyn[2]]
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:  # the child inherits the loaded libraries, not their workers
+        got = pool.apply_async(_batch_in_child, (Q, V, A)).get(timeout=60)
+    np.testing.assert_array_equal(got, ref)
+
+
+_FORKED: list = []  # the kernel set a forked child uses
+
+
+def _batch_in_child(Q, V, A):
+    return _FORKED[0].inverse_dynamics(Q, V, A)
+
+
 @needs_vector
-def test_the_unoptimised_block_of_a_large_kernel_equals_the_scalar_path(monkeypatch, rng):
-    """Large kernels get a block function GCC does not optimise (their build time): same numbers."""
-    monkeypatch.setattr(build, "_LARGE_SOURCE", 0)  # every kernel counts as large here
-    fn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=0.1, coulomb=0.2), backend="casadi").function(
-        "inverse_dynamics")
-    (code, driver), vector = build._source_parts(fn, "", simd.cpu_level())
-    assert "RD_QUICK static int rd_block" in vector
-    _check_batches(_kernel(fn, "test-simd-quick-1"), rng)
+def test_streamed_results_equal_the_scalar_path(monkeypatch, rng):
+    """Large results of wide rows are streamed to memory (non-temporal stores, staged per block):
+    here every batch streams, for batch sizes 1-17, misaligned and strided inputs, and into an
+    ``out=`` that is off the vector boundary by one double."""
+    monkeypatch.setattr(build, "STREAM_BYTES", 0)
+    monkeypatch.setattr(build, "STREAM_ROW", 1)
+    fn = rd.dynamics(rd.models.planar_3r(), backend="casadi").function("inverse_dynamics_derivatives")
+    (_, driver), vector = build._source_parts(fn, "", simd.cpu_level())
+    assert "#define RD_STREAM_BYTES 0LL" in driver and "rd_block_stream(" in vector
+    kernel = _kernel(fn, "test-simd-stream-1")
+    _check_batches(kernel, rng)
+    X = _inputs(kernel, 21, rng)
+    ref = [kernel(*[x[i] for x in X]) for i in range(21)]
+    outs = []
+    for size in kernel.out_sizes:
+        buf = np.empty(21 * size + 1)[1:].reshape(21, size)  # 8 bytes off a 16-byte boundary at least
+        outs.append(buf)
+    got = kernel(*X, out=outs)
+    for k in range(kernel.n_out):
+        want = np.stack([r[k] for r in ref])
+        np.testing.assert_allclose(got[k], want, rtol=RTOL, atol=RTOL * np.abs(want).max())

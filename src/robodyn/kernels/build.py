@@ -1,6 +1,8 @@
 """CasADi graph → C source → shared library, compiled once and cached on disk.
 
-The generated file holds CasADi's code for one function plus a fixed batch driver
+The generated file holds the scalar code of one function (robodyn's, from its SX instruction
+list, :func:`robodyn.kernels.simd.scalar_source`; CasADi's generated code for an operation that
+generator does not know), the vector block code, plus a fixed batch driver
 (``rd_single``, ``rd_batch`` and the Python-object entries ``rd_py_call``, ``rd_py_batch``)
 written here for any number of inputs and outputs. Only identifiers chosen by robodyn appear in
 the source and on the compiler command line; the cache key is a SHA-256 of the model's
@@ -60,6 +62,9 @@ _DRIVER = r"""
 /* status codes: 0 evaluated; 1 the CasADi function failed; -1 no memory for work arrays;
    RD_NONFINITE an output holds inf/NaN although every input of the sample is finite */
 #define RD_NONFINITE 2
+/* batches whose results take at least this many bytes stream them to memory (see rd_batch) */
+#define RD_STREAM_BYTES {stream_bytes}LL
+#define RD_STREAM_ROW {stream_row}
 
 /* doubles per sample of each input and each output */
 static const long long rd_in_size[RD_NIN] = {{{in_sizes}}};
@@ -218,6 +223,7 @@ typedef struct {{
   const double* const* in;
   const long long* stride;
   double* const* out;
+  int stream;           /* blocks stream their rows to memory (rd_block_stream) */
 }} rd_shared;
 
 typedef struct {{
@@ -254,7 +260,8 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
         for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = sh->in[k] + (i + l) * sh->stride[k];
       for (k = 0; k < RD_NOUT; ++k)
         for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = sh->out[k] + (i + l) * rd_out_size[k];
-      if (rd_block(ip, op)) continue;
+      if (sh->stream ? rd_block_stream(ip, op) : rd_block(ip, op)) continue;
+      if (sh->stream) RD_STREAM_FENCE();  /* the streamed rows before the scalar path's stores */
       for (l = 0; l < RD_W; ++l) {{
         status = rd_one(sh, i + l, iw, w, arg, res);
         if (status) {{ *bad = i + l; return status; }}
@@ -302,8 +309,90 @@ static void* rd_worker(void* p) {{
     }}
   }}
 done:
+#if RD_W > 1
+  if (sh->stream) RD_STREAM_FENCE();  /* this thread's streamed rows visible before it reports */
+#endif
   free((void*)arg); free(res); free(iw); free(w);
   return 0;
+}}
+
+/* Persistent workers: started by the first batch that asks for more than one thread, parked on a
+   condition variable between batches (starting threads for every call cost 20-100 us: a tenth
+   of a 10^4-sample batch). One batch at a time uses them (a concurrent batch from another
+   Python thread starts its own threads, as before); a forked child starts afresh. */
+#define RD_MAX_THREADS 64
+static pthread_mutex_t rd_pool_use = PTHREAD_MUTEX_INITIALIZER;  /* held by the batch using the pool */
+static pthread_mutex_t rd_pool_m = PTHREAD_MUTEX_INITIALIZER;    /* guards the fields below */
+static pthread_cond_t rd_pool_go = PTHREAD_COND_INITIALIZER, rd_pool_done = PTHREAD_COND_INITIALIZER;
+static int rd_pool_size = 0;       /* workers started (ids 1..rd_pool_size) */
+static long long rd_pool_gen = 0;  /* batches handed to the pool so far */
+static int rd_pool_want = 0;       /* threads of the current batch, the caller included */
+static int rd_pool_busy = 0;       /* pool workers inside the current batch */
+static int rd_pool_closed = 1;     /* the current batch takes no more workers */
+static rd_job* rd_pool_jobs = 0;
+static int rd_pool_forked = 0;
+static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id was started */
+
+static void rd_pool_child(void) {{  /* after fork: no workers in the child */
+  pthread_mutex_init(&rd_pool_use, 0); pthread_mutex_init(&rd_pool_m, 0);
+  pthread_cond_init(&rd_pool_go, 0); pthread_cond_init(&rd_pool_done, 0);
+  rd_pool_size = 0; rd_pool_want = 0; rd_pool_busy = 0; rd_pool_closed = 1;
+}}
+
+static void* rd_pool_main(void* p) {{
+  int id = (int)(long long)p;
+  long long seen;
+  pthread_mutex_lock(&rd_pool_m);
+  seen = rd_pool_born[id];  /* a batch handed out after its start is one it takes part in */
+  for (;;) {{
+    while (rd_pool_gen == seen) pthread_cond_wait(&rd_pool_go, &rd_pool_m);
+    seen = rd_pool_gen;
+    /* a worker woken after the caller has finished the batch stays out (the batch and its
+       jobs may be gone): the caller never waits for a worker that another process keeps off
+       the CPU and that would find no work left */
+    if (id < rd_pool_want && !rd_pool_closed) {{
+      rd_job* job = &rd_pool_jobs[id];
+      ++rd_pool_busy;
+      pthread_mutex_unlock(&rd_pool_m);
+      rd_worker(job);
+      pthread_mutex_lock(&rd_pool_m);
+      if (--rd_pool_busy == 0) pthread_cond_signal(&rd_pool_done);
+    }}
+  }}
+  return 0;
+}}
+
+/* jobs[0] on this thread, jobs[1..n_threads-1] on the pool; 0 when the pool is busy */
+static int rd_pool_run(rd_job* jobs, int n_threads) {{
+  pthread_attr_t attr;
+  if (pthread_mutex_trylock(&rd_pool_use)) return 0;
+  pthread_mutex_lock(&rd_pool_m);
+  if (!rd_pool_forked) rd_pool_forked = pthread_atfork(0, 0, rd_pool_child) == 0 ? 1 : -1;
+  pthread_attr_init(&attr);
+  pthread_attr_setdetachstate(&attr, PTHREAD_CREATE_DETACHED);
+  while (rd_pool_size < n_threads - 1) {{
+    pthread_t th;
+    rd_pool_born[rd_pool_size + 1] = rd_pool_gen;
+    if (pthread_create(&th, &attr, rd_pool_main, (void*)(long long)(rd_pool_size + 1))) break;
+    ++rd_pool_size;
+  }}
+  pthread_attr_destroy(&attr);
+  /* a worker that could not be started: the others do its share (its job stays empty) */
+  rd_pool_want = n_threads <= rd_pool_size + 1 ? n_threads : rd_pool_size + 1;
+  rd_pool_busy = 0;
+  rd_pool_closed = 0;
+  rd_pool_jobs = jobs;
+  ++rd_pool_gen;
+  pthread_cond_broadcast(&rd_pool_go);
+  pthread_mutex_unlock(&rd_pool_m);
+  rd_worker(&jobs[0]);  /* returns when no chunk is left to claim */
+  pthread_mutex_lock(&rd_pool_m);
+  rd_pool_closed = 1;   /* late workers stay out; those inside finish their chunks */
+  while (rd_pool_busy > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
+  rd_pool_jobs = 0;
+  pthread_mutex_unlock(&rd_pool_m);
+  pthread_mutex_unlock(&rd_pool_use);
+  return 1;
 }}
 
 /* Evaluates n samples: input k of sample i at in[k] + i * stride[k] (stride 0 broadcasts one
@@ -313,21 +402,34 @@ done:
 CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
                                   double* const* out, int n_threads, long long* first_bad) {{
   rd_shared sh;
-  rd_job jobs[64];
-  pthread_t threads[64];
-  int t, started[64], best = -1;
+  rd_job jobs[RD_MAX_THREADS];
+  pthread_t threads[RD_MAX_THREADS];
+  int t, started[RD_MAX_THREADS], best = -1;
   if (n_threads < 1) n_threads = 1;
-  if (n_threads > 64) n_threads = 64;
+  if (n_threads > RD_MAX_THREADS) n_threads = RD_MAX_THREADS;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
-  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out;
+  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out; sh.stream = 0;
+#if RD_W > 1
+  /* large results (beyond the caches, not read again soon) of wide rows (a mass matrix, not a
+     torque vector: for short rows the staging costs more than it saves) are streamed to memory */
+  if (RD_STREAMING) {{
+    long long row = 0;
+    int k;
+    for (k = 0; k < RD_NOUT; ++k) row += rd_out_size[k];
+    sh.stream = row >= RD_STREAM_ROW && n * row * 8 >= RD_STREAM_BYTES;
+  }}
+#endif
   /* about 16 chunks per thread (balance), at least 256 samples (few atomic claims), whole blocks */
   sh.chunk = n_threads == 1 ? n : n / (16 * n_threads);
   if (sh.chunk < 256) sh.chunk = 256;
   sh.chunk = (sh.chunk + RD_W - 1) / RD_W * RD_W;
   for (t = 0; t < n_threads; ++t) {{ jobs[t].sh = &sh; jobs[t].status = 0; jobs[t].bad = -1; started[t] = 0; }}
-  for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
-  rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
-  for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
+  if (n_threads == 1) rd_worker(&jobs[0]);
+  else if (!rd_pool_run(jobs, n_threads)) {{  /* the pool is busy with another batch: threads of our own */
+    for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
+    rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
+    for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
+  }}
   for (t = 0; t < n_threads; ++t)
     if (jobs[t].status && (best < 0 || jobs[t].bad < jobs[best].bad)) best = t;
   if (best < 0) return 0;
@@ -374,7 +476,7 @@ def c_source(fn: ca.Function, *, extra_driver: str = "", level: str | None = Non
     ``level`` is the CPU level (:func:`robodyn.kernels.simd.cpu_level` by default): above the
     baseline, the source holds the block function ``rd_block`` of
     :func:`robodyn.kernels.simd.block_source` (``RD_W`` samples per call), which ``rd_batch``
-    runs over whole blocks, the remainder on CasADi's scalar code. The level is written into
+    runs over whole blocks, the remainder on the scalar code. The level is written into
     the library (``rd_cpu_level``, checked before it is loaded).
 
     Raises
@@ -390,25 +492,30 @@ _LEVEL_MARK = "robodyn-cpu-level:"  # + the level: a string in every library (rd
 
 
 def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tuple[tuple[str, str], str]:
-    """((CasADi's code, the driver), the vector code between them) of :func:`c_source`."""
+    """((the scalar code, the driver), the vector code between them) of :func:`c_source`."""
     if fn.n_in() < 1 or fn.n_out() < 1:
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
-    cg = ca.CodeGenerator(
-        "rd_kernel.c",
-        {"with_header": False, "casadi_real": "double", "casadi_int": "long long int", "verbose": False},
-    )
-    cg.add(fn)
     driver = _DRIVER.format(
-        fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(),
+        fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(), stream_bytes=STREAM_BYTES, stream_row=STREAM_ROW,
         in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
         out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
     if level is None:
         level = _simd.cpu_level()
     lanes = _simd.LANES[level]
-    code = cg.dump()
-    large = len(code) + len(driver) + len(extra_driver) > _LARGE_SOURCE  # compiled at -O1 (see _flags)
-    block = _simd.block_source(fn, lanes, quick_build=large and _QUICK_BLOCKS) if lanes > 1 else None
+    # the scalar path (single calls, a batch's remainder): robodyn's own code from the SX
+    # instruction list, in pieces (simd.scalar_source), else CasADi's code
+    scalar = _simd.scalar_source(fn) if _OWN_SCALAR else None
+    if scalar is not None:
+        code = _simd.SCALAR_MATH + "\n" + scalar + "\n" + _SCALAR_ENTRY.format(fn=fn.name())
+    else:
+        cg = ca.CodeGenerator(
+            "rd_kernel.c",
+            {"with_header": False, "casadi_real": "double", "casadi_int": "long long int", "verbose": False},
+        )
+        cg.add(fn)
+        code = cg.dump()
+    block = _simd.block_source(fn, lanes) if lanes > 1 else None
     if block is None:
         lanes = 1
         if _simd.LANES[level] > 1:
@@ -454,8 +561,26 @@ def code_version() -> str:
     return h.hexdigest()
 
 
-_QUICK_BLOCKS = True  # the block function of a large kernel unoptimised (see simd.block_source)
+#: results of a batch of at least this many bytes are written with non-temporal (streaming)
+#: stores: beyond the caches of both cores (a result of that size is not read again soon)
+STREAM_BYTES = 4 << 20
+#: ... when a sample's results hold at least this many doubles (wide rows)
+STREAM_ROW = 32
+_OWN_SCALAR = True  # the scalar path from robodyn's generator (simd.scalar_source), not CasADi's C code
 _LARGE_SOURCE = 150_000  # characters; larger kernels compile at -O1 (4x faster to build, ~same speed)
+
+#: CasADi's entry points over robodyn's scalar code (the driver and the rollout loops call them)
+_SCALAR_ENTRY = r"""
+static int {fn}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w) {{
+  *sz_arg = 0; *sz_res = 0; *sz_iw = 0; *sz_w = 0;
+  return 0;
+}}
+static int {fn}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {{
+  (void)iw; (void)w; (void)mem;
+  rd_scalar(arg, res);
+  return 0;
+}}
+"""
 
 
 def _flags(source_size: int = 0, level: str | None = None) -> list[str]:
