@@ -10,15 +10,26 @@ model's inputs ``u`` (joint torques; motor torques for elastic joints):
                x(0) = (q0, 0), x(T) = (qf, 0)       (motors at rest at their static equilibrium)
                |u_i(t)| ≤ τ_max,i,  |q̇_i(t)| ≤ q̇_max,i
 
-Transcription: multiple shooting on a uniform grid of ``grid`` intervals, the input constant on
-each interval (zero-order hold), each interval integrated by RK4 with ``substeps`` steps of the
-model's CasADi forward dynamics (the same graph as the compiled kernel), ``E = Σ h ‖u_k‖²``
-exactly for the held inputs. Velocity bounds hold at the nodes. IPOPT (shipped with CasADi)
-solves it with exact derivatives from CasADi's AD; the start is a scaled polynomial (a cubic
-rest-to-rest motion, uniformly time-scaled into the torque limits) with its inverse-dynamics
-torques. Refinement: the solution is solved again on a grid twice as fine, warm-started from
-the first; both durations (or energies) are reported, their difference measuring the
-discretization error.
+Transcription: direct collocation in inverse-dynamics form, so that no M⁻¹ is in the graph.
+The grid has N intervals (``grid``) of equal length T/N; the input is constant on each interval
+(zero-order hold: what is returned, and what a drive applies); each interval is split into S
+collocation segments (``substeps``). On every segment the coordinates are the cubic Hermite
+polynomial through the states ``(q, q̇)`` at its two ends (the NLP's variables), and the model's
+inverse dynamics (the same CasADi graph as the compiled kernel) must give the held input at the
+segment's two Gauss–Legendre points: ``ID(q(t_j), q̇(t_j), q̈(t_j)) = u_k`` (for elastic joints:
+zero on the link rows, u_k on the motor rows). That is collocation of order 4 at the nodes, as
+accurate as the classical RK4 step, but each segment costs two inverse dynamics (O(n), no mass
+matrix to factor) and its exact second derivatives are cheap: IPOPT (shipped with CasADi) runs
+with the exact Hessian of the Lagrangian from CasADi's AD. The torque bounds are bounds on the
+held inputs themselves — they hold exactly on the returned torques, between the nodes too;
+velocity bounds hold at every segment node. ``E = Σ (T/N) ‖u_k‖²`` is exact for the held
+inputs. The variables are scaled (velocities by ``|qf − q0|/T0``, inputs by their bounds, T by
+its start ``T0``), the residuals by ``h0²/m_ii(q̄)`` into the position error of one segment.
+The start is a scaled polynomial (a cubic rest-to-rest motion, uniformly time-scaled into the
+torque limits) with its inverse-dynamics torques. Refinement: the solution is solved again on a
+grid twice as fine, warm-started from the first; both durations (or energies) are reported,
+their difference measuring the discretization error. Each NLP (one per kernel set, grid and
+objective) is built once per process and reused (the starts, the refinement, a sweep of T).
 
 Friction: the exact ``sgn(q̇)`` of Coulomb and Stribeck friction is not differentiable at rest,
 so these problems take the smooth variant ``tanh(q̇/ε)`` (``smoothing``, default 1e-3 rad/s).
@@ -27,6 +38,7 @@ so these problems take the smooth variant ``tanh(q̇/ε)`` (``smoothing``, defau
 from __future__ import annotations
 
 import math
+import weakref
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -40,7 +52,8 @@ from robodyn.uses.trajectories import Trajectory, cubic
 
 __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
-_RIGID_STEP = 5e-3  #: longest RK4 step of the default transcription of a rigid model, s
+_RIGID_STEP = 1.5e-2  #: longest collocation segment of the default transcription of a rigid model, s
+_REG = 0.0
 
 
 @dataclass(frozen=True)
@@ -172,91 +185,130 @@ def _rest_state(dyn: Any, elastic: Any, q: np.ndarray) -> np.ndarray:
     return np.concatenate([q, q + g / np.asarray(elastic.stiffness, float)])
 
 
-def _warm_start(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, T: float, N: int, n: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
-    """States and held inputs of the cubic rest-to-rest motion in time T (inverse dynamics)."""
-    traj = cubic(x0, xf, T, samples=N + 1)
-    q, qd, qdd = traj.q, traj.qd, traj.qdd
-    if elastic is None:
-        U = dyn.inverse_dynamics(q, qd, qdd)
-        U = 0.5 * (U[:-1] + U[1:])
-    else:
-        tau2 = dyn.inverse_dynamics(q, qd, qdd)  # motor rows: the input
-        U = 0.5 * (tau2[:-1, nu:] + tau2[1:, nu:])
-    X = np.concatenate([q, qd], axis=1)
-    return X, U
+# ---------------------------------------------------------------------------- the transcription
+_GAUSS = (0.5 - math.sqrt(3.0) / 6.0, 0.5 + math.sqrt(3.0) / 6.0)  #: Gauss–Legendre points on [0, 1]
 
 
-def _step(dyn: Any, n: int, nu: int, substeps: int) -> ca.Function:
-    """One interval: RK4 with ``substeps`` steps of ẋ = (q̇, FD(q, q̇, u)), u held; (x, u, h) -> x⁺."""
-    fd = dyn.function("forward_dynamics")
-    x = ca.SX.sym("x", 2 * n)
+def _hermite(s: float) -> tuple[list[float], list[float], list[float]]:
+    """The cubic Hermite basis (q0, h v0, q1, h v1) at s ∈ [0, 1] and its first two derivatives in s."""
+    return ([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2],
+            [6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s],
+            [12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2])
+
+
+def _segment(dyn: Any, n: int, nu: int) -> ca.Function:
+    """One collocation segment: (q0, v0, q1, v1, u, h, w) -> the scaled residuals (2n,) of the
+    inverse dynamics at the two Gauss points of the cubic through (q0, v0) and (q1, v1):
+    ``w ∘ (ID(q, q̇, q̈) − B u)`` (B puts the inputs on the last n_u rows: all of them for a
+    rigid model, the motor rows of an elastic-joint one)."""
+    idf = dyn.function("inverse_dynamics")
+    q0, v0, q1, v1 = (ca.SX.sym(nm, n) for nm in ("q0", "v0", "q1", "v1"))
     u = ca.SX.sym("u", nu)
     h = ca.SX.sym("h")
+    w = ca.SX.sym("w", n)
+    Bu = u if nu == n else ca.vertcat(ca.SX.zeros(n - nu), u)
+    res = []
+    for s in _GAUSS:
+        b, d, dd = _hermite(s)
+        q = b[0] * q0 + b[1] * h * v0 + b[2] * q1 + b[3] * h * v1
+        qd = (d[0] * q0 + d[1] * h * v0 + d[2] * q1 + d[3] * h * v1) / h
+        qdd = (dd[0] * q0 + dd[1] * h * v0 + dd[2] * q1 + dd[3] * h * v1) / h**2
+        res.append(w * (idf(q, qd, qdd) - Bu))
+    return ca.Function("rd_collocation_segment", [q0, v0, q1, v1, u, h, w], [ca.vertcat(*res)])
 
-    def f(xx: Any) -> Any:
-        return ca.vertcat(xx[n:], fd(xx[:n], xx[n:], u))
 
-    dt = h / substeps
-    xx = x
-    for _ in range(substeps):
-        k1 = f(xx)
-        k2 = f(xx + 0.5 * dt * k1)
-        k3 = f(xx + 0.5 * dt * k2)
-        k4 = f(xx + dt * k3)
-        xx = xx + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("rd_interval", [x, u, h], [xx])
+#: built NLP solvers per kernel set: {(n, nu, N, S, objective, tol, max_iter): nlpsol}
+_solvers: "weakref.WeakKeyDictionary[Any, dict[tuple, ca.Function]]" = weakref.WeakKeyDictionary()
+
+
+def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, max_iter: int) -> ca.Function:
+    """The NLP of N held inputs, S collocation segments each, built once per kernel set and shape.
+
+    Variables ``(Q (n, NS+1), V/v_ref (n, NS+1), U/u_ref (n_u, N) [, T/T_ref])``, parameters
+    ``(u_ref (n_u), w (n), v_ref (n), T_ref, E_ref)``: ``T_ref`` is the duration for minimum energy
+    and the scale of T for minimum time.
+    """
+    key = (n, nu, N, S, objective, float(tol), int(max_iter))
+    per = _solvers.setdefault(dyn, {})
+    solver = per.get(key)
+    if solver is not None:
+        return solver
+    seg = _segment(dyn, n, nu)
+    M = N * S
+    Q = ca.MX.sym("Q", n, M + 1)
+    Vs = ca.MX.sym("V", n, M + 1)
+    Us = ca.MX.sym("U", nu, N)
+    p = ca.MX.sym("p", nu + 2 * n + 2)
+    uref, w, vref, Tref, Eref = p[:nu], p[nu:nu + n], p[nu + n:nu + 2 * n], p[nu + 2 * n], p[nu + 2 * n + 1]
+    V = Vs * ca.repmat(vref, 1, M + 1)
+    U = Us * ca.repmat(uref, 1, N)
+    Ts = ca.MX.sym("T")
+    T = Ts * Tref if objective == "time" else Tref
+    h = T / M
+    Useg = ca.reshape(ca.repmat(U, S, 1), nu, M)  # interval k's input on its S segments
+    g = seg.map(M)(Q[:, :-1], V[:, :-1], Q[:, 1:], V[:, 1:], Useg, h, w)
+    x = ca.vertcat(ca.vec(Q), ca.vec(Vs), ca.vec(Us), *([Ts] if objective == "time" else []))
+    energy = (T / N) * ca.sumsqr(U) / Eref
+    f = Ts + _REG * energy if objective == "time" else energy
+    opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0, "ipopt.tol": tol,
+            "ipopt.max_iter": int(max_iter), "ipopt.mu_strategy": "adaptive"}
+    solver = ca.nlpsol("rd_optimal_motion", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vec(g)}, opts)
+    per[key] = solver
+    return solver
 
 
 def _solve(
-    step: ca.Function, n: int, nu: int, N: int, x0: np.ndarray, xf: np.ndarray, objective: str, T: float | None,
+    dyn: Any, n: int, nu: int, N: int, S: int, x0: np.ndarray, xf: np.ndarray, objective: str, T: float | None,
     L: np.ndarray, V: np.ndarray, X0: np.ndarray, U0: np.ndarray, T0: float, tol: float, max_iter: int,
 ) -> tuple[dict, str, int, bool]:
-    opti = ca.Opti()
-    X = opti.variable(2 * n, N + 1)
-    U = opti.variable(nu, N)
+    """Solve on N intervals of S segments from the guess (X0 at the NS + 1 segment nodes, U0, T0)."""
+    M = N * S
+    solver = _nlp(dyn, n, nu, N, S, objective, tol, max_iter)
+    Tref = T0 if objective == "time" else float(T)
+    dq = np.maximum(np.abs(xf[:n] - x0[:n]), 1e-2)
+    vref = dq / Tref
+    m = np.diag(dyn.mass_matrix(0.5 * (x0[:n] + xf[:n])))
+    w = (Tref / M) ** 2 / m  # residuals in N·m -> rad (or m): the position error of one segment
+    U0 = np.clip(U0, -L, L)
+    uref = np.where(np.isfinite(L), L, np.maximum(np.max(np.abs(U0), axis=0), 1.0))  # the inputs' scale
+    Eref = Tref * float(np.sum(uref**2))
+    p = np.concatenate([uref, w, vref, [Tref, Eref]])
+    w0 = [X0[:, :n].ravel(), (X0[:, n:] / vref).ravel(), (U0 / uref).ravel()]
+    lb = [np.full((M + 1, n), -np.inf), np.tile(-V / vref, (M + 1, 1)), np.tile(-L / uref, N)]
+    ub = [np.full((M + 1, n), np.inf), np.tile(V / vref, (M + 1, 1)), np.tile(L / uref, N)]
+    for b in (lb, ub):  # rest to rest
+        b[0][0], b[0][-1] = x0[:n], xf[:n]
+        b[1][0], b[1][-1] = 0.0, 0.0
     if objective == "time":
-        Tv = opti.variable()
-        opti.subject_to(Tv >= 1e-3 * T0)
-        opti.subject_to(Tv <= 100.0 * T0)
-        opti.set_initial(Tv, T0)
-    else:
-        Tv = T
-    h = Tv / N
-    Xn = step.map(N)(X[:, :-1], U, ca.repmat(h, 1, N) if objective == "time" else h)
-    opti.subject_to(X[:, 1:] == Xn)
-    opti.subject_to(X[:, 0] == x0)
-    opti.subject_to(X[:, -1] == xf)
-    for i in range(nu):
-        if math.isfinite(L[i]):
-            opti.subject_to(opti.bounded(-L[i], U[i, :], L[i]))
-    for i in range(n):
-        if math.isfinite(V[i]):
-            opti.subject_to(opti.bounded(-V[i], X[n + i, :], V[i]))
-    energy = h * ca.sumsqr(U)
-    opti.minimize(Tv if objective == "time" else energy)
-    opti.set_initial(X, X0.T)
-    opti.set_initial(U, U0.T)
-    opti.solver("ipopt", {"print_time": False, "ipopt.sb": "yes"},
-                {"print_level": 0, "tol": tol, "max_iter": int(max_iter), "mu_strategy": "adaptive",
-                 "hessian_approximation": "limited-memory"})
-    try:
-        sol = opti.solve()
-        ok = True
-        stats = sol.stats()
-        val = sol.value
-    except RuntimeError:
-        ok = False
-        stats = opti.stats()
-        val = opti.debug.value
+        w0.append([T0 / Tref])
+        lb.append([1e-3])
+        ub.append([100.0])
+    r = solver(x0=np.concatenate([np.ravel(a) for a in w0]), p=p, lbg=0.0, ubg=0.0,
+               lbx=np.concatenate([np.ravel(a) for a in lb]), ubx=np.concatenate([np.ravel(a) for a in ub]))
+    stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     iters = int(stats.get("iter_count", 0))
-    out = {
-        "X": np.asarray(val(X), float).reshape(2 * n, N + 1).T,
-        "U": np.asarray(val(U), float).reshape(nu, N).T,
-        "T": float(val(Tv)) if objective == "time" else float(T),
-    }
-    out["E"] = out["T"] / N * float(np.sum(out["U"] ** 2))
-    return out, status, iters, ok and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    z = np.asarray(r["x"], float).ravel()
+    k = n * (M + 1)
+    Xq = z[:k].reshape(M + 1, n)
+    Xv = z[k:2 * k].reshape(M + 1, n) * vref
+    U = np.clip(z[2 * k:2 * k + N * nu].reshape(N, nu) * uref, -L, L)  # IPOPT's last point honours the bounds to rounding
+    Tf = float(z[-1]) * Tref if objective == "time" else float(T)
+    out = {"X": np.concatenate([Xq, Xv], axis=1), "U": U, "T": Tf, "S": S}
+    out["E"] = Tf / N * float(np.sum(U**2))
+    ok = bool(stats.get("success", False)) and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    return out, status, iters, ok and math.isfinite(Tf) and bool(np.all(np.isfinite(z)))
+
+
+def _resample(res: dict, M2: int, n: int) -> np.ndarray:
+    """The states of a solution at M2 + 1 equally spaced segment nodes (its cubic Hermite pieces)."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    X = res["X"]
+    tc = np.linspace(0.0, res["T"], X.shape[0])
+    tf = np.linspace(0.0, res["T"], M2 + 1)
+    spl = CubicHermiteSpline(tc, X[:, :n], X[:, n:])
+    return np.concatenate([spl(tf), spl(tf, 1)], axis=1)
 
 
 def optimal_motion(
@@ -283,11 +335,11 @@ def optimal_motion(
     grid : int
         Intervals of the first grid (≥ 4); the refinement doubles it.
     substeps : int, optional
-        RK4 steps per interval (≥ 1). Default: for rigid models steps of at most 5 ms (at least
-        2 per interval; h from the first estimate of T); for elastic joints enough to
-        resolve the fastest transmission mode, ω = √(k_i (1/B_m,i + 1/m_ii(q0))), with
-        ``ω h ≤ 0.5`` per step (h from the first estimate of T) — explicit RK4 diverges when
-        the steps are too coarse for a stiff transmission.
+        Collocation segments per interval (≥ 1). Default: for rigid models segments of at most
+        15 ms (at least 2 per interval; h from the first estimate of T); for elastic joints enough
+        to resolve the fastest transmission mode, ω = √(k_i (1/B_m,i + 1/m_ii(q0))), with
+        ``ω h ≤ 0.5`` per segment (h from the first estimate of T): the collocation is A-stable,
+        but a stiff transmission's oscillation is only followed accurately when resolved.
     refine : bool
         Solve again on the doubled grid (default).
     smoothing : float
@@ -360,13 +412,13 @@ def optimal_motion(
     if substeps is None:
         h0 = T0 / int(grid)
         substeps = max(2, math.ceil(h0 / _RIGID_STEP)) if elastic is None else _elastic_substeps(dyn, elastic, x0[:n], h0)
-    step = _step(dyn, n, nu, int(substeps))
+    S = int(substeps)
     N = int(grid)
-    problem = (step, n, nu, x0, xf, objective, T, L, V, tol, max_iter)
+    problem = (dyn, n, nu, x0, xf, objective, T, L, V, tol, max_iter)
     starts = []
     best = None
-    for name, X0, U0, Tg in _starts(dyn, elastic, x0, xf, T0, N, n, nu, L, objective, problem):
-        res, status, iters, ok = _solve(*_args(problem, N, X0, U0, Tg))
+    for name, X0, U0, Tg in _starts(dyn, elastic, x0, xf, T0, N, S, n, nu, objective, problem):
+        res, status, iters, ok = _solve(*_args(problem, N, S, X0, U0, Tg))
         starts.append((name, res["T"] if ok else None, status, iters))
         key = res["T"] if objective == "time" else res["E"]
         if ok and (best is None or key < best[0]):
@@ -380,17 +432,16 @@ def optimal_motion(
     coarse, res, status = best
     if refine:
         N2 = 2 * N
-        tc = np.linspace(0.0, res["T"], N + 1)
-        tf = np.linspace(0.0, res["T"], N2 + 1)
-        X1 = np.stack([np.interp(tf, tc, res["X"][:, i]) for i in range(2 * n)], axis=1)
+        X1 = _resample(res, N2 * S, n)
         U1 = np.repeat(res["U"], 2, axis=0)
-        res, status, it2, ok = _solve(*_args(problem, N2, X1, U1, res["T"]))
+        res, status, it2, ok = _solve(*_args(problem, N2, S, X1, U1, res["T"]))
         iters += it2
         if not ok:
             raise SolverError(f"optimal_motion: IPOPT did not converge on the refined grid of {N2} intervals: "
                               f"status {status} after {it2} iterations")
         N = N2
-    X, U = res["X"], res["U"]
+    X = res["X"][::S]  # the interval nodes
+    U = res["U"]
     t = np.linspace(0.0, res["T"], N + 1)
     err = _open_loop_error(dyn, n, t, X, U)
     return OptimalMotion(objective, res["T"], t, X[:, :n], X[:, n:], U, res["E"], status, iters, coarse,
@@ -398,30 +449,36 @@ def optimal_motion(
                          L.copy())
 
 
-def _args(problem: tuple, N: int, X0: np.ndarray, U0: np.ndarray, Tg: float) -> tuple:
-    step, n, nu, x0, xf, objective, T, L, V, tol, max_iter = problem
-    return (step, n, nu, N, x0, xf, objective, T, L, V, X0, np.clip(U0, -L, L), Tg, tol, max_iter)
+def _args(problem: tuple, N: int, S: int, X0: np.ndarray, U0: np.ndarray, Tg: float) -> tuple:
+    dyn, n, nu, x0, xf, objective, T, L, V, tol, max_iter = problem
+    return (dyn, n, nu, N, S, x0, xf, objective, T, L, V, X0, U0, Tg, tol, max_iter)
 
 
-def _starts(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, T0: float, N: int, n: int, nu: int,
-            L: np.ndarray, objective: str, problem: tuple) -> Any:
+def _guess(dyn: Any, elastic: Any, traj: Any, N: int, S: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
+    """States at the N S + 1 segment nodes of a trajectory sampled there, and the inputs of its
+    inverse dynamics averaged over each of the N intervals."""
+    tau = dyn.inverse_dynamics(traj.q, traj.qd, traj.qdd)
+    tau = tau if elastic is None else tau[:, -nu:]
+    mid = 0.5 * (tau[:-1] + tau[1:])
+    return np.concatenate([traj.q, traj.qd], axis=1), mid.reshape(N, S, nu).mean(axis=1)
+
+
+def _starts(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, T0: float, N: int, S: int, n: int, nu: int,
+            objective: str, problem: tuple) -> Any:
     """The warm starts: the scaled cubic; for minimum time also the scaled quintic and the
     minimum-energy motion in 1.5× the cubic's time (a homotopy from a smoother problem).
     Minimum time is non-convex: simple 2R cases have local optima a single start falls into."""
-    X0, U0 = _warm_start(dyn, elastic, x0[:n], xf[:n], T0, N, n, nu)
+    from robodyn.uses.trajectories import quintic
+
+    X0, U0 = _guess(dyn, elastic, cubic(x0[:n], xf[:n], T0, samples=N * S + 1), N, S, nu)
     yield "cubic", X0, U0, T0
     if objective != "time":
         return
-    from robodyn.uses.trajectories import quintic
-
     Tq = T0 * 1.25  # the quintic's peak velocity is 1.25x the cubic's (1.875 vs 1.5 h/T)
-    traj = quintic(x0[:n], xf[:n], Tq, samples=N + 1)
-    Xq = np.concatenate([traj.q, traj.qd], axis=1)
-    tq = dyn.inverse_dynamics(traj.q, traj.qd, traj.qdd)
-    Uq = 0.5 * (tq[:-1] + tq[1:]) if elastic is None else 0.5 * (tq[:-1, nu:] + tq[1:, nu:])
+    Xq, Uq = _guess(dyn, elastic, quintic(x0[:n], xf[:n], Tq, samples=N * S + 1), N, S, nu)
     yield "quintic", Xq, Uq, Tq
     Te = 1.5 * T0
-    res, status, _, ok = _solve(*_args(problem[:5] + ("energy", Te) + problem[7:], N, X0, U0, Te))
+    res, status, _, ok = _solve(*_args(problem[:5] + ("energy", Te) + problem[7:], N, S, X0, U0, Te))
     if ok:
         yield "minimum energy in 1.5 T0", res["X"], res["U"], Te
 
@@ -462,7 +519,7 @@ def time_energy_front(
 
 
 def _elastic_substeps(dyn: Any, elastic: Any, q2: np.ndarray, h: float) -> int:
-    """RK4 steps per interval of length h that resolve the fastest transmission mode (ω h ≤ 0.5)."""
+    """Collocation segments per interval of length h that resolve the fastest transmission mode (ω h ≤ 0.5)."""
     N = q2.size // 2
     m = np.diag(dyn.mass_matrix(q2))[:N]
     k = np.asarray(elastic.stiffness, float)
