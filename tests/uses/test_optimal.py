@@ -44,7 +44,7 @@ def test_minimum_time_reaches_the_goal_at_rest_within_the_bounds(dyn, fastest):
     np.testing.assert_allclose(r.q[0], Q0, atol=1e-9)
     np.testing.assert_allclose(r.q[-1], QF, atol=1e-9)
     np.testing.assert_allclose(r.qd[[0, -1]], 0.0, atol=1e-9)
-    assert np.all(np.abs(r.tau) <= LIM * (1 + 1e-6))
+    assert np.all(np.abs(r.tau) <= LIM)  # bounds on the held inputs: exact on what is returned
     # the transcription is the motion: simulating its torques open loop lands on the goal
     x = _open_loop(dyn, r, 2)
     np.testing.assert_allclose(x[:, :2], r.q, atol=1e-4)
@@ -144,3 +144,20 @@ def test_without_gravity_too():
     at_bound = np.max(np.abs(r.tau) / LIM, axis=1) > 1 - 1e-4
     assert at_bound.mean() > 0.8
     assert {sign for _, _, _, sign in r.saturation()} == {1, -1}
+
+
+def test_the_collocation_converges_to_the_model(dyn):
+    """More collocation segments per held input: the held torques simulated open loop follow the
+    transcribed motion ever closer (cubic pieces, inverse dynamics at two Gauss points)."""
+    errs = [optimal_motion(dyn, Q0, QF, objective="energy", T=1.0, tau_max=LIM, grid=8, substeps=s,
+                           refine=False).open_loop_error for s in (1, 2, 4)]
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-2 * errs[0], errs
+
+
+def test_the_problems_are_built_once(dyn, fastest):
+    from robodyn.uses import optimal as mod
+
+    built = dict(mod._solvers[dyn])
+    again = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=20)
+    assert dict(mod._solvers[dyn]) == built  # the starts and the refinement reused them
+    assert again.T == pytest.approx(fastest.T, rel=1e-9)

@@ -54,6 +54,7 @@ __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
 _RIGID_STEP = 1.5e-2  #: longest collocation segment of the default transcription of a rigid model, s
 _REG = 0.0
+_EXTRA: dict = {}
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,7 @@ def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, 
     f = Ts + _REG * energy if objective == "time" else energy
     opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0, "ipopt.tol": tol,
             "ipopt.max_iter": int(max_iter), "ipopt.mu_strategy": "adaptive"}
+    opts.update(_EXTRA)
     solver = ca.nlpsol("rd_optimal_motion", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vec(g)}, opts)
     per[key] = solver
     return solver
