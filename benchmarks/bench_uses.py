@@ -91,20 +91,34 @@ def along(repeats: int) -> list[str]:
 
 
 def optimal(repeats: int) -> list[str]:
-    out = []
-    dyn = rd.dynamics(rd.models.planar_2r())
-    t0 = time.perf_counter()
-    r = rd.optimal_motion(dyn, WAYPOINTS[0], WAYPOINTS[-1], objective="time", tau_max=[60.0, 25.0])
-    out.append(f"2R minimum time: {time.perf_counter() - t0:.2f} s wall (target < 1 s), T = {r.T:.4f} s, "
-               f"{r.iterations} iterations, {len(r.starts)} starts")
-    puma = rd.models.puma560()
-    pdyn = rd.dynamics(puma)
-    q0 = np.zeros(6)
-    qf = np.array([0.8, -0.5, 0.6, 0.4, 0.3, 0.2])
-    t0 = time.perf_counter()
-    r = rd.optimal_motion(pdyn, q0, qf, objective="time", tau_max=np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3]))
-    out.append(f"PUMA 560 minimum time: {time.perf_counter() - t0:.2f} s wall (target < 30 s), T = {r.T:.4f} s, "
-               f"{r.iterations} iterations")
+    """Minimum time of the 2R and the PUMA 560 (every start and the refinement included).
+
+    Kernels are built first (their compilation is the kernel cache's business, timed apart);
+    the first call in the process builds the NLPs (CasADi graphs and their derivatives), later
+    calls reuse them: both are reported, wall and CPU time (the CPU time is the steadier figure on
+    a loaded machine), with the load average beside them. The PUMA runs once per repeat up to 3.
+    """
+    out = [f"load average {os.getloadavg()[0]:.2f} at the start"]
+    cases = [("2R", rd.models.planar_2r(), WAYPOINTS[0], WAYPOINTS[-1], np.array([60.0, 25.0]), 1.0, repeats),
+             ("PUMA 560", rd.models.puma560(), np.zeros(6), np.array([0.8, -0.5, 0.6, 0.4, 0.3, 0.2]),
+              np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3]), 30.0, min(repeats, 3))]
+    for name, robot, q0, qf, lim, target, reps in cases:
+        dyn = rd.dynamics(robot)
+        t0 = time.perf_counter()
+        dyn.build(("inverse_dynamics", "forward_dynamics", "gravity", "mass_matrix"))
+        t_kernels = time.perf_counter() - t0
+        walls, cpus = [], []
+        for _ in range(1 + reps):
+            t0, c0 = time.perf_counter(), time.process_time()
+            r = rd.optimal_motion(dyn, q0, qf, objective="time", tau_max=lim)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        out.append(
+            f"{name} minimum time (target < {target:g} s): first call {walls[0]:.2f} s wall / {cpus[0]:.2f} s CPU "
+            f"(NLPs built), then median {statistics.median(walls[1:]):.2f} s wall / {statistics.median(cpus[1:]):.2f} s CPU "
+            f"of {reps}; kernels ready in {t_kernels:.2f} s; T = {r.T:.6f} s (coarse grid {r.coarse:.6f} s), "
+            f"{r.iterations} iterations, starts {[(s[0], None if s[1] is None else round(s[1], 6)) for s in r.starts]}, "
+            f"open-loop error {r.open_loop_error:.2g}; load average {os.getloadavg()[0]:.2f}")
     return out
 
 

@@ -53,8 +53,7 @@ from robodyn.uses.trajectories import Trajectory, cubic
 __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
 _RIGID_STEP = 1.5e-2  #: longest collocation segment of the default transcription of a rigid model, s
-_REG = 0.0
-_EXTRA: dict = {}
+_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 @dataclass(frozen=True)
@@ -218,18 +217,19 @@ def _segment(dyn: Any, n: int, nu: int) -> ca.Function:
     return ca.Function("rd_collocation_segment", [q0, v0, q1, v1, u, h, w], [ca.vertcat(*res)])
 
 
-#: built NLP solvers per kernel set: {(n, nu, N, S, objective, tol, max_iter): nlpsol}
+#: built NLP solvers per kernel set: {(n, nu, N, S, objective, tol, max_iter, mu_strategy): nlpsol}
 _solvers: "weakref.WeakKeyDictionary[Any, dict[tuple, ca.Function]]" = weakref.WeakKeyDictionary()
 
 
-def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, max_iter: int) -> ca.Function:
+def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, max_iter: int,
+         mu: str = "adaptive") -> ca.Function:
     """The NLP of N held inputs, S collocation segments each, built once per kernel set and shape.
 
     Variables ``(Q (n, NS+1), V/v_ref (n, NS+1), U/u_ref (n_u, N) [, T/T_ref])``, parameters
     ``(u_ref (n_u), w (n), v_ref (n), T_ref, E_ref)``: ``T_ref`` is the duration for minimum energy
     and the scale of T for minimum time.
     """
-    key = (n, nu, N, S, objective, float(tol), int(max_iter))
+    key = (n, nu, N, S, objective, float(tol), int(max_iter), mu)
     per = _solvers.setdefault(dyn, {})
     solver = per.get(key)
     if solver is not None:
@@ -249,11 +249,12 @@ def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, 
     Useg = ca.reshape(ca.repmat(U, S, 1), nu, M)  # interval k's input on its S segments
     g = seg.map(M)(Q[:, :-1], V[:, :-1], Q[:, 1:], V[:, 1:], Useg, h, w)
     x = ca.vertcat(ca.vec(Q), ca.vec(Vs), ca.vec(Us), *([Ts] if objective == "time" else []))
-    energy = (T / N) * ca.sumsqr(U) / Eref
-    f = Ts + _REG * energy if objective == "time" else energy
+    f = Ts if objective == "time" else (T / N) * ca.sumsqr(U) / Eref
     opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0, "ipopt.tol": tol,
-            "ipopt.max_iter": int(max_iter), "ipopt.mu_strategy": "adaptive"}
-    opts.update(_EXTRA)
+            "ipopt.max_iter": int(max_iter), "ipopt.mu_strategy": mu,
+            # a stalled dual infeasibility (the free wrist of a 6-joint arm) ends at IPOPT's
+            # acceptable level (1e-6) after 5 such iterations instead of 15
+            "ipopt.acceptable_iter": 5}
     solver = ca.nlpsol("rd_optimal_motion", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vec(g)}, opts)
     per[key] = solver
     return solver
@@ -265,7 +266,6 @@ def _solve(
 ) -> tuple[dict, str, int, bool]:
     """Solve on N intervals of S segments from the guess (X0 at the NS + 1 segment nodes, U0, T0)."""
     M = N * S
-    solver = _nlp(dyn, n, nu, N, S, objective, tol, max_iter)
     Tref = T0 if objective == "time" else float(T)
     dq = np.maximum(np.abs(xf[:n] - x0[:n]), 1e-2)
     vref = dq / Tref
@@ -285,11 +285,20 @@ def _solve(
         w0.append([T0 / Tref])
         lb.append([1e-3])
         ub.append([100.0])
-    r = solver(x0=np.concatenate([np.ravel(a) for a in w0]), p=p, lbg=0.0, ubg=0.0,
-               lbx=np.concatenate([np.ravel(a) for a in lb]), ubx=np.concatenate([np.ravel(a) for a in ub]))
-    stats = solver.stats()
-    status = str(stats.get("return_status", "unknown"))
-    iters = int(stats.get("iter_count", 0))
+    args = {"x0": np.concatenate([np.ravel(a) for a in w0]), "p": p, "lbg": 0.0, "ubg": 0.0,
+            "lbx": np.concatenate([np.ravel(a) for a in lb]), "ubx": np.concatenate([np.ravel(a) for a in ub])}
+    iters = 0
+    # the adaptive barrier is faster on rigid models, the monotone one more robust on the stiff
+    # elastic-joint ones (measured: the 2R's refinement fails with the adaptive one); each is the
+    # other's fallback
+    for mu in ("adaptive", "monotone") if n == nu else ("monotone", "adaptive"):
+        solver = _nlp(dyn, n, nu, N, S, objective, tol, max_iter, mu)
+        r = solver(**args)
+        stats = solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        iters += int(stats.get("iter_count", 0))
+        if status in _CONVERGED and stats.get("success", False):
+            break
     z = np.asarray(r["x"], float).ravel()
     k = n * (M + 1)
     Xq = z[:k].reshape(M + 1, n)
@@ -298,7 +307,7 @@ def _solve(
     Tf = float(z[-1]) * Tref if objective == "time" else float(T)
     out = {"X": np.concatenate([Xq, Xv], axis=1), "U": U, "T": Tf, "S": S}
     out["E"] = Tf / N * float(np.sum(U**2))
-    ok = bool(stats.get("success", False)) and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    ok = bool(stats.get("success", False)) and status in _CONVERGED
     return out, status, iters, ok and math.isfinite(Tf) and bool(np.all(np.isfinite(z)))
 
 
