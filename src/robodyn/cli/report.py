@@ -414,8 +414,8 @@ def add_optimal_section(report: Any, model: Any, dyn: Any, q0: np.ndarray, qf: n
     for m in motions:
         what = "minimum time" if m.objective == "time" else f"minimum energy in {energy_factor:g} T_min"
         rows.append((what, m.T, m.energy, m.open_loop_error, m.grid, m.status))
-    sec.paragraph(f"rest to rest from {_fmt(q0)} to {_fmt(qf)} with |u| ≤ {_fmt(fast.tau_max)}: multiple shooting "
-                  "(RK4), IPOPT, refined on a doubled grid; the open-loop check simulates the held torques with "
+    sec.paragraph(f"rest to rest from {_fmt(q0)} to {_fmt(qf)} with |u| ≤ {_fmt(fast.tau_max)}: collocation "
+                  "of the inverse dynamics (inputs held per interval), IPOPT, refined on a doubled grid; the open-loop check simulates the held torques with "
                   "an adaptive integrator")
     sec.table(("motion", "T", "∫uᵀu dt", "open-loop error", "grid", "IPOPT"), rows,
               units=("", "s", "N²·m²·s", "rad, rad/s", "", ""), decimals=None)
