@@ -1,6 +1,7 @@
 """robodyn — the dynamic model of robot manipulators, M(q) q̈ + c(q, q̇) + g(q) = u."""
 
 from robodyn.errors import (
+    AccuracyWarning,
     ArgumentError,
     DescriptionError,
     DescriptionWarning,
@@ -72,6 +73,7 @@ def __dir__():
 __all__ = [
     "RobodynError", "DescriptionError", "DescriptionWarning", "ShapeError", "KernelBuildError",
     "SolverError", "SimulationError", "NumericalError", "ArgumentError", "KernelCacheWarning",
+    "AccuracyWarning",
     "DHLink", "Robot", "Dynamics", "Kinematics", "dynamics", "kinematics", "load", "models",
     "symbolic", "SymbolicModel", "LagrangianSystem", "SystemBody", "structural_conditions",
     "ConditionResult", "bounds", "Bounds", "Structure", "newton_euler", "regressor",

@@ -20,6 +20,7 @@ __all__ = [
     "NumericalError",
     "DescriptionWarning",
     "KernelCacheWarning",
+    "AccuracyWarning",
     "short_repr",
     "user_stacklevel",
 ]
@@ -89,6 +90,12 @@ class KernelCacheWarning(RuntimeWarning):
     """The kernel cache could not be used as it is: a damaged cached library was rebuilt, or
     an unusable cache folder was replaced by a private temporary one (or by CasADi's
     evaluator); results are unaffected, only build time is."""
+
+
+class AccuracyWarning(RuntimeWarning):
+    """A computed result failed its own accuracy check: e.g. the torques of an optimal motion,
+    simulated open loop, do not reproduce its motion to the stated tolerance. The result is
+    returned with the measured error; the message says how to obtain an accurate one."""
 
 
 def user_stacklevel() -> int:

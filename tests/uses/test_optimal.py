@@ -125,6 +125,18 @@ def test_the_result_checks_itself_and_shows_its_structure(fastest):
         assert 0.0 <= a < b <= fastest.T + 1e-12 and sign in (1, -1)
 
 
+def test_a_grid_too_coarse_for_the_motion_warns_with_the_measured_error(dyn):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", rd.AccuracyWarning)  # the default grid passes its check
+        optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=20)
+    with pytest.warns(rd.AccuracyWarning, match=r"leave the returned motion by .*substeps=2 or more") as rec:
+        r = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=4, substeps=1, refine=False)
+    assert r.open_loop_error > 1e-3
+    assert f"{r.open_loop_error:.3g}" in str(rec[0].message)
+
+
 @pytest.mark.slow
 def test_the_time_energy_front_falls_with_time(dyn):
     front = rd.time_energy_front(dyn, Q0, QF, tau_max=LIM, count=3, grid=12, refine=False, substeps=2)

@@ -54,6 +54,8 @@ __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
 _RIGID_STEP = 1.5e-2  #: longest collocation segment of the default transcription of a rigid model, s
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: largest open-loop deviation (rad or m) of a returned motion before it warns (AccuracyWarning)
+OPEN_LOOP_TOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -370,6 +372,14 @@ def optimal_motion(
     ArgumentError
         Malformed options, ``objective="time"`` without a finite torque bound, ``"energy"``
         without ``T``.
+
+    Warns
+    -----
+    AccuracyWarning
+        The self-check failed: the held torques simulated open loop leave the returned motion by
+        more than ``OPEN_LOOP_TOL`` (1e-3 rad, rad/s or m, m/s); the grid does not resolve the
+        motion, typically a light joint with no velocity bound (give ``qd_max``, or more
+        ``substeps``). The result is still returned, with its ``open_loop_error``.
     """
     if objective not in ("time", "energy"):
         raise ArgumentError(f"objective must be 'time' or 'energy', got {objective!r}")
@@ -455,6 +465,20 @@ def optimal_motion(
     U = res["U"]
     t = np.linspace(0.0, res["T"], N + 1)
     err = _open_loop_error(dyn, n, t, X, U)
+    if not err <= OPEN_LOOP_TOL:
+        import warnings
+
+        from robodyn.errors import AccuracyWarning, user_stacklevel
+
+        peak = np.max(np.abs(X[:, n:]), axis=0)
+        fast = int(np.argmax(peak))
+        warnings.warn(
+            f"optimal_motion: the held torques, simulated open loop, leave the returned motion by "
+            f"{err:.3g} (rad, rad/s or m, m/s), more than {OPEN_LOOP_TOL:g}: the collocation grid does not resolve "
+            f"this motion (coordinate {fast + 1} reaches {peak[fast]:.4g} rad/s or m/s). "
+            f"Bound the velocities (qd_max=, e.g. the drives' limits: a light, unbounded joint makes the "
+            f"problem ill-posed) or give more collocation segments (substeps={2 * S} or more)",
+            AccuracyWarning, stacklevel=user_stacklevel())
     return OptimalMotion(objective, res["T"], t, X[:, :n], X[:, n:], U, res["E"], status, iters, coarse,
                          time.perf_counter() - t0, N, err, tuple((nm, T_, st) for nm, T_, st, _ in starts),
                          L.copy())
