@@ -32,6 +32,7 @@ from typing import Any
 import casadi as ca
 
 from robodyn.errors import ArgumentError
+from robodyn.graphs.forward import ldlt_factor
 from robodyn.graphs.joint_space import JointSpaceModel
 from robodyn.graphs.rnea_derivatives import rnea_derivatives
 from robodyn.graphs.spatial import SX, const
@@ -130,22 +131,8 @@ def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX,
 def _ldlt(M: SX) -> tuple[list, list]:
     """``M = L D Lᵀ`` unrolled (M SPD, no pivoting, structural zeros of M kept out): the strictly
     lower ``L`` as rows of SX scalars and ``1/D``."""
-    n = M.shape[0]
-    L = [[SX(1, 1)] * n for _ in range(n)]
-    dinv = [SX(1, 1)] * n
-    D = [SX(1, 1)] * n
-    for j in range(n):
-        d = M[j, j]
-        for k in range(j):
-            d = d - L[j][k] * L[j][k] * D[k]
-        D[j] = d
-        dinv[j] = 1 / d
-        for i in range(j + 1, n):
-            s = M[i, j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k] * D[k]
-            L[i][j] = s * dinv[j]
-    return L, dinv
+    L, D = ldlt_factor(M)
+    return L, [1 / d for d in D]
 
 
 def _ldlt_solve(L: list, dinv: list, b: SX) -> SX:

@@ -65,13 +65,10 @@ def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = Non
     return ca.vertcat(*qdd)
 
 
-def ldlt_solve(M: SX, b: SX) -> SX:
-    """``M⁻¹ b`` for a symmetric positive definite ``M`` by an unrolled LDLᵀ factorization.
-
-    ``b`` is ``(n, 1)`` or ``(n, k)``: the factorization is built once for all ``k`` columns
-    (``ldlt_solve(M, I)`` is ``M⁻¹``). No pivoting is needed (M is SPD). Structural zeros of
-    ``M`` (e.g. a block-diagonal mass matrix) are kept out of the graph.
-    """
+def ldlt_factor(M: SX) -> tuple[list, list]:
+    """``M = L D Lᵀ`` unrolled for a symmetric positive definite ``M`` (no pivoting; structural
+    zeros of ``M`` kept out of the graph): the strictly lower ``L`` as rows of SX scalars
+    (``L[i][j]``, ``j < i``) and the diagonal ``D``."""
     n = M.shape[0]
     L = [[SX(1, 1)] * n for _ in range(n)]
     D = [SX(1, 1)] * n
@@ -85,6 +82,18 @@ def ldlt_solve(M: SX, b: SX) -> SX:
             for k in range(j):
                 s = s - L[i][k] * L[j][k] * D[k]
             L[i][j] = s / d
+    return L, D
+
+
+def ldlt_solve(M: SX, b: SX) -> SX:
+    """``M⁻¹ b`` for a symmetric positive definite ``M`` by an unrolled LDLᵀ factorization.
+
+    ``b`` is ``(n, 1)`` or ``(n, k)``: the factorization is built once for all ``k`` columns
+    (``ldlt_solve(M, I)`` is ``M⁻¹``). No pivoting is needed (M is SPD). Structural zeros of
+    ``M`` (e.g. a block-diagonal mass matrix) are kept out of the graph.
+    """
+    n = M.shape[0]
+    L, D = ldlt_factor(M)
     columns = []
     for c in range(b.shape[1]):
         y = [SX(1, 1)] * n
