@@ -20,7 +20,7 @@ import numpy as np
 from robodyn.errors import ArgumentError, NumericalError, ShapeError, SimulationError
 from robodyn.kernels.evaluate import check_threads, default_threads
 from robodyn.kernels.rollout import StepKernels
-from robodyn.uses.controllers import ComputedTorque, Controller, per_joint
+from robodyn.uses.controllers import ComputedTorque, Controller
 
 __all__ = ["simulate", "SimulationResult", "SolverStats", "METHODS"]
 

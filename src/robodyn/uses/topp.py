@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import math
 import threading
 from dataclasses import dataclass
 from typing import Any
