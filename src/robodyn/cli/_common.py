@@ -143,6 +143,22 @@ def positive_number(text: str) -> float:
     return v
 
 
+def integer_at_least(low: int) -> Any:
+    """An argparse type: a whole number ``>= low`` (``--samples``, ``--workers``, ``--grid``, ...)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"must be at least {low}, got {v}")
+        return v
+
+    parse.__name__ = f"integer >= {low}"  # argparse names the type in its messages
+    return parse
+
+
 def vector(text: str) -> list[float]:
     """argparse type: comma-separated numbers, e.g. ``-pi/2,0`` (one per joint, or one for all)."""
     parts = text.split(",")

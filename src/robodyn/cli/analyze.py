@@ -5,25 +5,15 @@ from __future__ import annotations
 import argparse
 import time
 
-from robodyn.cli._common import add_model_argument, load_model
+from robodyn.cli._common import add_model_argument, integer_at_least, load_model
 
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``analyze`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("analyze", help="structure table, properties check and bounds k0..k7")
     add_model_argument(p)
-    p.add_argument("--samples", type=positive_int, default=2000, help="global samples for the bounds (default 2000)")
+    p.add_argument("--samples", type=integer_at_least(1), default=2000, help="global samples for the bounds (default 2000)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--no-bounds", action="store_true", help="skip the bounds")
     p.add_argument("--no-properties", action="store_true", help="skip the properties check")

@@ -12,19 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import add_model_argument, print_json
+from robodyn.cli._common import add_model_argument, integer_at_least, print_json
 
 KERNELS = ("inverse_dynamics", "mass_matrix", "forward_dynamics", "gravity", "inverse_dynamics_derivatives")
 
-
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,8 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "thread and with all cores, and single calls from Python; medians of "
                                    "interleaved repeats. The comparisons with peers are in benchmarks/.")
     add_model_argument(p)
-    p.add_argument("--batch", type=_count, default=10_000, help="samples per batched call (default 10000)")
-    p.add_argument("--repeats", type=_count, default=7, help="repeats (default 7)")
+    p.add_argument("--batch", type=integer_at_least(1), default=10_000, help="samples per batched call (default 10000)")
+    p.add_argument("--repeats", type=integer_at_least(1), default=7, help="repeats (default 7)")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.set_defaults(func=run)
 

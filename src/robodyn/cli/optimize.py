@@ -7,18 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import (fmt_vector as _vec, motion_endpoints, add_model_argument, add_output_options, load_model, output_folder, per_joint,
+from robodyn.cli._common import (fmt_vector as _vec, motion_endpoints, add_model_argument, add_output_options, integer_at_least, load_model, output_folder, per_joint,
                                  positive_number, print_json, vector)
 
-
-def _grid(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 4:
-        raise argparse.ArgumentTypeError(f"must be at least 4, got {v}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -36,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tau-max", type=vector, default=None, metavar="TAU",
                    help="input bounds (N·m or N; one value for all); default: the model's")
     p.add_argument("--qd-max", type=vector, default=None, metavar="QD", help="velocity bounds (rad/s or m/s)")
-    p.add_argument("--grid", type=_grid, default=40, help="intervals of the first grid (default 40; refined to 2x)")
+    p.add_argument("--grid", type=integer_at_least(4), default=40, help="intervals of the first grid (default 40; refined to 2x)")
     p.add_argument("--no-refine", action="store_true", help="skip the refinement on the doubled grid")
     add_output_options(p)
     p.set_defaults(func=run)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from robodyn.cli._common import (fmt_vector as _vec, motion_endpoints, add_model_argument, add_output_options, load_model, output_folder, per_joint,
+from robodyn.cli._common import (fmt_vector as _vec, motion_endpoints, add_model_argument, add_output_options, integer_at_least, load_model, output_folder,
                                  positive_number, print_json, vector)
 
 
@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tau-max", type=vector, default=None, metavar="TAU",
                    help="torque limits per joint (N·m or N; one value for all); default: the model's")
     p.add_argument("--profile", choices=("cubic", "quintic"), default="cubic", help="the motion (default cubic)")
-    p.add_argument("--samples", type=int, default=501, help="samples of the motion (default 501)")
+    p.add_argument("--samples", type=integer_at_least(2), default=501, help="samples of the motion (default 501)")
     p.add_argument("--no-topp", action="store_true", help="skip the time-optimal scaling")
     add_output_options(p)
     p.set_defaults(func=run)
@@ -38,7 +38,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import robodyn as rd
-    from robodyn.errors import ArgumentError
     from robodyn.uses.lecture import LECTURE_LIMITS
 
     model = load_model(args)
@@ -46,8 +45,6 @@ def run(args: argparse.Namespace) -> int:
     n = dyn.n
     q0, qf, tau_max, lecture = motion_endpoints(args, n, "scale", LECTURE_LIMITS)
     T = args.T if args.T is not None else (0.5 if lecture else 1.0)
-    if args.samples < 2:
-        raise ArgumentError(f"--samples must be at least 2, got {args.samples}")
     build = rd.trajectories.cubic if args.profile == "cubic" else rd.trajectories.quintic
     traj = build(q0, qf, T, samples=args.samples)
     profile = rd.inverse_dynamics_along(dyn, traj, tau_max=tau_max)

@@ -5,17 +5,8 @@ from __future__ import annotations
 
 import argparse
 
-from robodyn.cli._common import print_json
+from robodyn.cli._common import integer_at_least, print_json
 
-
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,8 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "spec's 'scheduler', else local worker processes")
     p.add_argument("--out", default=None, metavar="FILE",
                    help="write the table to FILE (.parquet or .csv; default: the spec's 'out'); given again, resume")
-    p.add_argument("--workers", type=_count, default=None, help="local worker processes (default: one per core)")
-    p.add_argument("--chunk", type=_count, default=None, help="grid points per Dask task (default: the spec's, "
+    p.add_argument("--workers", type=integer_at_least(1), default=None, help="local worker processes (default: one per core)")
+    p.add_argument("--chunk", type=integer_at_least(1), default=None, help="grid points per Dask task (default: the spec's, "
                                                                "else about 16 tasks per worker)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
