@@ -1,0 +1,133 @@
+/* A test driver for one robodyn kernel's generated C, without Python: appended to the text of
+   robodyn.kernels.build.c_source (the kernel, its vector block and the batch driver, compiled
+   without RD_WITH_PYTHON) and built as a program for the target (aarch64 under qemu-user, or
+   the host). It drives the library's plain C entries rd_batch and rd_single, which it sees in
+   the same translation unit (with RD_NIN, rd_in_size, ... and the static block function).
+
+   usage: driver MODE IN OUT
+   IN  holds int64 n, then for each input k: n * rd_in_size[k] doubles (sample after sample).
+   OUT starts with three doubles: RD_NIN, RD_NOUT, RD_W (the lanes of the vector block), then:
+     MODE "batch": one rd_batch of all n samples (contiguous inputs): its status, then each
+                   output's n * rd_out_size[k] doubles.
+     MODE "cases": for every m = 1..n a batch of the first m samples (every remainder after
+                   whole blocks; status, outputs), then the n samples with strided inputs
+                   (2 * size + 1 doubles per sample: every other sample off the vector
+                   alignment) from a misaligned base, into misaligned outputs; then input 0
+                   broadcast (stride 0: the values of sample n / 2), the others contiguous;
+                   then n single calls (rd_single: the scalar path), each status and outputs.
+     MODE "libm":  sin and cos of every double of the inputs from this target's libm (the
+                   reference of the vector sin/cos), interleaved.
+   Exits 0 when all went well, 1 on a usage or I/O error (with a message on stderr). */
+#include <stdio.h>
+
+static void* rd_t_alloc(long long n) {
+  void* p = malloc((size_t)(n > 0 ? n : 1) * sizeof(double) + 64);
+  if (!p) { fprintf(stderr, "driver: out of memory\n"); exit(1); }
+  return p;
+}
+
+/* a buffer for n doubles that starts off = 0 or 1 double after a 64-byte boundary */
+static double* rd_t_at(void* base, int off) {
+  unsigned long long a = ((unsigned long long)base + 63) / 64 * 64;
+  return (double*)a + off;
+}
+
+static FILE* rd_t_out;
+
+static void rd_t_write(const double* x, long long n) {
+  if ((long long)fwrite(x, sizeof(double), (size_t)n, rd_t_out) != n) {
+    fprintf(stderr, "driver: write failed\n"); exit(1);
+  }
+}
+
+static void rd_t_status(int status) { double s = status; rd_t_write(&s, 1); }
+
+/* one rd_batch of n samples, input k at in[k] + i * stride[k]; writes status and outputs */
+static void rd_t_batch(long long n, const double* const* in, const long long* stride, int off_out) {
+  void* mem[RD_NOUT];
+  double* out[RD_NOUT];
+  long long bad = -1;
+  int k, status;
+  for (k = 0; k < RD_NOUT; ++k) {
+    long long i, m = n * rd_out_size[k];
+    mem[k] = rd_t_alloc(m + 1);
+    out[k] = rd_t_at(mem[k], off_out);
+    for (i = 0; i < m; ++i) out[k][i] = -12345.0; /* every entry must be written */
+  }
+  status = rd_batch(n, in, stride, out, 1, &bad);
+  rd_t_status(status);
+  for (k = 0; k < RD_NOUT; ++k) { rd_t_write(out[k], n * rd_out_size[k]); free(mem[k]); }
+}
+
+int main(int argc, char** argv) {
+  FILE* f;
+  long long n, k, i, j;
+  const char* mode;
+  double* x[RD_NIN];
+  double head[3] = {RD_NIN, RD_NOUT, RD_W};
+  if (argc != 4) { fprintf(stderr, "usage: driver batch|cases|libm IN OUT\n"); return 1; }
+  mode = argv[1];
+  f = fopen(argv[2], "rb");
+  if (!f || fread(&n, sizeof n, 1, f) != 1 || n < 1) { fprintf(stderr, "driver: cannot read %s\n", argv[2]); return 1; }
+  for (k = 0; k < RD_NIN; ++k) {
+    x[k] = (double*)rd_t_alloc(n * rd_in_size[k]);
+    if ((long long)fread(x[k], sizeof(double), (size_t)(n * rd_in_size[k]), f) != n * rd_in_size[k]) {
+      fprintf(stderr, "driver: %s is too short\n", argv[2]); return 1;
+    }
+  }
+  fclose(f);
+  rd_t_out = fopen(argv[3], "wb");
+  if (!rd_t_out) { fprintf(stderr, "driver: cannot write %s\n", argv[3]); return 1; }
+  rd_t_write(head, 3);
+  if (!strcmp(mode, "libm")) {
+    for (k = 0; k < RD_NIN; ++k)
+      for (i = 0; i < n * rd_in_size[k]; ++i) {
+        volatile double v = x[k][i]; /* no constant folding: this target's libm at run time */
+        double sc[2];
+        sc[0] = sin(v); sc[1] = cos(v);
+        rd_t_write(sc, 2);
+      }
+  } else if (!strcmp(mode, "batch") || !strcmp(mode, "cases")) {
+    const double* in[RD_NIN];
+    long long stride[RD_NIN];
+    for (k = 0; k < RD_NIN; ++k) { in[k] = x[k]; stride[k] = rd_in_size[k]; }
+    if (!strcmp(mode, "batch")) {
+      rd_t_batch(n, in, stride, 0);
+    } else {
+      void* mem[RD_NIN];
+      for (j = 1; j <= n; ++j) rd_t_batch(j, in, stride, 0);
+      /* strided, misaligned inputs into misaligned outputs */
+      for (k = 0; k < RD_NIN; ++k) {
+        double* s;
+        stride[k] = 2 * rd_in_size[k] + 1;
+        mem[k] = rd_t_alloc(n * stride[k] + 1);
+        s = rd_t_at(mem[k], 1);
+        for (i = 0; i < n * stride[k]; ++i) s[i] = 1e300; /* the gaps: never read */
+        for (i = 0; i < n; ++i) memcpy(s + i * stride[k], x[k] + i * rd_in_size[k], sizeof(double) * rd_in_size[k]);
+        in[k] = s;
+      }
+      rd_t_batch(n, in, stride, 1);
+      for (k = 0; k < RD_NIN; ++k) { free(mem[k]); in[k] = x[k]; stride[k] = rd_in_size[k]; }
+      /* input 0 broadcast */
+      in[0] = x[0] + (n / 2) * rd_in_size[0];
+      stride[0] = 0;
+      rd_t_batch(n, in, stride, 0);
+      /* single calls: the scalar path */
+      for (i = 0; i < n; ++i) {
+        const double* one_in[RD_NIN];
+        double* one_out[RD_NOUT];
+        void* om[RD_NOUT];
+        for (k = 0; k < RD_NIN; ++k) one_in[k] = x[k] + i * rd_in_size[k];
+        for (k = 0; k < RD_NOUT; ++k) { om[k] = rd_t_alloc(rd_out_size[k]); one_out[k] = rd_t_at(om[k], 0); }
+        rd_t_status(rd_single(one_in, one_out));
+        for (k = 0; k < RD_NOUT; ++k) { rd_t_write(one_out[k], rd_out_size[k]); free(om[k]); }
+      }
+    }
+  } else {
+    fprintf(stderr, "driver: unknown mode %s\n", mode);
+    return 1;
+  }
+  if (fclose(rd_t_out)) { fprintf(stderr, "driver: write failed\n"); return 1; }
+  for (k = 0; k < RD_NIN; ++k) free(x[k]);
+  return 0;
+}

@@ -1,0 +1,290 @@
+"""The aarch64 NEON kernels, compiled and run: cross-compiled, under user-mode emulation.
+
+This machine is x86-64, so the ``"neon"`` CPU level (2 lanes of float64) cannot run natively.
+For each kernel the C that :func:`robodyn.kernels.build.c_source` generates at the ``"neon"``
+and ``"baseline"`` levels (without ``RD_WITH_PYTHON``: no Python.h on the target) is appended
+with a small C driver (``neon_driver.c``: inputs from a file, the library's plain C entries
+``rd_batch`` and ``rd_single``, outputs to a file), compiled with the flags robodyn uses for
+that level by ``aarch64-linux-gnu-gcc`` and run under ``qemu-aarch64``. The same source and
+driver built natively at this host's level give the x86 results. Compared, per entry, to 1e-13
+relative (the documented bound between paths and CPU levels, from fused multiply-adds): batch
+sizes 1-17 (every remainder after whole blocks of 2), strided inputs from a misaligned base into
+misaligned outputs, a broadcast input, and single calls (the scalar path); the x86 results are
+anchored to CasADi's evaluator. The vector sin/cos against the target's libm over ±1e4 rad.
+
+Needs Debian's ``gcc-aarch64-linux-gnu``, ``libc6-dev-arm64-cross`` and ``qemu-user``
+(``.ci/run`` installs them when it can); skips with the reason when one is missing.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shlex
+import shutil
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import robodyn as rd
+from robodyn.kernels import build, simd
+
+RTOL = 1e-13
+DRIVER = (Path(__file__).parent / "neon_driver.c").read_text()
+CROSS = "aarch64-linux-gnu-gcc"
+SYSROOT = Path("/usr/aarch64-linux-gnu")
+
+
+def _missing() -> str | None:
+    """Why the aarch64 toolchain cannot be used here (``None``: it can)."""
+    if shutil.which(CROSS) is None:
+        return f"no {CROSS} (Debian: apt-get install gcc-aarch64-linux-gnu libc6-dev-arm64-cross)"
+    if not (SYSROOT / "include" / "stdio.h").exists():
+        return f"no aarch64 C library headers in {SYSROOT} (Debian: apt-get install libc6-dev-arm64-cross)"
+    if shutil.which("qemu-aarch64") is None:
+        return "no qemu-aarch64 (Debian: apt-get install qemu-user)"
+    if build.compiler() is None:
+        return "no native C compiler for the x86 reference"
+    return None
+
+
+pytestmark = pytest.mark.skipif(_missing() is not None, reason=str(_missing()))
+
+
+def _flags(size: int, level: str) -> list[str]:
+    """robodyn's compiler flags for ``level`` and a source of ``size`` characters, for a program
+    (no ``-shared``) without the Python entries."""
+    return [f for f in build._flags(size, level)
+            if f != "-shared" and f != "-DRD_WITH_PYTHON" and not f.startswith("-I")]
+
+
+class Program:
+    """One kernel's generated C at one CPU level with the driver, built for aarch64 or the host."""
+
+    def __init__(self, fn: ca.Function, level: str, folder: Path, *, target: str) -> None:
+        self.fn, self.level, self.target = fn, level, target
+        self.sizes_in = [fn.nnz_in(k) for k in range(fn.n_in())]
+        self.sizes_out = [fn.nnz_out(k) for k in range(fn.n_out())]
+        (code, driver), vector = build._source_parts(fn, "", level)
+        self.folder = folder / f"{fn.name()}-{level}-{target}"
+        self.folder.mkdir()
+        (self.folder / "main.c").write_text(code + vector + driver + DRIVER)
+        cc = [CROSS] if target == "aarch64" else shlex.split(build.compiler()[0])
+        flags = _flags(len(code) + len(driver), level)
+        proc = subprocess.run([*cc, *flags, "-Wall", "-o", "main", "main.c", "-lm"], cwd=self.folder,
+                              capture_output=True, text=True, timeout=600, check=False)
+        assert proc.returncode == 0, f"{fn.name()} at {level} for {target}: {proc.stderr[:3000]}"
+        self.warnings = proc.stderr
+        self.exe = self.folder / "main"
+
+    def run(self, mode: str, inputs: list[np.ndarray]) -> np.ndarray:
+        """The driver's output (doubles) for ``inputs`` (one (n, size) array per kernel input)."""
+        n = inputs[0].shape[0]
+        with open(self.folder / "in.bin", "wb") as fh:
+            fh.write(np.int64(n).tobytes())
+            for x, size in zip(inputs, self.sizes_in):
+                fh.write(np.ascontiguousarray(x, dtype=np.float64).reshape(n, size).tobytes())
+        cmd = [str(self.exe), mode, "in.bin", "out.bin"]
+        if self.target == "aarch64":
+            cmd = ["qemu-aarch64", "-L", str(SYSROOT), *cmd]
+        proc = subprocess.run(cmd, cwd=self.folder, capture_output=True, text=True, timeout=600, check=False)
+        assert proc.returncode == 0, f"{self.fn.name()} at {self.level} on {self.target}: {proc.returncode} {proc.stderr}"
+        out = np.fromfile(self.folder / "out.bin", dtype=np.float64)
+        assert out[:2].tolist() == [self.fn.n_in(), self.fn.n_out()]
+        self.lanes = int(out[2])
+        return out[3:]
+
+    def cases(self, inputs: list[np.ndarray]) -> dict[str, list[np.ndarray]]:
+        """The driver's ``cases``, each the list of outputs (arrays (m, size)), statuses checked."""
+        raw = self.run("cases", inputs)
+        n = inputs[0].shape[0]
+        pos = 0
+        got: dict[str, list[np.ndarray]] = {}
+
+        def take(m: int, what: str) -> list[np.ndarray]:
+            nonlocal pos
+            status = raw[pos]
+            assert status == 0, f"{self.fn.name()} at {self.level} on {self.target}, {what}: status {status}"
+            pos += 1
+            outs = []
+            for size in self.sizes_out:
+                outs.append(raw[pos:pos + m * size].reshape(m, size))
+                pos += m * size
+            return outs
+
+        for m in range(1, n + 1):
+            got[f"batch of {m}"] = take(m, f"batch of {m}")
+        got["strided misaligned"] = take(n, "strided misaligned")
+        got["broadcast input 0"] = take(n, "broadcast input 0")
+        singles = [take(1, f"single call {i}") for i in range(n)]
+        got["single calls"] = [np.concatenate([s[k] for s in singles]) for k in range(len(self.sizes_out))]
+        assert pos == raw.size
+        return got
+
+
+def _close(got: list[np.ndarray], want: list[np.ndarray], what: str) -> None:
+    for k, (g, w) in enumerate(zip(got, want)):
+        np.testing.assert_allclose(g, w, rtol=RTOL, atol=RTOL * max(1.0, np.abs(w).max()), err_msg=f"{what}, output {k}")
+
+
+def _casadi(fn: ca.Function, inputs: list[np.ndarray]) -> list[np.ndarray]:
+    """CasADi's evaluator, sample by sample (the reference the x86 results are anchored to)."""
+    n = inputs[0].shape[0]
+    rows = [[np.asarray(v).ravel(order="F") for v in fn.call([x[i] for x in inputs])] for i in range(n)]
+    return [np.stack([r[k] for r in rows]) for k in range(fn.n_out())]
+
+
+def _vector_ops(exe: Path) -> int:
+    """Number of 2-lane float64 NEON arithmetic instructions in an aarch64 program."""
+    objdump = shutil.which("aarch64-linux-gnu-objdump")
+    assert objdump is not None  # binutils-aarch64-linux-gnu comes with the cross compiler
+    text = subprocess.run([objdump, "-d", str(exe)], capture_output=True, text=True, check=True).stdout
+    return len(re.findall(r"\bf(?:add|sub|mul|div|mla|mls|neg|abs)\s+v\d+\.2d", text))
+
+
+def check_kernel(fn: ca.Function, folder: Path, rng, *, baseline: bool = True, n: int = 17) -> dict[str, int]:
+    """Build ``fn`` at neon (and baseline) for aarch64 and at this host's level natively; run
+    every case of the driver and compare; returns the lanes of each build."""
+    inputs = [rng.uniform(-2.0, 2.0, (n, fn.nnz_in(k))) for k in range(fn.n_in())]
+    host = Program(fn, simd.cpu_level(), folder, target="x86")
+    ref = host.cases(inputs)
+    # the x86 results are the kernel's: CasADi's evaluator (no FMA) sample by sample
+    vm = _casadi(fn, inputs)
+    _close(ref["single calls"], vm, f"{fn.name()}: x86 single calls against CasADi's evaluator")
+    _close(ref[f"batch of {n}"], vm, f"{fn.name()}: x86 batch against CasADi's evaluator")
+    assert max(np.ptp(v) for v in vm) > 0  # not a constant
+    lanes = {"x86": host.lanes}
+    for level in ("neon", "baseline") if baseline else ("neon",):
+        arm = Program(fn, level, folder, target="aarch64")
+        got = arm.cases(inputs)
+        lanes[level] = arm.lanes
+        assert arm.lanes == simd.LANES[level], f"{fn.name()} at {level}: {arm.lanes} lanes"
+        if level == "neon":
+            assert _vector_ops(arm.exe) > 0, f"{fn.name()}: no NEON float64 vector arithmetic in the program"
+        for case, outs in got.items():
+            _close(outs, ref[case], f"{fn.name()} at {level} on aarch64 against x86, {case}")
+            if case != "broadcast input 0":  # the same samples: every path against the target's scalar path
+                m = outs[0].shape[0]
+                _close(outs, [s[:m] for s in got["single calls"]], f"{fn.name()} at {level} on aarch64, {case} against its single calls")
+        b = got["broadcast input 0"]
+        bref = _casadi(fn, [np.repeat(inputs[0][n // 2][None], n, axis=0), *inputs[1:]])
+        _close(b, bref, f"{fn.name()} at {level} on aarch64, broadcast input against CasADi's evaluator")
+    return lanes
+
+
+# ---------------------------------------------------------------------------- kernels
+def _planar_2r():
+    return rd.dynamics(rd.models.planar_2r(), backend="casadi")
+
+
+def test_neon_kernels_of_planar_2r_equal_the_x86_results(tmp_path, rng):
+    dyn = _planar_2r()
+    for name in ("forward_dynamics", "inverse_dynamics_derivatives"):
+        lanes = check_kernel(dyn.function(name), tmp_path, rng, baseline=False)
+        assert lanes["neon"] == 2
+
+
+@pytest.mark.slow
+def test_neon_and_baseline_kernels_of_planar_2r_and_the_panda_equal_the_x86_results(tmp_path, rng):
+    from tests._peers import erd
+
+    names = ("inverse_dynamics", "mass_matrix", "forward_dynamics", "inverse_dynamics_derivatives")
+    panda = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
+    friction = rd.models.planar_2r().with_friction(viscous=0.1, coulomb=[[0.2, 0.3], [0.1, 0.2]], static=0.5)
+    for dyn, which in ((_planar_2r(), names), (rd.dynamics(panda, backend="casadi"), names),
+                       (rd.dynamics(friction, backend="casadi"), ("inverse_dynamics", "forward_dynamics_derivatives"))):
+        for name in which:
+            lanes = check_kernel(dyn.function(name), tmp_path, rng)
+            assert lanes["neon"] == 2 and lanes["baseline"] == 1
+
+
+# ---------------------------------------------------------------------------- sin and cos
+def _ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of a from b in units of the last place of b."""
+    return np.abs(a - b) / np.spacing(np.abs(b))
+
+
+@pytest.fixture(scope="module")
+def sincos(tmp_path_factory):
+    x = ca.SX.sym("x")
+    # sin and cos of one value (one reduction for both), and each alone (of other values)
+    fn = ca.Function("rd_test_sincos", [x], [ca.sin(x), ca.cos(x), ca.sin(2 * x), ca.cos(3 * x)])
+    return Program(fn, "neon", tmp_path_factory.mktemp("neon-sincos"), target="aarch64")
+
+
+def _libm(prog: Program, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """sin and cos of x from the target's libm."""
+    raw = prog.run("libm", [x[:, None]]).reshape(-1, 2)
+    return raw[:, 0], raw[:, 1]
+
+
+def test_neon_sin_cos_are_within_one_ulp_of_the_aarch64_libm_over_1e4_rad(sincos, rng):
+    x = np.concatenate([
+        rng.uniform(-1e4, 1e4, 40_000),
+        rng.uniform(-4.0, 4.0, 20_000),
+        # near multiples of π/2 (cancellation in the reduction), and tiny arguments
+        (np.arange(-6000, 6000) * (np.pi / 2)) * (1 + rng.uniform(-1e-15, 1e-15, 12_000)),
+        rng.uniform(-1e-8, 1e-8, 1000), [0.0, -0.0, 5e-324, np.pi / 4, -np.pi / 4, 1e4, -1e4],
+    ])
+    raw = sincos.run("batch", [x[:, None]])
+    assert sincos.lanes == 2 and raw[0] == 0
+    s, c, s2, c3 = raw[1:].reshape(4, -1)  # outputs one after the other, each (n, 1)
+    ls, lc = _libm(sincos, x)
+    ls2, _ = _libm(sincos, 2 * x)
+    _, lc3 = _libm(sincos, 3 * x)
+    for got, want, what in ((s, ls, "sin x"), (c, lc, "cos x"), (s2, ls2, "sin 2x"), (c3, lc3, "cos 3x")):
+        err = _ulps(got, want)
+        assert err.max() <= 1.0, f"{what}: {err.max():.2f} ulp at x = {x[err.argmax()]!r}"
+    # the target's libm is the host's (glibc's sin/cos): the reference is not a broken emulation
+    host = np.array([math.sin(v) for v in x[:2000]])
+    assert _ulps(ls[:2000], host).max() <= 1.0
+    assert np.ptp(s) > 1.9 and np.ptp(c) > 1.9
+
+
+def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
+    x = np.array([1e5 * 1.0001, -3e5, 1e6, 123456789.0, 1e22, -1e300, np.inf, -np.inf, np.nan, 2.5, 0.5])
+    raw = sincos.run("batch", [x[:, None]])
+    s, c, _, _ = raw[1:].reshape(4, -1)
+    ls, lc = _libm(sincos, x)
+    for k, v in enumerate(x):
+        if math.isfinite(v):
+            assert s[k] == ls[k] and c[k] == lc[k], v
+        else:
+            assert math.isnan(s[k]) and math.isnan(c[k]), v
+    # a sample whose output is not finite although its input is, would be status 2; here every
+    # non-finite output comes from a non-finite input: the batch succeeds
+    assert raw[0] == 0
+
+
+# ---------------------------------------------------------------------------- the level on aarch64
+def test_the_neon_level_is_detected_and_checked_on_an_aarch64_host(monkeypatch):
+    """On an aarch64 host (simulated: the machine name and /proc/cpuinfo's Features line) the
+    levels are baseline and neon, NEON is detected from "asimd", the override is checked, and
+    the library name differs per level."""
+    monkeypatch.setattr(simd.platform, "machine", lambda: "aarch64")
+    monkeypatch.delenv("ROBODYN_CPU_LEVEL", raising=False)
+    assert simd.levels() == ("baseline", "neon")
+    for features, want in (({"fp", "asimd", "evtstrm", "aes"}, "neon"), ({"fp"}, "baseline")):
+        monkeypatch.setattr(simd, "_cpu_flags", lambda f=features: set(f))
+        simd.detected_level.cache_clear()
+        try:
+            assert simd.detected_level() == want
+            assert simd.cpu_level() == want
+            if want == "neon":
+                monkeypatch.setenv("ROBODYN_CPU_LEVEL", "baseline")
+                assert simd.cpu_level() == "baseline"
+                monkeypatch.setenv("ROBODYN_CPU_LEVEL", "x86-64-v3")
+                with pytest.raises(rd.ArgumentError, match=r"one of baseline, neon on this aarch64 machine"):
+                    simd.cpu_level()
+            else:
+                monkeypatch.setenv("ROBODYN_CPU_LEVEL", "neon")
+                with pytest.raises(rd.ArgumentError, match=r"above what this CPU and compiler support \('baseline'\)"):
+                    simd.cpu_level()
+            monkeypatch.delenv("ROBODYN_CPU_LEVEL")
+        finally:
+            simd.detected_level.cache_clear()
+    assert simd.LANES["neon"] == 2 and simd.level_flags("neon") == ()
