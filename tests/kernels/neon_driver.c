@@ -4,19 +4,26 @@
    the host). It drives the library's plain C entries rd_batch and rd_single, which it sees in
    the same translation unit (with RD_NIN, rd_in_size, ... and the static block function).
 
-   usage: driver MODE IN OUT
+   usage: driver MODE IN OUT [THREADS] [STEPS]
    IN  holds int64 n, then for each input k: n * rd_in_size[k] doubles (sample after sample).
    OUT starts with three doubles: RD_NIN, RD_NOUT, RD_W (the lanes of the vector block), then:
-     MODE "batch": one rd_batch of all n samples (contiguous inputs): its status, then each
-                   output's n * rd_out_size[k] doubles.
+     MODE "batch": one rd_batch of all n samples (contiguous inputs) on THREADS threads (default
+                   1): its status and first failing sample (-1: none), then each output's
+                   n * rd_out_size[k] doubles.
      MODE "cases": for every m = 1..n a batch of the first m samples (every remainder after
-                   whole blocks; status, outputs), then the n samples with strided inputs
+                   whole blocks; status, first failing sample, outputs), then the n samples with strided inputs
                    (2 * size + 1 doubles per sample: every other sample off the vector
                    alignment) from a misaligned base, into misaligned outputs; then input 0
                    broadcast (stride 0: the values of sample n / 2), the others contiguous;
                    then n single calls (rd_single: the scalar path), each status and outputs.
      MODE "libm":  sin and cos of every double of the inputs from this target's libm (the
                    reference of the vector sin/cos), interleaved.
+     MODE "rk4":   (a closed-loop right-hand side built with the staged RK4 loop of
+                   robodyn.kernels.rollout, and RD_T_RK4 defined) STEPS steps of n runs on
+                   THREADS threads by rd_rollout_rk4: run r from input 0's row r, its stage
+                   input (input 1's row r) held, the parameters input 2's row 0; then the states
+                   (n, STEPS + 1, rd_out_size[0]), the torques (n, STEPS + 1, rd_out_size[1])
+                   and each run's stop step (-1: none), as doubles.
    Exits 0 when all went well, 1 on a usage or I/O error (with a message on stderr). */
 #include <stdio.h>
 
@@ -40,10 +47,11 @@ static void rd_t_write(const double* x, long long n) {
   }
 }
 
-static void rd_t_status(int status) { double s = status; rd_t_write(&s, 1); }
+static void rd_t_status(int status, long long bad) { double s[2]; s[0] = status; s[1] = (double)bad; rd_t_write(s, 2); }
 
-/* one rd_batch of n samples, input k at in[k] + i * stride[k]; writes status and outputs */
-static void rd_t_batch(long long n, const double* const* in, const long long* stride, int off_out) {
+/* one rd_batch of n samples, input k at in[k] + i * stride[k]; writes status, first failing
+   sample and outputs */
+static void rd_t_batch(long long n, const double* const* in, const long long* stride, int off_out, int threads) {
   void* mem[RD_NOUT];
   double* out[RD_NOUT];
   long long bad = -1;
@@ -54,8 +62,8 @@ static void rd_t_batch(long long n, const double* const* in, const long long* st
     out[k] = rd_t_at(mem[k], off_out);
     for (i = 0; i < m; ++i) out[k][i] = -12345.0; /* every entry must be written */
   }
-  status = rd_batch(n, in, stride, out, 1, &bad);
-  rd_t_status(status);
+  status = rd_batch(n, in, stride, out, threads, &bad);
+  rd_t_status(status, status ? bad : -1);
   for (k = 0; k < RD_NOUT; ++k) { rd_t_write(out[k], n * rd_out_size[k]); free(mem[k]); }
 }
 
@@ -65,8 +73,10 @@ int main(int argc, char** argv) {
   const char* mode;
   double* x[RD_NIN];
   double head[3] = {RD_NIN, RD_NOUT, RD_W};
-  if (argc != 4) { fprintf(stderr, "usage: driver batch|cases|libm IN OUT\n"); return 1; }
+  int threads;
+  if (argc < 4 || argc > 6) { fprintf(stderr, "usage: driver batch|cases|libm|rk4 IN OUT [THREADS] [STEPS]\n"); return 1; }
   mode = argv[1];
+  threads = argc > 4 ? atoi(argv[4]) : 1;
   f = fopen(argv[2], "rb");
   if (!f || fread(&n, sizeof n, 1, f) != 1 || n < 1) { fprintf(stderr, "driver: cannot read %s\n", argv[2]); return 1; }
   for (k = 0; k < RD_NIN; ++k) {
@@ -92,10 +102,10 @@ int main(int argc, char** argv) {
     long long stride[RD_NIN];
     for (k = 0; k < RD_NIN; ++k) { in[k] = x[k]; stride[k] = rd_in_size[k]; }
     if (!strcmp(mode, "batch")) {
-      rd_t_batch(n, in, stride, 0);
+      rd_t_batch(n, in, stride, 0, threads);
     } else {
       void* mem[RD_NIN];
-      for (j = 1; j <= n; ++j) rd_t_batch(j, in, stride, 0);
+      for (j = 1; j <= n; ++j) rd_t_batch(j, in, stride, 0, 1);
       /* strided, misaligned inputs into misaligned outputs */
       for (k = 0; k < RD_NIN; ++k) {
         double* s;
@@ -106,12 +116,12 @@ int main(int argc, char** argv) {
         for (i = 0; i < n; ++i) memcpy(s + i * stride[k], x[k] + i * rd_in_size[k], sizeof(double) * rd_in_size[k]);
         in[k] = s;
       }
-      rd_t_batch(n, in, stride, 1);
+      rd_t_batch(n, in, stride, 1, 1);
       for (k = 0; k < RD_NIN; ++k) { free(mem[k]); in[k] = x[k]; stride[k] = rd_in_size[k]; }
       /* input 0 broadcast */
       in[0] = x[0] + (n / 2) * rd_in_size[0];
       stride[0] = 0;
-      rd_t_batch(n, in, stride, 0);
+      rd_t_batch(n, in, stride, 0, 1);
       /* single calls: the scalar path */
       for (i = 0; i < n; ++i) {
         const double* one_in[RD_NIN];
@@ -119,10 +129,32 @@ int main(int argc, char** argv) {
         void* om[RD_NOUT];
         for (k = 0; k < RD_NIN; ++k) one_in[k] = x[k] + i * rd_in_size[k];
         for (k = 0; k < RD_NOUT; ++k) { om[k] = rd_t_alloc(rd_out_size[k]); one_out[k] = rd_t_at(om[k], 0); }
-        rd_t_status(rd_single(one_in, one_out));
+        rd_t_status(rd_single(one_in, one_out), -1);
         for (k = 0; k < RD_NOUT; ++k) { rd_t_write(one_out[k], rd_out_size[k]); free(om[k]); }
       }
     }
+#ifdef RD_T_RK4
+  } else if (!strcmp(mode, "rk4") && argc == 6) {
+    /* one state array (n, steps + 1, nx): segment 0 holds the whole state, 1 and 2 are empty */
+    const long long nx = rd_out_size[0], nu = rd_out_size[1], steps = atoll(argv[5]);
+    double *X = (double*)rd_t_alloc(n * (steps + 1) * nx), *TAU = (double*)rd_t_alloc(n * (steps + 1) * nu);
+    double* seg_ptr[4];
+    long long seg_info[12] = {0}, *done = (long long*)rd_t_alloc(n);
+    int status;
+    if (rd_in_size[0] != nx || steps < 1) { fprintf(stderr, "driver: not a right-hand side, or no steps\n"); return 1; }
+    for (i = 0; i < n * (steps + 1) * nx; ++i) X[i] = 1e300;  /* rows never written stay so */
+    for (i = 0; i < n * (steps + 1) * nu; ++i) TAU[i] = 1e300;
+    for (i = 0; i < n; ++i) { memcpy(X + i * (steps + 1) * nx, x[0] + i * nx, sizeof(double) * nx); done[i] = -1; }
+    seg_ptr[0] = X; seg_ptr[1] = X; seg_ptr[2] = X; seg_ptr[3] = TAU;
+    seg_info[0] = (steps + 1) * nx; seg_info[1] = nx; seg_info[2] = nx;
+    seg_info[9] = (steps + 1) * nu; seg_info[10] = nu; seg_info[11] = nu;
+    status = rd_rollout_rk4(n, 0, steps, 1, seg_ptr, seg_info, x[1], rd_in_size[1], 0, rd_in_size[1], x[2], done, threads);
+    if (status) { fprintf(stderr, "driver: rd_rollout_rk4 returned %d\n", status); return 1; }
+    rd_t_write(X, n * (steps + 1) * nx);
+    rd_t_write(TAU, n * (steps + 1) * nu);
+    for (i = 0; i < n; ++i) { double d = (double)done[i]; rd_t_write(&d, 1); }
+    free(X); free(TAU); free(done);
+#endif
   } else {
     fprintf(stderr, "driver: unknown mode %s\n", mode);
     return 1;

@@ -65,14 +65,14 @@ def _flags(size: int, level: str) -> list[str]:
 class Program:
     """One kernel's generated C at one CPU level with the driver, built for aarch64 or the host."""
 
-    def __init__(self, fn: ca.Function, level: str, folder: Path, *, target: str) -> None:
+    def __init__(self, fn: ca.Function, level: str, folder: Path, *, target: str, extra_driver: str = "") -> None:
         self.fn, self.level, self.target = fn, level, target
         self.sizes_in = [fn.nnz_in(k) for k in range(fn.n_in())]
         self.sizes_out = [fn.nnz_out(k) for k in range(fn.n_out())]
-        (code, driver), vector = build._source_parts(fn, "", level)
+        (code, driver), vector = build._source_parts(fn, extra_driver, level)
         self.folder = folder / f"{fn.name()}-{level}-{target}"
         self.folder.mkdir()
-        (self.folder / "main.c").write_text(code + vector + driver + DRIVER)
+        (self.folder / "main.c").write_text(("#define RD_T_RK4 1\n" if extra_driver else "") + code + vector + driver + DRIVER)
         cc = [CROSS] if target == "aarch64" else shlex.split(build.compiler()[0])
         flags = _flags(len(code) + len(driver), level)
         proc = subprocess.run([*cc, *flags, "-Wall", "-o", "main", "main.c", "-lm"], cwd=self.folder,
@@ -81,14 +81,15 @@ class Program:
         self.warnings = proc.stderr
         self.exe = self.folder / "main"
 
-    def run(self, mode: str, inputs: list[np.ndarray]) -> np.ndarray:
-        """The driver's output (doubles) for ``inputs`` (one (n, size) array per kernel input)."""
+    def run(self, mode: str, inputs: list[np.ndarray], *args: int) -> np.ndarray:
+        """The driver's output (doubles) for ``inputs`` (one (n, size) array per kernel input)
+        and the further arguments ``args`` (threads, steps)."""
         n = inputs[0].shape[0]
         with open(self.folder / "in.bin", "wb") as fh:
             fh.write(np.int64(n).tobytes())
             for x, size in zip(inputs, self.sizes_in):
                 fh.write(np.ascontiguousarray(x, dtype=np.float64).reshape(n, size).tobytes())
-        cmd = [str(self.exe), mode, "in.bin", "out.bin"]
+        cmd = [str(self.exe), mode, "in.bin", "out.bin", *map(str, args)]
         if self.target == "aarch64":
             cmd = ["qemu-aarch64", "-L", str(SYSROOT), *cmd]
         proc = subprocess.run(cmd, cwd=self.folder, capture_output=True, text=True, timeout=600, check=False)
@@ -107,9 +108,9 @@ class Program:
 
         def take(m: int, what: str) -> list[np.ndarray]:
             nonlocal pos
-            status = raw[pos]
-            assert status == 0, f"{self.fn.name()} at {self.level} on {self.target}, {what}: status {status}"
-            pos += 1
+            status, bad = raw[pos:pos + 2]
+            assert status == 0 and bad == -1, f"{self.fn.name()} at {self.level} on {self.target}, {what}: status {status}"
+            pos += 2
             outs = []
             for size in self.sizes_out:
                 outs.append(raw[pos:pos + m * size].reshape(m, size))
@@ -195,11 +196,76 @@ def test_neon_and_baseline_kernels_of_planar_2r_and_the_panda_equal_the_x86_resu
     names = ("inverse_dynamics", "mass_matrix", "forward_dynamics", "inverse_dynamics_derivatives")
     panda = rd.Robot.from_urdf(erd("panda_description/urdf/panda.urdf"), tip="panda_link8")
     friction = rd.models.planar_2r().with_friction(viscous=0.1, coulomb=[[0.2, 0.3], [0.1, 0.2]], static=0.5)
-    for dyn, which in ((_planar_2r(), names), (rd.dynamics(panda, backend="casadi"), names),
-                       (rd.dynamics(friction, backend="casadi"), ("inverse_dynamics", "forward_dynamics_derivatives"))):
+    for tag, dyn, which in (("planar_2r", _planar_2r(), names), ("panda", rd.dynamics(panda, backend="casadi"), names),
+                            ("friction", rd.dynamics(friction, backend="casadi"),
+                             ("inverse_dynamics", "forward_dynamics_derivatives"))):
+        (tmp_path / tag).mkdir()
         for name in which:
-            lanes = check_kernel(dyn.function(name), tmp_path, rng)
+            lanes = check_kernel(dyn.function(name), tmp_path / tag, rng)
             assert lanes["neon"] == 2 and lanes["baseline"] == 1
+
+
+def test_neon_batches_name_a_non_finite_sample_and_give_the_same_bits_on_two_threads(tmp_path, rng):
+    prog = Program(_planar_2r().function("inverse_dynamics"), "neon", tmp_path, target="aarch64")
+    n = 1201  # chunks of 256 samples for two threads (persistent workers), a remainder after blocks of 2
+    X = [rng.uniform(-2.0, 2.0, (n, 2)) for _ in range(3)]
+    one = prog.run("batch", X, 1)
+    assert one[:2].tolist() == [0, -1] and prog.lanes == 2
+    np.testing.assert_array_equal(prog.run("batch", X, 2), one)
+    _close([one[2:].reshape(n, 2)], _casadi(prog.fn, X), "neon inverse dynamics, a batch of 1201")
+    X[1][5] = 1e200  # q̇ overflows τ to inf (finite inputs): status RD_NONFINITE (2), sample 5
+    X[1][2] = np.nan  # a non-finite input propagates silently (sample 2 of another block)
+    for threads in (1, 2):
+        assert prog.run("batch", X, threads)[:2].tolist() == [2, 5]
+    X[1][5] = 0.0
+    got = prog.run("batch", X, 2)
+    assert got[:2].tolist() == [0, -1]
+    tau = got[2:].reshape(n, 2)
+    assert np.isnan(tau[2]).all() and np.isfinite(np.delete(tau, 2, axis=0)).all()
+
+
+def _rk4(program: Program, x0, W, P, steps: int, threads: int):
+    B, nx = x0.shape
+    raw = program.run("rk4", [x0, W, np.tile(P, (B, 1))], threads, steps)
+    nu = program.sizes_out[1]
+    X = raw[:B * (steps + 1) * nx].reshape(B, steps + 1, nx)
+    TAU = raw[X.size:X.size + B * (steps + 1) * nu].reshape(B, steps + 1, nu)
+    return X, TAU, raw[X.size + TAU.size:].astype(np.int64)
+
+
+def test_neon_rk4_rollout_blocks_of_runs_equal_the_x86_loop(tmp_path, rng):
+    """The staged RK4 loop (robodyn.kernels.rollout) over the closed-loop right-hand side: runs
+    in blocks of 2 through the NEON block, one stopping at once, on 1 and 2 threads."""
+    from robodyn.graphs.integrators import rhs_function
+    from robodyn.kernels.rollout import STAGED_RK4_DRIVER, StepKernels
+
+    arm = rd.models.planar_2r().with_friction(viscous=0.1, coulomb=0.2, static=0.3)
+    sk = StepKernels(rd.dynamics(arm, backend="casadi"), "pd_gravity")
+    fname = "rd_rhs_pd_gravity"  # as StepKernels.rhs builds it
+    fn = rhs_function(sk.sm, "pd_gravity", fname)
+    extra = STAGED_RK4_DRIVER.replace("FN_work", f"{fname}_work")
+    B, N = 7, 200  # three blocks of 2 runs and a remainder run
+    x0 = rng.uniform(-1, 1, (B, sk.n_x))
+    W = rng.uniform(-1, 1, (B, sk.n_w1))  # a set-point per run, held
+    P = np.concatenate([[1e-3], -50 * np.ones(sk.n_u), 50 * np.ones(sk.n_u), 40 * np.ones(2), 4 * np.ones(2)])
+    assert P.size == sk.n_p
+    x0[3, 2:] = [1e200, -1e200]  # run 3 overflows at once (stops at step 0); its block goes on
+    host = Program(fn, simd.cpu_level(), tmp_path, target="x86", extra_driver=extra)
+    X, TAU, done = _rk4(host, x0, W, P, N, 1)
+    assert done[3] == 0 and (np.delete(done, 3) == -1).all()
+    assert np.ptp(np.delete(X, 3, axis=0)[:, :, :2], axis=1).min() > 1e-3  # every live run moves
+    arm_prog = Program(fn, "neon", tmp_path, target="aarch64", extra_driver=extra)
+    Xa, TAUa, done_a = _rk4(arm_prog, x0, W, P, N, 1)
+    assert arm_prog.lanes == 2
+    np.testing.assert_array_equal(done_a, done)
+    for r in range(B):
+        stop = N + 1 if done[r] < 0 else done[r] + 2
+        np.testing.assert_allclose(Xa[r, :stop], X[r, :stop], rtol=1e-12, atol=1e-12, err_msg=f"run {r}")
+        np.testing.assert_allclose(TAUa[r, :stop - 1], TAU[r, :stop - 1], rtol=1e-12, atol=1e-12, err_msg=f"run {r}")
+        assert (Xa[r, stop:] == 1e300).all() and (TAUa[r, stop:] == 1e300).all()  # nothing after the stop
+    two = _rk4(arm_prog, x0, W, P, N, 2)
+    for a, b in zip(two, (Xa, TAUa, done_a)):
+        np.testing.assert_array_equal(a, b)  # threads split at whole blocks: identical
 
 
 # ---------------------------------------------------------------------------- sin and cos
@@ -231,8 +297,8 @@ def test_neon_sin_cos_are_within_one_ulp_of_the_aarch64_libm_over_1e4_rad(sincos
         rng.uniform(-1e-8, 1e-8, 1000), [0.0, -0.0, 5e-324, np.pi / 4, -np.pi / 4, 1e4, -1e4],
     ])
     raw = sincos.run("batch", [x[:, None]])
-    assert sincos.lanes == 2 and raw[0] == 0
-    s, c, s2, c3 = raw[1:].reshape(4, -1)  # outputs one after the other, each (n, 1)
+    assert sincos.lanes == 2 and raw[:2].tolist() == [0, -1]
+    s, c, s2, c3 = raw[2:].reshape(4, -1)  # outputs one after the other, each (n, 1)
     ls, lc = _libm(sincos, x)
     ls2, _ = _libm(sincos, 2 * x)
     _, lc3 = _libm(sincos, 3 * x)
@@ -246,9 +312,12 @@ def test_neon_sin_cos_are_within_one_ulp_of_the_aarch64_libm_over_1e4_rad(sincos
 
 
 def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
-    x = np.array([1e5 * 1.0001, -3e5, 1e6, 123456789.0, 1e22, -1e300, np.inf, -np.inf, np.nan, 2.5, 0.5])
+    # pairs (blocks of 2) of finite arguments far outside the range: the fast path's reduction
+    # would give finite, wrong numbers for them (not caught by the non-finite fallback)
+    x = np.array([1e5 * 1.0001, -3e5, 1e6, 123456789.0, 1e17, -3e18, 1e20, 2.0**60, 1e22, -1e300,
+                  np.inf, -np.inf, np.nan, 2.5, 0.5])
     raw = sincos.run("batch", [x[:, None]])
-    s, c, _, _ = raw[1:].reshape(4, -1)
+    s, c, _, _ = raw[2:].reshape(4, -1)
     ls, lc = _libm(sincos, x)
     for k, v in enumerate(x):
         if math.isfinite(v):
@@ -257,7 +326,7 @@ def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
             assert math.isnan(s[k]) and math.isnan(c[k]), v
     # a sample whose output is not finite although its input is, would be status 2; here every
     # non-finite output comes from a non-finite input: the batch succeeds
-    assert raw[0] == 0
+    assert raw[:2].tolist() == [0, -1]
 
 
 # ---------------------------------------------------------------------------- the level on aarch64
