@@ -19,7 +19,6 @@ Needs Debian's ``gcc-aarch64-linux-gnu``, ``libc6-dev-arm64-cross`` and ``qemu-u
 from __future__ import annotations
 
 import math
-import os
 import re
 import shlex
 import shutil
@@ -52,7 +51,8 @@ def _missing() -> str | None:
     return None
 
 
-pytestmark = pytest.mark.skipif(_missing() is not None, reason=str(_missing()))
+#: the tests that compile and run aarch64 programs (the level detection test needs none of it)
+needs_toolchain = pytest.mark.skipif(_missing() is not None, reason=str(_missing()))
 
 
 def _flags(size: int, level: str) -> list[str]:
@@ -65,7 +65,8 @@ def _flags(size: int, level: str) -> list[str]:
 class Program:
     """One kernel's generated C at one CPU level with the driver, built for aarch64 or the host."""
 
-    def __init__(self, fn: ca.Function, level: str, folder: Path, *, target: str, extra_driver: str = "") -> None:
+    def __init__(self, fn: ca.Function, level: str, folder: Path, *, target: str, extra_driver: str = "",
+                 cc: list[str] | None = None) -> None:
         self.fn, self.level, self.target = fn, level, target
         self.sizes_in = [fn.nnz_in(k) for k in range(fn.n_in())]
         self.sizes_out = [fn.nnz_out(k) for k in range(fn.n_out())]
@@ -73,12 +74,12 @@ class Program:
         self.folder = folder / f"{fn.name()}-{level}-{target}"
         self.folder.mkdir()
         (self.folder / "main.c").write_text(("#define RD_T_RK4 1\n" if extra_driver else "") + code + vector + driver + DRIVER)
-        cc = [CROSS] if target == "aarch64" else shlex.split(build.compiler()[0])
+        if cc is None:
+            cc = [CROSS] if target == "aarch64" else shlex.split(build.compiler()[0])
         flags = _flags(len(code) + len(driver), level)
-        proc = subprocess.run([*cc, *flags, "-Wall", "-o", "main", "main.c", "-lm"], cwd=self.folder,
+        proc = subprocess.run([*cc, *flags, "-o", "main", "main.c", "-lm"], cwd=self.folder,
                               capture_output=True, text=True, timeout=600, check=False)
-        assert proc.returncode == 0, f"{fn.name()} at {level} for {target}: {proc.stderr[:3000]}"
-        self.warnings = proc.stderr
+        assert proc.returncode == 0, f"{fn.name()} at {level} for {target} ({cc[0]}): {proc.stderr[:3000]}"
         self.exe = self.folder / "main"
 
     def run(self, mode: str, inputs: list[np.ndarray], *args: int) -> np.ndarray:
@@ -147,7 +148,8 @@ def _vector_ops(exe: Path) -> int:
     return len(re.findall(r"\bf(?:add|sub|mul|div|mla|mls|neg|abs)\s+v\d+\.2d", text))
 
 
-def check_kernel(fn: ca.Function, folder: Path, rng, *, baseline: bool = True, n: int = 17) -> dict[str, int]:
+def check_kernel(fn: ca.Function, folder: Path, rng, *, baseline: bool = True, n: int = 17,
+                 cc: list[str] | None = None) -> dict[str, int]:
     """Build ``fn`` at neon (and baseline) for aarch64 and at this host's level natively; run
     every case of the driver and compare; returns the lanes of each build."""
     inputs = [rng.uniform(-2.0, 2.0, (n, fn.nnz_in(k))) for k in range(fn.n_in())]
@@ -160,7 +162,7 @@ def check_kernel(fn: ca.Function, folder: Path, rng, *, baseline: bool = True, n
     assert max(np.ptp(v) for v in vm) > 0  # not a constant
     lanes = {"x86": host.lanes}
     for level in ("neon", "baseline") if baseline else ("neon",):
-        arm = Program(fn, level, folder, target="aarch64")
+        arm = Program(fn, level, folder, target="aarch64", cc=cc)
         got = arm.cases(inputs)
         lanes[level] = arm.lanes
         assert arm.lanes == simd.LANES[level], f"{fn.name()} at {level}: {arm.lanes} lanes"
@@ -177,18 +179,43 @@ def check_kernel(fn: ca.Function, folder: Path, rng, *, baseline: bool = True, n
     return lanes
 
 
+def _clang(folder: Path) -> tuple[list[str] | None, str]:
+    """Clang targeting aarch64 with the cross compiler's C library (the compiler of Apple's
+    aarch64 machines: the vector code has a Clang branch, ``__builtin_shufflevector``), or
+    ``None`` and why not."""
+    found = shutil.which("clang") or next(
+        (str(p) for p in sorted(Path("/usr/bin").glob("clang-[0-9]*"), reverse=True) if re.fullmatch(r"clang-\d+", p.name)),
+        None)
+    if found is None:
+        return None, "no clang (Debian: apt-get install clang)"
+    cmd = [found, "--target=aarch64-linux-gnu"]
+    (folder / "probe.c").write_text("#include <math.h>\nint main(void) { return (int)sin(0.0); }\n")
+    proc = subprocess.run([*cmd, "-o", "probe", "probe.c", "-lm"], cwd=folder, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        return None, f"{found} cannot build for aarch64 here: {proc.stderr.strip()[:300]}"
+    return cmd, ""
+
+
 # ---------------------------------------------------------------------------- kernels
 def _planar_2r():
     return rd.dynamics(rd.models.planar_2r(), backend="casadi")
 
 
-def test_neon_kernels_of_planar_2r_equal_the_x86_results(tmp_path, rng):
+@needs_toolchain
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_neon_kernels_of_planar_2r_equal_the_x86_results(compiler, tmp_path, rng):
+    cc = None
+    if compiler == "clang":
+        cc, why = _clang(tmp_path)
+        if cc is None:
+            pytest.skip(why)
     dyn = _planar_2r()
     for name in ("forward_dynamics", "inverse_dynamics_derivatives"):
-        lanes = check_kernel(dyn.function(name), tmp_path, rng, baseline=False)
+        lanes = check_kernel(dyn.function(name), tmp_path, rng, baseline=False, cc=cc)
         assert lanes["neon"] == 2
 
 
+@needs_toolchain
 @pytest.mark.slow
 def test_neon_and_baseline_kernels_of_planar_2r_and_the_panda_equal_the_x86_results(tmp_path, rng):
     from tests._peers import erd
@@ -205,6 +232,7 @@ def test_neon_and_baseline_kernels_of_planar_2r_and_the_panda_equal_the_x86_resu
             assert lanes["neon"] == 2 and lanes["baseline"] == 1
 
 
+@needs_toolchain
 def test_neon_batches_name_a_non_finite_sample_and_give_the_same_bits_on_two_threads(tmp_path, rng):
     prog = Program(_planar_2r().function("inverse_dynamics"), "neon", tmp_path, target="aarch64")
     n = 1201  # chunks of 256 samples for two threads (persistent workers), a remainder after blocks of 2
@@ -233,6 +261,7 @@ def _rk4(program: Program, x0, W, P, steps: int, threads: int):
     return X, TAU, raw[X.size + TAU.size:].astype(np.int64)
 
 
+@needs_toolchain
 def test_neon_rk4_rollout_blocks_of_runs_equal_the_x86_loop(tmp_path, rng):
     """The staged RK4 loop (robodyn.kernels.rollout) over the closed-loop right-hand side: runs
     in blocks of 2 through the NEON block, one stopping at once, on 1 and 2 threads."""
@@ -288,6 +317,7 @@ def _libm(prog: Program, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return raw[:, 0], raw[:, 1]
 
 
+@needs_toolchain
 def test_neon_sin_cos_are_within_one_ulp_of_the_aarch64_libm_over_1e4_rad(sincos, rng):
     x = np.concatenate([
         rng.uniform(-1e4, 1e4, 40_000),
@@ -311,6 +341,7 @@ def test_neon_sin_cos_are_within_one_ulp_of_the_aarch64_libm_over_1e4_rad(sincos
     assert np.ptp(s) > 1.9 and np.ptp(c) > 1.9
 
 
+@needs_toolchain
 def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
     # pairs (blocks of 2) of finite arguments far outside the range: the fast path's reduction
     # would give finite, wrong numbers for them (not caught by the non-finite fallback)
@@ -330,26 +361,47 @@ def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
 
 
 # ---------------------------------------------------------------------------- the level on aarch64
-def test_the_neon_level_is_detected_and_checked_on_an_aarch64_host(monkeypatch):
+def _fake_library(folder: Path, level: str) -> Path:
+    """A file that passes the integrity check as a library of ``level`` (never loaded here)."""
+    path = folder / f"rd_test_{level}_0123.so"
+    blob = b"\x7fELF" + (build._LEVEL_MARK + level + "\0").encode() + bytes(64)
+    path.write_bytes(blob)
+    build.record_path(path).write_bytes(build._record_bytes(path.name, blob, level))
+    return path
+
+
+def test_the_neon_level_is_detected_and_checked_on_an_aarch64_host(monkeypatch, tmp_path):
     """On an aarch64 host (simulated: the machine name and /proc/cpuinfo's Features line) the
-    levels are baseline and neon, NEON is detected from "asimd", the override is checked, and
-    the library name differs per level."""
-    monkeypatch.setattr(simd.platform, "machine", lambda: "aarch64")
+    levels are baseline and neon, NEON is detected from "asimd" (and assumed without
+    /proc/cpuinfo: macOS), the override is checked, each level has its own library name, and a
+    library of a level this host does not run (x86-64, or neon on a baseline override) is
+    refused before it is loaded; on x86-64 a neon library is refused."""
+    neon_lib, x86_lib = _fake_library(tmp_path, "neon"), _fake_library(tmp_path, "x86-64-v4")
+    if "neon" not in simd.levels():  # an x86-64 host (this one)
+        assert "which this machine does not run" in build.check_library(neon_lib)
     monkeypatch.delenv("ROBODYN_CPU_LEVEL", raising=False)
-    assert simd.levels() == ("baseline", "neon")
-    for features, want in (({"fp", "asimd", "evtstrm", "aes"}, "neon"), ({"fp"}, "baseline")):
-        monkeypatch.setattr(simd, "_cpu_flags", lambda f=features: set(f))
+    for machine, features, want in (("aarch64", {"fp", "asimd", "evtstrm", "aes"}, "neon"), ("aarch64", {"fp"}, "baseline"),
+                                    ("arm64", None, "neon")):
+        monkeypatch.setattr(simd.platform, "machine", lambda m=machine: m)
+        monkeypatch.setattr(simd, "_cpu_flags", lambda f=features: None if f is None else set(f))
         simd.detected_level.cache_clear()
         try:
-            assert simd.detected_level() == want
-            assert simd.cpu_level() == want
+            assert simd.levels() == ("baseline", "neon")
+            assert simd.detected_level() == want and simd.cpu_level() == want
+            assert build.check_library(x86_lib) == (
+                f"it was built for the CPU level 'x86-64-v4', which this machine does not run (its level: {want!r})")
             if want == "neon":
+                assert build.check_library(neon_lib) is None
+                name_neon = build.library_name("rd_gravity", "f" * 64)
                 monkeypatch.setenv("ROBODYN_CPU_LEVEL", "baseline")
                 assert simd.cpu_level() == "baseline"
+                assert build.library_name("rd_gravity", "f" * 64) != name_neon
+                assert "which this machine does not run (its level: 'baseline')" in build.check_library(neon_lib)
                 monkeypatch.setenv("ROBODYN_CPU_LEVEL", "x86-64-v3")
                 with pytest.raises(rd.ArgumentError, match=r"one of baseline, neon on this aarch64 machine"):
                     simd.cpu_level()
             else:
+                assert "which this machine does not run" in build.check_library(neon_lib)
                 monkeypatch.setenv("ROBODYN_CPU_LEVEL", "neon")
                 with pytest.raises(rd.ArgumentError, match=r"above what this CPU and compiler support \('baseline'\)"):
                     simd.cpu_level()
