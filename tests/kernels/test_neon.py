@@ -166,6 +166,8 @@ def check_kernel(fn: ca.Function, folder: Path, rng, *, baseline: bool = True, n
         got = arm.cases(inputs)
         lanes[level] = arm.lanes
         assert arm.lanes == simd.LANES[level], f"{fn.name()} at {level}: {arm.lanes} lanes"
+        # the mark an aarch64 host's build.check_library looks for in the library's bytes
+        assert (build._LEVEL_MARK + level + "\0").encode() in arm.exe.read_bytes()
         if level == "neon":
             assert _vector_ops(arm.exe) > 0, f"{fn.name()}: no NEON float64 vector arithmetic in the program"
         for case, outs in got.items():
