@@ -305,12 +305,15 @@ def _ulps(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(a - b) / np.spacing(np.abs(b))
 
 
-@pytest.fixture(scope="module")
-def sincos(tmp_path_factory):
+def _sincos_function() -> ca.Function:
     x = ca.SX.sym("x")
     # sin and cos of one value (one reduction for both), and each alone (of other values)
-    fn = ca.Function("rd_test_sincos", [x], [ca.sin(x), ca.cos(x), ca.sin(2 * x), ca.cos(3 * x)])
-    return Program(fn, "neon", tmp_path_factory.mktemp("neon-sincos"), target="aarch64")
+    return ca.Function("rd_test_sincos", [x], [ca.sin(x), ca.cos(x), ca.sin(2 * x), ca.cos(3 * x)])
+
+
+@pytest.fixture(scope="module")
+def sincos(tmp_path_factory):
+    return Program(_sincos_function(), "neon", tmp_path_factory.mktemp("neon-sincos"), target="aarch64")
 
 
 def _libm(prog: Program, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -360,6 +363,39 @@ def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
     # a sample whose output is not finite although its input is, would be status 2; here every
     # non-finite output comes from a non-finite input: the batch succeeds
     assert raw[:2].tolist() == [0, -1]
+
+
+@pytest.mark.parametrize("where", ["neon", "host"])
+def test_vector_sin_cos_are_within_one_ulp_of_the_exact_values(where, tmp_path, rng):
+    """The error against sin and cos to 120 bits (mpmath), not against libm (within 0.5 ulp
+    itself, so "1 ulp from libm" would allow 1.5): below 1 ulp at the NEON level (on aarch64)
+    and at this host's vector level. Among the arguments, those where the reduction's dropped
+    rounding errors (fixed) gave 1.3-1.44 ulp."""
+    import mpmath
+
+    if where == "neon":
+        if _missing() is not None:
+            pytest.skip(str(_missing()))
+        prog = Program(_sincos_function(), "neon", tmp_path, target="aarch64")
+    else:
+        if build.compiler() is None or simd.LANES[simd.cpu_level()] == 1:
+            pytest.skip("no vector level on this host")
+        prog = Program(_sincos_function(), simd.cpu_level(), tmp_path, target="x86")
+    x = np.concatenate([
+        [380.64041056153656, 8310.030237719118, 1.0641747292470773, 4154.504286611338, -1.0687036923647035,
+         -2.0885589035102052],
+        rng.uniform(-1e4, 1e4, 1500), rng.uniform(-4.0, 4.0, 1000),
+        (rng.integers(-6000, 6000, 300) * (np.pi / 2)) * (1 + rng.uniform(-1e-15, 1e-15, 300)),
+    ])
+    raw = prog.run("batch", [x[:, None]])
+    assert raw[:2].tolist() == [0, -1] and prog.lanes == simd.LANES[prog.level] > 1
+    s, c, _, _ = raw[2:].reshape(4, -1)
+    mpmath.mp.prec = 120
+    for got, f, what in ((s, mpmath.sin, "sin"), (c, mpmath.cos, "cos")):
+        exact = [f(mpmath.mpf(float(v))) for v in x]
+        err = np.array([float(abs(mpmath.mpf(float(g)) - e)) for g, e in zip(got, exact)])
+        ulps = err / np.spacing(np.abs(np.array([float(e) for e in exact])))
+        assert ulps.max() < 1.0, f"{what} at {where}: {ulps.max():.3f} ulp at x = {x[ulps.argmax()]!r}"
 
 
 # ---------------------------------------------------------------------------- the level on aarch64

@@ -14,8 +14,9 @@ Two parts:
   straight-line code that evaluates one block of ``lanes`` samples at once with GCC/Clang
   vector types (``__attribute__((vector_size))``): one vector instruction per SX instruction,
   the same operations in the same order as CasADi's scalar code. ``sin`` and ``cos`` are
-  vectorised (fdlibm's kernels after a Cody–Waite reduction by π/2 in three parts: within
-  1 ulp of libm for ``|x| ≤ 1e5`` rad; beyond, or for inf/NaN, the lanes call libm — correct,
+  vectorised (fdlibm's kernels after a Cody–Waite reduction by π/2 in three parts: below
+  1 ulp of the exact value for ``|x| ≤ 1e5`` rad, 0.73 ulp the largest error measured, so
+  within 1 ulp of libm; beyond, or for inf/NaN, the lanes call libm — correct,
   slower); other transcendental operations call libm lane by lane (the same functions as the
   scalar code). An operation the generator does not know gives no block function: the kernel
   then runs on the scalar path only (correct, never a wrong number).
@@ -178,18 +179,22 @@ typedef long long rd_vi __attribute__((vector_size(RD_W * 8)));
 
 RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
 
-/* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4 */
+/* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4. pi/2 = pio2_1 + pio2_2 +
+   pio2_3 + pio2_3t (33, 33, 33 and 53 bits): x - k pio2_1 is exact (an exact product for
+   |k| < 2^20, then Sterbenz), each of the next two subtractions leaves a rounding error that
+   is recovered exactly (2Sum) and carried into the tail w, so y0 + y1 = x - k pi/2 to ~2^-100
+   relative. (fdlibm takes these steps only after a cancellation, when the subtractions are
+   exact; taken always, the errors must be carried: dropping them cost up to 0.9 ulp.) */
 RD_INLINE void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
   const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
-  const double pio2_1 = 1.57079632673412561417e+00, pio2_1t = 6.07710050650619224932e-11;
-  const double pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
+  const double pio2_1 = 1.57079632673412561417e+00, pio2_2 = 6.07710050630396597660e-11;
   const double pio2_3 = 2.02226624871116645580e-21, pio2_3t = 8.47842766036889956997e-32;
   rd_vd t = x * invpio2 + big;
   rd_vd fn = t - big;
-  rd_vd r = x - fn * pio2_1, w, u;
-  (void)pio2_1t;
-  u = r; w = fn * pio2_2; r = u - w; w = fn * pio2_2t - ((u - r) - w);
-  u = r; w = fn * pio2_3; r = u - w; w = fn * pio2_3t - ((u - r) - w);
+  rd_vd r = x - fn * pio2_1, w, u, b, e;
+  u = r; w = fn * pio2_2; r = u - w; b = r - u; e = (u - (r - b)) + (-w - b);   /* u - w = r + e */
+  u = r; w = fn * pio2_3; r = u - w; b = r - u; e += (u - (r - b)) + (-w - b);
+  w = fn * pio2_3t - e;  /* x - k pi/2 = r - w */
   *y0 = r - w;
   *y1 = (r - *y0) - w;
   *n = (rd_vi)t & 3;
