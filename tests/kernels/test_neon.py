@@ -10,7 +10,11 @@ driver built natively at this host's level give the x86 results. Compared, per e
 relative (the documented bound between paths and CPU levels, from fused multiply-adds): batch
 sizes 1-17 (every remainder after whole blocks of 2), strided inputs from a misaligned base into
 misaligned outputs, a broadcast input, and single calls (the scalar path); the x86 results are
-anchored to CasADi's evaluator. The vector sin/cos against the target's libm over ±1e4 rad.
+anchored to CasADi's evaluator. Also: two-thread batches (the same bits), a non-finite sample
+inside a block, the staged RK4 loop of robodyn.kernels.rollout, Clang for aarch64 when one is
+installed; the vector sin/cos against the target's libm over ±1e4 rad and against the exact
+values (mpmath; at the host's vector level too); the level detection and the refusal of other
+levels' libraries on a simulated aarch64 host.
 
 Needs Debian's ``gcc-aarch64-linux-gnu``, ``libc6-dev-arm64-cross`` and ``qemu-user``
 (``.ci/run`` installs them when it can); skips with the reason when one is missing.
