@@ -181,21 +181,21 @@ RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)
 
 /* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4. pi/2 = pio2_1 + pio2_2 +
    pio2_3 + pio2_3t (33, 33, 33 and 53 bits): x - k pio2_1 is exact (an exact product for
-   |k| < 2^20, then Sterbenz); each of the next two subtractions u - w leaves a rounding error
-   e = (u - r) - w, exact (Fast2Sum: |u| >= |w|, or else u is so small that u - w is exact and
-   e = 0, for |x| <= 1e5), and both errors are carried into the tail, so y0 + y1 = x - k pi/2
-   to ~2^-100 relative. (fdlibm takes these steps only after a cancellation, when they are
-   exact; taken always, the first error must be carried too: dropping it cost up to 0.9 ulp.) */
+   |k| < 2^20, then Sterbenz). The rounding error e = (u - r) - w of each next subtraction
+   r = u - w is exact (Fast2Sum: |u| >= |w|; or else |r| < 2^-13 and u - w, of multiples of
+   2^-66, is exact and e = 0; for |x| <= 1e5), and it is carried into what the next step
+   subtracts, so y0 + y1 = x - k pi/2 to ~2^-100 relative. (fdlibm takes the later steps only
+   after a cancellation, when they are exact; taken always, the second step's error must be
+   carried into the third: dropped, it cost up to 0.9 ulp.) */
 RD_INLINE void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
   const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
   const double pio2_1 = 1.57079632673412561417e+00, pio2_2 = 6.07710050630396597660e-11;
   const double pio2_3 = 2.02226624871116645580e-21, pio2_3t = 8.47842766036889956997e-32;
   rd_vd t = x * invpio2 + big;
   rd_vd fn = t - big;
-  rd_vd r = x - fn * pio2_1, w, u, e;
-  u = r; w = fn * pio2_2; r = u - w; e = (u - r) - w;   /* u - w = r + e */
-  u = r; w = fn * pio2_3; r = u - w; e += (u - r) - w;
-  w = fn * pio2_3t - e;  /* x - k pi/2 = r - w */
+  rd_vd r = x - fn * pio2_1, w, u;
+  u = r; w = fn * pio2_2; r = u - w; w = fn * pio2_3 - ((u - r) - w);  /* the third part, less the error */
+  u = r; r = u - w; w = fn * pio2_3t - ((u - r) - w);                  /* x - k pi/2 = r - w */
   *y0 = r - w;
   *y1 = (r - *y0) - w;
   *n = (rd_vi)t & 3;
