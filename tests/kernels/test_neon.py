@@ -412,20 +412,40 @@ def _fake_library(folder: Path, level: str) -> Path:
     return path
 
 
+_CPUINFO = {
+    # an aarch64 Linux host (a Cortex-A72's first lines)
+    "aarch64": "processor\t: 0\nBogoMIPS\t: 108.00\nFeatures\t: fp asimd evtstrm crc32 cpuid\n"
+               "CPU implementer\t: 0x41\n\nprocessor\t: 1\nFeatures\t: fp asimd evtstrm crc32 cpuid\n",
+    # an aarch64 CPU without Advanced SIMD (not a Linux or macOS target, but the rule holds)
+    "no simd": "processor\t: 0\nFeatures\t: fp evtstrm\n",
+    # an aarch64 process under qemu-user on an x86-64 host: the host's file
+    "x86 host": "processor\t: 0\nvendor_id\t: GenuineIntel\nflags\t\t: fpu vme sse2 avx avx2 fma\nvmx flags\t: ept\n",
+}
+
+
 def test_the_neon_level_is_detected_and_checked_on_an_aarch64_host(monkeypatch, tmp_path):
-    """On an aarch64 host (simulated: the machine name and /proc/cpuinfo's Features line) the
-    levels are baseline and neon, NEON is detected from "asimd" (and assumed without
-    /proc/cpuinfo: macOS), the override is checked, each level has its own library name, and a
-    library of a level this host does not run (x86-64, or neon on a baseline override) is
-    refused before it is loaded; on x86-64 a neon library is refused."""
+    """On an aarch64 host (simulated: the machine name and /proc/cpuinfo) the levels are
+    baseline and neon, NEON is detected from the Features line's "asimd" (and assumed without
+    one: macOS has no /proc/cpuinfo, qemu-user shows the x86-64 host's), the override is
+    checked, each level has its own library name, and a library of a level this host does not
+    run (x86-64, or neon on a baseline override) is refused before it is loaded; on x86-64 a
+    neon library is refused."""
     neon_lib, x86_lib = _fake_library(tmp_path, "neon"), _fake_library(tmp_path, "x86-64-v4")
     if "neon" not in simd.levels():  # an x86-64 host (this one)
         assert "which this machine does not run" in build.check_library(neon_lib)
+    for name, text in _CPUINFO.items():
+        (tmp_path / name).write_text(text)
+    monkeypatch.setattr(simd.platform, "machine", lambda: "x86_64")
+    assert simd._cpu_flags(str(tmp_path / "x86 host")) == {"fpu", "vme", "sse2", "avx", "avx2", "fma"}
+    assert simd._cpu_flags(str(tmp_path / "aarch64")) == set()  # no flags line: not x86's features
     monkeypatch.delenv("ROBODYN_CPU_LEVEL", raising=False)
-    for machine, features, want in (("aarch64", {"fp", "asimd", "evtstrm", "aes"}, "neon"), ("aarch64", {"fp"}, "baseline"),
-                                    ("arm64", None, "neon")):
+    read = simd._cpu_flags
+    for machine, cpuinfo, want in (("aarch64", "aarch64", "neon"), ("aarch64", "no simd", "baseline"),
+                                   ("aarch64", "x86 host", "neon"), ("arm64", "missing", "neon")):
         monkeypatch.setattr(simd.platform, "machine", lambda m=machine: m)
-        monkeypatch.setattr(simd, "_cpu_flags", lambda f=features: None if f is None else set(f))
+        monkeypatch.setattr(simd, "_cpu_flags", lambda p=str(tmp_path / cpuinfo): read(p))
+        assert simd._cpu_flags() == {"aarch64": {"fp", "asimd", "evtstrm", "crc32", "cpuid"}, "no simd": {"fp", "evtstrm"},
+                                     "x86 host": set(), "missing": None}[cpuinfo]
         simd.detected_level.cache_clear()
         try:
             assert simd.levels() == ("baseline", "neon")

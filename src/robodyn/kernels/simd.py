@@ -78,11 +78,16 @@ def level_rank(level: str) -> int:
     return lv.index(level) if level in lv else -1
 
 
-def _cpu_flags() -> set[str] | None:
+def _cpu_flags(path: str = "/proc/cpuinfo") -> set[str] | None:
+    """The CPU's features from ``path``: its first ``flags`` line on x86-64, its first
+    ``Features`` line on aarch64 (only the line of this machine's family: under user-mode
+    emulation, an aarch64 process on an x86-64 host reads the host's /proc/cpuinfo); an empty
+    set when there is none, ``None`` when the file cannot be read."""
+    key = "Features" if _family() == "aarch64" else "flags"
     try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+        with open(path, encoding="utf-8", errors="replace") as fh:
             for line in fh:
-                if line.startswith(("flags", "Features")):
+                if line.startswith(key) and ":" in line:
                     return set(line.split(":", 1)[1].split())
     except OSError:
         return None
@@ -121,8 +126,9 @@ def detected_level() -> str:
         return best
     if family == "aarch64":
         flags = _cpu_flags()
-        # NEON (asimd) is mandatory on aarch64; /proc/cpuinfo lists it as "asimd"
-        return "neon" if flags is None or "asimd" in flags or not flags else "baseline"
+        # NEON (asimd) is mandatory on aarch64 Linux and macOS; /proc/cpuinfo lists it as "asimd":
+        # baseline only when a Features line is there without it
+        return "neon" if not flags or "asimd" in flags else "baseline"
     return "baseline"
 
 
