@@ -188,9 +188,9 @@ RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)
 /* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4. pi/2 = pio2_1 + pio2_2 +
    pio2_3 + pio2_3t (33, 33, 33 and 53 bits): x - k pio2_1 is exact (an exact product for
    |k| < 2^20, then Sterbenz). The rounding error e = (u - r) - w of each next subtraction
-   r = u - w is exact (Fast2Sum: |u| >= |w|; or else |r| < 2^-13 and u - w, of multiples of
-   2^-66, is exact and e = 0; for |x| <= 1e5), and it is carried into what the next step
-   subtracts, so y0 + y1 = x - k pi/2 to ~2^-100 relative. (fdlibm takes the later steps only
+   r = u - w is exact (Fast2Sum: |u| >= |w|; or else the result is small enough to be exact,
+   e = 0: below 2^-13 of multiples of 2^-66 in the second step, below 2^-51 of multiples of
+   2^-101 in the third; for |x| <= 1e5), and it is carried into what the next step subtracts, so y0 + y1 = x - k pi/2 to ~2^-100 relative. (fdlibm takes the later steps only
    after a cancellation, when they are exact; taken always, the second step's error must be
    carried into the third: dropped, it cost up to 0.9 ulp.) */
 RD_INLINE void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
