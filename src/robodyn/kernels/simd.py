@@ -193,7 +193,7 @@ RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)
    2^-101 in the third; for |x| <= 1e5), and it is carried into what the next step subtracts,
    so y0 + y1 = x - k pi/2 to ~2^-100 relative. (fdlibm takes the later steps only after a
    cancellation, when they are exact; taken always, the second step's error must be carried
-   into the third: dropped, it cost up to 0.9 ulp.) */
+   into the third: dropped, errors reached 1.44 ulp.) */
 RD_INLINE void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
   const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
   const double pio2_1 = 1.57079632673412561417e+00, pio2_2 = 6.07710050630396597660e-11;
