@@ -14,8 +14,9 @@ Two parts:
   straight-line code that evaluates one block of ``lanes`` samples at once with GCC/Clang
   vector types (``__attribute__((vector_size))``): one vector instruction per SX instruction,
   the same operations in the same order as CasADi's scalar code. ``sin`` and ``cos`` are
-  vectorised (fdlibm's kernels after a Cody–Waite reduction by π/2 in three parts: within
-  1 ulp of libm for ``|x| ≤ 1e5`` rad; beyond, or for inf/NaN, the lanes call libm — correct,
+  vectorised (fdlibm's kernels after a Cody–Waite reduction by π/2 in three parts: below
+  1 ulp of the exact value for ``|x| ≤ 1e5`` rad, 0.73 ulp the largest error measured, so
+  within 1 ulp of libm; beyond, or for inf/NaN, the lanes call libm — correct,
   slower); other transcendental operations call libm lane by lane (the same functions as the
   scalar code). An operation the generator does not know gives no block function: the kernel
   then runs on the scalar path only (correct, never a wrong number).
@@ -77,11 +78,16 @@ def level_rank(level: str) -> int:
     return lv.index(level) if level in lv else -1
 
 
-def _cpu_flags() -> set[str] | None:
+def _cpu_flags(path: str = "/proc/cpuinfo") -> set[str] | None:
+    """The CPU's features from ``path``: its first ``flags`` line on x86-64, its first
+    ``Features`` line on aarch64 (only the line of this machine's family: under user-mode
+    emulation, an aarch64 process on an x86-64 host reads the host's /proc/cpuinfo); an empty
+    set when there is none, ``None`` when the file cannot be read."""
+    key = "Features" if _family() == "aarch64" else "flags"
     try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+        with open(path, encoding="utf-8", errors="replace") as fh:
             for line in fh:
-                if line.startswith(("flags", "Features")):
+                if line.startswith(key) and ":" in line:
                     return set(line.split(":", 1)[1].split())
     except OSError:
         return None
@@ -120,8 +126,9 @@ def detected_level() -> str:
         return best
     if family == "aarch64":
         flags = _cpu_flags()
-        # NEON (asimd) is mandatory on aarch64; /proc/cpuinfo lists it as "asimd"
-        return "neon" if flags is None or "asimd" in flags or not flags else "baseline"
+        # NEON (asimd) is mandatory on aarch64 Linux and macOS; /proc/cpuinfo lists it as "asimd":
+        # baseline only when a Features line is there without it
+        return "neon" if not flags or "asimd" in flags else "baseline"
     return "baseline"
 
 
@@ -178,18 +185,24 @@ typedef long long rd_vi __attribute__((vector_size(RD_W * 8)));
 
 RD_INLINE rd_vd rd_vsel(rd_vi m, rd_vd a, rd_vd b) { return (rd_vd)((m & (rd_vi)a) | (~m & (rd_vi)b)); }
 
-/* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4 */
+/* x = k pi/2 + y0 + y1 (|y0 + y1| <= pi/4 + tiny), n = k mod 4. pi/2 = pio2_1 + pio2_2 +
+   pio2_3 + pio2_3t (33, 33, 33 and 53 bits): x - k pio2_1 is exact (an exact product for
+   |k| < 2^20, then Sterbenz). The rounding error e = (u - r) - w of each next subtraction
+   r = u - w is exact (Fast2Sum: |u| >= |w|; or else the result is small enough to be exact,
+   e = 0: below 2^-13 of multiples of 2^-66 in the second step, below 2^-51 of multiples of
+   2^-101 in the third; for |x| <= 1e5), and it is carried into what the next step subtracts,
+   so y0 + y1 = x - k pi/2 to ~2^-100 relative. (fdlibm takes the later steps only after a
+   cancellation, when they are exact; taken always, the second step's error must be carried
+   into the third: dropped, errors reached 1.44 ulp.) */
 RD_INLINE void rd_vrem_pio2(rd_vd x, rd_vd* y0, rd_vd* y1, rd_vi* n) {
   const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
-  const double pio2_1 = 1.57079632673412561417e+00, pio2_1t = 6.07710050650619224932e-11;
-  const double pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
+  const double pio2_1 = 1.57079632673412561417e+00, pio2_2 = 6.07710050630396597660e-11;
   const double pio2_3 = 2.02226624871116645580e-21, pio2_3t = 8.47842766036889956997e-32;
   rd_vd t = x * invpio2 + big;
   rd_vd fn = t - big;
   rd_vd r = x - fn * pio2_1, w, u;
-  (void)pio2_1t;
-  u = r; w = fn * pio2_2; r = u - w; w = fn * pio2_2t - ((u - r) - w);
-  u = r; w = fn * pio2_3; r = u - w; w = fn * pio2_3t - ((u - r) - w);
+  u = r; w = fn * pio2_2; r = u - w; w = fn * pio2_3 - ((u - r) - w);  /* the third part, less the error */
+  u = r; r = u - w; w = fn * pio2_3t - ((u - r) - w);                  /* x - k pi/2 = r - w */
   *y0 = r - w;
   *y1 = (r - *y0) - w;
   *n = (rd_vi)t & 3;
