@@ -189,8 +189,9 @@ typedef struct {
   double *zero;                                  /* a finite dummy state and stage input */
 } rd_rk4_buf;
 
-/* run r on the scalar path */
-static void rd_rk4_run(rd_rk4_job* job, long long r, rd_rk4_buf* b) {
+/* run r on the scalar path (its own function: inlined into the worker, the loop measured 2 %
+   slower on the Panda) */
+static __attribute__((noinline)) void rd_rk4_run(rd_rk4_job* job, long long r, rd_rk4_buf* b) {
   const long long nx = rd_out_size[0], nu = rd_out_size[1], ns = rd_in_size[1];
   const double h = job->P[0];
   const double* in[3];

@@ -23,6 +23,7 @@ Two parts:
 
 from __future__ import annotations
 
+import heapq
 import os
 import platform
 import shlex
@@ -344,6 +345,7 @@ SPLIT_ABOVE = 4000
 #: operations C has no operator for, under the names its code generator uses
 SCALAR_MATH = r"""
 #include <math.h>
+#include <string.h>
 #ifndef casadi_real
 #define casadi_real double
 #endif
@@ -354,12 +356,52 @@ SCALAR_MATH = r"""
 #define CASADI_SYMBOL_EXPORT
 #endif
 static inline double casadi_sign(double x) { return x < 0 ? -1 : x > 0 ? 1 : x; }
-static inline double casadi_fmin(double x, double y) { return fmin(x, y); }
-static inline double casadi_fmax(double x, double y) { return fmax(x, y); }
+/* fmin/fmax inline (a libm call in the middle of straight-line code makes the compiler keep
+   every live value in memory across it), C99's values: a NaN operand gives the other; for
+   operands +0 and -0 the second (as glibc's x86-64 fmin/fmax) */
+static inline double casadi_fmin(double x, double y) { return x < y ? x : y == y ? y : x; }
+static inline double casadi_fmax(double x, double y) { return x > y ? x : y == y ? y : x; }
 static inline double casadi_log1p(double x) { return log1p(x); }
 static inline double casadi_expm1(double x) { return expm1(x); }
 static inline double casadi_hypot(double x, double y) { return hypot(x, y); }
+/* sin and cos of x inline: the vector code's reduction and fdlibm kernels (VECTOR_MATH's
+   rd_vsincos, operation for operation on one double: the same results), libm beyond
+   |x| <= RD_SCALAR_SIN_COS_RANGE and for inf/NaN. No call in the straight-line code (a call
+   makes the compiler keep every live value in memory across it). */
+static inline __attribute__((always_inline)) void rd_ssincos(double x, double* s, double* c) {
+  const double invpio2 = 6.36619772367581382433e-01, big = 6755399441055744.0; /* 1.5 * 2^52 */
+  const double pio2_1 = 1.57079632673412561417e+00;
+  const double pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21;
+  const double pio2_3 = 2.02226624871116645580e-21, pio2_3t = 8.47842766036889956997e-32;
+  const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+               S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+               S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+               C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+               C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  double t = x * invpio2 + big, fn = t - big, r = x - fn * pio2_1, w, u, y0, y1, z, v, p, ks, kc, hz, ww, a, b;
+  unsigned long long n;
+  memcpy(&n, &t, sizeof n);  /* k mod 4 in the low bits */
+  u = r; w = fn * pio2_2; r = u - w; w = fn * pio2_2t - ((u - r) - w);
+  u = r; w = fn * pio2_3; r = u - w; w = fn * pio2_3t - ((u - r) - w);
+  y0 = r - w;
+  y1 = (r - y0) - w;
+  z = y0 * y0; v = z * y0;
+  p = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+  ks = y0 - ((z * (0.5 * y1 - v * p) - y1) - v * S1);
+  p = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  hz = 0.5 * z; ww = 1.0 - hz;
+  kc = ww + (((1.0 - ww) - hz) + (z * p - y0 * y1));
+  a = n & 1 ? kc : ks;
+  b = n & 1 ? ks : kc;
+  *s = n & 2 ? -a : a;
+  *c = (n + 1) & 2 ? -b : b;
+  if (__builtin_expect(!(fabs(x) <= RD_SCALAR_SIN_COS_RANGE), 0)) { *s = sin(x); *c = cos(x); }
+}
+static inline __attribute__((always_inline)) double rd_ssin(double x) { double s, c; rd_ssincos(x, &s, &c); return s; }
+static inline __attribute__((always_inline)) double rd_scos(double x) { double s, c; rd_ssincos(x, &s, &c); return c; }
 """
+SCALAR_MATH = f"#define RD_SCALAR_SIN_COS_RANGE {SIN_COS_RANGE!r}\n" + SCALAR_MATH
 
 _Stmt = tuple[str, tuple[int, ...], tuple[int, ...]]  # C text, work slots read, work slots written
 
@@ -377,9 +419,18 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
     ids = [_OPS.get(fn.instruction_id(k), "?") for k in range(n_instr)]
     ins = [list(fn.instruction_input(k)) for k in range(n_instr)]
     outs = [list(fn.instruction_output(k)) for k in range(n_instr)]
+    const = fn.instruction_constant
+    if lanes == 1 and SCHEDULE and n_instr <= SPLIT_ABOVE:  # one piece: reorder (see _schedule)
+        order, ins, outs = _schedule(ids, ins, outs)
+        ids = [ids[k] for k in order]
+        n_w = n_instr
+
+        def const(k: int, order: list[int] = order) -> float:
+            return fn.instruction_constant(order[k])
     # vector code: sin(a) and cos(a) of one work value a (not overwritten in between) share one
     # reduction, the second result kept in a temp slot (after CasADi's, n_w + i) until its
-    # instruction; scalar code calls libm for each (GCC fuses the pair into sincos)
+    # instruction; scalar code computes each inline (rd_ssin, rd_scos: the same arithmetic on
+    # one double; the compiler shares the reduction of a pair)
     partner: dict[int, tuple[int, int]] = {}
     pending: dict[int, int] = {}  # work index -> the unpaired sin/cos on its current value
     n_temps = 0
@@ -401,7 +452,7 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
     for k in range(n_instr):
         op, i, o = ids[k], ins[k], outs[k]
         if op == "OP_CONST":
-            c = _const(fn.instruction_constant(k))
+            c = _const(const(k))
             stmts.append((f"w{o[0]} = {f'RD_SPLAT({c})' if lanes > 1 else c};", (), (o[0],)))
         elif op == "OP_INPUT":
             kin, nz = i
@@ -424,7 +475,7 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
                 return None
             p = partner.get(k)
             if lanes == 1:
-                stmts.append((f"w{o[0]} = {op[3:].lower()}(w{i[0]});", (i[0],), (o[0],)))
+                stmts.append((f"w{o[0]} = {'rd_ssin' if op == 'OP_SIN' else 'rd_scos'}(w{i[0]});", (i[0],), (o[0],)))
             elif p is None:
                 stmts.append((f"w{o[0]} = {'rd_vsin' if op == 'OP_SIN' else 'rd_vcos'}(w{i[0]});", (i[0],), (o[0],)))
             elif p[0] > k:  # the first of the pair: both now, the partner's into its temp
@@ -451,6 +502,98 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
     if any(len(written[k]) != fn.nnz_out(k) for k in range(n_out)):
         return None
     return stmts, out_off
+
+
+#: reorder the scalar code of a kernel of one piece by the latency of what depends on each
+#: instruction (:func:`_schedule`)
+SCHEDULE = True
+#: how far up (instructions of CasADi's order) an instruction may move: unbounded, the list
+#: scheduler starts every chain early and the live values outgrow the registers (the Panda's
+#: closed-loop right-hand side: 15 % slower than CasADi's order; 700: 4 % faster)
+SCHEDULE_WINDOW = 700
+#: cycles from an operation's operands to its result, roughly (x86-64 and aarch64 cores of
+#: the last decade), for :func:`_schedule`'s priorities; other operations (libm) count 40
+_LATENCY = {"OP_INPUT": 5, "OP_CONST": 0, "OP_OUTPUT": 1, "OP_ASSIGN": 0, "OP_ADD": 4, "OP_SUB": 4, "OP_MUL": 4,
+            "OP_NEG": 1, "OP_SQ": 4, "OP_TWICE": 4, "OP_INV": 14, "OP_DIV": 14, "OP_FABS": 1, "OP_FMIN": 4,
+            "OP_FMAX": 4, "OP_SQRT": 18, "OP_SIN": 60, "OP_COS": 60}
+
+
+def _schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) -> tuple[list[int], list[list[int]], list[list[int]]]:
+    """The instruction list in a new order, its operands renamed so each value has its own work
+    slot (the slot of an instruction's result is its original index): (order of the original
+    instructions, their inputs, their outputs in that order).
+
+    CasADi lists the instructions depth first from the outputs, so the long chains of
+    dependent operations (a factorization's divisions, one after the other) come together at
+    the end, where the processor has nothing else to overlap them with. Here, of the
+    instructions whose operands are computed, the one with the longest chain of latencies
+    (:data:`_LATENCY`) to an output comes first: the critical chain starts as soon as it can
+    and the independent work fills the wait. The same operations on the same operands (every
+    value keeps its producer and its users): only the order of the C statements changes."""
+    try:
+        return _list_schedule(ids, ins, outs)
+    except KeyError:  # pragma: no cover - a value read before it is written: keep CasADi's order
+        return list(range(len(ids))), ins, outs
+
+
+def _list_schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) -> tuple[list[int], list[list[int]], list[list[int]]]:
+    n = len(ids)
+    cur: dict[int, int] = {}
+    preds: list[list[int]] = []
+    new_ins: list[list[int]] = []
+    new_outs: list[list[int]] = []
+    for k in range(n):
+        op, i = ids[k], ins[k]
+        if op in ("OP_INPUT", "OP_CONST"):
+            p: list[int] = []
+            ni = list(i)
+        else:
+            arity = 1 if op in ("OP_OUTPUT", "OP_SIN", "OP_COS") else (2 if op in _BINARY else 1)
+            p = [cur[a] for a in i[:arity]]
+            ni = p + list(i[arity:])
+        preds.append(p)
+        new_ins.append(ni)
+        if op == "OP_OUTPUT":
+            new_outs.append(list(outs[k]))
+        else:
+            for o in outs[k]:
+                cur[o] = k
+            new_outs.append([k] * len(outs[k]))
+    succs: list[list[int]] = [[] for _ in range(n)]
+    for k in range(n):
+        for a in set(preds[k]):
+            succs[a].append(k)
+    height = [0] * n
+    for k in range(n - 1, -1, -1):
+        height[k] = _LATENCY.get(ids[k], 40) + max((height[s] for s in succs[k]), default=0)
+    waiting = [len(set(p)) for p in preds]
+    done = [False] * n
+    frontier = 0  # the first instruction (CasADi's order) not yet placed
+    ready: list[tuple[int, int]] = []  # operands placed, within the window: (-height, index)
+    later: list[int] = []  # operands placed, beyond the window: indices
+    for k in range(n):
+        if waiting[k] == 0:
+            heapq.heappush(ready, (-height[k], k)) if k < SCHEDULE_WINDOW else heapq.heappush(later, k)
+    order: list[int] = []
+    while ready or later:
+        if not ready:  # nothing within the window (cannot happen: the frontier's operands are placed)
+            k = heapq.heappop(later)
+            heapq.heappush(ready, (-height[k], k))
+        _, k = heapq.heappop(ready)
+        order.append(k)
+        done[k] = True
+        while frontier < n and done[frontier]:
+            frontier += 1
+        for s in succs[k]:
+            waiting[s] -= 1
+            if waiting[s] == 0:
+                heapq.heappush(later, s)
+        while later and later[0] < frontier + SCHEDULE_WINDOW:
+            s = heapq.heappop(later)
+            heapq.heappush(ready, (-height[s], s))
+    if len(order) != n:  # pragma: no cover - an instruction list is a DAG
+        return list(range(n)), ins, outs
+    return order, [new_ins[k] for k in order], [new_outs[k] for k in order]
 
 
 def _pieces(stmts: list[_Stmt], chunk: int | None, *, name: str, vtype: str, params: str, args: str) -> tuple[list[str], list[str], int]:
