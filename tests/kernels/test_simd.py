@@ -75,6 +75,9 @@ def test_vector_sin_cos_outside_the_fast_range_are_libm(sincos):
         s, c, _, _ = sincos(x[:, None])  # one block of 8 plus a scalar remainder
     for k, v in enumerate(x):
         want_s, want_c = (math.sin(v), math.cos(v)) if math.isfinite(v) else (math.nan, math.nan)
+        if abs(v) <= simd.SIN_COS_RANGE:  # the scalar remainder's 2.5: the same kernels, within 1 ulp
+            assert _ulps(np.array([s[k, 0], c[k, 0]]), np.array([want_s, want_c])).max() <= 1.0, v
+            continue
         assert (s[k, 0] == want_s or (math.isnan(want_s) and math.isnan(s[k, 0]))), v
         assert (c[k, 0] == want_c or (math.isnan(want_c) and math.isnan(c[k, 0]))), v
 

@@ -478,7 +478,30 @@ def _progress_wanted(progress: bool | None, work: int) -> bool | None:
     return bool(progress)
 
 
+def _is_terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # no isatty, or closed
+        return False
+
+
+class _NoBar:
+    """The progress bar when none is shown (tqdm is not imported: its first import takes
+    ~40 ms, more than a 10 s simulation of the Panda)."""
+
+    def __enter__(self) -> _NoBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def update(self, n: int = 1) -> None:
+        return None
+
+
 def _bar(show: bool | None, total: int, desc: str) -> Any:
+    if show is False or (show is None and not _is_terminal(sys.stderr)):  # tqdm would show nothing
+        return _NoBar()
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc=desc, unit="step", disable=(not show) if show is not None else None,
