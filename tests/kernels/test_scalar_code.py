@@ -118,9 +118,11 @@ def test_the_schedule_starts_the_long_chain_early_and_keeps_every_operation():
 def test_scheduled_scalar_code_gives_the_numbers_of_casadis_order(monkeypatch, rng):
     fn = _chain_function()
     X = rng.uniform(0.5, 1.5, (50, 4))
-    scheduled = _kernel(fn, "test-scalar-chain-scheduled")
+    # both orders on this machine, whatever its level (the level only chooses the window)
+    monkeypatch.setattr(simd, "schedule_window", lambda level=None: simd.SCHEDULE_WINDOW)
     code = simd.scalar_source(fn)
-    monkeypatch.setattr(simd, "SCHEDULE", False)
+    scheduled = _kernel(fn, "test-scalar-chain-scheduled")
+    monkeypatch.setattr(simd, "schedule_window", lambda level=None: 0)
     assert simd.scalar_source(fn) != code
     plain = _kernel(fn, "test-scalar-chain-casadi-order")
     ref = np.array(fn(X.T)).T  # CasADi's evaluator
@@ -129,3 +131,12 @@ def test_scheduled_scalar_code_gives_the_numbers_of_casadis_order(monkeypatch, r
         # the same operations; a multiply and an add may fuse differently (last bits)
         np.testing.assert_allclose(a, b, rtol=1e-13)
         np.testing.assert_allclose(a, r, rtol=1e-13)
+
+
+def test_the_schedule_is_for_levels_with_32_registers(monkeypatch):
+    assert simd.schedule_window("x86-64-v3") == 0 and simd.schedule_window("baseline") in (0, simd.SCHEDULE_WINDOW)
+    assert simd.schedule_window("x86-64-v4") == simd.SCHEDULE_WINDOW > 0
+    fn = _chain_function()
+    assert simd.scalar_source(fn, level="x86-64-v4") != simd.scalar_source(fn, level="x86-64-v3")
+    monkeypatch.setattr(simd, "SCHEDULE", False)
+    assert simd.schedule_window("x86-64-v4") == 0

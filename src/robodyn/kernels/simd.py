@@ -36,7 +36,7 @@ from robodyn.errors import ArgumentError
 
 __all__ = [
     "LEVELS", "LANES", "levels", "cpu_level", "detected_level", "level_flags", "level_rank", "block_source", "VECTOR_MATH",
-    "SIN_COS_RANGE", "CHUNK", "SCALAR_MATH", "scalar_source",
+    "SIN_COS_RANGE", "CHUNK", "SCALAR_MATH", "scalar_source", "schedule_window",
 ]
 
 #: CPU levels, lowest first, per machine family
@@ -406,10 +406,11 @@ SCALAR_MATH = f"#define RD_SCALAR_SIN_COS_RANGE {SIN_COS_RANGE!r}\n" + SCALAR_MA
 _Stmt = tuple[str, tuple[int, ...], tuple[int, ...]]  # C text, work slots read, work slots written
 
 
-def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | None:
+def _statements(fn: ca.Function, lanes: int, *, window: int = 0) -> tuple[list[_Stmt], list[int]] | None:
     """The C statements of ``fn``'s instruction list for ``lanes`` samples (1: scalar ``double``
     code), each with the work slots it reads and writes, and the output offsets; ``None`` when
-    an operation is unknown or an output entry is never written."""
+    an operation is unknown or an output entry is never written. ``window > 0`` (scalar code of
+    one piece): the statements in :func:`_schedule`'s order."""
     n_out = fn.n_out()
     out_off = [sum(fn.nnz_out(j) for j in range(k)) for k in range(n_out + 1)]
     n_w = max(1, fn.sz_w())
@@ -420,8 +421,8 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
     ins = [list(fn.instruction_input(k)) for k in range(n_instr)]
     outs = [list(fn.instruction_output(k)) for k in range(n_instr)]
     const = fn.instruction_constant
-    if lanes == 1 and SCHEDULE and n_instr <= SPLIT_ABOVE:  # one piece: reorder (see _schedule)
-        order, ins, outs = _schedule(ids, ins, outs)
+    if lanes == 1 and window > 0 and n_instr <= SPLIT_ABOVE:  # one piece: reorder (see _schedule)
+        order, ins, outs = _schedule(ids, ins, outs, window)
         ids = [ids[k] for k in order]
         n_w = n_instr
 
@@ -505,12 +506,28 @@ def _statements(fn: ca.Function, lanes: int) -> tuple[list[_Stmt], list[int]] | 
 
 
 #: reorder the scalar code of a kernel of one piece by the latency of what depends on each
-#: instruction (:func:`_schedule`)
+#: instruction (:func:`_schedule`) at levels with 32 floating-point registers (x86-64-v4,
+#: aarch64); with 16 (x86-64 up to v3) the longer-lived values spill and CasADi's order is kept
 SCHEDULE = True
-#: how far up (instructions of CasADi's order) an instruction may move: unbounded, the list
-#: scheduler starts every chain early and the live values outgrow the registers (the Panda's
-#: closed-loop right-hand side: 15 % slower than CasADi's order; 700: 4 % faster)
+#: how far up (instructions of CasADi's order) an instruction may move. Measured on the
+#: Panda's closed-loop right-hand side (x86-64-v4, the RK4 loop): unbounded 15 % slower than
+#: CasADi's order (the scheduler starts every chain early and the live values outgrow the
+#: registers), 700 about 4 % faster; at x86-64-v3 (16 registers) every window tried was slower
 SCHEDULE_WINDOW = 700
+
+
+def _registers(level: str) -> int:
+    """Floating-point registers the scalar code of ``level`` has (AVX-512: 32, x86-64 below it:
+    16, aarch64: 32)."""
+    if level in ("x86-64-v4", "neon") or (level == "baseline" and _family() == "aarch64"):
+        return 32
+    return 16
+
+
+def schedule_window(level: str | None = None) -> int:
+    """The window of :func:`_schedule` for the scalar code of ``level`` (0: CasADi's order)."""
+    level = cpu_level() if level is None else level
+    return SCHEDULE_WINDOW if SCHEDULE and _registers(level) >= 32 else 0
 #: cycles from an operation's operands to its result, roughly (x86-64 and aarch64 cores of
 #: the last decade), for :func:`_schedule`'s priorities; other operations (libm) count 40
 _LATENCY = {"OP_INPUT": 5, "OP_CONST": 0, "OP_OUTPUT": 1, "OP_ASSIGN": 0, "OP_ADD": 4, "OP_SUB": 4, "OP_MUL": 4,
@@ -518,7 +535,7 @@ _LATENCY = {"OP_INPUT": 5, "OP_CONST": 0, "OP_OUTPUT": 1, "OP_ASSIGN": 0, "OP_AD
             "OP_FMAX": 4, "OP_SQRT": 18, "OP_SIN": 60, "OP_COS": 60}
 
 
-def _schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) -> tuple[list[int], list[list[int]], list[list[int]]]:
+def _schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]], window: int = SCHEDULE_WINDOW) -> tuple[list[int], list[list[int]], list[list[int]]]:
     """The instruction list in a new order, its operands renamed so each value has its own work
     slot (the slot of an instruction's result is its original index): (order of the original
     instructions, their inputs, their outputs in that order).
@@ -528,15 +545,17 @@ def _schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) -> tu
     the end, where the processor has nothing else to overlap them with. Here, of the
     instructions whose operands are computed, the one with the longest chain of latencies
     (:data:`_LATENCY`) to an output comes first: the critical chain starts as soon as it can
-    and the independent work fills the wait. The same operations on the same operands (every
-    value keeps its producer and its users): only the order of the C statements changes."""
+    and the independent work fills the wait — among the instructions less than ``window``
+    past the first one not yet placed (CasADi's order keeps few values live; an unbounded
+    reordering keeps too many). The same operations on the same operands (every value keeps
+    its producer and its users): only the order of the C statements changes."""
     try:
-        return _list_schedule(ids, ins, outs)
+        return _list_schedule(ids, ins, outs, window)
     except KeyError:  # pragma: no cover - a value read before it is written: keep CasADi's order
         return list(range(len(ids))), ins, outs
 
 
-def _list_schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) -> tuple[list[int], list[list[int]], list[list[int]]]:
+def _list_schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]], window: int) -> tuple[list[int], list[list[int]], list[list[int]]]:
     n = len(ids)
     cur: dict[int, int] = {}
     preds: list[list[int]] = []
@@ -573,7 +592,7 @@ def _list_schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) 
     later: list[int] = []  # operands placed, beyond the window: indices
     for k in range(n):
         if waiting[k] == 0:
-            heapq.heappush(ready, (-height[k], k)) if k < SCHEDULE_WINDOW else heapq.heappush(later, k)
+            heapq.heappush(ready, (-height[k], k)) if k < window else heapq.heappush(later, k)
     order: list[int] = []
     while ready or later:
         if not ready:  # nothing within the window (cannot happen: the frontier's operands are placed)
@@ -588,7 +607,7 @@ def _list_schedule(ids: list[str], ins: list[list[int]], outs: list[list[int]]) 
             waiting[s] -= 1
             if waiting[s] == 0:
                 heapq.heappush(later, s)
-        while later and later[0] < frontier + SCHEDULE_WINDOW:
+        while later and later[0] < frontier + window:
             s = heapq.heappop(later)
             heapq.heappush(ready, (-height[s], s))
     if len(order) != n:  # pragma: no cover - an instruction list is a DAG
@@ -704,19 +723,25 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: 
     ])
 
 
-def scalar_source(fn: ca.Function, *, name: str = "rd_scalar", chunk: int | None = None) -> str | None:
+def scalar_source(fn: ca.Function, *, name: str = "rd_scalar", chunk: int | None = None,
+                  level: str | None = None) -> str | None:
     """C code of ``static void NAME(const double* const* ip, double* const* op)`` that evaluates
     one sample of ``fn`` (``ip[k]``: input ``k``, ``op[k]``: output ``k``), or ``None`` when the
     generator does not know an operation of ``fn`` (then CasADi's own C code is used).
 
-    The same statements as :func:`block_source` on ``double`` (``sin``/``cos`` from libm, other
-    operations as CasADi's code generator writes them: the same arithmetic as CasADi's C code),
-    in pieces of ``chunk`` instructions, so a large kernel's scalar code builds optimised in
-    about linear time. Assumes ``SCALAR_MATH`` before it.
+    The same statements as :func:`block_source` on ``double`` (other operations as CasADi's
+    code generator writes them: the same arithmetic as CasADi's C code), in pieces of
+    ``chunk`` instructions, so a large kernel's scalar code builds optimised in about linear
+    time. No library call in the straight-line code: ``sin``/``cos`` are the vector code's
+    kernels on one double (``rd_ssincos``: a single call and a batch's vector block give the
+    same bits; libm beyond :data:`SIN_COS_RANGE`), ``fmin``/``fmax`` inline (C99's values).
+    A kernel of one piece is list-scheduled by latency (:func:`_schedule`) for ``level``
+    (default :func:`cpu_level`) when it has 32 floating-point registers
+    (:func:`schedule_window`). Assumes ``SCALAR_MATH`` before it.
     """
     if not fn.is_a("SXFunction"):
         return None
-    parts = _statements(fn, 1)
+    parts = _statements(fn, 1, window=schedule_window(level))
     if parts is None:
         return None
     stmts, _ = parts
