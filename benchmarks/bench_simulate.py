@@ -62,16 +62,25 @@ def cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
-def interleaved_medians(fns, repeats: int) -> list[float]:
+def interleaved_times(fns, repeats: int) -> tuple[list[list[float]], list[list[float]]]:
+    """(wall times, CPU times of the calling thread) of each function over interleaved repeats,
+    after one warm-up call each. The thread's CPU time leaves out the time other processes
+    held the core (the machine's load); both peers run on the calling thread here."""
     for fn in fns:
         fn()  # warm-up (builds kernels)
-    times: list[list[float]] = [[] for _ in fns]
+    wall: list[list[float]] = [[] for _ in fns]
+    cpu: list[list[float]] = [[] for _ in fns]
     for _ in range(repeats):
         for k, fn in enumerate(fns):
-            t0 = time.perf_counter()
+            c0, t0 = time.thread_time(), time.perf_counter()
             fn()
-            times[k].append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.thread_time() - c0)
+    return wall, cpu
+
+
+def interleaved_medians(fns, repeats: int) -> list[float]:
+    return [statistics.median(t) for t in interleaved_times(fns, repeats)[0]]
 
 
 def mujoco_model(path: Path):
@@ -169,7 +178,12 @@ def mujoco_part(args: argparse.Namespace) -> None:
     t_build = time.perf_counter()
     rd_one()
     t_build = time.perf_counter() - t_build
-    med = interleaved_medians([rd_one, mj_one, rd_batch, mj_batch], args.repeats)
+    wall, cpu = interleaved_times([rd_one, mj_one, rd_batch, mj_batch], args.repeats)
+    med = [statistics.median(t) for t in wall]
+    cpu_med = [statistics.median(t) for t in cpu]
+    # the ratio of each repeat (the two calls next to each other in time): its spread shows
+    # how reliably the target is met
+    one_ratios = sorted(m / r for r, m in zip(wall[0], wall[1]))
     loop_one = statistics.median(loops["rd_one"][-args.repeats:])  # the C loop (and its output arrays)
     loop_batch = statistics.median(loops["rd_batch"][-args.repeats:])
     # the same motion? (MuJoCo's state rows are after each step: row k is t = (k + 1) dt)
@@ -190,6 +204,9 @@ def mujoco_part(args: argparse.Namespace) -> None:
           f"{med[3] * 1e3:.0f} ms | {med[3] / med[2]:.1f}×, {med[3] / loop_batch:.1f}× |")
     print(f"\nper RK4 step: robodyn {med[0] / 1e4 * 1e6:.2f} µs (loop {loop_one / 1e4 * 1e6:.2f} µs), "
           f"MuJoCo {med[1] / 1e4 * 1e6:.2f} µs")
+    print(f"one run, ratio of each repeat (wall): {one_ratios[0]:.1f}× … {one_ratios[-1]:.1f}× (median "
+          f"{statistics.median(one_ratios):.1f}×); by the thread's CPU time: robodyn {cpu_med[0] * 1e3:.1f} ms, "
+          f"MuJoCo {cpu_med[1] * 1e3:.1f} ms, {cpu_med[1] / cpu_med[0]:.1f}×; batch {cpu_med[3] / cpu_med[2]:.1f}×")
     print(f"same motion: max |q_robodyn − q_MuJoCo| over the first second {np.max(np.abs(traj_rd - traj_mj)):.1e} rad, "
           f"at 10 s {np.max(np.abs(q_rd - q_mj)):.1e} rad; batch at 1 s {np.max(np.abs(qb_rd - qb_mj)):.1e} rad")
     targets = ((med[1] / med[0], 5.0, "one run, whole call"), (med[3] / med[2], 10.0, f"{args.runs} runs, whole call"))
