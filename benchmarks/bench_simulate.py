@@ -3,7 +3,9 @@ Robotics Toolbox's ``fdyn``.
 
 Run:  .venv/bin/pip install -e ".[bench,test]" && .venv/bin/python benchmarks/bench_simulate.py
       (``--only mujoco`` or ``--only rtb`` for one part; ``uptime`` beside the figures: the
-      machine's load changes them, the ratios of interleaved repeats less so)
+      machine's load changes them, the ratios of interleaved repeats less so; ``--only loop``
+      times the compiled RK4 loop alone in a C harness, ``rk4_loop.c``, and prints the
+      callgrind command for its instruction count)
 
 The Panda of example-robot-data (7 joints, fingers locked at 0 in both: fixed joints in the
 URDF given to MuJoCo, visual and collision geometry stripped), RK4 at dt = 1 ms, PD plus
@@ -347,11 +349,64 @@ def rtb_part(args: argparse.Namespace) -> None:
               f"{'met' if got >= 1e4 else 'NOT met'}")
 
 
+def loop_part(args: argparse.Namespace) -> None:
+    """The Panda's RK4 loop (``rd_rollout_rk4``) alone, in a C harness (``rk4_loop.c``): the CPU
+    time of the calling thread, and the command for callgrind's instruction count."""
+    import shutil
+    import subprocess
+    import sysconfig
+    import tempfile
+
+    from robodyn.kernels import rollout as _rollout
+    from robodyn.kernels import simd as _simd
+
+    dyn = rd.dynamics(rd.Robot.from_urdf(erd(URDF), tip="panda_link8"), threads=1)
+    ctrl = rd.controllers.PDGravity(KP, KD, q_ref=Q_REF)
+    case: dict[str, object] = {}
+    orig = _rollout.StepKernels.rollout
+
+    def spy(self, method, X, TAU, W, P, done, k_start, k_stop, **kw):  # the loop's arguments
+        case.update(W=W.ravel().copy(), P=P.copy(), lib=self._rhs_libs[0]._name, n=k_stop,
+                    x0=np.concatenate([X[0][0, 0], X[1][0, 0]]))
+        return orig(self, method, X, TAU, W, P, done, k_start, k_stop, **kw)
+
+    _rollout.StepKernels.rollout = spy
+    try:
+        rd.simulate(dyn, Q0, np.zeros(7), 10.0, controller=ctrl, threads=1, progress=False)
+    finally:
+        _rollout.StepKernels.rollout = orig
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        print("no C compiler: the loop harness is skipped")
+        return
+    folder = Path(tempfile.mkdtemp(prefix="rd_rk4_loop_"))
+    case_file = folder / "case.txt"
+    W, P = case["W"], case["P"]
+    case_file.write_text(" ".join([str(case["n"]), str(len(W)), *map(repr, map(float, W)), str(len(P)),
+                                   *map(repr, map(float, P)), *map(repr, map(float, case["x0"]))]) + "\n")
+    libdir, ver = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LDVERSION")
+    exe = folder / "rk4_loop"
+    subprocess.run([cc, "-O2", "-o", str(exe), str(Path(__file__).with_name("rk4_loop.c")), "-ldl",
+                    "-Wl,--no-as-needed", f"-L{libdir}", f"-lpython{ver}", f"-Wl,-rpath,{libdir}"], check=True)
+    libs = [str(case["lib"]), *args.loop_libs]
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    print(f"# the Panda's RK4 loop alone (10 s, 1 kHz, PD + gravity), CPU level {_simd.cpu_level()}, "
+          f"{time.strftime('%Y-%m-%d %H:%M')}, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; "
+          f"CPU time of the thread over {args.repeats * 3} interleaved repeats")
+    print(subprocess.run([str(exe), str(case_file), str(args.repeats * 3), *libs], check=True, capture_output=True,
+                         text=True).stdout, end="")
+    print(f"instruction count (valgrind has no AVX-512: run this with ROBODYN_CPU_LEVEL=x86-64-v3):\n"
+          f"  valgrind --tool=callgrind {exe} {case_file} 1 {libs[0]}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--runs", type=int, default=1000)
-    ap.add_argument("--only", choices=("all", "mujoco", "rtb"), default="all")
+    ap.add_argument("--only", choices=("all", "mujoco", "rtb", "loop"), default="all",
+                    help="loop: the Panda's compiled RK4 loop alone in a C harness (not part of 'all')")
+    ap.add_argument("--loop-libs", nargs="*", default=[],
+                    help="with --only loop: more rhs libraries to time beside this one (e.g. another checkout's)")
     ap.add_argument("--rtb-span", type=float, default=10.0, help="span of the toolbox's fdyn at its default tolerances, s")
     ap.add_argument("--rtb-tight-span", type=float, default=10.0, help="span of fdyn at rtol 1e-8, s")
     ap.add_argument("--rtb-repeats", type=int, default=1)
@@ -361,6 +416,8 @@ def main(argv: list[str] | None = None) -> int:
         print()
     if args.only in ("all", "rtb"):
         rtb_part(args)
+    if args.only == "loop":
+        loop_part(args)
     return 0
 
 

@@ -19,6 +19,11 @@ Two parts:
   slower); other transcendental operations call libm lane by lane (the same functions as the
   scalar code). An operation the generator does not know gives no block function: the kernel
   then runs on the scalar path only (correct, never a wrong number).
+
+* **The scalar code.** :func:`scalar_source`: the same statements on ``double`` (single calls,
+  a batch's remainder, the simulation loops), with ``sin``/``cos`` the same fdlibm kernels on
+  one double and ``fmin``/``fmax`` inline — no library call in the straight-line code — and,
+  at levels with 32 floating-point registers, in an order scheduled by latency.
 """
 
 from __future__ import annotations
