@@ -45,6 +45,7 @@ def test_the_scalar_code_calls_no_sin_cos_fmin_or_fmax():
     fn = ca.Function("f", [x, y], [ca.sin(x) * ca.cos(x) + ca.fmin(x, y) - ca.fmax(ca.sin(y), x)])
     code = simd.scalar_source(fn)
     assert "rd_ssin(" in code and "rd_scos(" in code and "casadi_fmin(" in code
+    assert "return fmin(" not in simd.SCALAR_MATH and "return fmax(" not in simd.SCALAR_MATH
     body = code.split("*/", 1)[1]
     for name in ("sin(", "cos(", "fmin(", "fmax("):
         assert f" {name}" not in body and f"={name}" not in body.replace(" ", "")
