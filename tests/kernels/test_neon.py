@@ -360,7 +360,9 @@ def test_neon_sin_cos_outside_the_fast_range_are_the_aarch64_libm(sincos):
     s, c, _, _ = raw[2:].reshape(4, -1)
     ls, lc = _libm(sincos, x)
     for k, v in enumerate(x):
-        if math.isfinite(v):
+        if abs(v) <= simd.SIN_COS_RANGE:  # in range (2.5, 0.5: beside a NaN, the scalar code's inline sin/cos)
+            assert _ulps(np.array([s[k], c[k]]), np.array([ls[k], lc[k]])).max() <= 1.0, v
+        elif math.isfinite(v):
             assert s[k] == ls[k] and c[k] == lc[k], v
         else:
             assert math.isnan(s[k]) and math.isnan(c[k]), v
