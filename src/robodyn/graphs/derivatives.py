@@ -32,7 +32,7 @@ from typing import Any
 import casadi as ca
 
 from robodyn.errors import ArgumentError
-from robodyn.graphs.forward import ldlt_factor
+from robodyn.graphs.forward import ldlt_factor, ldlt_substitute
 from robodyn.graphs.joint_space import JointSpaceModel
 from robodyn.graphs.rnea_derivatives import rnea_derivatives
 from robodyn.graphs.spatial import SX, const
@@ -128,33 +128,8 @@ def inverse_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, qdd: SX,
     return J[:, :n], J[:, n:], model.mass_matrix(q)
 
 
-def _ldlt(M: SX) -> tuple[list, list]:
-    """``M = L D Lᵀ`` unrolled (M SPD, no pivoting, structural zeros of M kept out): the strictly
-    lower ``L`` as rows of SX scalars and ``1/D``."""
-    L, D = ldlt_factor(M)
-    return L, [1 / d for d in D]
-
-
-def _ldlt_solve(L: list, dinv: list, b: SX) -> SX:
-    """``M⁻¹ b`` ``(n, 1)`` from :func:`_ldlt`."""
-    n = len(dinv)
-    y = [SX(1, 1)] * n
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s
-    x = [SX(1, 1)] * n
-    for i in range(n - 1, -1, -1):
-        s = y[i] * dinv[i]
-        for k in range(i + 1, n):
-            s = s - L[k][i] * x[k]
-        x[i] = s
-    return ca.vertcat(*x)
-
-
 def _ldlt_inverse(L: list, dinv: list) -> SX:
-    """``M⁻¹`` ``(n, n)`` from :func:`_ldlt`, symmetric by construction: column c solved for rows
+    """``M⁻¹`` ``(n, n)`` from the factors of :func:`~robodyn.graphs.forward.ldlt_factor`, symmetric by construction: column c solved for rows
     ``i ≥ c`` only (back substitution from the last row needs no others), then mirrored."""
     n = len(dinv)
     Minv = SX(n, n)
@@ -206,13 +181,13 @@ def forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, tau: SX,
         dq, dqd, M, tau_a = _analytic(model, q, qd, a)
         bias = ca.substitute(tau_a, a, SX.zeros(n, 1))  # c + g: the passes at q̈ = 0
         fr = model.extension_torque(qd)
-        L, dinv = _ldlt(M)
-        qdd = _ldlt_solve(L, dinv, (tau if fr is None else tau - fr) - bias)
+        L, dinv = ldlt_factor(M)
+        qdd = ldlt_substitute(L, dinv, (tau if fr is None else tau - fr) - bias)
         J = ca.substitute(ca.horzcat(dq, dqd), a, qdd)
     else:
         M = model.mass_matrix(q)
-        L, dinv = _ldlt(M)
-        qdd = _ldlt_solve(L, dinv, model.net_torque(q, qd, tau))
+        L, dinv = ldlt_factor(M)
+        qdd = ldlt_substitute(L, dinv, model.net_torque(q, qd, tau))
         J = ca.substitute(_state_jacobian(model.inverse_dynamics(q, qd, a), q, qd), a, qdd)
     Minv = _ldlt_inverse(L, dinv)
     X = -(Minv @ J)

@@ -68,32 +68,36 @@ def aba(robot: Any, q: SX, qd: SX, tau: SX, *, armature: np.ndarray | None = Non
 def ldlt_factor(M: SX) -> tuple[list, list]:
     """``M = L D Lᵀ`` unrolled for a symmetric positive definite ``M`` (no pivoting; structural
     zeros of ``M`` kept out of the graph): the strictly lower ``L`` as rows of SX scalars
-    (``L[i][j]``, ``j < i``) and the diagonal ``D``."""
+    (``L[i][j]``, ``j < i``) and ``1/D``.
+
+    One division per pivot: ``L[i][j] = u_ij · (1/D_j)`` with ``u_ij = L[i][j] D_j`` kept for the
+    inner products (``L[i][k] D_k L[j][k] = L[i][k] u_jk``). Against a division per entry and a
+    product ``L L D`` per term, this takes the n(n-1)/2 divisions of ``L`` off the critical path
+    (a division's latency is several multiply-adds') and one multiply off each inner term; the
+    result differs from the divided one in the last bits only.
+    """
     n = M.shape[0]
     L = [[SX(1, 1)] * n for _ in range(n)]
-    D = [SX(1, 1)] * n
+    U = [[SX(1, 1)] * n for _ in range(n)]
+    dinv = [SX(1, 1)] * n
     for j in range(n):
         d = M[j, j]
         for k in range(j):
-            d = d - L[j][k] * L[j][k] * D[k]
-        D[j] = d
+            d = d - L[j][k] * U[j][k]
+        dinv[j] = 1 / d
         for i in range(j + 1, n):
             s = M[i, j]
             for k in range(j):
-                s = s - L[i][k] * L[j][k] * D[k]
-            L[i][j] = s / d
-    return L, D
+                s = s - L[i][k] * U[j][k]
+            U[i][j] = s
+            L[i][j] = s * dinv[j]
+    return L, dinv
 
 
-def ldlt_solve(M: SX, b: SX) -> SX:
-    """``M⁻¹ b`` for a symmetric positive definite ``M`` by an unrolled LDLᵀ factorization.
-
-    ``b`` is ``(n, 1)`` or ``(n, k)``: the factorization is built once for all ``k`` columns
-    (``ldlt_solve(M, I)`` is ``M⁻¹``). No pivoting is needed (M is SPD). Structural zeros of
-    ``M`` (e.g. a block-diagonal mass matrix) are kept out of the graph.
-    """
-    n = M.shape[0]
-    L, D = ldlt_factor(M)
+def ldlt_substitute(L: list, dinv: list, b: SX) -> SX:
+    """``M⁻¹ b`` from the factors of :func:`ldlt_factor` by forward and back substitution;
+    ``b`` is ``(n, 1)`` or ``(n, k)``."""
+    n = len(dinv)
     columns = []
     for c in range(b.shape[1]):
         y = [SX(1, 1)] * n
@@ -104,9 +108,20 @@ def ldlt_solve(M: SX, b: SX) -> SX:
             y[i] = s
         x = [SX(1, 1)] * n
         for i in range(n - 1, -1, -1):
-            s = y[i] / D[i]
+            s = y[i] * dinv[i]
             for k in range(i + 1, n):
                 s = s - L[k][i] * x[k]
             x[i] = s
         columns.append(ca.vertcat(*x))
     return ca.horzcat(*columns)
+
+
+def ldlt_solve(M: SX, b: SX) -> SX:
+    """``M⁻¹ b`` for a symmetric positive definite ``M`` by an unrolled LDLᵀ factorization.
+
+    ``b`` is ``(n, 1)`` or ``(n, k)``: the factorization is built once for all ``k`` columns
+    (``ldlt_solve(M, I)`` is ``M⁻¹``). No pivoting is needed (M is SPD). Structural zeros of
+    ``M`` (e.g. a block-diagonal mass matrix) are kept out of the graph.
+    """
+    L, dinv = ldlt_factor(M)
+    return ldlt_substitute(L, dinv, b)

@@ -44,9 +44,9 @@ import casadi as ca
 import numpy as np
 
 from robodyn.errors import ArgumentError
-from robodyn.graphs.derivatives import METHODS, _ldlt, _ldlt_inverse, _ldlt_solve, forward_dynamics_derivatives
+from robodyn.graphs.derivatives import METHODS, _ldlt_inverse, forward_dynamics_derivatives
 from robodyn.graphs.elastic import ElasticTerms
-from robodyn.graphs.forward import ldlt_solve
+from robodyn.graphs.forward import ldlt_factor, ldlt_solve, ldlt_substitute
 from robodyn.graphs.joint_space import JointSpaceModel
 from robodyn.graphs.rnea_derivatives import rnea_derivatives
 from robodyn.graphs.spatial import SX, const
@@ -248,8 +248,8 @@ def elastic_forward_dynamics_derivatives(model: JointSpaceModel, q: SX, qd: SX, 
     dq_l, dqd_l, M_l, tau_a = rnea_derivatives(t.links.robot, q[:N], qd[:N], a)
     bias = ca.substitute(tau_a, a, SX.zeros(N, 1))  # c + g of the links
     e = t.elastic_torque(q, qd)[:N]
-    L, dinv = _ldlt(M_l)
-    qdd_l = _ldlt_solve(L, dinv, -bias - e)
+    L, dinv = ldlt_factor(M_l)
+    qdd_l = ldlt_substitute(L, dinv, -bias - e)
     dq, dqd = _link_blocks(ca.substitute(dq_l, a, qdd_l), dqd_l)
     eq, eqd = _jac_x(e, q, qd)
     Minv = _ldlt_inverse(L, dinv)
