@@ -223,43 +223,225 @@ def _segment(dyn: Any, n: int, nu: int) -> ca.Function:
 _solvers: "weakref.WeakKeyDictionary[Any, dict[tuple, ca.Function]]" = weakref.WeakKeyDictionary()
 
 
+#: the compiled segment functions per kernel set: {(n, nu): (residual, jacobian, hessian, nz)}
+_segment_cache: "weakref.WeakKeyDictionary[Any, dict[tuple, tuple]]" = weakref.WeakKeyDictionary()
+
+
+def _segment_functions(dyn: Any, n: int, nu: int) -> tuple[ca.Function, ca.Function, ca.Function, int]:
+    """One segment of the NLP in its scaled variables ``z = (q0, v0/v_ref, q1, v1/v_ref, u/u_ref, T/T_ref)``
+    with the parameters ``(u_ref, w, v_ref, T_ref/M)`` (M segments; for minimum energy ``T/T_ref``
+    is held at 1): its residuals (2n), their Jacobian in z (dense, column by column) and the lower
+    triangle (row by row) of the Hessian of ``λᵀ r`` in z. SX functions, the two derivatives compiled
+    to C once per kernel set (:func:`_native`, through the kernel cache), mapped over the segments and assembled
+    into the NLP's sparse Jacobian and Hessian by :func:`_nlp` (CasADi's own derivatives of the
+    mapped graph, on its evaluator, cost about 10x more per IPOPT iteration on a 6-joint arm).
+    Returns them and ``nz``."""
+    per = _segment_cache.setdefault(dyn, {})
+    got = per.get((n, nu))
+    if got is not None:
+        return got
+    seg = _segment(dyn, n, nu)
+    q0, s0, q1, s1 = (ca.SX.sym(nm, n) for nm in ("q0", "s0", "q1", "s1"))
+    us = ca.SX.sym("us", nu)
+    ts = ca.SX.sym("ts")
+    pp = ca.SX.sym("pp", nu + 2 * n + 1)
+    uref, w, vref, hT = pp[:nu], pp[nu:nu + n], pp[nu + n:nu + 2 * n], pp[nu + 2 * n]
+    r = seg(q0, s0 * vref, q1, s1 * vref, us * uref, ts * hT, w)
+    z = ca.vertcat(q0, s0, q1, s1, us, ts)
+    nz = z.numel()
+    lam = ca.SX.sym("lam", 2 * n)
+    H = ca.densify(ca.hessian(ca.dot(lam, r), z)[0])
+    tril = ca.vertcat(*[H[a, b] for a in range(nz) for b in range(a + 1)])
+    # the residuals stay on CasADi's evaluator (cheap, and CasADi differentiates them for the
+    # multipliers at the end); their derivatives are compiled
+    got = (ca.Function("rd_om_residual", [z, pp], [ca.densify(r)]),
+           _native(ca.Function("rd_om_jacobian", [z, pp], [ca.vec(ca.densify(ca.jacobian(r, z)))])),
+           _native(ca.Function("rd_om_hessian", [z, pp, lam], [tril])), nz)
+    per[(n, nu)] = got
+    return got
+
+
+#: the C entry points CasADi's ``external`` loads, around robodyn's scalar code of one function
+_EXTERNAL_ENTRY = r"""
+{sparsity}
+CASADI_SYMBOL_EXPORT casadi_int {fn}_n_in(void) {{ return {n_in}; }}
+CASADI_SYMBOL_EXPORT casadi_int {fn}_n_out(void) {{ return {n_out}; }}
+CASADI_SYMBOL_EXPORT const casadi_int* {fn}_sparsity_in(casadi_int i) {{
+  switch (i) {{ {cases_in} default: return 0; }}
+}}
+CASADI_SYMBOL_EXPORT const casadi_int* {fn}_sparsity_out(casadi_int i) {{
+  switch (i) {{ {cases_out} default: return 0; }}
+}}
+CASADI_SYMBOL_EXPORT int {fn}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w) {{
+  *sz_arg = {n_in}; *sz_res = {n_out}; *sz_iw = 0; *sz_w = {n_w};
+  return 0;
+}}
+/* an input CasADi passes as NULL is zero; an output it passes as NULL is not wanted */
+CASADI_SYMBOL_EXPORT int {fn}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {{
+  static const long long in_size[{n_in}] = {{ {in_sizes} }};
+  static const long long out_size[{n_out}] = {{ {out_sizes} }};
+  const double* ip[{n_in}];
+  double* op[{n_out}];
+  double* free_w = w;
+  long long k, i;
+  (void)iw; (void)mem;
+  for (k = 0; k < {n_in}; ++k) {{
+    if (arg[k]) {{ ip[k] = arg[k]; }} else {{ for (i = 0; i < in_size[k]; ++i) free_w[i] = 0.0; ip[k] = free_w; free_w += in_size[k]; }}
+  }}
+  for (k = 0; k < {n_out}; ++k) {{
+    if (res[k]) {{ op[k] = res[k]; }} else {{ op[k] = free_w; free_w += out_size[k]; }}
+  }}
+  rd_scalar(ip, op);
+  return 0;
+}}
+"""
+
+
+def _native(fn: ca.Function) -> ca.Function:
+    """``fn`` (an SX function of dense column inputs and outputs) compiled to C and loaded as a
+    CasADi ``external``, through the kernel cache (its folder, integrity records and ``robodyn
+    cache clear``); ``fn`` itself, on CasADi's evaluator, when there is no C compiler, no
+    writable folder or an operation robodyn's code generator does not know."""
+    import hashlib
+
+    from robodyn.errors import KernelBuildError
+    from robodyn.kernels import build as _build
+    from robodyn.kernels import simd as _simd
+
+    if _build.compiler() is None:
+        return fn
+    scalar = _simd.scalar_source(fn)
+    if scalar is None:
+        return fn
+    name = fn.name()
+    ins = [fn.sparsity_in(k) for k in range(fn.n_in())]
+    outs = [fn.sparsity_out(k) for k in range(fn.n_out())]
+    if not all(s.is_dense() and s.size2() == 1 for s in ins + outs):
+        return fn
+    sp = []
+    for what, sps in (("i", ins), ("o", outs)):
+        for k, s in enumerate(sps):
+            m = s.size1()
+            sp.append(f"static const casadi_int {name}_sp_{what}{k}[] = {{{m}, 1, 0, {m}"
+                      + "".join(f", {r}" for r in range(m)) + "};")
+    level = _simd.cpu_level()
+    entry = _EXTERNAL_ENTRY.format(
+        fn=name, n_in=len(ins), n_out=len(outs), sparsity="\n".join(sp),
+        cases_in=" ".join(f"case {k}: return {name}_sp_i{k};" for k in range(len(ins))),
+        cases_out=" ".join(f"case {k}: return {name}_sp_o{k};" for k in range(len(outs))),
+        n_w=sum(s.size1() for s in ins + outs),
+        in_sizes=", ".join(str(s.size1()) for s in ins), out_sizes=", ".join(str(s.size1()) for s in outs))
+    src = "\n".join([_simd.SCALAR_MATH, scalar, entry,
+                     f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_build._LEVEL_MARK}{level}";\n'])
+    fingerprint = hashlib.sha256(src.encode()).hexdigest()
+    try:
+        path, _ = _build.find_library(name, fingerprint)  # damaged copies are rebuilt below
+        if path is None:
+            file = _build.library_name(name, fingerprint)
+            flags = _build._flags(len(src), level)
+            path = _build._compile_into(_build._folders.write_folder(), file, name, src, _build.compiler(), flags, level)
+        return ca.external(name, str(path))
+    except (KernelBuildError, OSError, RuntimeError) as exc:
+        import logging
+
+        logging.getLogger(__name__).info("optimal_motion: %s stays on CasADi's evaluator (%s)", name, exc)
+        return fn
+
+
+def _segment_indices(n: int, nu: int, N: int, S: int) -> np.ndarray:
+    """(M, nz): the NLP variables of each segment's z (see :func:`_segment_functions`), T/T_ref
+    as the last variable (there for minimum time only)."""
+    M = N * S
+    k = np.arange(M)[:, None]
+    i, j = np.arange(n)[None, :], np.arange(nu)[None, :]
+    nv = n * (M + 1)
+    return np.concatenate([k * n + i, nv + k * n + i, (k + 1) * n + i, nv + (k + 1) * n + i,
+                           2 * nv + (k // S) * nu + j, np.full((M, 1), 2 * nv + N * nu)], axis=1)
+
+
 def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, max_iter: int,
          mu: str = "adaptive") -> ca.Function:
     """The NLP of N held inputs, S collocation segments each, built once per kernel set and shape.
 
     Variables ``(Q (n, NS+1), V/v_ref (n, NS+1), U/u_ref (n_u, N) [, T/T_ref])``, parameters
     ``(u_ref (n_u), w (n), v_ref (n), T_ref, E_ref)``: ``T_ref`` is the duration for minimum energy
-    and the scale of T for minimum time.
+    and the scale of T for minimum time. The constraints' Jacobian and the Lagrangian's Hessian
+    are the segments' own (:func:`_segment_functions`) summed into place by constant index maps.
     """
     key = (n, nu, N, S, objective, float(tol), int(max_iter), mu)
     per = _solvers.setdefault(dyn, {})
     solver = per.get(key)
     if solver is not None:
         return solver
-    seg = _segment(dyn, n, nu)
+    free_T = objective == "time"
     M = N * S
-    Q = ca.MX.sym("Q", n, M + 1)
-    Vs = ca.MX.sym("V", n, M + 1)
-    Us = ca.MX.sym("U", nu, N)
+    fr, fj, fh, nz = _segment_functions(dyn, n, nu)
+    idx = _segment_indices(n, nu, N, S)
+    nx = 2 * n * (M + 1) + N * nu + (1 if free_T else 0)
+    ng = 2 * n * M
+    x = ca.MX.sym("x", nx)
     p = ca.MX.sym("p", nu + 2 * n + 2)
-    uref, w, vref, Tref, Eref = p[:nu], p[nu:nu + n], p[nu + n:nu + 2 * n], p[nu + 2 * n], p[nu + 2 * n + 1]
-    V = Vs * ca.repmat(vref, 1, M + 1)
-    U = Us * ca.repmat(uref, 1, N)
-    Ts = ca.MX.sym("T")
-    T = Ts * Tref if objective == "time" else Tref
-    h = T / M
-    Useg = ca.reshape(ca.repmat(U, S, 1), nu, M)  # interval k's input on its S segments
-    g = seg.map(M)(Q[:, :-1], V[:, :-1], Q[:, 1:], V[:, 1:], Useg, h, w)
-    x = ca.vertcat(ca.vec(Q), ca.vec(Vs), ca.vec(Us), *([Ts] if objective == "time" else []))
-    f = Ts if objective == "time" else (T / N) * ca.sumsqr(U) / Eref
+    uref, Tref, Eref = p[:nu], p[nu + 2 * n], p[nu + 2 * n + 1]
+    pp = ca.vertcat(p[:nu + 2 * n], Tref / M)
+    Z = ca.vertcat(ca.reshape(x[idx[:, :-1].ravel().tolist()], nz - 1, M),
+                   ca.repmat(x[nx - 1] if free_T else ca.MX(ca.DM(1.0)), 1, M))
+    g = ca.vec(fr.map(M)(Z, pp))
+    # the Jacobian: segment m's rows 2n m + r, its z's columns; no place twice (for minimum
+    # energy the last column of z, T/T_ref held at 1, is left out)
+    rows = np.broadcast_to(2 * n * np.arange(M)[:, None, None] + np.arange(2 * n)[None, None, :], (M, nz, 2 * n))
+    cols = np.broadcast_to(idx[:, :, None], rows.shape)  # (M, nz, 2n): the order of the mapped output
+    keep = np.ones(rows.shape, bool) if free_T else np.broadcast_to(np.arange(nz)[None, :, None] < nz - 1, rows.shape)
+    src = np.flatnonzero(keep.ravel())
+    jsp, jperm = _csc(ng, nx, rows.ravel()[src], cols.ravel()[src])
+    J = ca.sparsity_cast(ca.vec(fj.map(M)(Z, pp))[src[jperm].tolist()], jsp)
+    # the Hessian (upper triangle): every segment's lower triangle summed into place
+    a, b = np.tril_indices(nz)
+    ga, gb = idx[:, a], idx[:, b]  # (M, ntri), row by row like the segment's output
+    keep = np.ones(ga.shape, bool) if free_T else np.broadcast_to((a < nz - 1) & (b < nz - 1), ga.shape)
+    src = np.flatnonzero(keep.ravel())
+    hr, hc = np.minimum(ga, gb).ravel()[src], np.maximum(ga, gb).ravel()[src]
+    hsp, hsum = _csc_sum(nx, nx, hr, hc, src, ga.size)
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", ng)
+    H = ca.sparsity_cast(ca.mtimes(hsum, ca.vec(fh.map(M)(Z, pp, ca.reshape(lam_g, 2 * n, M)))), hsp)
+    if free_T:
+        f = x[nx - 1]
+    else:
+        ui = 2 * n * (M + 1) + np.arange(N * nu)
+        U = ca.reshape(x[ui.tolist()], nu, N) * ca.repmat(uref, 1, N)
+        f = (Tref / N) * ca.sumsqr(U) / Eref
+        d = ca.repmat(2.0 * (Tref / N) * uref**2 / Eref, N, 1) * lam_f  # f's Hessian: diagonal in U
+        H = H + ca.diag(ca.vertcat(ca.MX(2 * n * (M + 1), 1), d))  # structural zeros off U
+    jac_g = ca.Function("rd_om_jac_g", [x, p], [g, J], ["x", "p"], ["g", "jac_g_x"])
+    hess = ca.Function("rd_om_hess_lag", [x, p, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
     opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0, "ipopt.tol": tol,
             "ipopt.max_iter": int(max_iter), "ipopt.mu_strategy": mu,
             # a stalled dual infeasibility (the free wrist of a 6-joint arm) ends at IPOPT's
             # acceptable level (1e-6) after 5 such iterations instead of 15
-            "ipopt.acceptable_iter": 5}
-    solver = ca.nlpsol("rd_optimal_motion", "ipopt", {"x": x, "p": p, "f": f, "g": ca.vec(g)}, opts)
+            "ipopt.acceptable_iter": 5, "jac_g": jac_g, "hess_lag": hess}
+    solver = ca.nlpsol("rd_optimal_motion", "ipopt", {"x": x, "p": p, "f": f, "g": g}, opts)
     per[key] = solver
     return solver
+
+
+def _csc(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray) -> tuple[ca.Sparsity, np.ndarray]:
+    """The sparsity of distinct places (rows, cols) and the permutation that puts them in its nonzero order."""
+    order = np.lexsort((rows, cols))
+    colind = np.searchsorted(cols[order], np.arange(ncol + 1))
+    return ca.Sparsity(nrow, ncol, colind.tolist(), rows[order].tolist()), order
+
+
+def _csc_sum(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray,
+             n_src: int) -> tuple[ca.Sparsity, ca.DM]:
+    """The sparsity of the places (rows, cols), repeated ones summed, and the 0/1 matrix that sums
+    the entries ``src`` of a vector of ``n_src`` into its nonzeros."""
+    key = cols.astype(np.int64) * nrow + rows
+    uniq, which = np.unique(key, return_inverse=True)  # sorted by column, then row: CSC order
+    ur, uc = uniq % nrow, uniq // nrow
+    colind = np.searchsorted(uc, np.arange(ncol + 1))
+    sp = ca.Sparsity(nrow, ncol, colind.tolist(), ur.tolist())
+    A = ca.DM(ca.Sparsity.triplet(uniq.size, n_src, which.ravel().tolist(), src.tolist()), 1.0)
+    return sp, A
 
 
 def _solve(
