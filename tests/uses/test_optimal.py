@@ -173,3 +173,67 @@ def test_the_problems_are_built_once(dyn, fastest):
     again = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=20)
     assert dict(mod._solvers[dyn]) == built  # the starts and the refinement reused them
     assert again.T == pytest.approx(fastest.T, rel=1e-9)
+
+
+def test_the_robots_own_velocity_limits_are_the_default_bound(dyn, fastest):
+    """A robot whose description carries velocity limits (as the UR5's URDF does) moves within
+    them when qd_max is not given; the bound is active and costs time."""
+    import dataclasses
+
+    base = rd.models.planar_2r()
+    V = np.array([4.0, 6.0])
+    rows = [dataclasses.replace(row, qd_max=v, tau_max=t) for row, v, t in zip(base.dh, V, LIM)]
+    limited = rd.dynamics(rd.Robot.from_dh(rows, gravity=base.gravity, name="planar_2r_limited"))
+    r = optimal_motion(limited, Q0, QF, objective="time", grid=20)  # the robot's tau_max and qd_max
+    assert np.all(np.abs(r.qd) <= V * (1 + 1e-7))
+    assert np.max(np.abs(r.qd) / V) > 0.999  # a velocity bound is active
+    assert np.max(np.abs(fastest.qd) / V) > 1.2  # ... where the unbounded motion exceeds it
+    assert r.T > fastest.T * 1.01
+    assert r.open_loop_error < 1e-4
+    same = optimal_motion(limited, Q0, QF, objective="time", tau_max=LIM, qd_max=V, grid=20)
+    assert same.T == pytest.approx(r.T, rel=1e-9)
+
+
+@pytest.mark.parametrize("objective", ["time", "energy"])
+def test_the_assembled_derivatives_are_the_nlps_own(dyn, objective):
+    """The constraints' Jacobian and the Lagrangian's Hessian that IPOPT gets (compiled segment
+    derivatives summed into place) equal CasADi's AD of the NLP's own residuals and central
+    differences of them."""
+    import casadi as ca
+
+    from robodyn.uses import optimal as mod
+
+    from robodyn.kernels.build import compiler
+
+    solver = mod._nlp(dyn, 2, 2, 3, 2, objective, 1e-8, 100)
+    if compiler() is not None:  # the derivatives IPOPT calls are the compiled ones
+        assert [fn.class_name() for fn in mod._segment_functions(dyn, 2, 2)[1:3]] == ["External", "External"]
+    jac_g, hess = solver.get_function("nlp_jac_g"), solver.get_function("nlp_hess_l")
+    nlp = solver.oracle()  # (x, p) -> (f, g) on the residuals' SX graph
+    x, p = ca.MX.sym("x", nlp.size1_in(0)), ca.MX.sym("p", nlp.size1_in(1))
+    f, g = nlp(x, p)
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", g.numel())
+    grad = ca.Function("grad", [x, p, lf, lg], [ca.gradient(lf * f + ca.dot(lg, g), x)])
+    ad = ca.Function("ad", [x, p, lf, lg], [ca.jacobian(g, x), ca.hessian(lf * f + ca.dot(lg, g), x)[0]])
+    rng = np.random.default_rng(3)
+    xv = rng.uniform(0.3, 1.0, x.numel())
+    pv = rng.uniform(0.5, 2.0, p.numel())
+    lgv = rng.normal(size=g.numel())
+    J = np.array(ca.densify(jac_g(xv, pv)[1]))
+    H = np.array(ca.densify(hess(xv, pv, 0.7, lgv)))
+    assert np.allclose(H, np.triu(H))  # IPOPT's upper triangle
+    H = H + np.triu(H, 1).T
+    Jad, Had = (np.array(ca.densify(a)) for a in ad(xv, pv, 0.7, lgv))
+    np.testing.assert_allclose(J, Jad, rtol=0, atol=1e-10 * np.abs(Jad).max())
+    np.testing.assert_allclose(H, Had, rtol=0, atol=1e-10 * np.abs(Had).max())
+    eps = 1e-6
+    gfun = ca.Function("g", [x, p], [g])
+    Jfd = np.empty_like(J)
+    Hfd = np.empty_like(H)
+    for k in range(xv.size):
+        e = np.zeros(xv.size)
+        e[k] = eps
+        Jfd[:, k] = (np.array(gfun(xv + e, pv)) - np.array(gfun(xv - e, pv))).ravel() / (2 * eps)
+        Hfd[:, k] = (np.array(grad(xv + e, pv, 0.7, lgv)) - np.array(grad(xv - e, pv, 0.7, lgv))).ravel() / (2 * eps)
+    np.testing.assert_allclose(J, Jfd, rtol=0, atol=1e-6 * np.abs(J).max())
+    np.testing.assert_allclose(H, Hfd, rtol=0, atol=1e-6 * np.abs(H).max())

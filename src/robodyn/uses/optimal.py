@@ -608,7 +608,7 @@ def optimal_motion(
             )
     # warm start: the cubic, uniformly scaled into the torque bounds (time) or of duration T
     if objective == "time":
-        T0 = _scaled_duration(dyn, elastic, x0[:n], xf[:n], L)
+        T0 = _scaled_duration(dyn, elastic, x0[:n], xf[:n], L, V)
     else:
         T0 = T
     t0 = time.perf_counter()
@@ -745,12 +745,15 @@ def _elastic_substeps(dyn: Any, elastic: Any, q2: np.ndarray, h: float) -> int:
     return max(2, int(math.ceil(omega * h / 0.5)))
 
 
-def _scaled_duration(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, L: np.ndarray) -> float:
-    """The duration of the cubic from x0 to xf uniformly scaled into the bounds (a start for T)."""
+def _scaled_duration(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, L: np.ndarray, V: np.ndarray) -> float:
+    """The duration of the cubic from x0 to xf uniformly scaled into the torque and velocity
+    bounds (a start for T; the cubic's peak speed is 1.5 |Δq|/T)."""
     if elastic is not None:  # the rigid limit of the links with the motor inertia
         return 1.0
     from robodyn.uses.scaling import min_time_scaling
 
     s = min_time_scaling(dyn, cubic(x0, xf, 1.0, samples=101), tau_max=L)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Tv = float(np.max(np.where(np.isfinite(V), 1.5 * np.abs(xf - x0) / V, 0.0)))
     # the cubic's path may be infeasible where another is not: then a plain start of 1 s
-    return max(s.k, 1e-2) if s.feasible else 1.0
+    return max(s.k, Tv, 1e-2) if s.feasible else max(1.0, Tv)
