@@ -37,10 +37,12 @@ so these problems take the smooth variant ``tanh(q̇/ε)`` (``smoothing``, defau
 
 from __future__ import annotations
 
+import hashlib
 import math
-import weakref
 import time
+import weakref
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -94,7 +96,10 @@ class OptimalMotion:
         Minimum time: ``(name, T or None, status)`` of every start tried (the best is the
         result); minimum energy: the one start.
     tau_max : ndarray (n_u,)
-        The bounds used.
+        The torque bounds used, N·m or N.
+    qd_max : ndarray (n,)
+        The velocity bounds used (``inf`` where none), rad/s or m/s: ``qd_max`` when given, else
+        the robot's own limits (its URDF's ``velocity``, its DH rows' ``qd_max``).
     """
 
     objective: str
@@ -112,6 +117,7 @@ class OptimalMotion:
     open_loop_error: float
     starts: tuple
     tau_max: np.ndarray
+    qd_max: np.ndarray | None = None
 
     def saturation(self, *, tol: float = 1e-3) -> list[tuple[int, float, float, int]]:
         """The bang–bang structure: ``(input, t_start, t_end, sign)`` for every stretch of
@@ -250,13 +256,21 @@ def _segment_functions(dyn: Any, n: int, nu: int) -> tuple[ca.Function, ca.Funct
     z = ca.vertcat(q0, s0, q1, s1, us, ts)
     nz = z.numel()
     lam = ca.SX.sym("lam", 2 * n)
-    H = ca.densify(ca.hessian(ca.dot(lam, r), z)[0])
-    tril = ca.vertcat(*[H[a, b] for a in range(nz) for b in range(a + 1)])
+
+    def hessian() -> ca.Function:
+        H = ca.densify(ca.hessian(ca.dot(lam, r), z)[0])
+        return ca.Function("rd_om_hessian", [z, pp, lam], [ca.vertcat(*[H[a, b] for a in range(nz) for b in range(a + 1)])])
+
+    # what the libraries compute: the model's graphs (its fingerprint) and this module's code
+    code = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    fp = {nm: hashlib.sha256(f"{dyn.fingerprint}\0{n}\0{nu}\0{nm}\0{code}".encode()).hexdigest()
+          for nm in ("rd_om_jacobian", "rd_om_hessian")}
     # the residuals stay on CasADi's evaluator (cheap, and CasADi differentiates them for the
     # multipliers at the end); their derivatives are compiled
     got = (ca.Function("rd_om_residual", [z, pp], [ca.densify(r)]),
-           _native(ca.Function("rd_om_jacobian", [z, pp], [ca.vec(ca.densify(ca.jacobian(r, z)))])),
-           _native(ca.Function("rd_om_hessian", [z, pp, lam], [tril])), nz)
+           _native(lambda: ca.Function("rd_om_jacobian", [z, pp], [ca.vec(ca.densify(ca.jacobian(r, z)))]),
+                   "rd_om_jacobian", fp["rd_om_jacobian"]),
+           _native(hessian, "rd_om_hessian", fp["rd_om_hessian"]), nz)
     per[(n, nu)] = got
     return got
 
@@ -297,55 +311,61 @@ CASADI_SYMBOL_EXPORT int {fn}(const casadi_real** arg, casadi_real** res, casadi
 """
 
 
-def _native(fn: ca.Function) -> ca.Function:
-    """``fn`` (an SX function of dense column inputs and outputs) compiled to C and loaded as a
-    CasADi ``external``, through the kernel cache (its folder, integrity records and ``robodyn
-    cache clear``); ``fn`` itself, on CasADi's evaluator, when there is no C compiler, no
-    writable folder or an operation robodyn's code generator does not know."""
-    import hashlib
-
+def _native(make: Any, name: str, fingerprint: str) -> ca.Function:
+    """The SX function ``make()`` (dense column inputs and outputs) compiled to C and loaded as a
+    CasADi ``external``, through the kernel cache (its folder, integrity records, ``robodyn cache
+    clear``; ``fingerprint`` names what it computes, so a cached library is loaded without
+    building the function); ``make()`` itself, on CasADi's evaluator, when there is no C
+    compiler, no writable folder or an operation robodyn's code generator does not know."""
     from robodyn.errors import KernelBuildError
     from robodyn.kernels import build as _build
     from robodyn.kernels import simd as _simd
 
     if _build.compiler() is None:
-        return fn
+        return make()
+    try:
+        path, _ = _build.find_library(name, fingerprint)  # a damaged copy is rebuilt below
+        if path is None:
+            fn = make()
+            src = _external_source(fn)
+            if src is None:
+                return fn
+            level = _simd.cpu_level()
+            path = _build._compile_into(_build._folders.write_folder(), _build.library_name(name, fingerprint), name,
+                                        src, _build.compiler(), _build._flags(len(src), level), level)
+        return ca.external(name, str(path))
+    except (KernelBuildError, OSError, RuntimeError) as exc:
+        import logging
+
+        logging.getLogger(__name__).info("optimal_motion: %s stays on CasADi's evaluator (%s)", name, exc)
+        return make()
+
+
+def _external_source(fn: ca.Function) -> str | None:
+    """C source of ``fn`` with CasADi's external entry points (robodyn's scalar code), or None."""
+    from robodyn.kernels import build as _build
+    from robodyn.kernels import simd as _simd
+
     scalar = _simd.scalar_source(fn)
-    if scalar is None:
-        return fn
     name = fn.name()
     ins = [fn.sparsity_in(k) for k in range(fn.n_in())]
     outs = [fn.sparsity_out(k) for k in range(fn.n_out())]
-    if not all(s.is_dense() and s.size2() == 1 for s in ins + outs):
-        return fn
+    if scalar is None or not all(s.is_dense() and s.size2() == 1 for s in ins + outs):
+        return None
     sp = []
     for what, sps in (("i", ins), ("o", outs)):
         for k, s in enumerate(sps):
             m = s.size1()
             sp.append(f"static const casadi_int {name}_sp_{what}{k}[] = {{{m}, 1, 0, {m}"
                       + "".join(f", {r}" for r in range(m)) + "};")
-    level = _simd.cpu_level()
     entry = _EXTERNAL_ENTRY.format(
         fn=name, n_in=len(ins), n_out=len(outs), sparsity="\n".join(sp),
         cases_in=" ".join(f"case {k}: return {name}_sp_i{k};" for k in range(len(ins))),
         cases_out=" ".join(f"case {k}: return {name}_sp_o{k};" for k in range(len(outs))),
         n_w=sum(s.size1() for s in ins + outs),
         in_sizes=", ".join(str(s.size1()) for s in ins), out_sizes=", ".join(str(s.size1()) for s in outs))
-    src = "\n".join([_simd.SCALAR_MATH, scalar, entry,
-                     f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_build._LEVEL_MARK}{level}";\n'])
-    fingerprint = hashlib.sha256(src.encode()).hexdigest()
-    try:
-        path, _ = _build.find_library(name, fingerprint)  # damaged copies are rebuilt below
-        if path is None:
-            file = _build.library_name(name, fingerprint)
-            flags = _build._flags(len(src), level)
-            path = _build._compile_into(_build._folders.write_folder(), file, name, src, _build.compiler(), flags, level)
-        return ca.external(name, str(path))
-    except (KernelBuildError, OSError, RuntimeError) as exc:
-        import logging
-
-        logging.getLogger(__name__).info("optimal_motion: %s stays on CasADi's evaluator (%s)", name, exc)
-        return fn
+    return "\n".join([_simd.SCALAR_MATH, scalar, entry,
+                      f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_build._LEVEL_MARK}{_simd.cpu_level()}";\n'])
 
 
 def _segment_indices(n: int, nu: int, N: int, S: int) -> np.ndarray:
@@ -488,7 +508,7 @@ def _solve(
     Xq = z[:k].reshape(M + 1, n)
     Xv = z[k:2 * k].reshape(M + 1, n) * vref
     U = np.clip(z[2 * k:2 * k + N * nu].reshape(N, nu) * uref, -L, L)  # IPOPT's last point honours the bounds to rounding
-    Tf = float(z[-1]) * Tref if objective == "time" else float(T)
+    Tf = float(z[-1] * Tref) if objective == "time" else float(T)
     out = {"X": np.concatenate([Xq, Xv], axis=1), "U": U, "T": Tf, "S": S}
     out["E"] = Tf / N * float(np.sum(U**2))
     ok = bool(stats.get("success", False)) and status in _CONVERGED
@@ -622,7 +642,7 @@ def optimal_motion(
     best = None
     for name, X0, U0, Tg in _starts(dyn, elastic, x0, xf, T0, N, S, n, nu, objective, problem):
         res, status, iters, ok = _solve(*_args(problem, N, S, X0, U0, Tg))
-        starts.append((name, res["T"] if ok else None, status, iters))
+        starts.append((name, float(res["T"]) if ok else None, status, iters))
         key = res["T"] if objective == "time" else res["E"]
         if ok and (best is None or key < best[0]):
             best = (key, res, status)
@@ -663,7 +683,7 @@ def optimal_motion(
             AccuracyWarning, stacklevel=user_stacklevel())
     return OptimalMotion(objective, res["T"], t, X[:, :n], X[:, n:], U, res["E"], status, iters, coarse,
                          time.perf_counter() - t0, N, err, tuple((nm, T_, st) for nm, T_, st, _ in starts),
-                         L.copy())
+                         L.copy(), V.copy())
 
 
 def _args(problem: tuple, N: int, S: int, X0: np.ndarray, U0: np.ndarray, Tg: float) -> tuple:
