@@ -237,3 +237,13 @@ def test_the_assembled_derivatives_are_the_nlps_own(dyn, objective):
         Hfd[:, k] = (np.array(grad(xv + e, pv, 0.7, lgv)) - np.array(grad(xv - e, pv, 0.7, lgv))).ravel() / (2 * eps)
     np.testing.assert_allclose(J, Jfd, rtol=0, atol=1e-6 * np.abs(J).max())
     np.testing.assert_allclose(H, Hfd, rtol=0, atol=1e-6 * np.abs(H).max())
+
+
+def test_the_warm_started_refinement_lands_on_the_fine_grids_own_optimum(dyn, fastest):
+    """The refinement starts from the coarse solution and its multipliers carried to the finer
+    grid; solving on that grid from the plain starts finds the same minimum time."""
+    # the fixture: 20 intervals of 4 segments (15 ms at most each), refined to 40
+    direct = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=40, substeps=4, refine=False)
+    assert direct.grid == fastest.grid == 40
+    assert fastest.T == pytest.approx(direct.T, rel=1e-6)
+    np.testing.assert_allclose(fastest.tau, direct.tau, atol=1e-3 * LIM.max())

@@ -439,6 +439,11 @@ def _nlp(dyn: Any, n: int, nu: int, N: int, S: int, objective: str, tol: float, 
             # a stalled dual infeasibility (the free wrist of a 6-joint arm) ends at IPOPT's
             # acceptable level (1e-6) after 5 such iterations instead of 15
             "ipopt.acceptable_iter": 5, "jac_g": jac_g, "hess_lag": hess}
+    if mu == "warm":  # from a solution and its multipliers: a small barrier, no push off the bounds
+        opts.update({"ipopt.mu_strategy": "monotone", "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+                     "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
+                     "ipopt.warm_start_slack_bound_push": 1e-9, "ipopt.warm_start_bound_frac": 1e-9,
+                     "ipopt.warm_start_slack_bound_frac": 1e-9})
     solver = ca.nlpsol("rd_optimal_motion", "ipopt", {"x": x, "p": p, "f": f, "g": g}, opts)
     per[key] = solver
     return solver
@@ -467,10 +472,15 @@ def _csc_sum(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray, src: np.n
 def _solve(
     dyn: Any, n: int, nu: int, N: int, S: int, x0: np.ndarray, xf: np.ndarray, objective: str, T: float | None,
     L: np.ndarray, V: np.ndarray, X0: np.ndarray, U0: np.ndarray, T0: float, tol: float, max_iter: int,
+    warm: dict | None = None,
 ) -> tuple[dict, str, int, bool]:
-    """Solve on N intervals of S segments from the guess (X0 at the NS + 1 segment nodes, U0, T0)."""
+    """Solve on N intervals of S segments from the guess (X0 at the NS + 1 segment nodes, U0, T0);
+    ``warm``: the multipliers of the guess (``lam_x``, ``lam_g``) in the scaling of ``Tref``, for
+    IPOPT's warm start (the refinement)."""
     M = N * S
     Tref = T0 if objective == "time" else float(T)
+    if warm is not None and objective == "time":
+        Tref = warm["Tref"]
     dq = np.maximum(np.abs(xf[:n] - x0[:n]), 1e-2)
     vref = dq / Tref
     m = np.diag(dyn.mass_matrix(0.5 * (x0[:n] + xf[:n])))
@@ -495,9 +505,15 @@ def _solve(
     # the adaptive barrier is faster on rigid models, the monotone one more robust on the stiff
     # elastic-joint ones (measured: the 2R's refinement fails with the adaptive one); each is the
     # other's fallback
-    for mu in ("adaptive", "monotone") if n == nu else ("monotone", "adaptive"):
+    modes = ("adaptive", "monotone") if n == nu else ("monotone", "adaptive")
+    if warm is not None:
+        modes = ("warm",) + modes
+    for mu in modes:
         solver = _nlp(dyn, n, nu, N, S, objective, tol, max_iter, mu)
-        r = solver(**args)
+        if mu == "warm":
+            r = solver(**args, lam_x0=warm["lam_x"], lam_g0=warm["lam_g"])
+        else:
+            r = solver(**args)
         stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
         iters += int(stats.get("iter_count", 0))
@@ -509,10 +525,32 @@ def _solve(
     Xv = z[k:2 * k].reshape(M + 1, n) * vref
     U = np.clip(z[2 * k:2 * k + N * nu].reshape(N, nu) * uref, -L, L)  # IPOPT's last point honours the bounds to rounding
     Tf = float(z[-1] * Tref) if objective == "time" else float(T)
-    out = {"X": np.concatenate([Xq, Xv], axis=1), "U": U, "T": Tf, "S": S}
+    out = {"X": np.concatenate([Xq, Xv], axis=1), "U": U, "T": Tf, "S": S, "Tref": Tref,
+           "lam_x": np.asarray(r["lam_x"], float).ravel(), "lam_g": np.asarray(r["lam_g"], float).ravel()}
     out["E"] = Tf / N * float(np.sum(U**2))
     ok = bool(stats.get("success", False)) and status in _CONVERGED
     return out, status, iters, ok and math.isfinite(Tf) and bool(np.all(np.isfinite(z)))
+
+
+def _finer_multipliers(res: dict, n: int, nu: int, N: int, S: int) -> dict:
+    """The multipliers of a solution on N intervals carried to 2N (same S, same scaling): the
+    residuals' weights fall 4x and their Gauss weights 2x, so a segment's multipliers double on
+    both its halves; a bound on a held input or a node speed takes half its multiplier per half."""
+    M = N * S
+    lx, lg = res["lam_x"], res["lam_g"]
+    k = n * (M + 1)
+    Q, Vs = lx[:k].reshape(M + 1, n), lx[k:2 * k].reshape(M + 1, n)
+    Us = lx[2 * k:2 * k + N * nu].reshape(N, nu)
+    Q2 = np.zeros((2 * M + 1, n))
+    Q2[0], Q2[-1] = Q[0], Q[-1]  # fixed ends
+    V2 = np.zeros((2 * M + 1, n))
+    V2[::2] = 0.5 * Vs
+    V2[1::2] = 0.25 * (Vs[:-1] + Vs[1:])
+    V2[0], V2[-1] = Vs[0], Vs[-1]
+    U2 = 0.5 * np.repeat(Us, 2, axis=0)
+    lam_x = np.concatenate([Q2.ravel(), V2.ravel(), U2.ravel(), lx[2 * k + N * nu:]])
+    lam_g = 2.0 * np.repeat(lg.reshape(M, 2 * n), 2, axis=0).ravel()
+    return {"lam_x": lam_x, "lam_g": lam_g, "Tref": res["Tref"]}
 
 
 def _resample(res: dict, M2: int, n: int) -> np.ndarray:
@@ -657,7 +695,7 @@ def optimal_motion(
         N2 = 2 * N
         X1 = _resample(res, N2 * S, n)
         U1 = np.repeat(res["U"], 2, axis=0)
-        res, status, it2, ok = _solve(*_args(problem, N2, S, X1, U1, res["T"]))
+        res, status, it2, ok = _solve(*_args(problem, N2, S, X1, U1, res["T"]), warm=_finer_multipliers(res, n, nu, N, S))
         iters += it2
         if not ok:
             raise SolverError(f"optimal_motion: IPOPT did not converge on the refined grid of {N2} intervals: "
