@@ -20,14 +20,18 @@ segment's two Gauss–Legendre points: ``ID(q(t_j), q̇(t_j), q̈(t_j)) = u_k`` 
 zero on the link rows, u_k on the motor rows). That is collocation of order 4 at the nodes, as
 accurate as the classical RK4 step, but each segment costs two inverse dynamics (O(n), no mass
 matrix to factor) and its exact second derivatives are cheap: IPOPT (shipped with CasADi) runs
-with the exact Hessian of the Lagrangian from CasADi's AD. The torque bounds are bounds on the
+with the exact Hessian of the Lagrangian. The derivatives are one segment's (the Jacobian of its
+residuals and the Hessian of ``λᵀ r`` in its variables, from CasADi's AD), compiled to C once per
+model through the kernel cache and summed into the NLP's sparse matrices by constant index maps;
+the residuals themselves stay on CasADi's evaluator. The torque bounds are bounds on the
 held inputs themselves — they hold exactly on the returned torques, between the nodes too;
 velocity bounds hold at every segment node. ``E = Σ (T/N) ‖u_k‖²`` is exact for the held
 inputs. The variables are scaled (velocities by ``|qf − q0|/T0``, inputs by their bounds, T by
 its start ``T0``), the residuals by ``h0²/m_ii(q̄)`` into the position error of one segment.
 The start is a scaled polynomial (a cubic rest-to-rest motion, uniformly time-scaled into the
-torque limits) with its inverse-dynamics torques. Refinement: the solution is solved again on a
-grid twice as fine, warm-started from the first; both durations (or energies) are reported,
+torque and velocity limits) with its inverse-dynamics torques. Refinement: the solution is solved
+again on a grid twice as fine, warm-started from the first and its multipliers (IPOPT's warm
+start; the cold start as the fallback); both durations (or energies) are reported,
 their difference measuring the discretization error. Each NLP (one per kernel set, grid and
 objective) is built once per process and reused (the starts, the refinement, a sweep of T).
 
