@@ -194,20 +194,25 @@ def test_the_robots_own_velocity_limits_are_the_default_bound(dyn, fastest):
     assert same.T == pytest.approx(r.T, rel=1e-9)
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "no compiler"])
 @pytest.mark.parametrize("objective", ["time", "energy"])
-def test_the_assembled_derivatives_are_the_nlps_own(dyn, objective):
+def test_the_assembled_derivatives_are_the_nlps_own(dyn, objective, compiled, monkeypatch):
     """The constraints' Jacobian and the Lagrangian's Hessian that IPOPT gets (compiled segment
-    derivatives summed into place) equal CasADi's AD of the NLP's own residuals and central
-    differences of them."""
+    derivatives summed into place; on CasADi's evaluator without a C compiler) equal CasADi's AD
+    of the NLP's own residuals and central differences of them."""
     import casadi as ca
 
+    from robodyn.kernels import build
     from robodyn.uses import optimal as mod
 
-    from robodyn.kernels.build import compiler
-
+    if not compiled:
+        monkeypatch.setattr(build, "compiler", lambda: None)
+        dyn = rd.dynamics(rd.models.planar_2r(), backend="casadi")  # its own NLPs, built without the compiler
+    elif build.compiler() is None:
+        pytest.skip("no C compiler")
     solver = mod._nlp(dyn, 2, 2, 3, 2, objective, 1e-8, 100)
-    if compiler() is not None:  # the derivatives IPOPT calls are the compiled ones
-        assert [fn.class_name() for fn in mod._segment_functions(dyn, 2, 2)[1:3]] == ["External", "External"]
+    kinds = [fn.class_name() for fn in mod._segment_functions(dyn, 2, 2)[1:3]]
+    assert kinds == (["External"] * 2 if compiled else ["SXFunction"] * 2)
     jac_g, hess = solver.get_function("nlp_jac_g"), solver.get_function("nlp_hess_l")
     nlp = solver.oracle()  # (x, p) -> (f, g) on the residuals' SX graph
     x, p = ca.MX.sym("x", nlp.size1_in(0)), ca.MX.sym("p", nlp.size1_in(1))
