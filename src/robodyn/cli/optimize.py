@@ -73,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
         print_json(data)
         return 0
     what = "minimum time" if m.objective == "time" else f"minimum energy in T = {m.T:g} s"
-    print(f"{data['model']}: {what}, from {_vec(q0)} to {_vec(qf)}, |u| ≤ {_vec(m.tau_max)}")
+    speeds = f", |q̇| ≤ {_vec(m.qd_max)}" if m.qd_max is not None and np.any(np.isfinite(m.qd_max)) else ""
+    print(f"{data['model']}: {what}, from {_vec(q0)} to {_vec(qf)}, |u| ≤ {_vec(m.tau_max)}{speeds}")
     print(f"  T = {m.T:.6g} s, ∫uᵀu dt = {m.energy:.6g} N²·m²·s  (IPOPT {m.status}, {m.iterations} iterations, "
           f"{m.solve_time:.2f} s)")
     first = "T" if m.objective == "time" else "energy"
