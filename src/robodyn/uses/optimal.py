@@ -60,6 +60,7 @@ __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 
 _RIGID_STEP = 1.5e-2  #: longest collocation segment of the default transcription of a rigid model, s
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_EARLY_ITER = 300  #: iterations of a barrier strategy before the next one is tried (the last one has max_iter)
 #: largest open-loop deviation (rad or m) of a returned motion before it warns (AccuracyWarning)
 OPEN_LOOP_TOL = 1e-3
 
@@ -512,8 +513,12 @@ def _solve(
     modes = ("adaptive", "monotone") if n == nu else ("monotone", "adaptive")
     if warm is not None:
         modes = ("warm",) + modes
-    for mu in modes:
-        solver = _nlp(dyn, n, nu, N, S, objective, tol, max_iter, mu)
+    for k, mu in enumerate(modes):
+        # every mode but the last stops early (these problems converge in 10-150 iterations when
+        # the mode suits them; measured: the 3R's third start, 3000 adaptive iterations, then 51
+        # monotone ones); the last one has max_iter
+        cap = max_iter if k == len(modes) - 1 else min(max_iter, _EARLY_ITER)
+        solver = _nlp(dyn, n, nu, N, S, objective, tol, cap, mu)
         if mu == "warm":
             r = solver(**args, lam_x0=warm["lam_x"], lam_g0=warm["lam_g"])
         else:
