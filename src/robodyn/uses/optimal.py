@@ -263,7 +263,25 @@ def _segment_functions(dyn: Any, n: int, nu: int) -> tuple[ca.Function, ca.Funct
     lam = ca.SX.sym("lam", 2 * n)
 
     def hessian() -> ca.Function:
-        H = ca.densify(ca.hessian(ca.dot(lam, r), z)[0])
+        # through the inverse dynamics' own Hessian: r_j = w ∘ (ID(y_j) − B u) with y_j = (q, q̇, q̈)
+        # at Gauss point j, linear in the nodes for a given h, so that
+        #   ∇²(λᵀr) = Σ_j J_jᵀ ∇²_y φ_j J_j + Σ_k ∂φ_j/∂y_k ∇²y_jk,   φ_j = (λ_j ∘ w)ᵀ ID(y)
+        # (2.7x fewer instructions than AD through the whole segment on a 6-joint arm, the same numbers)
+        idf = dyn.function("inverse_dynamics")
+        y, mu, G = ca.SX.sym("y", 3 * n), ca.SX.sym("mu", n), ca.SX.sym("G", 3 * n)
+        Hy, gy = ca.hessian(ca.dot(mu, idf(y[:n], y[n:2 * n], y[2 * n:])), y)
+        phi = ca.Function("rd_om_phi", [y, mu], [Hy, gy])
+        h, v0, v1 = ts * hT, s0 * vref, s1 * vref
+        H = ca.SX.zeros(nz, nz)
+        for j, s in enumerate(_GAUSS):
+            b, d, dd = _hermite(s)
+            yj = ca.vertcat(b[0] * q0 + b[1] * h * v0 + b[2] * q1 + b[3] * h * v1,
+                            (d[0] * q0 + d[1] * h * v0 + d[2] * q1 + d[3] * h * v1) / h,
+                            (dd[0] * q0 + dd[1] * h * v0 + dd[2] * q1 + dd[3] * h * v1) / h**2)
+            Jy = ca.jacobian(yj, z)
+            Hyj, gyj = phi(yj, lam[j * n:(j + 1) * n] * w)
+            H = H + ca.mtimes([Jy.T, Hyj, Jy]) + ca.substitute(ca.hessian(ca.dot(G, yj), z)[0], G, gyj)
+        H = ca.densify(H)
         return ca.Function("rd_om_hessian", [z, pp, lam], [ca.vertcat(*[H[a, b] for a in range(nz) for b in range(a + 1)])])
 
     # what the libraries compute: the model's graphs (its fingerprint) and this module's code
