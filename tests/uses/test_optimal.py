@@ -252,3 +252,16 @@ def test_the_warm_started_refinement_lands_on_the_fine_grids_own_optimum(dyn, fa
     assert direct.grid == fastest.grid == 40
     assert fastest.T == pytest.approx(direct.T, rel=1e-6)
     np.testing.assert_allclose(fastest.tau, direct.tau, atol=1e-3 * LIM.max())
+
+
+def test_a_first_grid_beyond_rescue_is_not_refined_and_says_so(dyn, monkeypatch):
+    """When the first grid's open-loop error is beyond what one refinement can correct (above
+    1 rad or rad/s; here the threshold is lowered to reach that branch on the 2R), the result is
+    the first grid's, with the warning saying the refinement was skipped."""
+    from robodyn.uses import optimal as mod
+
+    monkeypatch.setattr(mod, "_HOPELESS", 1e-12)
+    monkeypatch.setattr(mod, "OPEN_LOOP_TOL", 1e-12)
+    with pytest.warns(rd.AccuracyWarning, match="refinement was skipped: on the first grid of 12 intervals"):
+        r = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=12)
+    assert r.grid == 12 and r.coarse == r.T

@@ -61,6 +61,8 @@ __all__ = ["optimal_motion", "OptimalMotion", "time_energy_front"]
 _RIGID_STEP = 1.5e-2  #: longest collocation segment of the default transcription of a rigid model, s
 _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _EARLY_ITER = 300  #: iterations of a barrier strategy before the next one is tried (the last one has max_iter)
+#: open-loop deviation of the first grid beyond which its refinement is skipped (rad, rad/s or m, m/s)
+_HOPELESS = 1.0
 #: largest open-loop deviation (rad or m) of a returned motion before it warns (AccuracyWarning)
 OPEN_LOOP_TOL = 1e-3
 
@@ -621,7 +623,9 @@ def optimal_motion(
         ``ω h ≤ 0.5`` per segment (h from the first estimate of T): the collocation is A-stable,
         but a stiff transmission's oscillation is only followed accurately when resolved.
     refine : bool
-        Solve again on the doubled grid (default).
+        Solve again on the doubled grid (default), warm-started from the first. Skipped, with the
+        ``AccuracyWarning`` saying so, when the first grid's open-loop error is above 1 (rad,
+        rad/s or m, m/s): one refinement (order 4, errors about 16x smaller) cannot rescue it.
     smoothing : float
         ε of ``tanh(q̇/ε)`` for Coulomb/Stribeck friction, rad/s or m/s.
     tol, max_iter
@@ -705,8 +709,11 @@ def optimal_motion(
     problem = (dyn, n, nu, x0, xf, objective, T, L, V, tol, max_iter)
     starts = []
     best = None
-    for name, X0, U0, Tg in _starts(dyn, elastic, x0, xf, T0, N, S, n, nu, objective, problem):
-        res, status, iters, ok = _solve(*_args(problem, N, S, X0, U0, Tg))
+    for k, (name, X0, U0, Tg) in enumerate(_starts(dyn, elastic, x0, xf, T0, N, S, n, nu, objective, problem)):
+        # the first start has max_iter; the others are alternatives, worth it when they come
+        # cheap: at most _EARLY_ITER iterations per barrier strategy
+        pr = problem if k == 0 else problem[:-1] + (min(max_iter, _EARLY_ITER),)
+        res, status, iters, ok = _solve(*_args(pr, N, S, X0, U0, Tg))
         starts.append((name, float(res["T"]) if ok else None, status, iters))
         key = res["T"] if objective == "time" else res["E"]
         if ok and (best is None or key < best[0]):
@@ -718,7 +725,14 @@ def optimal_motion(
             + "; ".join(f"{nm}: {st} after {it} iterations" for nm, _, st, it in starts)
         )
     coarse, res, status = best
+    err = None
     if refine:
+        # a first grid whose motion the held torques leave by more than _HOPELESS cannot be
+        # rescued by one refinement (order 4: about 16x smaller errors): skipped, and said so
+        err_c = _open_loop_error(dyn, n, np.linspace(0.0, res["T"], N + 1), res["X"][::S], res["U"])
+        if err_c > _HOPELESS:
+            err = err_c
+    if refine and err is None:
         N2 = 2 * N
         X1 = _resample(res, N2 * S, n)
         U1 = np.repeat(res["U"], 2, axis=0)
@@ -731,7 +745,9 @@ def optimal_motion(
     X = res["X"][::S]  # the interval nodes
     U = res["U"]
     t = np.linspace(0.0, res["T"], N + 1)
-    err = _open_loop_error(dyn, n, t, X, U)
+    skipped = err is not None
+    if not skipped:
+        err = _open_loop_error(dyn, n, t, X, U)
     if not err <= OPEN_LOOP_TOL:
         import warnings
 
@@ -744,7 +760,9 @@ def optimal_motion(
             f"{err:.3g} (rad, rad/s or m, m/s), more than {OPEN_LOOP_TOL:g}: the collocation grid does not resolve "
             f"this motion (coordinate {fast + 1} reaches {peak[fast]:.4g} rad/s or m/s). "
             f"Bound the velocities (qd_max=, e.g. the drives' limits: a light, unbounded joint makes the "
-            f"problem ill-posed) or give more collocation segments (substeps={2 * S} or more)",
+            f"problem ill-posed) or give more collocation segments (substeps={2 * S} or more)"
+            + (f". The refinement was skipped: on the first grid of {N} intervals the error is already above "
+               f"{_HOPELESS:g}, which a grid twice as fine cannot bring under {OPEN_LOOP_TOL:g}" if skipped else ""),
             AccuracyWarning, stacklevel=user_stacklevel())
     return OptimalMotion(objective, res["T"], t, X[:, :n], X[:, n:], U, res["E"], status, iters, coarse,
                          time.perf_counter() - t0, N, err, tuple((nm, T_, st) for nm, T_, st, _ in starts),
@@ -780,7 +798,10 @@ def _starts(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, T0: float, N
     Xq, Uq = _guess(dyn, elastic, quintic(x0[:n], xf[:n], Tq, samples=N * S + 1), N, S, nu)
     yield "quintic", Xq, Uq, Tq
     Te = 1.5 * T0
-    res, status, _, ok = _solve(*_args(problem[:5] + ("energy", Te) + problem[7:], N, S, X0, U0, Te))
+    # a start is worth it only when it comes cheap: at most _EARLY_ITER iterations per barrier
+    # strategy (the PUMA without a velocity bound: 2480 iterations, then infeasible)
+    smooth = problem[:5] + ("energy", Te) + problem[7:-1] + (min(problem[-1], _EARLY_ITER),)
+    res, status, _, ok = _solve(*_args(smooth, N, S, X0, U0, Te))
     if ok:
         yield "minimum energy in 1.5 T0", res["X"], res["U"], Te
 
