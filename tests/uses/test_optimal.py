@@ -173,3 +173,95 @@ def test_the_problems_are_built_once(dyn, fastest):
     again = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=20)
     assert dict(mod._solvers[dyn]) == built  # the starts and the refinement reused them
     assert again.T == pytest.approx(fastest.T, rel=1e-9)
+
+
+def test_the_robots_own_velocity_limits_are_the_default_bound(dyn, fastest):
+    """A robot whose description carries velocity limits (as the UR5's URDF does) moves within
+    them when qd_max is not given; the bound is active and costs time."""
+    import dataclasses
+
+    base = rd.models.planar_2r()
+    V = np.array([4.0, 6.0])
+    rows = [dataclasses.replace(row, qd_max=v, tau_max=t) for row, v, t in zip(base.dh, V, LIM)]
+    limited = rd.dynamics(rd.Robot.from_dh(rows, gravity=base.gravity, name="planar_2r_limited"))
+    r = optimal_motion(limited, Q0, QF, objective="time", grid=20)  # the robot's tau_max and qd_max
+    assert np.all(np.abs(r.qd) <= V * (1 + 1e-7))
+    assert np.max(np.abs(r.qd) / V) > 0.999  # a velocity bound is active
+    assert np.max(np.abs(fastest.qd) / V) > 1.2  # ... where the unbounded motion exceeds it
+    assert r.T > fastest.T * 1.01
+    assert r.open_loop_error < 1e-4
+    same = optimal_motion(limited, Q0, QF, objective="time", tau_max=LIM, qd_max=V, grid=20)
+    assert same.T == pytest.approx(r.T, rel=1e-9)
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "no compiler"])
+@pytest.mark.parametrize("objective", ["time", "energy"])
+def test_the_assembled_derivatives_are_the_nlps_own(dyn, objective, compiled, monkeypatch):
+    """The constraints' Jacobian and the Lagrangian's Hessian that IPOPT gets (compiled segment
+    derivatives summed into place; on CasADi's evaluator without a C compiler) equal CasADi's AD
+    of the NLP's own residuals and central differences of them."""
+    import casadi as ca
+
+    from robodyn.kernels import build
+    from robodyn.uses import optimal as mod
+
+    if not compiled:
+        monkeypatch.setattr(build, "compiler", lambda: None)
+        dyn = rd.dynamics(rd.models.planar_2r(), backend="casadi")  # its own NLPs, built without the compiler
+    elif build.compiler() is None:
+        pytest.skip("no C compiler")
+    solver = mod._nlp(dyn, 2, 2, 3, 2, objective, 1e-8, 100)
+    kinds = [fn.class_name() for fn in mod._segment_functions(dyn, 2, 2)[1:3]]
+    assert kinds == (["External"] * 2 if compiled else ["SXFunction"] * 2)
+    jac_g, hess = solver.get_function("nlp_jac_g"), solver.get_function("nlp_hess_l")
+    nlp = solver.oracle()  # (x, p) -> (f, g) on the residuals' SX graph
+    x, p = ca.MX.sym("x", nlp.size1_in(0)), ca.MX.sym("p", nlp.size1_in(1))
+    f, g = nlp(x, p)
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", g.numel())
+    grad = ca.Function("grad", [x, p, lf, lg], [ca.gradient(lf * f + ca.dot(lg, g), x)])
+    ad = ca.Function("ad", [x, p, lf, lg], [ca.jacobian(g, x), ca.hessian(lf * f + ca.dot(lg, g), x)[0]])
+    rng = np.random.default_rng(3)
+    xv = rng.uniform(0.3, 1.0, x.numel())
+    pv = rng.uniform(0.5, 2.0, p.numel())
+    lgv = rng.normal(size=g.numel())
+    J = np.array(ca.densify(jac_g(xv, pv)[1]))
+    H = np.array(ca.densify(hess(xv, pv, 0.7, lgv)))
+    assert np.allclose(H, np.triu(H))  # IPOPT's upper triangle
+    H = H + np.triu(H, 1).T
+    Jad, Had = (np.array(ca.densify(a)) for a in ad(xv, pv, 0.7, lgv))
+    np.testing.assert_allclose(J, Jad, rtol=0, atol=1e-10 * np.abs(Jad).max())
+    np.testing.assert_allclose(H, Had, rtol=0, atol=1e-10 * np.abs(Had).max())
+    eps = 1e-6
+    gfun = ca.Function("g", [x, p], [g])
+    Jfd = np.empty_like(J)
+    Hfd = np.empty_like(H)
+    for k in range(xv.size):
+        e = np.zeros(xv.size)
+        e[k] = eps
+        Jfd[:, k] = (np.array(gfun(xv + e, pv)) - np.array(gfun(xv - e, pv))).ravel() / (2 * eps)
+        Hfd[:, k] = (np.array(grad(xv + e, pv, 0.7, lgv)) - np.array(grad(xv - e, pv, 0.7, lgv))).ravel() / (2 * eps)
+    np.testing.assert_allclose(J, Jfd, rtol=0, atol=1e-6 * np.abs(J).max())
+    np.testing.assert_allclose(H, Hfd, rtol=0, atol=1e-6 * np.abs(H).max())
+
+
+def test_the_warm_started_refinement_lands_on_the_fine_grids_own_optimum(dyn, fastest):
+    """The refinement starts from the coarse solution and its multipliers carried to the finer
+    grid; solving on that grid from the plain starts finds the same minimum time."""
+    # the fixture: 20 intervals of 4 segments (15 ms at most each), refined to 40
+    direct = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=40, substeps=4, refine=False)
+    assert direct.grid == fastest.grid == 40
+    assert fastest.T == pytest.approx(direct.T, rel=1e-6)
+    np.testing.assert_allclose(fastest.tau, direct.tau, atol=1e-3 * LIM.max())
+
+
+def test_a_first_grid_beyond_rescue_is_not_refined_and_says_so(dyn, monkeypatch):
+    """When the first grid's open-loop error is beyond what one refinement can correct (above
+    1 rad or rad/s; here the threshold is lowered to reach that branch on the 2R), the result is
+    the first grid's, with the warning saying the refinement was skipped."""
+    from robodyn.uses import optimal as mod
+
+    monkeypatch.setattr(mod, "_HOPELESS", 1e-12)
+    monkeypatch.setattr(mod, "OPEN_LOOP_TOL", 1e-12)
+    with pytest.warns(rd.AccuracyWarning, match="refinement was skipped: on the first grid of 12 intervals"):
+        r = optimal_motion(dyn, Q0, QF, objective="time", tau_max=LIM, grid=12)
+    assert r.grid == 12 and r.coarse == r.T
