@@ -174,7 +174,8 @@ def test_a_library_that_still_cannot_be_loaded_after_a_fresh_build_raises(tmp_pa
     proc = run_python(code, tmp_path / "cache", CC=str(fake))
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
-    assert "KernelBuildError: kernel rd_gravity: the freshly compiled library " in out
+    # the shared driver is the first library built (every kernel library runs through it)
+    assert "KernelBuildError: kernel robodyn_shim (the shared driver): the freshly compiled library " in out
     assert "cannot be loaded (" in out and "mounted noexec" in out
     assert "KernelCacheWarning" not in proc.stderr  # a plain cache miss: nothing was damaged
 
@@ -189,9 +190,9 @@ def test_a_damaged_library_is_never_handed_to_the_loader_in_process(cache, monke
     loaded = []
     real = build._dlopen
 
-    def spy(path):
+    def spy(path, *args):
         loaded.append(path.read_bytes() == damaged)
-        return real(path)
+        return real(path, *args)
 
     monkeypatch.setattr(build, "_dlopen", spy)
     robot = rd.models.pendulum()

@@ -32,7 +32,7 @@ import tempfile
 import threading
 import warnings
 from functools import lru_cache
-from typing import Callable
+from typing import Any, Callable
 from pathlib import Path
 
 import casadi as ca
@@ -42,27 +42,52 @@ from robodyn.kernels import simd as _simd
 
 __all__ = [
     "compiler", "cache_dir", "c_source", "code_sources", "code_version", "kernel_library", "compile_library", "find_library", "is_cached",
-    "check_library", "library_name", "library_path", "record_path", "CFLAGS",
+    "check_library", "library_name", "library_path", "record_path", "CFLAGS", "shim", "shim_name", "shim_source",
+    "last_batch",
 ]
 
 log = logging.getLogger(__name__)
 
 #: base flags; ``-ffp-contract=fast`` restores fused multiply-adds (``-std=c99`` turns them off),
 #: the CPU level's ``-march`` is added by :func:`robodyn.kernels.simd.level_flags`
-CFLAGS = ("-O2", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99", "-ffp-contract=fast")
+CFLAGS = ("-O2", "-pipe", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-std=c99", "-ffp-contract=fast")
 
+#: the layout of the table every kernel library exports (``rd_kernel_table``) and the shared
+#: driver reads; shared by both texts, so that they cannot disagree
+_TABLE = r"""
+#define RD_TABLE_ABI 1
+typedef struct {
+  int abi, n_in, n_out, lanes;
+  const long long* in_size;   /* doubles per sample of each input */
+  const long long* out_size;  /* ... and of each output */
+  long long row;              /* doubles per sample of all outputs */
+  int stream;                 /* 1: block_stream may be used (wide rows, streaming stores exist) */
+  long long stream_bytes;     /* ... for batches whose results take at least this many bytes */
+  /* one sample on the scalar path: 0 evaluated; 1 the function failed; RD_NONFINITE (2) an
+     output holds inf/NaN although every input of the sample is finite */
+  int (*one)(const double* const* in, double* const* out);
+  /* `lanes` samples (pointers ip[k * lanes + l], op[k * lanes + l]); 1 when every output is
+     finite (else the block is evaluated again on the scalar path) */
+  int (*block)(const double* const* ip, double* const* op);
+  int (*block_stream)(const double* const* ip, double* const* op);  /* streaming stores */
+  void (*fence)(void);        /* orders the streaming stores before later stores */
+} rd_table;
+"""
+
+#: the kernel side of the driver, compiled into every kernel library: sizes, the finiteness
+#: check, one sample, and the table of entry points the shared driver (:data:`_SHIM`) runs
 _DRIVER = r"""
-/* ---- robodyn batch driver (fixed text; FN is a robodyn-chosen identifier) ---- */
+/* ---- robodyn kernel entry table (fixed text; FN is a robodyn-chosen identifier) ---- */
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
 #define RD_NIN {n_in}
 #define RD_NOUT {n_out}
-/* status codes: 0 evaluated; 1 the CasADi function failed; -1 no memory for work arrays;
+/* status codes: 0 evaluated; 1 the CasADi function failed;
    RD_NONFINITE an output holds inf/NaN although every input of the sample is finite */
 #define RD_NONFINITE 2
-/* batches whose results take at least this many bytes stream them to memory (see rd_batch) */
+/* batches whose results take at least this many bytes stream them to memory (wide rows only) */
 #define RD_STREAM_BYTES {stream_bytes}LL
 #define RD_STREAM_ROW {stream_row}
 
@@ -106,100 +131,7 @@ static int rd_eval(const double* const* in, double* const* out, casadi_int* iw, 
 }}
 
 /* One sample: in[RD_NIN] inputs, out[RD_NOUT] outputs. Returns a status code. */
-CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out);
-
-#ifdef RD_WITH_PYTHON
-/* The Python-object entries (buffer protocol): no pointer extraction in Python. */
-static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {{
-  if (PyObject_GetBuffer(o, b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (out ? PyBUF_WRITABLE : 0))) {{
-    PyErr_Clear(); return -1;
-  }}
-  if ((!out && b->ndim != 1) || b->len != n * (Py_ssize_t)sizeof(double) || !b->format
-      || b->format[0] != 'd' || b->format[1] != 0) {{ PyBuffer_Release(b); return -1; }}
-  return 0;
-}}
-
-/* kernel(in_1, ..., in_NIN, out_1, ..., out_NOUT) -> True when evaluated, False when the
-   arguments need the general path (or the evaluation failed: the general path evaluates again
-   and raises the error). Inputs: one sample each (1-d); outputs: one sample each. Called with
-   the GIL held (ctypes.PyDLL); one sample is too little work to release it. */
-static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
-  Py_buffer b[RD_NIN + RD_NOUT];
-  const double* in[RD_NIN];
-  double* out[RD_NOUT];
-  int k, got = 0, status = -1;
-  (void)self;
-  if (nargs != RD_NIN + RD_NOUT) {{ Py_RETURN_FALSE; }}
-  for (k = 0; k < RD_NIN + RD_NOUT; ++k) {{
-    int is_out = k >= RD_NIN;
-    if (rd_buf(args[k], &b[k], is_out ? rd_out_size[k - RD_NIN] : rd_in_size[k], is_out)) goto done;
-    got = k + 1;
-    if (is_out) out[k - RD_NIN] = (double*)b[k].buf; else in[k] = (const double*)b[k].buf;
-  }}
-  status = rd_single(in, out);
-done:
-  for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
-  if (status == 0) {{ Py_RETURN_TRUE; }}
-  Py_RETURN_FALSE;
-}}
-
-static PyMethodDef rd_py_def = {{"rd_call", (PyCFunction)(void (*)(void))rd_py_call, METH_FASTCALL,
-                                 "robodyn kernel single call"}};
-
-/* A Python callable for the single-call path (obtained once through ctypes.PyDLL). */
-CASADI_SYMBOL_EXPORT PyObject* rd_py_function(void) {{ return PyCFunction_New(&rd_py_def, NULL); }}
-
-CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
-                                  double* const* out, int n_threads, long long* first_bad);
-
-/* batch(in_1, ..., in_NIN, out_1, ..., out_NOUT, n, threads) -> True when evaluated, False
-   otherwise (arguments that need the general path, or a failed evaluation: the general path
-   evaluates again and raises). Each input is a C-contiguous float64 buffer of one sample
-   (broadcast) or of n samples, each output one of n samples; the GIL is released while the
-   samples are evaluated. */
-static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{
-  Py_buffer b[RD_NIN + RD_NOUT];
-  const double* in[RD_NIN];
-  double* out[RD_NOUT];
-  long long stride[RD_NIN];
-  long long n, first_bad = -1;
-  int k, got = 0, ok = 0, threads, status = 0;
-  (void)self;
-  if (nargs != RD_NIN + RD_NOUT + 2) {{ Py_RETURN_FALSE; }}
-  n = PyLong_AsLongLong(args[RD_NIN + RD_NOUT]);
-  threads = (int)PyLong_AsLong(args[RD_NIN + RD_NOUT + 1]);
-  if (PyErr_Occurred()) {{ PyErr_Clear(); Py_RETURN_FALSE; }}
-  for (k = 0; k < RD_NIN; ++k) {{
-    if (PyObject_GetBuffer(args[k], &b[k], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT)) {{ PyErr_Clear(); goto done; }}
-    got = k + 1;
-    if (!b[k].format || b[k].format[0] != 'd' || b[k].format[1] != 0) goto done;
-    if (b[k].len == rd_in_size[k] * (Py_ssize_t)sizeof(double)) stride[k] = 0;
-    else if (b[k].len == n * rd_in_size[k] * (Py_ssize_t)sizeof(double)) stride[k] = rd_in_size[k];
-    else goto done;
-    in[k] = (const double*)b[k].buf;
-  }}
-  for (k = 0; k < RD_NOUT; ++k) {{
-    if (rd_buf(args[RD_NIN + k], &b[RD_NIN + k], n * rd_out_size[k], 1)) goto done;
-    got = RD_NIN + k + 1;
-    out[k] = (double*)b[RD_NIN + k].buf;
-  }}
-  Py_BEGIN_ALLOW_THREADS
-  status = rd_batch(n, in, stride, out, threads, &first_bad);
-  Py_END_ALLOW_THREADS
-  ok = status == 0;
-done:
-  for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
-  if (!ok) {{ Py_RETURN_FALSE; }}
-  Py_RETURN_TRUE;
-}}
-
-static PyMethodDef rd_py_batch_def = {{"rd_batch", (PyCFunction)(void (*)(void))rd_py_batch, METH_FASTCALL,
-                                       "robodyn kernel batch call"}};
-
-CASADI_SYMBOL_EXPORT PyObject* rd_py_batch_function(void) {{ return PyCFunction_New(&rd_py_batch_def, NULL); }}
-#endif
-
-CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out) {{
+static int rd_one(const double* const* in, double* const* out) {{
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
   {{
@@ -207,236 +139,468 @@ CASADI_SYMBOL_EXPORT int rd_single(const double* const* in, double* const* out) 
     casadi_real* res[sz_res > RD_NOUT ? sz_res : RD_NOUT];
     casadi_int iw[sz_iw > 0 ? sz_iw : 1];
     casadi_real w[sz_w > 0 ? sz_w : 1];
-    int status = rd_eval(in, out, iw, w, arg, res);
-    return status ? status : rd_check(in, out);
+    return rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
   }}
 }}
+""" + _TABLE.replace("{", "{{").replace("}", "}}") + r"""
+#if RD_W > 1
+static void rd_fence(void) {{ RD_STREAM_FENCE(); }}
+#endif
+static const rd_table rd_kernel = {{
+  RD_TABLE_ABI, RD_NIN, RD_NOUT, RD_W, rd_in_size, rd_out_size, {row},
+#if RD_W > 1
+  RD_STREAMING && {row} >= RD_STREAM_ROW, RD_STREAM_BYTES, rd_one, rd_block, rd_block_stream, rd_fence
+#else
+  0, RD_STREAM_BYTES, rd_one, 0, 0, 0
+#endif
+}};
 
-/* Work shared by the threads of one rd_batch call: chunks of samples claimed in order from an
-   atomic counter (a thread slowed by other processes on its core takes fewer chunks), chunk
-   bounds multiples of RD_W counted from sample 0, so every sample goes through the same path
-   (block or remainder) whatever the number of threads: the results do not depend on it. */
-typedef struct {{
+/* the entry points of this kernel, run by the shared driver (robodyn_shim) */
+CASADI_SYMBOL_EXPORT const rd_table* rd_kernel_table(void) {{ return &rd_kernel; }}
+"""
+
+#: the shared driver: one library per compiler, Python and machine (``robodyn_shim_<hash>.so``
+#: in the kernel cache, built on first use, model- and kernel-independent), which runs any
+#: kernel library through its table (:data:`_TABLE`): single samples, batches on persistent
+#: worker threads, and the Python-object entries (buffer protocol). Kernels are plain C
+#: without ``Python.h`` and without this text: both cost compile time in every kernel.
+_SHIM = r"""
+/* ---- robodyn shared driver (fixed text) ---- */
+#define _POSIX_C_SOURCE 200809L
+#ifdef RD_WITH_PYTHON
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#endif
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define RD_EXPORT __attribute__((visibility("default")))
+""" + _TABLE + r"""
+#define RD_NONFINITE 2
+#define RD_UNSUPPORTED (-2)   /* a table this driver cannot run (another layout, too many signals) */
+#define RD_MAX_THREADS 64
+#define RD_MAX_IO 32          /* inputs, and outputs, of one kernel */
+#define RD_MAX_LANES 16
+/* a worker that has finished a batch stays awake this long (ns) before it sleeps: the next
+   batch of a loop finds it running (waking a sleeping thread costs tens of microseconds on a
+   virtual machine, a tenth of a 10^4-sample batch) */
+#define RD_SPIN_NS @SPIN_NS@LL
+
+RD_EXPORT const char rd_cpu_level[] = "@LEVEL_MARK@";
+
+static long long rd_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
+static void rd_relax(void) {
+#if defined(__x86_64__) || defined(__i386__)
+  __asm__ volatile("pause" ::: "memory");
+#elif defined(__aarch64__)
+  __asm__ volatile("yield" ::: "memory");
+#else
+  __asm__ volatile("" ::: "memory");
+#endif
+}
+
+/* 1 when this driver can run the kernel of table t */
+RD_EXPORT int rd_t_accepts(const rd_table* t) {
+  return t && t->abi == RD_TABLE_ABI && t->n_in >= 1 && t->n_in <= RD_MAX_IO && t->n_out >= 1
+         && t->n_out <= RD_MAX_IO && t->lanes >= 1 && t->lanes <= RD_MAX_LANES && t->one
+         && (t->lanes == 1 || t->block) && (!t->stream || (t->block_stream && t->fence));
+}
+
+/* One sample: in[n_in] inputs, out[n_out] outputs. Returns a status code. */
+RD_EXPORT int rd_t_single(const rd_table* t, const double* const* in, double* const* out) {
+  if (!rd_t_accepts(t)) return RD_UNSUPPORTED;
+  return t->one(in, out);
+}
+
+/* A counter on a cache line of its own (the threads claim chunks from it) */
+typedef struct { long long v; char pad[56]; } rd_counter;
+
+/* Work shared by the threads of one batch. The chunks (whole blocks of `lanes` samples,
+   counted from sample 0, so that every sample goes through the same path, block or
+   remainder, whatever the number of threads: the results do not depend on it) are split into
+   one contiguous home range per thread, claimed in order from an atomic counter per range: a
+   thread takes the chunks of its own range first (the same samples as in the previous call of
+   the same size: its cache holds their outputs, no line moves between the cores), then those
+   left in the others' ranges, so that a thread kept off its core by other processes does not
+   hold the batch. */
+typedef struct {
+  const rd_table* t;
   long long n, chunk;
-  long long next;       /* first sample of the next unclaimed chunk (atomic) */
-  long long stop_at;    /* the smallest failing sample found so far (atomic; n: none) */
+  int n_threads, stream;
   const double* const* in;
   const long long* stride;
   double* const* out;
-  int stream;           /* blocks stream their rows to memory (rd_block_stream) */
-}} rd_shared;
+  long long t0;                       /* start of the batch (ns) */
+  rd_counter stop_at;                 /* the smallest failing sample found so far (n: none) */
+  rd_counter next[RD_MAX_THREADS];    /* next chunk of each home range */
+  long long end[RD_MAX_THREADS];      /* one past the last chunk of each home range */
+} rd_shared;
 
-typedef struct {{
+typedef struct {
   rd_shared* sh;
-  int status;
-  long long bad;  /* first sample of this thread that failed (status != 0) */
-}} rd_job;
+  int id, status;
+  long long bad;                      /* first sample of this thread that failed (status != 0) */
+  long long started, finished, done;  /* ns after the start of the batch; samples evaluated */
+  char pad[16];
+} rd_job;
 
 /* sample i on the scalar path: its status */
-static int rd_one(const rd_shared* sh, long long i, casadi_int* iw, casadi_real* w, const casadi_real** arg,
-                  casadi_real** res) {{
-  const double* in[RD_NIN];
-  double* out[RD_NOUT];
+static int rd_sample(const rd_shared* sh, long long i) {
+  const rd_table* t = sh->t;
+  const double* in[RD_MAX_IO];
+  double* out[RD_MAX_IO];
   int k;
-  for (k = 0; k < RD_NIN; ++k) in[k] = sh->in[k] + i * sh->stride[k];
-  for (k = 0; k < RD_NOUT; ++k) out[k] = sh->out[k] + i * rd_out_size[k];
-  return rd_eval(in, out, iw, w, arg, res) ? 1 : rd_check(in, out);
-}}
+  for (k = 0; k < t->n_in; ++k) in[k] = sh->in[k] + i * sh->stride[k];
+  for (k = 0; k < t->n_out; ++k) out[k] = sh->out[k] + i * t->out_size[k];
+  return t->one(in, out);
+}
 
 /* samples [start, stop) of one chunk; the first failing sample in *bad, its status returned */
-static int rd_range(const rd_shared* sh, long long start, long long stop, long long* bad, casadi_int* iw,
-                    casadi_real* w, const casadi_real** arg, casadi_real** res) {{
+static int rd_range(const rd_shared* sh, long long start, long long stop, long long* bad) {
+  const rd_table* t = sh->t;
+  const int W = t->lanes, nin = t->n_in, nout = t->n_out;
   long long i = start;
-  int status;
-#if RD_W > 1
-  /* blocks of RD_W samples in the vector code (rd_block); a block with a non-finite output is
-     evaluated again on the scalar path, which names the failing sample */
-  {{
-    const double* ip[RD_NIN * RD_W];
-    double* op[RD_NOUT * RD_W];
-    int k, l;
-    for (; i + RD_W <= stop; i += RD_W) {{
-      for (k = 0; k < RD_NIN; ++k)
-        for (l = 0; l < RD_W; ++l) ip[k * RD_W + l] = sh->in[k] + (i + l) * sh->stride[k];
-      for (k = 0; k < RD_NOUT; ++k)
-        for (l = 0; l < RD_W; ++l) op[k * RD_W + l] = sh->out[k] + (i + l) * rd_out_size[k];
-      if (sh->stream ? rd_block_stream(ip, op) : rd_block(ip, op)) continue;
-      if (sh->stream) RD_STREAM_FENCE();  /* the streamed rows before the scalar path's stores */
-      for (l = 0; l < RD_W; ++l) {{
-        status = rd_one(sh, i + l, iw, w, arg, res);
-        if (status) {{ *bad = i + l; return status; }}
-      }}
-    }}
-  }}
-#endif
-  for (; i < stop; ++i) {{  /* the remainder (all samples of a kernel without a block function) */
-    status = rd_one(sh, i, iw, w, arg, res);
-    if (status) {{ *bad = i; return status; }}
-  }}
+  int status, k, l;
+  if (W > 1) {
+    /* blocks of W samples in the vector code; a block with a non-finite output is evaluated
+       again on the scalar path, which names the failing sample */
+    const double* ip[RD_MAX_IO * RD_MAX_LANES];
+    double* op[RD_MAX_IO * RD_MAX_LANES];
+    long long step_in[RD_MAX_IO], step_out[RD_MAX_IO];
+    int (*block)(const double* const*, double* const*) = sh->stream ? t->block_stream : t->block;
+    for (k = 0; k < nin; ++k) {
+      step_in[k] = W * sh->stride[k];
+      for (l = 0; l < W; ++l) ip[k * W + l] = sh->in[k] + (i + l) * sh->stride[k];
+    }
+    for (k = 0; k < nout; ++k) {
+      step_out[k] = W * t->out_size[k];
+      for (l = 0; l < W; ++l) op[k * W + l] = sh->out[k] + (i + l) * t->out_size[k];
+    }
+    for (; i + W <= stop; i += W) {
+      if (!block(ip, op)) {
+        if (sh->stream) t->fence();  /* the streamed rows before the scalar path's stores */
+        for (l = 0; l < W; ++l) {
+          status = rd_sample(sh, i + l);
+          if (status) { *bad = i + l; return status; }
+        }
+      }
+      for (k = 0; k < nin; ++k) for (l = 0; l < W; ++l) ip[k * W + l] += step_in[k];
+      for (k = 0; k < nout; ++k) for (l = 0; l < W; ++l) op[k * W + l] += step_out[k];
+    }
+  }
+  for (; i < stop; ++i) {  /* the remainder (all samples of a kernel without a block function) */
+    status = rd_sample(sh, i);
+    if (status) { *bad = i; return status; }
+  }
   return 0;
-}}
+}
 
-static void* rd_worker(void* p) {{
-  rd_job* job = (rd_job*)p;
+/* One thread's share: its home range, then what is left of the others' */
+static void rd_work(rd_job* job) {
   rd_shared* sh = job->sh;
-  casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  const casadi_real** arg; casadi_real** res; casadi_int* iw; casadi_real* w;
-  {fn}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (sz_arg > RD_NIN ? sz_arg : RD_NIN));
-  res = (casadi_real**)malloc(sizeof(casadi_real*) * (sz_res > RD_NOUT ? sz_res : RD_NOUT));
-  iw = (casadi_int*)malloc(sizeof(casadi_int) * (sz_iw > 0 ? sz_iw : 1));
-  w = (casadi_real*)malloc(sizeof(casadi_real) * (sz_w > 0 ? sz_w : 1));
-  if (!arg || !res || !iw || !w) {{
-    job->status = -1;
-    job->bad = __atomic_load_n(&sh->next, __ATOMIC_RELAXED);
-    if (job->bad > sh->n) job->bad = sh->n;
-    __atomic_store_n(&sh->stop_at, 0, __ATOMIC_RELAXED);  /* the others stop: the caller raises */
-    goto done;
-  }}
-  for (;;) {{
-    long long start = __atomic_fetch_add(&sh->next, sh->chunk, __ATOMIC_RELAXED), bad = -1, seen;
-    int status;
-    if (start >= sh->n || start > __atomic_load_n(&sh->stop_at, __ATOMIC_RELAXED)) break;
-    status = rd_range(sh, start, start + sh->chunk < sh->n ? start + sh->chunk : sh->n, &bad, iw, w, arg, res);
-    if (status) {{
-      /* chunks are claimed in order: this is the first failure of this thread; samples after
-         the smallest failure found by any thread need not be evaluated */
-      job->status = status; job->bad = bad;
-      seen = __atomic_load_n(&sh->stop_at, __ATOMIC_RELAXED);
-      while (bad < seen && !__atomic_compare_exchange_n(&sh->stop_at, &seen, bad, 0, __ATOMIC_RELAXED,
-                                                          __ATOMIC_RELAXED)) {{}}
-      break;
-    }}
-  }}
-done:
-#if RD_W > 1
-  if (sh->stream) RD_STREAM_FENCE();  /* this thread's streamed rows visible before it reports */
-#endif
-  free((void*)arg); free(res); free(iw); free(w);
-  return 0;
-}}
+  int T = sh->n_threads, k;
+  long long done = 0;
+  job->started = rd_now() - sh->t0;
+  for (k = 0; k < T; ++k) {
+    int u = (job->id + k) % T;
+    for (;;) {
+      long long c = __atomic_fetch_add(&sh->next[u].v, 1, __ATOMIC_RELAXED), start, stop, bad = -1, seen;
+      int status;
+      if (c >= sh->end[u]) break;
+      start = c * sh->chunk;
+      /* the chunks of a range are claimed in order: the rest of this one lies beyond a failure */
+      if (start > __atomic_load_n(&sh->stop_at.v, __ATOMIC_RELAXED)) break;
+      stop = start + sh->chunk < sh->n ? start + sh->chunk : sh->n;
+      status = rd_range(sh, start, stop, &bad);
+      if (status) {
+        /* samples after the smallest failure found by any thread need not be evaluated */
+        job->status = status; job->bad = bad;
+        seen = __atomic_load_n(&sh->stop_at.v, __ATOMIC_RELAXED);
+        while (bad < seen && !__atomic_compare_exchange_n(&sh->stop_at.v, &seen, bad, 0, __ATOMIC_RELAXED,
+                                                            __ATOMIC_RELAXED)) {}
+        goto out;
+      }
+      done += stop - start;
+    }
+  }
+out:
+  if (sh->stream) sh->t->fence();  /* this thread's streamed rows visible before it reports */
+  job->done = done;
+  job->finished = rd_now() - sh->t0;
+}
 
-/* Persistent workers: started by the first batch that asks for more than one thread, parked on a
-   condition variable between batches (starting threads for every call cost 20-100 us: a tenth
-   of a 10^4-sample batch). One batch at a time uses them (a concurrent batch from another
-   Python thread starts its own threads, as before); a forked child starts afresh. */
-#define RD_MAX_THREADS 64
+static void* rd_thread(void* p) { rd_work((rd_job*)p); return 0; }
+
+/* Persistent workers: started by the first batch that asks for more than one thread, shared by
+   every kernel of the process, parked between batches (after RD_SPIN_NS awake). One batch at a
+   time uses them (a concurrent batch from another Python thread starts threads of its own); a
+   forked child starts afresh. */
 static pthread_mutex_t rd_pool_use = PTHREAD_MUTEX_INITIALIZER;  /* held by the batch using the pool */
 static pthread_mutex_t rd_pool_m = PTHREAD_MUTEX_INITIALIZER;    /* guards the fields below */
 static pthread_cond_t rd_pool_go = PTHREAD_COND_INITIALIZER, rd_pool_done = PTHREAD_COND_INITIALIZER;
 static int rd_pool_size = 0;       /* workers started (ids 1..rd_pool_size) */
-static long long rd_pool_gen = 0;  /* batches handed to the pool so far */
+static long long rd_pool_gen = 0;  /* batches handed to the pool so far (read unlocked by spinning workers) */
 static int rd_pool_want = 0;       /* threads of the current batch, the caller included */
-static int rd_pool_busy = 0;       /* pool workers inside the current batch */
+static int rd_pool_busy = 0;       /* pool workers inside the current batch (read unlocked by the caller) */
 static int rd_pool_closed = 1;     /* the current batch takes no more workers */
+static int rd_pool_sleepers = 0;   /* workers waiting on rd_pool_go */
+static int rd_pool_waiting = 0;    /* the caller waits on rd_pool_done */
 static rd_job* rd_pool_jobs = 0;
 static int rd_pool_forked = 0;
 static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id was started */
+static long long rd_last[3 * RD_MAX_THREADS + 2]; /* the last batch: threads, n, then per thread started, finished, done */
 
-static void rd_pool_child(void) {{  /* after fork: no workers in the child */
+static void rd_pool_child(void) {  /* after fork: no workers in the child */
   pthread_mutex_init(&rd_pool_use, 0); pthread_mutex_init(&rd_pool_m, 0);
   pthread_cond_init(&rd_pool_go, 0); pthread_cond_init(&rd_pool_done, 0);
-  rd_pool_size = 0; rd_pool_want = 0; rd_pool_busy = 0; rd_pool_closed = 1;
-}}
+  rd_pool_size = 0; rd_pool_want = 0; rd_pool_busy = 0; rd_pool_closed = 1; rd_pool_sleepers = 0;
+  rd_pool_waiting = 0;
+}
 
-static void* rd_pool_main(void* p) {{
+static void* rd_pool_main(void* p) {
   int id = (int)(long long)p;
   long long seen;
   pthread_mutex_lock(&rd_pool_m);
   seen = rd_pool_born[id];  /* a batch handed out after its start is one it takes part in */
-  for (;;) {{
-    while (rd_pool_gen == seen) pthread_cond_wait(&rd_pool_go, &rd_pool_m);
+  for (;;) {
+    if (rd_pool_gen == seen) {
+      long long until = rd_now() + RD_SPIN_NS;
+      int i;
+      pthread_mutex_unlock(&rd_pool_m);
+      while (__atomic_load_n(&rd_pool_gen, __ATOMIC_ACQUIRE) == seen && rd_now() < until)
+        for (i = 0; i < 8; ++i) rd_relax();
+      pthread_mutex_lock(&rd_pool_m);
+      while (rd_pool_gen == seen) {
+        ++rd_pool_sleepers;
+        pthread_cond_wait(&rd_pool_go, &rd_pool_m);
+        --rd_pool_sleepers;
+      }
+    }
     seen = rd_pool_gen;
     /* a worker woken after the caller has finished the batch stays out (the batch and its
        jobs may be gone): the caller never waits for a worker that another process keeps off
        the CPU and that would find no work left */
-    if (id < rd_pool_want && !rd_pool_closed) {{
+    if (id < rd_pool_want && !rd_pool_closed) {
       rd_job* job = &rd_pool_jobs[id];
-      ++rd_pool_busy;
+      __atomic_store_n(&rd_pool_busy, rd_pool_busy + 1, __ATOMIC_RELAXED);
       pthread_mutex_unlock(&rd_pool_m);
-      rd_worker(job);
+      rd_work(job);
       pthread_mutex_lock(&rd_pool_m);
-      if (--rd_pool_busy == 0) pthread_cond_signal(&rd_pool_done);
-    }}
-  }}
+      __atomic_store_n(&rd_pool_busy, rd_pool_busy - 1, __ATOMIC_RELEASE);
+      if (rd_pool_busy == 0 && rd_pool_waiting) pthread_cond_signal(&rd_pool_done);
+    }
+  }
   return 0;
-}}
+}
 
 /* jobs[0] on this thread, jobs[1..n_threads-1] on the pool; 0 when the pool is busy */
-static int rd_pool_run(rd_job* jobs, int n_threads) {{
+static int rd_pool_run(rd_job* jobs, int n_threads) {
   pthread_attr_t attr;
   if (pthread_mutex_trylock(&rd_pool_use)) return 0;
   pthread_mutex_lock(&rd_pool_m);
   if (!rd_pool_forked) rd_pool_forked = pthread_atfork(0, 0, rd_pool_child) == 0 ? 1 : -1;
   pthread_attr_init(&attr);
   pthread_attr_setdetachstate(&attr, PTHREAD_CREATE_DETACHED);
-  while (rd_pool_size < n_threads - 1) {{
+  while (rd_pool_size < n_threads - 1) {
     pthread_t th;
     rd_pool_born[rd_pool_size + 1] = rd_pool_gen;
     if (pthread_create(&th, &attr, rd_pool_main, (void*)(long long)(rd_pool_size + 1))) break;
     ++rd_pool_size;
-  }}
+  }
   pthread_attr_destroy(&attr);
-  /* a worker that could not be started: the others do its share (its job stays empty) */
+  /* a worker that could not be started: the others do its share (they take what is left) */
   rd_pool_want = n_threads <= rd_pool_size + 1 ? n_threads : rd_pool_size + 1;
-  rd_pool_busy = 0;
   rd_pool_closed = 0;
   rd_pool_jobs = jobs;
-  ++rd_pool_gen;
-  pthread_cond_broadcast(&rd_pool_go);
+  __atomic_store_n(&rd_pool_gen, rd_pool_gen + 1, __ATOMIC_RELEASE);
+  if (rd_pool_sleepers) pthread_cond_broadcast(&rd_pool_go);
   pthread_mutex_unlock(&rd_pool_m);
-  rd_worker(&jobs[0]);  /* returns when no chunk is left to claim */
+  rd_work(&jobs[0]);  /* returns when no chunk is left to claim */
   pthread_mutex_lock(&rd_pool_m);
   rd_pool_closed = 1;   /* late workers stay out; those inside finish their chunks */
-  while (rd_pool_busy > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
+  if (rd_pool_busy > 0) {  /* their last chunk: a short wait, awake */
+    long long until = rd_now() + RD_SPIN_NS;
+    int i;
+    pthread_mutex_unlock(&rd_pool_m);
+    while (__atomic_load_n(&rd_pool_busy, __ATOMIC_ACQUIRE) > 0 && rd_now() < until)
+      for (i = 0; i < 8; ++i) rd_relax();
+    pthread_mutex_lock(&rd_pool_m);
+    rd_pool_waiting = 1;
+    while (rd_pool_busy > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
+    rd_pool_waiting = 0;
+  }
   rd_pool_jobs = 0;
   pthread_mutex_unlock(&rd_pool_m);
   pthread_mutex_unlock(&rd_pool_use);
   return 1;
-}}
+}
 
-/* Evaluates n samples: input k of sample i at in[k] + i * stride[k] (stride 0 broadcasts one
-   sample), output k at out[k] + i * rd_out_size[k]. Returns the status of the first failing
-   sample (0 when none failed) and stores its index in *first_bad (samples after a failure may
-   be left unevaluated). The calling thread is one of the n_threads workers. */
-CASADI_SYMBOL_EXPORT int rd_batch(long long n, const double* const* in, const long long* stride,
-                                  double* const* out, int n_threads, long long* first_bad) {{
+/* Evaluates n samples of the kernel of table t: input k of sample i at in[k] + i * stride[k]
+   (stride 0 broadcasts one sample), output k at out[k] + i * out_size[k]. Returns the status
+   of the first failing sample (0 when none failed) and stores its index in *first_bad
+   (samples after a failure may be left unevaluated). The calling thread is one of the
+   n_threads workers. */
+RD_EXPORT int rd_t_batch(const rd_table* t, long long n, const double* const* in, const long long* stride,
+                         double* const* out, int n_threads, long long* first_bad) {
   rd_shared sh;
   rd_job jobs[RD_MAX_THREADS];
   pthread_t threads[RD_MAX_THREADS];
-  int t, started[RD_MAX_THREADS], best = -1;
+  int k, started[RD_MAX_THREADS], best = -1;
+  long long n_chunks;
+  if (!rd_t_accepts(t)) return RD_UNSUPPORTED;
   if (n_threads < 1) n_threads = 1;
   if (n_threads > RD_MAX_THREADS) n_threads = RD_MAX_THREADS;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
-  sh.n = n; sh.next = 0; sh.stop_at = n; sh.in = in; sh.stride = stride; sh.out = out; sh.stream = 0;
-#if RD_W > 1
+  sh.t = t; sh.n = n; sh.stop_at.v = n; sh.in = in; sh.stride = stride; sh.out = out;
   /* large results (beyond the caches, not read again soon) of wide rows (a mass matrix, not a
-     torque vector: for short rows the staging costs more than it saves) are streamed to memory */
-  if (RD_STREAMING) {{
-    long long row = 0;
-    int k;
-    for (k = 0; k < RD_NOUT; ++k) row += rd_out_size[k];
-    sh.stream = row >= RD_STREAM_ROW && n * row * 8 >= RD_STREAM_BYTES;
-  }}
-#endif
-  /* about 16 chunks per thread (balance), at least 256 samples (few atomic claims), whole blocks */
-  sh.chunk = n_threads == 1 ? n : n / (16 * n_threads);
+     torque vector: for short rows the staging costs more than it saves) are streamed */
+  sh.stream = t->stream && n * t->row * 8 >= t->stream_bytes;
+  /* about 64 chunks per thread (the last chunk bounds the wait for the slowest thread), at
+     least 256 samples (few claims), whole blocks */
+  sh.chunk = n_threads == 1 ? n : n / (64 * n_threads);
   if (sh.chunk < 256) sh.chunk = 256;
-  sh.chunk = (sh.chunk + RD_W - 1) / RD_W * RD_W;
-  for (t = 0; t < n_threads; ++t) {{ jobs[t].sh = &sh; jobs[t].status = 0; jobs[t].bad = -1; started[t] = 0; }}
-  if (n_threads == 1) rd_worker(&jobs[0]);
-  else if (!rd_pool_run(jobs, n_threads)) {{  /* the pool is busy with another batch: threads of our own */
-    for (t = 1; t < n_threads; ++t) started[t] = pthread_create(&threads[t], 0, rd_worker, &jobs[t]) == 0;
-    rd_worker(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
-    for (t = 1; t < n_threads; ++t) if (started[t]) pthread_join(threads[t], 0);
-  }}
-  for (t = 0; t < n_threads; ++t)
-    if (jobs[t].status && (best < 0 || jobs[t].bad < jobs[best].bad)) best = t;
+  sh.chunk = (sh.chunk + t->lanes - 1) / t->lanes * t->lanes;
+  n_chunks = (n + sh.chunk - 1) / sh.chunk;
+  if (n_threads > n_chunks) n_threads = (int)n_chunks;
+  sh.n_threads = n_threads;
+  for (k = 0; k < n_threads; ++k) {
+    sh.next[k].v = n_chunks * k / n_threads;
+    sh.end[k] = n_chunks * (k + 1) / n_threads;
+    jobs[k].sh = &sh; jobs[k].id = k; jobs[k].status = 0; jobs[k].bad = -1;
+    jobs[k].started = jobs[k].finished = -1; jobs[k].done = 0; started[k] = 0;
+  }
+  sh.t0 = rd_now();
+  if (n_threads == 1) rd_work(&jobs[0]);
+  else if (!rd_pool_run(jobs, n_threads)) {  /* the pool is busy with another batch: threads of our own */
+    for (k = 1; k < n_threads; ++k) started[k] = pthread_create(&threads[k], 0, rd_thread, &jobs[k]) == 0;
+    rd_work(&jobs[0]);  /* the caller works too (a thread that could not be started: the others do its share) */
+    for (k = 1; k < n_threads; ++k) if (started[k]) pthread_join(threads[k], 0);
+  }
+  rd_last[0] = n_threads; rd_last[1] = n;  /* (a concurrent batch may mix its figures in: statistics only) */
+  for (k = 0; k < n_threads; ++k) {
+    rd_last[2 + 3 * k] = jobs[k].started; rd_last[3 + 3 * k] = jobs[k].finished; rd_last[4 + 3 * k] = jobs[k].done;
+  }
+  for (k = 0; k < n_threads; ++k)
+    if (jobs[k].status && (best < 0 || jobs[k].bad < jobs[best].bad)) best = k;
   if (best < 0) return 0;
   if (first_bad) *first_bad = jobs[best].bad;
   return jobs[best].status;
-}}
+}
+
+/* The last batch's threads: out[0] threads, out[1] samples, then per thread the ns from the
+   start of the batch to its first chunk (-1: it took no part) and to its end, and its samples */
+RD_EXPORT int rd_t_last_batch(long long* out, int size) {
+  int k;
+  for (k = 0; k < size && k < 3 * RD_MAX_THREADS + 2; ++k) out[k] = rd_last[k];
+  return (int)rd_last[0];
+}
+
+#ifdef RD_WITH_PYTHON
+/* The Python-object entries (buffer protocol): no pointer extraction in Python. Each is a
+   builtin whose self is a capsule holding the kernel's table. */
+static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {
+  if (PyObject_GetBuffer(o, b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (out ? PyBUF_WRITABLE : 0))) {
+    PyErr_Clear(); return -1;
+  }
+  if ((!out && b->ndim != 1) || b->len != n * (Py_ssize_t)sizeof(double) || !b->format
+      || b->format[0] != 'd' || b->format[1] != 0) { PyBuffer_Release(b); return -1; }
+  return 0;
+}
+
+/* kernel(in_1, ..., in_NIN, out_1, ..., out_NOUT) -> True when evaluated, False when the
+   arguments need the general path (or the evaluation failed: the general path evaluates again
+   and raises the error). Inputs: one sample each (1-d); outputs: one sample each. Called with
+   the GIL held; one sample is too little work to release it. */
+static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  const rd_table* t = (const rd_table*)PyCapsule_GetPointer(self, 0);
+  Py_buffer b[2 * RD_MAX_IO];
+  const double* in[RD_MAX_IO];
+  double* out[RD_MAX_IO];
+  int k, got = 0, status = -1, nin = t->n_in;
+  if (nargs != nin + t->n_out) { Py_RETURN_FALSE; }
+  for (k = 0; k < nargs; ++k) {
+    int is_out = k >= nin;
+    if (rd_buf(args[k], &b[k], is_out ? t->out_size[k - nin] : t->in_size[k], is_out)) goto done;
+    got = k + 1;
+    if (is_out) out[k - nin] = (double*)b[k].buf; else in[k] = (const double*)b[k].buf;
+  }
+  status = t->one(in, out);
+done:
+  for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
+  if (status == 0) { Py_RETURN_TRUE; }
+  Py_RETURN_FALSE;
+}
+
+/* batch(in_1, ..., in_NIN, out_1, ..., out_NOUT, n, threads) -> True when evaluated, False
+   otherwise (arguments that need the general path, or a failed evaluation: the general path
+   evaluates again and raises). Each input is a C-contiguous float64 buffer of one sample
+   (broadcast) or of n samples, each output one of n samples; the GIL is released while the
+   samples are evaluated. */
+static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  const rd_table* t = (const rd_table*)PyCapsule_GetPointer(self, 0);
+  Py_buffer b[2 * RD_MAX_IO];
+  const double* in[RD_MAX_IO];
+  double* out[RD_MAX_IO];
+  long long stride[RD_MAX_IO];
+  long long n, first_bad = -1;
+  int k, got = 0, ok = 0, threads, status = 0, nin = t->n_in, nout = t->n_out;
+  if (nargs != nin + nout + 2) { Py_RETURN_FALSE; }
+  n = PyLong_AsLongLong(args[nin + nout]);
+  threads = (int)PyLong_AsLong(args[nin + nout + 1]);
+  if (PyErr_Occurred()) { PyErr_Clear(); Py_RETURN_FALSE; }
+  for (k = 0; k < nin; ++k) {
+    if (PyObject_GetBuffer(args[k], &b[k], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT)) { PyErr_Clear(); goto done; }
+    got = k + 1;
+    if (!b[k].format || b[k].format[0] != 'd' || b[k].format[1] != 0) goto done;
+    if (b[k].len == t->in_size[k] * (Py_ssize_t)sizeof(double)) stride[k] = 0;
+    else if (b[k].len == n * t->in_size[k] * (Py_ssize_t)sizeof(double)) stride[k] = t->in_size[k];
+    else goto done;
+    in[k] = (const double*)b[k].buf;
+  }
+  for (k = 0; k < nout; ++k) {
+    if (rd_buf(args[nin + k], &b[nin + k], n * t->out_size[k], 1)) goto done;
+    got = nin + k + 1;
+    out[k] = (double*)b[nin + k].buf;
+  }
+  Py_BEGIN_ALLOW_THREADS
+  status = rd_t_batch(t, n, in, stride, out, threads, &first_bad);
+  Py_END_ALLOW_THREADS
+  ok = status == 0;
+done:
+  for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
+  if (!ok) { Py_RETURN_FALSE; }
+  Py_RETURN_TRUE;
+}
+
+static PyMethodDef rd_py_call_def = {"rd_call", (PyCFunction)(void (*)(void))rd_py_call, METH_FASTCALL,
+                                     "robodyn kernel single call"};
+static PyMethodDef rd_py_batch_def = {"rd_batch", (PyCFunction)(void (*)(void))rd_py_batch, METH_FASTCALL,
+                                      "robodyn kernel batch call"};
+
+static PyObject* rd_py_entry(PyMethodDef* def, const rd_table* t) {
+  PyObject *cap, *fn;
+  if (!rd_t_accepts(t)) { PyErr_SetString(PyExc_ValueError, "robodyn: a kernel table this driver cannot run"); return 0; }
+  cap = PyCapsule_New((void*)t, 0, 0);
+  if (!cap) return 0;
+  fn = PyCFunction_New(def, cap);
+  Py_DECREF(cap);
+  return fn;
+}
+
+/* Python callables for the single-call and the batch path of a kernel (through ctypes.PyDLL) */
+RD_EXPORT PyObject* rd_py_call_entry(const rd_table* t) { return rd_py_entry(&rd_py_call_def, t); }
+RD_EXPORT PyObject* rd_py_batch_entry(const rd_table* t) { return rd_py_entry(&rd_py_batch_def, t); }
+#endif
 """
+#: how long a worker stays awake after a batch (:data:`_SHIM`), in ns
+SPIN_NS = 100_000
 
 
 @lru_cache(maxsize=None)
@@ -497,6 +661,7 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
         raise KernelBuildError(f"kernel {fn.name()}: needs at least one input and one output")
     driver = _DRIVER.format(
         fn=fn.name(), n_in=fn.n_in(), n_out=fn.n_out(), stream_bytes=STREAM_BYTES, stream_row=STREAM_ROW,
+        row=sum(fn.nnz_out(k) for k in range(fn.n_out())),
         in_sizes=", ".join(str(fn.nnz_in(k)) for k in range(fn.n_in())),
         out_sizes=", ".join(str(fn.nnz_out(k)) for k in range(fn.n_out())),
     )
@@ -584,13 +749,39 @@ static int {fn}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casa
 
 
 def _flags(source_size: int = 0, level: str | None = None) -> list[str]:
+    """Compiler flags of a kernel library (plain C: no ``Python.h``, see :data:`_SHIM`)."""
     flags = list(CFLAGS) + list(_simd.level_flags(_simd.cpu_level() if level is None else level))
     if source_size > _LARGE_SOURCE:
         flags[flags.index("-O2")] = "-O1"
+    return flags
+
+
+def _shim_flags() -> list[str]:
+    """Compiler flags of the shared driver: the baseline of the machine (no ``-march``: the
+    driver's loops are not where the time goes), with ``Python.h`` where it is found."""
+    flags = [f for f in CFLAGS if f != "-ffp-contract=fast"]
     py_inc = python_include()
     if py_inc is not None:
         flags += ["-DRD_WITH_PYTHON", "-I" + py_inc]
     return flags
+
+
+def shim_source() -> str:
+    """C source of the shared driver (:data:`_SHIM`)."""
+    return _SHIM.replace("@SPIN_NS@", str(SPIN_NS)).replace("@LEVEL_MARK@", _LEVEL_MARK + _SHIM_LEVEL)
+
+
+_SHIM_LEVEL = "baseline"  # the shared driver's CPU level: the lowest of every family
+
+
+def shim_name() -> str:
+    """File name of the shared driver: a hash of its source, the compiler, its flags, the
+    machine and Python (whose headers its Python-object entries are compiled against)."""
+    cc = compiler()
+    key = hashlib.sha256(
+        "\0".join([shim_source(), cc[1] if cc else "none", " ".join(_shim_flags()), _machine_tag(), sys.version]).encode()
+    ).hexdigest()[:32]
+    return f"robodyn_shim_{key}.so"
 
 
 def library_name(name: str, fingerprint: str) -> str:
@@ -817,7 +1008,10 @@ def _user_stacklevel() -> int:
 def find_library(name: str, fingerprint: str) -> tuple[Path | None, list[tuple[Path, str]]]:
     """A cached library of kernel ``name`` that matches its record (or ``None``), and the
     damaged candidates met on the way, each with what is wrong with it."""
-    file = library_name(name, fingerprint)
+    return _find(library_name(name, fingerprint))
+
+
+def _find(file: str) -> tuple[Path | None, list[tuple[Path, str]]]:
     damaged = []
     for folder in _folders.read_folders():
         path = folder / file
@@ -849,6 +1043,7 @@ def kernel_library(
     ``extra_driver`` is C text appended to its source (:func:`c_source`).
     A cached library is checked against its integrity record before it is loaded; a damaged
     one (and one the loader refuses) is rebuilt after one :class:`robodyn.KernelCacheWarning`.
+    The shared driver that runs it (:func:`shim`) is loaded (or built) first.
 
     Raises
     ------
@@ -859,10 +1054,21 @@ def kernel_library(
     """
     if compiler() is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    path, damaged = find_library(name, fingerprint)
+    accepts = shim()[0].rd_t_accepts
+    return _load_or_build(
+        library_name(name, fingerprint), name,
+        lambda: compile_library(name, fingerprint, make_function, extra_driver=extra_driver),
+        lambda path: _dlopen(path, accepts),
+    )
+
+
+def _load_or_build(file: str, name: str, build: Callable[[], Path], load: Callable[[Path], object]) -> Any:
+    """``load`` of the intact cached ``file``, else of the one ``build`` makes (one warning
+    when a damaged one is replaced)."""
+    path, damaged = _find(file)
     if path is not None:
         try:
-            return _dlopen(path)
+            return load(path)
         except OSError as exc:
             damaged.append((path, f"the loader refuses it: {exc}"))
     if damaged:
@@ -871,14 +1077,82 @@ def kernel_library(
             KernelCacheWarning(f"robodyn: the cached kernel library {where} is damaged ({why}); rebuilding it"),
             stacklevel=_user_stacklevel(),
         )
-    fresh = compile_library(name, fingerprint, make_function, extra_driver=extra_driver)
+    fresh = build()
     try:
-        return _dlopen(fresh)
+        return load(fresh)
     except OSError as exc:
         raise KernelBuildError(
             f"kernel {name}: the freshly compiled library {fresh} cannot be loaded ({exc}); if its "
             "folder is on a file system mounted noexec, set ROBODYN_CACHE_DIR to another folder"
         ) from None
+
+
+_shim_lock = threading.Lock()
+_shims: dict[str, tuple[ctypes.CDLL, ctypes.PyDLL]] = {}
+
+
+def shim() -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+    """The shared driver (:data:`_SHIM`), loaded without and with the GIL: from the cache, else
+    compiled there (once per compiler, Python and machine; a fraction of a second).
+
+    Raises
+    ------
+    KernelBuildError
+        As :func:`kernel_library`.
+    """
+    file = shim_name()
+    got = _shims.get(file)
+    if got is not None:
+        return got
+    with _shim_lock:
+        got = _shims.get(file)
+        if got is None:
+            got = _load_or_build(file, "robodyn_shim (the shared driver)", lambda: _compile_shim(file), _dlopen_shim)
+            _shims[file] = got
+    return got
+
+
+def _compile_shim(file: str) -> Path:
+    cc = compiler()
+    if cc is None:
+        raise KernelBuildError("no C compiler found (set CC or install gcc)")
+    src = shim_source()
+    for _ in range(3):  # as compile_library
+        folder = _folders.write_folder()
+        try:
+            return _compile_into(folder, file, "robodyn_shim", src, cc, _shim_flags(), _SHIM_LEVEL)
+        except OSError as exc:
+            _folders.mark_unusable(folder, _describe(folder, exc))
+    raise _NoWritableFolder("the shared kernel driver: no folder could be written")  # pragma: no cover
+
+
+def _dlopen_shim(path: Path) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+    lib = ctypes.CDLL(str(path))
+    try:
+        for nm in ("rd_t_accepts", "rd_t_single", "rd_t_batch", "rd_t_last_batch"):
+            getattr(lib, nm)
+    except AttributeError as exc:
+        raise OSError(f"not the robodyn kernel driver: {exc}") from None
+    lib.rd_t_accepts.argtypes = [ctypes.c_void_p]
+    lib.rd_t_accepts.restype = ctypes.c_int
+    lib.rd_t_last_batch.argtypes = [ctypes.c_void_p, ctypes.c_int]
+    lib.rd_t_last_batch.restype = ctypes.c_int
+    return lib, ctypes.PyDLL(str(path))
+
+
+def last_batch() -> tuple[tuple[float, float, int], ...]:
+    """How the threads shared the process's last batch: per thread (the caller first), the
+    seconds from the start of the batch to its first chunk (``nan``: it took no part, e.g. a
+    worker kept off the CPU until the others had finished) and to its end, and its samples."""
+    lib = shim()[0]
+    buf = (ctypes.c_longlong * (3 * 64 + 2))()
+    n_threads = lib.rd_t_last_batch(buf, len(buf))
+    rows = []
+    for k in range(n_threads):
+        started, finished, done = buf[2 + 3 * k], buf[3 + 3 * k], buf[4 + 3 * k]
+        rows.append((started * 1e-9 if started >= 0 else float("nan"),
+                     finished * 1e-9 if finished >= 0 else float("nan"), int(done)))
+    return tuple(rows)
 
 
 def compile_library(
@@ -946,11 +1220,16 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
     return lib_path
 
 
-def _dlopen(path: Path) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
-    """Load a kernel library twice: without the GIL (batches) and with it (Python-object entry)."""
+def _dlopen(path: Path, accepts: Any = None) -> tuple[ctypes.CDLL, ctypes.PyDLL]:
+    """Load a kernel library twice: without the GIL (batches) and with it (Python-object
+    entries); ``OSError`` when it has no table the shared driver runs (``accepts``)."""
     lib = ctypes.CDLL(str(path))
     try:
-        lib.rd_single, lib.rd_batch
+        table = lib.rd_kernel_table
     except AttributeError as exc:
         raise OSError(f"not a robodyn kernel library: {exc}") from None
+    table.argtypes = []
+    table.restype = ctypes.c_void_p
+    if accepts is not None and not accepts(table()):
+        raise OSError("its entry table is not one the shared driver runs (another robodyn version?)")
     return lib, ctypes.PyDLL(str(path))

@@ -11,6 +11,7 @@ non-finite inputs propagate to the result, unchecked: garbage in is the caller's
 from __future__ import annotations
 
 import ctypes
+import functools
 import logging
 import math
 import operator
@@ -46,8 +47,9 @@ def _free_refs() -> int:
 
 _FREE_REFS = _free_refs()
 
-# status codes of the compiled driver (rd_single, rd_batch; see robodyn.kernels.build)
-_OK, _FAILED, _NO_MEMORY, _NONFINITE = 0, 1, -1, 2
+# status codes of the compiled driver (rd_t_single, rd_t_batch of the shared driver; see
+# robodyn.kernels.build)
+_OK, _FAILED, _NONFINITE = 0, 1, 2
 
 
 def check_threads(threads: object, *, name: str = "threads") -> int:
@@ -143,28 +145,34 @@ class Kernel:
         self._fast_batch = None
         if backend == "compiled":
             assert libs is not None
-            lib, pylib = libs
+            from robodyn.kernels.build import shim  # the shared driver that runs every kernel library
+
+            lib, _ = libs
             self._libs = libs
-            single = lib.rd_single
-            single.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+            driver, pydriver = shim()
+            get_table = lib.rd_kernel_table
+            get_table.argtypes = []
+            get_table.restype = ctypes.c_void_p
+            table = get_table()
+            self._table = table
+            single = driver.rd_t_single
+            single.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
             single.restype = ctypes.c_int
-            batch = lib.rd_batch
+            batch = driver.rd_t_batch
             batch.argtypes = [
-                ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
+                ctypes.c_void_p, ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
                 ctypes.POINTER(ctypes.c_longlong),
             ]
             batch.restype = ctypes.c_int
-            self._single = single
-            self._batch = batch
-            if hasattr(pylib, "rd_py_function"):
-                make = pylib.rd_py_function
-                make.argtypes = []
-                make.restype = ctypes.py_object
-                self._fast = make()  # a builtin (METH_FASTCALL) taking (*inputs, *outputs) -> bool
-                make_batch = pylib.rd_py_batch_function
-                make_batch.argtypes = []
-                make_batch.restype = ctypes.py_object
-                self._fast_batch = make_batch()  # (*inputs, *outputs, n, threads) -> bool
+            self._single = functools.partial(single, table)
+            self._batch = functools.partial(batch, table)
+            if hasattr(pydriver, "rd_py_call_entry"):
+                for nm in ("rd_py_call_entry", "rd_py_batch_entry"):
+                    entry = getattr(pydriver, nm)
+                    entry.argtypes = [ctypes.c_void_p]
+                    entry.restype = ctypes.py_object
+                self._fast = pydriver.rd_py_call_entry(table)  # a builtin (METH_FASTCALL): (*inputs, *outputs) -> bool
+                self._fast_batch = pydriver.rd_py_batch_entry(table)  # (*inputs, *outputs, n, threads) -> bool
         elif backend == "casadi":
             if fn is None:
                 raise ArgumentError("the casadi backend needs the function (fn=)")
@@ -369,8 +377,6 @@ class Kernel:
         if index is not None and batch_shape is not None:
             at = index if len(batch_shape) == 1 else tuple(int(i) for i in np.unravel_index(index, batch_shape))
             where = f" in sample {at} of a batch of shape {batch_shape}"
-        if status == _NO_MEMORY:
-            raise MemoryError(f"{self.name}: no memory for the kernel's work arrays{where}")
         if status != _NONFINITE:
             raise RobodynError(f"{self.name}: the compiled kernel failed (status {status}){where}")
         inputs = ", ".join(f"{nm} = {np.asarray(a).tolist()}" for nm, a in zip(self.in_names, sample))
