@@ -11,13 +11,13 @@ from __future__ import annotations
 import collections
 import functools
 import hashlib
+import heapq
 import logging
 import os
 import threading
 import time
 import warnings
 import weakref
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import casadi as ca
@@ -251,6 +251,11 @@ class _KernelSet:
         """Build (compile or load from the cache) the named kernels, by default those of this
         object's methods, in parallel.
 
+        The graphs (Python, one at a time) are built on this thread while the compilers run:
+        each kernel goes to the ``workers`` compiling threads (default: the CPU count) as soon as
+        its graph exists, and a free thread takes the largest kernel waiting (the last one to
+        finish is then a small one, not a derivative kernel started when the others are done).
+
         Raises
         ------
         ArgumentError
@@ -260,18 +265,63 @@ class _KernelSet:
             names = tuple(nm for nm in self.kernel_names if self._registry[nm].group in self._groups)
         else:
             names = tuple(self._check_name(nm) for nm in names)
+        if workers is not None:
+            workers = check_threads(workers, name="workers")
         if self.backend == "compiled":
-            missing = [nm for nm in names if not _build.is_cached(f"rd_{nm}", self.fingerprint)]
+            missing = [nm for nm in names if nm not in self._kernels and not _build.is_cached(f"rd_{nm}", self.fingerprint)]
         else:
-            missing = list(names)
-        for nm in missing:  # graph construction is Python-bound: do it first, serially
-            self._flat_function(nm)
-        # the largest compilations first (longest processing time first): the last one to
-        # finish is then a small one, not a derivative kernel started when the others are done
-        size = {nm: self._flat_function(nm).n_instructions() for nm in missing}
-        order = sorted(names, key=lambda nm: -size.get(nm, 0))
-        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
-            list(ex.map(self.kernel, order))
+            missing = [nm for nm in names if nm not in self._kernels]
+        missing_set = set(missing)
+        ready = [nm for nm in names if nm not in missing_set]
+        if self.backend == "compiled" and missing:
+            _build.shim()  # the shared driver first (every kernel library runs through it)
+        waiting: list[tuple[int, int, str]] = []  # (-instructions, order, name): a heap
+        cond = threading.Condition()
+        state = {"produced": False, "error": None}
+
+        def compile_loop() -> None:
+            while True:
+                with cond:
+                    while not waiting and not state["produced"] and state["error"] is None:
+                        cond.wait()
+                    if state["error"] is not None or not waiting:
+                        return
+                    _, _, nm = heapq.heappop(waiting)
+                try:
+                    self.kernel(nm)
+                except BaseException as exc:  # noqa: BLE001 - re-raised on the calling thread
+                    with cond:
+                        if state["error"] is None:
+                            state["error"] = exc
+                        cond.notify_all()
+                    return
+
+        n_workers = min(workers or os.cpu_count() or 1, max(1, len(missing)))
+        threads = [threading.Thread(target=compile_loop, name=f"robodyn-build-{k}", daemon=True) for k in range(n_workers)]
+        for t in threads:
+            t.start()
+        try:
+            for order, nm in enumerate(missing):  # graph construction is Python-bound: here, one at a time
+                fn = self._flat_function(nm)
+                with cond:
+                    if state["error"] is not None:
+                        break
+                    heapq.heappush(waiting, (-fn.n_instructions(), order, nm))
+                    cond.notify()
+        except BaseException as exc:  # noqa: BLE001
+            with cond:
+                if state["error"] is None:
+                    state["error"] = exc
+        finally:
+            with cond:
+                state["produced"] = True
+                cond.notify_all()
+            for t in threads:
+                t.join()
+        if state["error"] is not None:
+            raise state["error"]
+        for nm in ready:  # cached (or built already): loading is quick
+            self.kernel(nm)
         return self
 
 
