@@ -26,6 +26,7 @@ import os
 import platform
 import random
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -226,33 +227,9 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
     Q, V, A = (rng.uniform(-1.0, 1.0, size=(n_batch, n)) for _ in range(3))
     rows: list[tuple[str, str, float | None, str]] = []
 
-    # build from an empty cache, then load from it
-    with tempfile.TemporaryDirectory() as tmp:
-        old = os.environ.get("ROBODYN_CACHE_DIR")
-        os.environ["ROBODYN_CACHE_DIR"] = tmp
-        per_kernel = _KernelTimes()
-        logger = logging.getLogger("robodyn.kernels.dynamics")
-        level = logger.level
-        logger.addHandler(per_kernel)
-        logger.setLevel(logging.INFO)
-        t0 = time.perf_counter()
-        try:
-            rd.Dynamics(robot).build()
-        finally:
-            logger.removeHandler(per_kernel)
-            logger.setLevel(level)
-        t_build = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        rd.Dynamics(robot).build()
-        t_load = time.perf_counter() - t0
-        if old is None:
-            del os.environ["ROBODYN_CACHE_DIR"]
-        else:
-            os.environ["ROBODYN_CACHE_DIR"] = old
-    rows.append(("build", "robodyn, all kernels, empty cache (s)", t_build, ""))
-    rows.append(("build", "robodyn, all kernels, from cache (s)", t_load, ""))
-    for nm, t in sorted(per_kernel.times.items(), key=lambda kv: -kv[1]):
-        rows.append(("build", f"{nm} (s, its own compilation, 2 in parallel)", t, ""))
+    # build from an empty cache (the shared driver included), then load from it
+    build_rows, _ = bench_build(robot)
+    rows += build_rows
 
     dyn1 = rd.dynamics(robot, threads=1)
     dyn2 = rd.dynamics(robot, threads=2)
@@ -359,6 +336,213 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
     return rows
 
 
+def bench_build(robot) -> tuple[list[tuple[str, str, float | None, str]], dict[str, float]]:
+    """Build every kernel of ``robot`` from an empty cache (shared driver included) and load
+    them again from it: the wall time, the compilers' CPU seconds (user + system of the child
+    processes: repeatable under load, unlike the wall time) and each kernel's own time."""
+    from robodyn.kernels import build as _build
+
+    rows: list[tuple[str, str, float | None, str]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        old = os.environ.get("ROBODYN_CACHE_DIR")
+        os.environ["ROBODYN_CACHE_DIR"] = tmp
+        _build._shims.clear()  # the shared driver too is built in the empty folder
+        per_kernel = _KernelTimes()
+        logger = logging.getLogger("robodyn.kernels.dynamics")
+        level = logger.level
+        logger.addHandler(per_kernel)
+        logger.setLevel(logging.INFO)
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        c0 = time.process_time()
+        t0 = time.perf_counter()
+        try:
+            rd.Dynamics(robot).build()
+        finally:
+            logger.removeHandler(per_kernel)
+            logger.setLevel(level)
+        t_build = time.perf_counter() - t0
+        c_python = time.process_time() - c0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        rd.Dynamics(robot).build()
+        t_load = time.perf_counter() - t0
+        if old is None:
+            del os.environ["ROBODYN_CACHE_DIR"]
+        else:
+            os.environ["ROBODYN_CACHE_DIR"] = old
+        _build._shims.clear()
+    cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
+    n_kernels = len(per_kernel.times)
+    rows.append(("build", f"robodyn, all {n_kernels} kernels, empty cache (s, wall)", t_build, ""))
+    rows.append(("build", "  the compilers' CPU time (s, all processes)", cpu, ""))
+    rows.append(("build", "  robodyn's own CPU time (s, graphs and sources, Python)", c_python, ""))
+    rows.append(("build", "robodyn, all kernels, from cache (s)", t_load, ""))
+    for nm, t in sorted(per_kernel.times.items(), key=lambda kv: -kv[1]):
+        rows.append(("build", f"{nm} (s, its own compilation, 2 in parallel)", t, ""))
+    return rows, {"wall": t_build, "cpu": cpu, "python": c_python, "load": t_load}
+
+
+# ---------------------------------------------------------------------------- threads, bandwidth
+BANDWIDTH_C = r"""
+/* Bandwidth of one and of two threads on a buffer of N doubles in all (each thread its half):
+   plain writes (the lines are read for ownership first), streaming (non-temporal) writes,
+   reads, copies (read + write). Prints "NAME_THREADS GB/s", best of REPS passes. */
+#define _GNU_SOURCE
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+
+typedef struct { double* a; double* b; size_t n; int op; double sink; } job;
+static pthread_barrier_t bar;
+static int reps;
+
+static void run(job* j) {
+  double* a = j->a; double* b = j->b; size_t n = j->n, i;
+  switch (j->op) {
+  case 0: for (i = 0; i < n; ++i) a[i] = 1.5; break;
+  case 1:
+#if defined(__AVX512F__)
+    for (i = 0; i + 8 <= n; i += 8) _mm512_stream_pd(a + i, _mm512_set1_pd(2.5));
+#elif defined(__AVX__)
+    for (i = 0; i + 4 <= n; i += 4) _mm256_stream_pd(a + i, _mm256_set1_pd(2.5));
+#elif defined(__x86_64__)
+    for (i = 0; i + 2 <= n; i += 2) _mm_stream_pd(a + i, _mm_set1_pd(2.5));
+#else
+    for (i = 0; i < n; ++i) a[i] = 2.5;
+#endif
+#if defined(__x86_64__)
+    _mm_sfence();
+#endif
+    break;
+  case 2: { double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (i = 0; i + 4 <= n; i += 4) { s0 += a[i]; s1 += a[i + 1]; s2 += a[i + 2]; s3 += a[i + 3]; }
+    j->sink = s0 + s1 + s2 + s3; break; }
+  case 3: memcpy(b, a, n * sizeof(double)); break;
+  }
+}
+
+static void* worker(void* p) {
+  int r;
+  for (r = 0; r < reps; ++r) { pthread_barrier_wait(&bar); run((job*)p); pthread_barrier_wait(&bar); }
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  size_t n = argc > 1 ? (size_t)atoll(argv[1]) : (size_t)1 << 25;
+  double* a = aligned_alloc(64, n * 8 + 64);
+  double* b = aligned_alloc(64, n * 8 + 64);
+  const char* names[4] = {"write", "stream_write", "read", "copy"};
+  const double per[4] = {1, 1, 1, 2};
+  job jobs[2];
+  int threads, op, r, t;
+  reps = argc > 2 ? atoi(argv[2]) : 5;
+  memset(a, 0, n * 8); memset(b, 0, n * 8);
+  for (threads = 1; threads <= 2; ++threads)
+    for (op = 0; op < 4; ++op) {
+      pthread_t th;
+      double best = 1e30;
+      for (t = 0; t < threads; ++t) {
+        jobs[t].a = a + t * (n / threads); jobs[t].b = b + t * (n / threads); jobs[t].n = n / threads; jobs[t].op = op;
+      }
+      pthread_barrier_init(&bar, 0, threads);
+      if (threads == 2) pthread_create(&th, 0, worker, &jobs[1]);
+      for (r = 0; r < reps; ++r) {
+        double t0, dt;
+        pthread_barrier_wait(&bar); t0 = now(); run(&jobs[0]); pthread_barrier_wait(&bar);
+        dt = now() - t0;
+        if (dt < best) best = dt;
+      }
+      if (threads == 2) pthread_join(th, 0);
+      pthread_barrier_destroy(&bar);
+      printf("%s_%d %.3f\n", names[op], threads, per[op] * (double)(n / threads * threads) * 8 / best / 1e9);
+    }
+  return jobs[0].sink == 42.0;
+}
+"""
+
+
+def bandwidth_limits(folder: Path) -> dict[str, dict[str, float]]:
+    """GB/s of one and two threads (``write_1``, ``stream_write_2``, ``read_1``, ``copy_2``...)
+    on a buffer far beyond the caches (``memory``, 256 MiB) and on one of the working set of a
+    10^5-sample inverse dynamics (``batch``, 24 MiB: inputs and outputs of the Panda); empty
+    without a C compiler."""
+    cc = shutil.which(os.environ.get("CC", "cc"))
+    if cc is None:
+        return {}
+    src, exe = folder / "bandwidth.c", folder / "bandwidth"
+    src.write_text(BANDWIDTH_C)
+    flags = ["-O2", "-march=native"] if platform.machine() in ("x86_64", "AMD64") else ["-O2"]
+    if subprocess.run([cc, *flags, "-pthread", str(src), "-o", str(exe)], capture_output=True, check=False).returncode:
+        return {}
+    out = {}
+    for label, n, reps in (("memory", 1 << 25, 5), ("batch", 3 << 20, 21)):
+        text = subprocess.run([str(exe), str(n), str(reps)], capture_output=True, text=True, check=True).stdout
+        out[label] = {k: float(v) for k, v in (line.split() for line in text.strip().splitlines())}
+    return out
+
+
+def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
+                   algos=("inverse_dynamics", "mass_matrix", "forward_dynamics")) -> list[dict]:
+    """2 threads against 1 for each kernel and batch size, ``out=`` preallocated, medians of
+    interleaved repeats; with the shared driver's record of each 2-thread batch (when the
+    worker began, its share of the samples) and the bytes each sample moves."""
+    from robodyn.kernels.build import last_batch
+
+    dyn1, dyn2 = rd.dynamics(robot, threads=1), rd.dynamics(robot, threads=2)
+    rng = np.random.default_rng(1)
+    results = []
+    for n_batch in sizes:
+        X = [rng.uniform(-1.0, 1.0, size=(n_batch, robot.n)) for _ in range(3)]
+        for algo in algos:
+            k1, k2 = dyn1.kernel(algo), dyn2.kernel(algo)
+            args = X[:k1.n_in]
+            o1, o2 = k1(*args), k2(*args)
+            records: list = []
+
+            def two(k2=k2, args=args, o2=o2):
+                k2(*args, out=o2)
+                records.append(last_batch())
+
+            t1, t2 = interleaved_medians([lambda k1=k1, args=args, o1=o1: k1(*args, out=o1), two], repeats)
+            records = [r for r in records if len(r) == 2]
+            late = [r[1][0] for r in records if r[1][0] == r[1][0]]
+            n_bytes = 8 * (sum(k1.in_size) + sum(k1.out_sizes))
+            results.append({
+                "algo": algo, "n": n_batch, "one": t1 / n_batch, "two": t2 / n_batch, "ratio": t1 / t2,
+                "bytes": n_bytes, "worker_start": statistics.median(late) if late else float("nan"),
+                "worker_share": statistics.median([r[1][2] / n_batch for r in records]) if records else float("nan"),
+                "worker_absent": sum(1 for r in records if r[1][0] != r[1][0]), "calls": len(records),
+            })
+    return results
+
+
+def print_threads(name: str, results: list[dict], bw: dict[str, dict[str, float]]) -> None:
+    print(f"\n## {name}: thread scaling (2 threads / 1 thread, `out=` given, medians; load average "
+          f"{os.getloadavg()[0]:.1f})\n")
+    print("| kernel | batch | 1 thread | 2 threads | ratio | bytes per sample | GB/s at 2 threads | "
+          "worker started after (median) | worker's share | calls without the worker |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for r in results:
+        gbs = r["bytes"] / r["two"] / 1e9
+        print(f"| {r['algo']} | {r['n']} | {fmt_time(r['one'])} | {fmt_time(r['two'])} | {r['ratio']:.2f}× | "
+              f"{r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
+              f"{r['worker_absent']}/{r['calls']} |")
+    if bw:
+        m, b = bw["memory"], bw["batch"]
+        print(f"\nmachine limits: memory (256 MiB) read {m['read_1']:.1f} / {m['read_2']:.1f} GB/s (1 / 2 threads), "
+              f"streaming write {m['stream_write_1']:.1f} / {m['stream_write_2']:.1f}, write {m['write_1']:.1f} / "
+              f"{m['write_2']:.1f}, copy {m['copy_1']:.1f} / {m['copy_2']:.1f}; a batch's working set (24 MiB) read "
+              f"{b['read_1']:.1f} / {b['read_2']:.1f}, write {b['write_1']:.1f} / {b['write_2']:.1f}, copy "
+              f"{b['copy_1']:.1f} / {b['copy_2']:.1f}")
+
+
 def fmt_time(t: float | None) -> str:
     if t is None:
         return "—"
@@ -373,23 +557,44 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--batch", type=int, default=100_000)
     ap.add_argument("--loop", type=int, default=5_000)
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--only", choices=("all", "threads", "build"), default="all",
+                    help="threads: the machine's bandwidth and the thread scaling only (no peers); "
+                         "build: the build from an empty cache only")
+    ap.add_argument("--thread-repeats", type=int, default=21, help="repeats of the thread-scaling table")
     args = ap.parse_args(argv)
     from robodyn.kernels.simd import cpu_level
 
     with tempfile.TemporaryDirectory() as tmp:
+        print(f"# robodyn {rd.__version__} benchmark — {time.strftime('%Y-%m-%d %H:%M')} — "
+              f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+              f"kernels at CPU level {cpu_level()}; medians of {args.repeats} repeats; load average "
+              f"{os.getloadavg()[0]:.1f}")
+        if args.only == "build":
+            for name in args.robots:
+                robot = rd.Robot.from_urdf(erd(ROBOTS[name][0]), tip=ROBOTS[name][1])
+                rows, _ = bench_build(robot)
+                print(f"\n## {name}: build (load average {os.getloadavg()[0]:.1f})\n")
+                for _, impl, t, _ in rows:
+                    print(f"| {impl} | {t:.2f} |")
+            return 0
+        bw = bandwidth_limits(Path(tmp))
+        if args.only == "threads":
+            for name in args.robots:
+                robot = rd.Robot.from_urdf(erd(ROBOTS[name][0]), tip=ROBOTS[name][1])
+                print_threads(name, thread_scaling(robot, repeats=args.thread_repeats), bw)
+            return 0
         native, native_note = build_native(Path(tmp))
         limits = machine_limits(native)
-        print(f"# robodyn {rd.__version__} benchmark — {time.strftime('%Y-%m-%d')} — {platform.processor() or platform.machine()}, "
-              f"{os.cpu_count()} CPUs, Python {platform.python_version()}, kernels at CPU level {cpu_level()}; "
-              f"medians of {args.repeats} repeats; load average {os.getloadavg()[0]:.1f}")
         if limits:
             print(f"# machine limits (one core): {limits['fma_per_ns']:.2f} vector FMA/ns of {int(limits['lanes'])} "
-                  f"lanes = {2 * limits['fma_per_ns'] * limits['lanes']:.1f} GFLOP/s; streaming writes "
+                  f"lanes = {2 * limits['fma_per_ns'] * limits['lanes']:.1f} GFLOP/s; plain writes "
                   f"{limits['write_gbs']:.1f} GB/s, copy {limits['copy_gbs']:.1f} GB/s (read + write)")
         else:
             print(f"# Pinocchio C++ and the machine limits: {native_note}")
         for name in args.robots:
             _print_robot(name, bench_robot(name, args.batch, args.loop, args.repeats, native, native_note, limits))
+            robot = rd.Robot.from_urdf(erd(ROBOTS[name][0]), tip=ROBOTS[name][1])
+            print_threads(name, thread_scaling(robot, repeats=args.thread_repeats), bw)
     return 0
 
 

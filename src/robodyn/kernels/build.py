@@ -206,6 +206,19 @@ static void rd_relax(void) {
 #endif
 }
 
+/* The pool's mutex is held for a few instructions at a time: a thread that finds it taken
+   spins a little (RD_LOCK_SPINS polls) before it sleeps, since being woken from a futex costs
+   more than the whole wait (scheduler latency) */
+#define RD_LOCK_SPINS 2000
+static void rd_lock(pthread_mutex_t* m) {
+  int i;
+  for (i = 0; i < RD_LOCK_SPINS; ++i) {
+    if (!pthread_mutex_trylock(m)) return;
+    rd_relax();
+  }
+  pthread_mutex_lock(m);
+}
+
 /* 1 when this driver can run the kernel of table t */
 RD_EXPORT int rd_t_accepts(const rd_table* t) {
   return t && t->abi == RD_TABLE_ABI && t->n_in >= 1 && t->n_in <= RD_MAX_IO && t->n_out >= 1
@@ -367,7 +380,7 @@ static void rd_pool_child(void) {  /* after fork: no workers in the child */
 static void* rd_pool_main(void* p) {
   int id = (int)(long long)p;
   long long seen;
-  pthread_mutex_lock(&rd_pool_m);
+  rd_lock(&rd_pool_m);
   seen = rd_pool_born[id];  /* a batch handed out after its start is one it takes part in */
   for (;;) {
     if (rd_pool_gen == seen) {
@@ -376,7 +389,7 @@ static void* rd_pool_main(void* p) {
       pthread_mutex_unlock(&rd_pool_m);
       while (__atomic_load_n(&rd_pool_gen, __ATOMIC_ACQUIRE) == seen && rd_now() < until)
         for (i = 0; i < 8; ++i) rd_relax();
-      pthread_mutex_lock(&rd_pool_m);
+      rd_lock(&rd_pool_m);
       while (rd_pool_gen == seen) {
         ++rd_pool_sleepers;
         pthread_cond_wait(&rd_pool_go, &rd_pool_m);
@@ -392,7 +405,7 @@ static void* rd_pool_main(void* p) {
       __atomic_store_n(&rd_pool_busy, rd_pool_busy + 1, __ATOMIC_RELAXED);
       pthread_mutex_unlock(&rd_pool_m);
       rd_work(job);
-      pthread_mutex_lock(&rd_pool_m);
+      rd_lock(&rd_pool_m);
       __atomic_store_n(&rd_pool_busy, rd_pool_busy - 1, __ATOMIC_RELEASE);
       if (rd_pool_busy == 0 && rd_pool_waiting) pthread_cond_signal(&rd_pool_done);
     }
@@ -404,7 +417,7 @@ static void* rd_pool_main(void* p) {
 static int rd_pool_run(rd_job* jobs, int n_threads) {
   pthread_attr_t attr;
   if (pthread_mutex_trylock(&rd_pool_use)) return 0;
-  pthread_mutex_lock(&rd_pool_m);
+  rd_lock(&rd_pool_m);
   if (!rd_pool_forked) rd_pool_forked = pthread_atfork(0, 0, rd_pool_child) == 0 ? 1 : -1;
   pthread_attr_init(&attr);
   pthread_attr_setdetachstate(&attr, PTHREAD_CREATE_DETACHED);
@@ -423,7 +436,7 @@ static int rd_pool_run(rd_job* jobs, int n_threads) {
   if (rd_pool_sleepers) pthread_cond_broadcast(&rd_pool_go);
   pthread_mutex_unlock(&rd_pool_m);
   rd_work(&jobs[0]);  /* returns when no chunk is left to claim */
-  pthread_mutex_lock(&rd_pool_m);
+  rd_lock(&rd_pool_m);
   rd_pool_closed = 1;   /* late workers stay out; those inside finish their chunks */
   if (rd_pool_busy > 0) {  /* their last chunk: a short wait, awake */
     long long until = rd_now() + RD_SPIN_NS;
@@ -431,7 +444,7 @@ static int rd_pool_run(rd_job* jobs, int n_threads) {
     pthread_mutex_unlock(&rd_pool_m);
     while (__atomic_load_n(&rd_pool_busy, __ATOMIC_ACQUIRE) > 0 && rd_now() < until)
       for (i = 0; i < 8; ++i) rd_relax();
-    pthread_mutex_lock(&rd_pool_m);
+    rd_lock(&rd_pool_m);
     rd_pool_waiting = 1;
     while (rd_pool_busy > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
     rd_pool_waiting = 0;
