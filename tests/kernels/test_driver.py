@@ -175,7 +175,7 @@ def test_a_function_without_outputs_is_refused():
 
 
 def test_ctypes_entries_without_the_python_object_entries(probe, rng):
-    """Where Python.h is missing the library has only rd_single/rd_batch: the ctypes path."""
+    """Where Python.h is missing the shared driver has only rd_t_single/rd_t_batch: the ctypes path."""
     kernels, dyn = probe
     if "compiled" not in kernels:
         pytest.skip("no C compiler")

@@ -698,7 +698,7 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
         lanes = 1
         if _simd.LANES[level] > 1:
             log.info("kernel %s: no vector code (an operation the generator does not know); scalar path", fn.name())
-    header = "#ifdef RD_WITH_PYTHON\n#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#endif\n"
+    header = ""  # plain C: the Python-object entries are the shared driver's (_SHIM)
     simd = f"\n#define RD_W {lanes}\n#define RD_SIN_COS_RANGE {_simd.SIN_COS_RANGE!r}\n"
     if block is not None:
         simd += _simd.VECTOR_MATH + "\n" + block + "\n"

@@ -3,7 +3,8 @@
 The cache folder (:func:`robodyn.kernels.build.cache_dir`: ``$ROBODYN_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/robodyn/kernels`` or ``~/.cache/robodyn/kernels``) holds one library
 ``rd_<kernel>_<hash>.so`` per kernel, model and build configuration, each with its integrity
-record ``.json``. Nothing removes old ones by itself: a library is small (tens to hundreds of
+record ``.json``, and the shared driver that runs them, ``robodyn_shim_<hash>.so`` (one per
+compiler, Python and machine; rebuilt on first use after a clear). Nothing removes old ones by itself: a library is small (tens to hundreds of
 kB) but a sweep over many robots makes many. :func:`clear` removes them — all, or those not
 used for some days (by access time, or modification time where the file system does not keep
 access times) — and leaves every other file alone.
@@ -22,7 +23,7 @@ from robodyn.kernels.build import RECORD_SUFFIX, cache_dir
 
 __all__ = ["CacheInfo", "info", "clear"]
 
-_LIBRARY = re.compile(r"rd_[a-z0-9_]+_[0-9a-f]{32}\.so")
+_LIBRARY = re.compile(r"(?:rd_[a-z0-9_]+|robodyn_shim)_[0-9a-f]{32}\.so")
 
 
 class CacheInfo(NamedTuple):

@@ -1,0 +1,118 @@
+"""The shared driver (robodyn_shim): one library runs every kernel library through its table.
+
+Kernel libraries are plain C (no ``Python.h``, no batch driver); the driver is built once per
+cache folder, found by ``robodyn cache`` and rebuilt after a clear. Its batches split the
+samples into one home range per thread, the others' left-overs taken by whoever is free: the
+results and the first failing sample named must not depend on the number of threads.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+import pytest
+
+import robodyn as rd
+from robodyn.kernels import build, cache
+
+pytestmark = pytest.mark.skipif(build.compiler() is None, reason="no C compiler")
+
+
+@pytest.fixture
+def fresh_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROBODYN_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(build, "_folders", build._Folders())
+    monkeypatch.setattr(build, "_shims", {})
+    return tmp_path / "kernels"
+
+
+def test_kernel_libraries_are_plain_c_run_by_one_shared_driver(fresh_cache):
+    robot = rd.models.planar_2r()
+    dyn = rd.Dynamics(robot)
+    dyn.gravity([0.1, 0.2])
+    dyn.mass_matrix([0.1, 0.2])
+    shims = sorted(fresh_cache.glob("robodyn_shim_*.so"))
+    kernels = sorted(fresh_cache.glob("rd_*.so"))
+    assert len(shims) == 1 and [p.name.split("_")[1] for p in kernels] == ["gravity", "mass"]
+    assert shims[0].name == build.shim_name() and build.check_library(shims[0]) is None
+    for lib in kernels:
+        blob = lib.read_bytes()
+        assert b"rd_kernel_table" in blob
+        assert b"PyCFunction_New" not in blob and b"pthread_create" not in blob  # no Python, no threads
+    src = build.c_source(dyn.function("gravity"))
+    assert "Python.h" not in src and "rd_batch" not in src
+    assert "PyCFunction_New" in build.shim_source() and "pthread_create" in build.shim_source()
+    info = cache.info(fresh_cache)
+    assert info.libraries == 3 and info.by_kernel == {"robodyn_shim": 1, "rd_gravity": 1, "rd_mass_matrix": 1}
+
+
+def test_the_driver_is_rebuilt_after_a_clear(fresh_cache):
+    robot = rd.models.pendulum()
+    g = rd.Dynamics(robot).gravity([0.3])
+    assert cache.clear(fresh_cache) == 2 and not list(fresh_cache.glob("*.so"))
+    build._shims.clear()  # a new process: nothing loaded
+    again = rd.Dynamics(robot).gravity([0.3])
+    assert again == pytest.approx(g, rel=0, abs=0)
+    assert len(list(fresh_cache.glob("robodyn_shim_*.so"))) == 1
+
+
+def test_a_table_of_another_layout_is_refused(fresh_cache):
+    """The driver checks a table before it runs it: another layout (a stale library of another
+    robodyn) is refused at load time, and rd_t_batch returns its 'unsupported' status."""
+    robot = rd.models.pendulum()
+    lib, _ = build.kernel_library("rd_gravity", rd.Dynamics(robot).fingerprint,
+                                  lambda: rd.Dynamics(robot)._flat_function("gravity"))
+    driver = build.shim()[0]
+    lib.rd_kernel_table.restype = ctypes.c_void_p
+    table = lib.rd_kernel_table()
+    assert driver.rd_t_accepts(table) == 1
+    size = 160  # bytes: the layout is smaller than this
+    copy = (ctypes.c_char * size).from_buffer_copy(ctypes.string_at(table, size))
+    ctypes.c_int.from_buffer(copy, 0).value = 999  # abi
+    assert driver.rd_t_accepts(ctypes.addressof(copy)) == 0
+    driver.rd_t_batch.restype = ctypes.c_int
+    status = driver.rd_t_batch(ctypes.c_void_p(ctypes.addressof(copy)), ctypes.c_longlong(4), None, None, None, 1, None)
+    assert status == -2
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_every_sample_is_evaluated_once_whatever_the_threads(threads, rng):
+    dyn1 = rd.dynamics(rd.models.planar_2r(), threads=1)
+    dynt = rd.dynamics(rd.models.planar_2r(), threads=threads)
+    for n in (2048, 2049, 5003, 40_000):
+        Q, V, A = (rng.uniform(-2, 2, (n, 2)) for _ in range(3))
+        want = dyn1.inverse_dynamics(Q, V, A)
+        got = dynt.inverse_dynamics(Q, V, A)
+        assert np.array_equal(got, want)  # the same path for every sample: bit for bit
+        shares = build.last_batch()
+        assert sum(s[2] for s in shares) == n and len(shares) == min(threads, math.ceil(n / 256))
+        for started, finished, done in shares:
+            assert done == 0 or 0 <= started <= finished
+
+
+def test_the_first_failing_sample_is_named_whatever_the_threads():
+    """Failures in both halves (the caller's and the worker's home range): the smallest index
+    is the one named, with 1, 2 and 3 threads."""
+    robot = rd.models.planar_2r()
+    n = 20_000
+    tau = np.zeros((n, 2))
+    q = np.zeros((n, 2))
+    qd = np.zeros((n, 2))
+    bad = [13_000, 4_321, 17_777]
+    for i in bad:
+        qd[i, 0] = 1e300  # overflows in the velocity products: a non-finite result from finite inputs
+    for threads in (1, 2, 3):
+        dyn = rd.dynamics(robot, threads=threads)
+        with pytest.raises(rd.NumericalError, match=rf"in sample {min(bad)} of a batch of shape \({n},\)"):
+            dyn.inverse_dynamics(q, qd, tau)
+    qd[4_321, 0] = 0.0
+    for threads in (1, 2, 3):
+        with pytest.raises(rd.NumericalError, match=r"in sample 13000 of a batch"):
+            rd.dynamics(robot, threads=threads).inverse_dynamics(q, qd, tau)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(7)
