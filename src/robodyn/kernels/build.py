@@ -17,6 +17,7 @@ folder that cannot be written is replaced by a private temporary folder for the 
 from __future__ import annotations
 
 import atexit
+import collections
 import ctypes
 import hashlib
 import json
@@ -32,7 +33,7 @@ import tempfile
 import threading
 import warnings
 from functools import lru_cache
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 from pathlib import Path
 
 import casadi as ca
@@ -43,7 +44,7 @@ from robodyn.kernels import simd as _simd
 __all__ = [
     "compiler", "cache_dir", "c_source", "code_sources", "code_version", "kernel_library", "compile_library", "find_library", "is_cached",
     "check_library", "library_name", "library_path", "record_path", "CFLAGS", "shim", "shim_name", "shim_source",
-    "last_batch",
+    "last_batch", "KernelSource", "kernel_source", "compile_source",
 ]
 
 log = logging.getLogger(__name__)
@@ -1168,6 +1169,45 @@ def last_batch() -> tuple[tuple[float, float, int], ...]:
     return tuple(rows)
 
 
+class KernelSource(NamedTuple):
+    """The generated C of one kernel library, ready to compile (:func:`kernel_source`)."""
+
+    name: str
+    file: str       #: the library's file name (:func:`library_name`)
+    fn_name: str
+    src: str
+    flags: tuple[str, ...]
+    level: str
+    #: hash of what the compiler sees, the kernel's own name left out: kernels of the same code
+    #: (e.g. inverse dynamics and its rigid-body part for a robot without motors or friction)
+    #: share one compilation
+    content: str
+
+
+def kernel_source(
+    name: str, fingerprint: str, make_function: Callable[[], ca.Function], *, extra_driver: str = ""
+) -> KernelSource:
+    """The C source of kernel ``name``'s library with its flags (:func:`compile_source`)."""
+    cc = compiler()
+    if cc is None:
+        raise KernelBuildError("no C compiler found (set CC or install gcc)")
+    level = _simd.cpu_level()
+    file = library_name(name, fingerprint)
+    fn = make_function()
+    (code, driver), simd = _source_parts(fn, extra_driver, level)
+    src = code + simd + driver
+    flags = tuple(_flags(len(code) + len(driver), level))  # -O1 for large kernels, judged by the scalar code
+    content = hashlib.sha256(
+        "\0".join([src.replace(fn.name(), "\0FN\0"), " ".join(flags), cc[1], level, _machine_tag()]).encode()
+    ).hexdigest()
+    return KernelSource(name, file, fn.name(), src, flags, level, content)
+
+
+_by_content: "collections.OrderedDict[str, bytes]" = collections.OrderedDict()  # content -> library bytes
+_by_content_lock = threading.Lock()
+_BY_CONTENT = 32  # libraries kept (a few MB at most)
+
+
 def compile_library(
     name: str, fingerprint: str, make_function: Callable[[], ca.Function], *, extra_driver: str = ""
 ) -> Path:
@@ -1177,28 +1217,40 @@ def compile_library(
     place, the record first: a reader finds either nothing (and compiles too), or a library
     with its record. Returns the library's path.
     """
+    return compile_source(kernel_source(name, fingerprint, make_function, extra_driver=extra_driver))
+
+
+def compile_source(source: KernelSource) -> Path:
+    """Compile a :class:`KernelSource` into the cache (as :func:`compile_library`); a source
+    this process has compiled already under another kernel's name (same :attr:`KernelSource.content`)
+    is not compiled again: that library's bytes are stored under this name."""
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    level = _simd.cpu_level()
-    file = library_name(name, fingerprint)
-    fn = make_function()
-    (code, driver), simd = _source_parts(fn, extra_driver, level)
-    src = code + simd + driver
-    flags = _flags(len(code) + len(driver), level)  # -O1 for large kernels, judged by the scalar code
+    with _by_content_lock:
+        blob = _by_content.get(source.content)
     for _ in range(3):  # the configured folder, the private one, (a private one made anew)
         folder = _folders.write_folder()
         try:
-            return _compile_into(folder, file, fn.name(), src, cc, flags, level)
+            if blob is not None:
+                log.info("kernel %s: the code of a kernel compiled before, its library reused", source.fn_name)
+                return _store(folder, source.file, blob, source.level)
+            path, blob = _compile_into(folder, source.file, source.fn_name, source.src, cc, list(source.flags),
+                                       source.level, keep=True)
+            with _by_content_lock:
+                _by_content[source.content] = blob
+                while len(_by_content) > _BY_CONTENT:
+                    _by_content.popitem(last=False)
+            return path
         except OSError as exc:  # the folder could not be written after all (full, read-only, removed)
             _folders.mark_unusable(folder, _describe(folder, exc))
-    raise _NoWritableFolder(f"kernel {name}: no folder could be written")  # pragma: no cover
+    raise _NoWritableFolder(f"kernel {source.name}: no folder could be written")  # pragma: no cover
 
 
 def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str, str], flags: list[str],
-                  level: str) -> Path:
-    """Compile ``src`` into ``folder / file`` with its record; ``OSError`` when ``folder`` cannot be written."""
-    lib_path = folder / file
+                  level: str, *, keep: bool = False) -> Any:
+    """Compile ``src`` into ``folder / file`` with its record; ``OSError`` when ``folder`` cannot
+    be written. Returns the path (and the library's bytes when ``keep``)."""
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="build_", dir=folder, ignore_cleanup_errors=True) as tmp:
         (Path(tmp) / "kernel.c").write_text(src)
@@ -1214,6 +1266,14 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
                 f"kernel {fn_name}: compilation failed ({cc[0]}): {proc.stderr.strip()[:2000]}"
             )
         blob = (Path(tmp) / "kernel.so").read_bytes()
+    path = _store(folder, file, blob, level)
+    return (path, blob) if keep else path
+
+
+def _store(folder: Path, file: str, blob: bytes, level: str) -> Path:
+    """Write a library and its record into ``folder`` (staged, renamed into place, the record first)."""
+    lib_path = folder / file
+    folder.mkdir(parents=True, exist_ok=True)
     staged: list[str] = []
     try:
         for suffix, data in ((RECORD_SUFFIX, _record_bytes(file, blob, level)), (".so", blob)):

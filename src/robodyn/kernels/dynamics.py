@@ -273,11 +273,31 @@ class _KernelSet:
             missing = [nm for nm in names if nm not in self._kernels]
         missing_set = set(missing)
         ready = [nm for nm in names if nm not in missing_set]
+        # the graphs of the kernels that usually take longest to compile first (a hint: every
+        # order gives the same libraries), so that they do not start when the others are done
+        hint = {nm: k for k, nm in enumerate(_BUILD_FIRST)}
+        missing.sort(key=lambda nm: hint.get(nm, len(hint)))
+        shim_thread = None
         if self.backend == "compiled" and missing:
-            _build.shim()  # the shared driver first (every kernel library runs through it)
+            # the shared driver compiles beside the first graphs (kernel() waits for it)
+            shim_thread = threading.Thread(target=_shim_or_nothing, name="robodyn-build-shim", daemon=True)
+            shim_thread.start()
         waiting: list[tuple[int, int, str]] = []  # (-instructions, order, name): a heap
+        sources: dict[str, Any] = {}     # name -> its generated C (compiled libraries only)
+        followers: dict[str, list[str]] = {}  # content -> kernels of the same code, waiting for it
+        done_content: set[str] = set()   # contents compiled in this build
         cond = threading.Condition()
-        state = {"produced": False, "error": None}
+        state: dict[str, Any] = {"produced": False, "error": None}
+
+        def make(nm: str) -> None:
+            """The library of kernel ``nm`` from its generated source (then loaded by kernel())."""
+            src = sources.get(nm)
+            if src is not None:
+                try:
+                    _build.compile_source(src)
+                except _build._NoWritableFolder:
+                    pass  # kernel() falls back to CasADi's evaluator (one warning)
+            self.kernel(nm)
 
         def compile_loop() -> None:
             while True:
@@ -288,7 +308,14 @@ class _KernelSet:
                         return
                     _, _, nm = heapq.heappop(waiting)
                 try:
-                    self.kernel(nm)
+                    make(nm)
+                    src = sources.get(nm)
+                    if src is not None:  # then the kernels of the same code: their copies
+                        with cond:
+                            done_content.add(src.content)
+                            same = followers.pop(src.content, [])
+                        for other in same:
+                            make(other)
                 except BaseException as exc:  # noqa: BLE001 - re-raised on the calling thread
                     with cond:
                         if state["error"] is None:
@@ -301,11 +328,23 @@ class _KernelSet:
         for t in threads:
             t.start()
         try:
-            for order, nm in enumerate(missing):  # graph construction is Python-bound: here, one at a time
+            # graph construction and code generation are Python-bound: here, one at a time,
+            # while the compiler processes run
+            for order, nm in enumerate(missing):
                 fn = self._flat_function(nm)
+                src = None
+                if self.backend == "compiled":
+                    src = _build.kernel_source(f"rd_{nm}", self.fingerprint, lambda fn=fn: fn)
                 with cond:
                     if state["error"] is not None:
                         break
+                    if src is not None:
+                        sources[nm] = src
+                        if src.content in followers and src.content not in done_content:
+                            followers[src.content].append(nm)  # its code is being compiled: copied after
+                            continue
+                        if src.content not in done_content:
+                            followers[src.content] = []
                     heapq.heappush(waiting, (-fn.n_instructions(), order, nm))
                     cond.notify()
         except BaseException as exc:  # noqa: BLE001
@@ -318,11 +357,32 @@ class _KernelSet:
                 cond.notify_all()
             for t in threads:
                 t.join()
+        if shim_thread is not None:
+            shim_thread.join()
         if state["error"] is not None:
             raise state["error"]
+        for nm in missing:  # a follower left behind by a failed leader (not reached: errors raise)
+            if nm not in self._kernels:
+                self.kernel(nm)
         for nm in ready:  # cached (or built already): loading is quick
             self.kernel(nm)
         return self
+
+
+#: registry kernels whose compilation usually takes longest (Panda, compiler seconds: 1.0-1.6
+#: for the first four, 0.7-0.8 for the next three), built first by :meth:`_KernelSet.build`
+_BUILD_FIRST = (
+    "coriolis_matrix", "state_jacobians", "forward_dynamics_derivatives", "inverse_dynamics_derivatives",
+    "forward_dynamics", "velocity_state_equations", "momentum_state_equations",
+)
+
+
+def _shim_or_nothing() -> None:
+    """Build (or load) the shared driver; an error shows again where a kernel needs it."""
+    try:
+        _build.shim()
+    except KernelBuildError:
+        pass
 
 
 def make_kernel(
