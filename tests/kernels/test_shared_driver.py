@@ -8,6 +8,7 @@ results and the first failing sample named must not depend on the number of thre
 
 from __future__ import annotations
 
+import collections
 import ctypes
 import math
 
@@ -25,6 +26,7 @@ def fresh_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("ROBODYN_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(build, "_folders", build._Folders())
     monkeypatch.setattr(build, "_shims", {})
+    monkeypatch.setattr(build, "_by_content", collections.OrderedDict())  # nothing compiled before
     return tmp_path / "kernels"
 
 
@@ -116,3 +118,32 @@ def test_the_first_failing_sample_is_named_whatever_the_threads():
 @pytest.fixture
 def rng():
     return np.random.default_rng(7)
+
+
+def test_kernels_of_the_same_code_are_compiled_once(fresh_cache, caplog):
+    """A robot without motors or friction: inverse dynamics, its rigid-body part and the motor
+    variant are the same code (so are the two mass matrices); build() compiles each once and
+    stores the library under every name, with its record."""
+    robot = rd.models.planar_2r()
+    names = ("inverse_dynamics", "rigid_inverse_dynamics", "motor_inverse_dynamics", "mass_matrix",
+             "motor_mass_matrix", "gravity")
+    with caplog.at_level("INFO", logger="robodyn.kernels.build"):
+        dyn = rd.Dynamics(robot).build(names)
+    compiled = sorted(r.args[0] for r in caplog.records if r.msg == "compiling kernel %s")
+    reused = sorted(r.args[0] for r in caplog.records if "its library reused" in r.msg)
+    assert compiled == ["rd_gravity", "rd_inverse_dynamics", "rd_mass_matrix", "robodyn_shim"]
+    assert reused == ["rd_motor_inverse_dynamics", "rd_motor_mass_matrix", "rd_rigid_inverse_dynamics"]
+    for nm in names:
+        (lib,) = fresh_cache.glob(f"rd_{nm}_*.so")
+        assert build.check_library(lib) is None
+    q, qd, qdd = [0.3, -0.2], [0.5, 1.0], [0.1, 0.2]
+    ref = rd.dynamics(robot, backend="casadi")
+    for nm in names[:3]:
+        args = (q, qd, qdd)
+        assert np.allclose(getattr(dyn, nm)(*args), getattr(ref, nm)(*args), rtol=1e-12, atol=1e-12)
+    assert np.allclose(dyn.motor_mass_matrix(q), ref.motor_mass_matrix(q), rtol=1e-12, atol=1e-12)
+
+
+def test_build_workers_must_be_a_positive_integer():
+    with pytest.raises(rd.ArgumentError, match="workers must be a positive integer"):
+        rd.dynamics(rd.models.pendulum()).build(workers=0)
