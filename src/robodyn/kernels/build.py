@@ -287,16 +287,20 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
        again on the scalar path, which names the failing sample */
     const double* ip[RD_MAX_IO * RD_MAX_LANES];
     double* op[RD_MAX_IO * RD_MAX_LANES];
-    long long step_in[RD_MAX_IO], step_out[RD_MAX_IO];
+    long long step_ip[RD_MAX_IO * RD_MAX_LANES], step_op[RD_MAX_IO * RD_MAX_LANES];
+    const int nip = nin * W, nop = nout * W;
+    int j;
     int (*block)(const double* const*, double* const*) = sh->stream ? t->block_stream : t->block;
-    for (k = 0; k < nin; ++k) {
-      step_in[k] = W * sh->stride[k];
-      for (l = 0; l < W; ++l) ip[k * W + l] = sh->in[k] + (i + l) * sh->stride[k];
-    }
-    for (k = 0; k < nout; ++k) {
-      step_out[k] = W * t->out_size[k];
-      for (l = 0; l < W; ++l) op[k * W + l] = sh->out[k] + (i + l) * t->out_size[k];
-    }
+    for (k = 0; k < nin; ++k)
+      for (l = 0; l < W; ++l) {
+        ip[k * W + l] = sh->in[k] + (i + l) * sh->stride[k];
+        step_ip[k * W + l] = W * sh->stride[k];
+      }
+    for (k = 0; k < nout; ++k)
+      for (l = 0; l < W; ++l) {
+        op[k * W + l] = sh->out[k] + (i + l) * t->out_size[k];
+        step_op[k * W + l] = W * t->out_size[k];
+      }
     for (; i + W <= stop; i += W) {
       if (!block(ip, op)) {
         if (sh->stream) t->fence();  /* the streamed rows before the scalar path's stores */
@@ -305,8 +309,9 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
           if (status) { *bad = i + l; return status; }
         }
       }
-      for (k = 0; k < nin; ++k) for (l = 0; l < W; ++l) ip[k * W + l] += step_in[k];
-      for (k = 0; k < nout; ++k) for (l = 0; l < W; ++l) op[k * W + l] += step_out[k];
+      /* the next block's pointers: flat loops (vectorised) */
+      for (j = 0; j < nip; ++j) ip[j] += step_ip[j];
+      for (j = 0; j < nop; ++j) op[j] += step_op[j];
     }
   }
   for (; i < stop; ++i) {  /* the remainder (all samples of a kernel without a block function) */
@@ -773,7 +778,8 @@ def _flags(source_size: int = 0, level: str | None = None) -> list[str]:
 def _shim_flags() -> list[str]:
     """Compiler flags of the shared driver: the baseline of the machine (no ``-march``: the
     driver's loops are not where the time goes), with ``Python.h`` where it is found."""
-    flags = [f for f in CFLAGS if f != "-ffp-contract=fast"]
+    # -O3: the per-block pointer loops vectorised (the driver is small: a fraction of a second)
+    flags = ["-O3" if f == "-O2" else f for f in CFLAGS if f != "-ffp-contract=fast"]
     py_inc = python_include()
     if py_inc is not None:
         flags += ["-DRD_WITH_PYTHON", "-I" + py_inc]
