@@ -505,17 +505,26 @@ def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
             args = X[:k1.n_in]
             o1, o2 = k1(*args), k2(*args)
             records: list = []
-
-            def two(k2=k2, args=args, o2=o2):
-                k2(*args, out=o2)
-                records.append(last_batch())
-
-            t1, t2 = interleaved_medians([lambda k1=k1, args=args, o1=o1: k1(*args, out=o1), two], repeats)
+            k1(*args, out=o1)
+            k2(*args, out=o2)  # warm-up (pages, workers)
+            times: list[list[float]] = [[], []]
+            for _ in range(repeats):  # interleaved, in a random order each time
+                for k in random.sample((0, 1), 2):
+                    t0 = time.perf_counter()
+                    if k == 0:
+                        k1(*args, out=o1)
+                    else:
+                        k2(*args, out=o2)
+                    times[k].append(time.perf_counter() - t0)
+                    if k == 1:
+                        records.append(last_batch())
+            t1, t2 = (statistics.median(t) for t in times)
             records = [r for r in records if len(r) == 2]
             late = [r[1][0] for r in records if r[1][0] == r[1][0]]
             n_bytes = 8 * (sum(k1.in_size) + sum(k1.out_sizes))
             results.append({
                 "algo": algo, "n": n_batch, "one": t1 / n_batch, "two": t2 / n_batch, "ratio": t1 / t2,
+                "best_ratio": min(times[0]) / min(times[1]),
                 "bytes": n_bytes, "worker_start": statistics.median(late) if late else float("nan"),
                 "worker_share": statistics.median([r[1][2] / n_batch for r in records]) if records else float("nan"),
                 "worker_absent": sum(1 for r in records if r[1][0] != r[1][0]), "calls": len(records),
@@ -524,15 +533,15 @@ def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
 
 
 def print_threads(name: str, results: list[dict], bw: dict[str, dict[str, float]]) -> None:
-    print(f"\n## {name}: thread scaling (2 threads / 1 thread, `out=` given, medians; load average "
+    print(f"\n## {name}: thread scaling (2 threads / 1 thread, `out=` given, medians of interleaved calls, and the fastest 1-thread call over the fastest 2-thread call; load average "
           f"{os.getloadavg()[0]:.1f})\n")
-    print("| kernel | batch | 1 thread | 2 threads | ratio | bytes per sample | GB/s at 2 threads | "
-          "worker started after (median) | worker's share | calls without the worker |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| kernel | batch | 1 thread | 2 threads | ratio | ratio of the fastest calls | bytes per sample | "
+          "GB/s at 2 threads | worker started after (median) | worker's share | calls without the worker |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         gbs = r["bytes"] / r["two"] / 1e9
         print(f"| {r['algo']} | {r['n']} | {fmt_time(r['one'])} | {fmt_time(r['two'])} | {r['ratio']:.2f}× | "
-              f"{r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
+              f"{r['best_ratio']:.2f}× | {r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
               f"{r['worker_absent']}/{r['calls']} |")
     if bw:
         m, b = bw["memory"], bw["batch"]

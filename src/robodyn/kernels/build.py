@@ -173,6 +173,7 @@ _SHIM = r"""
 #include <Python.h>
 #endif
 #include <pthread.h>
+#include <sched.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -186,7 +187,9 @@ _SHIM = r"""
 #define RD_MAX_LANES 16
 /* a worker that has finished a batch stays awake this long (ns) before it sleeps: the next
    batch of a loop finds it running (waking a sleeping thread costs tens of microseconds on a
-   virtual machine, a tenth of a 10^4-sample batch) */
+   virtual machine, and the scheduler may place the woken worker on the caller's own core while
+   the other one is busy). While it waits it yields its core to any other runnable thread
+   (sched_yield): awake, but taking no time from other work. */
 #define RD_SPIN_NS @SPIN_NS@LL
 
 RD_EXPORT const char rd_cpu_level[] = "@LEVEL_MARK@";
@@ -207,15 +210,22 @@ static void rd_relax(void) {
 #endif
 }
 
+/* one poll of a waiting loop: a few pauses, then (after the first polls) a yield of the core to
+   any other runnable thread, the one being waited for included when it shares this core */
+static void rd_wait_step(int i) {
+  if (i < 64) { int k; for (k = 0; k < 8; ++k) rd_relax(); }
+  else sched_yield();
+}
+
 /* The pool's mutex is held for a few instructions at a time: a thread that finds it taken
-   spins a little (RD_LOCK_SPINS polls) before it sleeps, since being woken from a futex costs
-   more than the whole wait (scheduler latency) */
-#define RD_LOCK_SPINS 2000
+   polls a while (RD_LOCK_SPINS) before it sleeps, since being woken from a futex costs more
+   than the whole wait (scheduler latency) */
+#define RD_LOCK_SPINS 200
 static void rd_lock(pthread_mutex_t* m) {
   int i;
   for (i = 0; i < RD_LOCK_SPINS; ++i) {
     if (!pthread_mutex_trylock(m)) return;
-    rd_relax();
+    rd_wait_step(i);
   }
   pthread_mutex_lock(m);
 }
@@ -391,10 +401,9 @@ static void* rd_pool_main(void* p) {
   for (;;) {
     if (rd_pool_gen == seen) {
       long long until = rd_now() + RD_SPIN_NS;
-      int i;
+      int i = 0;
       pthread_mutex_unlock(&rd_pool_m);
-      while (__atomic_load_n(&rd_pool_gen, __ATOMIC_ACQUIRE) == seen && rd_now() < until)
-        for (i = 0; i < 8; ++i) rd_relax();
+      while (__atomic_load_n(&rd_pool_gen, __ATOMIC_ACQUIRE) == seen && rd_now() < until) rd_wait_step(i++);
       rd_lock(&rd_pool_m);
       while (rd_pool_gen == seen) {
         ++rd_pool_sleepers;
@@ -446,10 +455,9 @@ static int rd_pool_run(rd_job* jobs, int n_threads) {
   rd_pool_closed = 1;   /* late workers stay out; those inside finish their chunks */
   if (rd_pool_busy > 0) {  /* their last chunk: a short wait, awake */
     long long until = rd_now() + RD_SPIN_NS;
-    int i;
+    int i = 0;
     pthread_mutex_unlock(&rd_pool_m);
-    while (__atomic_load_n(&rd_pool_busy, __ATOMIC_ACQUIRE) > 0 && rd_now() < until)
-      for (i = 0; i < 8; ++i) rd_relax();
+    while (__atomic_load_n(&rd_pool_busy, __ATOMIC_ACQUIRE) > 0 && rd_now() < until) rd_wait_step(i++);
     rd_lock(&rd_pool_m);
     rd_pool_waiting = 1;
     while (rd_pool_busy > 0) pthread_cond_wait(&rd_pool_done, &rd_pool_m);
@@ -618,8 +626,8 @@ RD_EXPORT PyObject* rd_py_call_entry(const rd_table* t) { return rd_py_entry(&rd
 RD_EXPORT PyObject* rd_py_batch_entry(const rd_table* t) { return rd_py_entry(&rd_py_batch_def, t); }
 #endif
 """
-#: how long a worker stays awake after a batch (:data:`_SHIM`), in ns
-SPIN_NS = 100_000
+#: how long a worker stays awake after a batch (:data:`_SHIM`), in ns (yielding its core meanwhile)
+SPIN_NS = 1_000_000
 
 
 @lru_cache(maxsize=None)
