@@ -50,16 +50,20 @@ ROBOTS = {
 
 
 class _KernelTimes(logging.Handler):
-    """Collects the "kernel NAME ready in T s" records of one build (the time of each kernel's
-    own compilation, measured in its thread while the others compile in parallel)."""
+    """Collects the "kernel NAME compiled in T s" records of one build (the wall time of each
+    kernel's own compilation, in its thread while the others compile in parallel) and the
+    kernels whose library is another's (the same generated code)."""
 
     def __init__(self) -> None:
         super().__init__(logging.INFO)
         self.times: dict[str, float] = {}
+        self.reused: list[str] = []
 
     def emit(self, record: logging.LogRecord) -> None:
-        if record.msg == "kernel %s ready in %.2f s":
+        if record.msg == "kernel %s compiled in %.2f s":
             self.times[record.args[0]] = float(record.args[1])
+        elif "its library reused" in str(record.msg):
+            self.reused.append(record.args[0])
 
 
 def interleaved_medians(fns, repeats: int) -> list[float]:
@@ -348,7 +352,7 @@ def bench_build(robot) -> tuple[list[tuple[str, str, float | None, str]], dict[s
         os.environ["ROBODYN_CACHE_DIR"] = tmp
         _build._shims.clear()  # the shared driver too is built in the empty folder
         per_kernel = _KernelTimes()
-        logger = logging.getLogger("robodyn.kernels.dynamics")
+        logger = logging.getLogger("robodyn.kernels.build")
         level = logger.level
         logger.addHandler(per_kernel)
         logger.setLevel(logging.INFO)
@@ -372,8 +376,9 @@ def bench_build(robot) -> tuple[list[tuple[str, str, float | None, str]], dict[s
             os.environ["ROBODYN_CACHE_DIR"] = old
         _build._shims.clear()
     cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
-    n_kernels = len(per_kernel.times)
-    rows.append(("build", f"robodyn, all {n_kernels} kernels, empty cache (s, wall)", t_build, ""))
+    n_kernels = len(set(per_kernel.times) - {"robodyn_shim"}) + len(per_kernel.reused)
+    rows.append(("build", f"robodyn, all {n_kernels} kernels, empty cache (s, wall; {len(per_kernel.reused)} "
+                 "of the same code as another compiled once)", t_build, ""))
     rows.append(("build", "  the compilers' CPU time (s, all processes)", cpu, ""))
     rows.append(("build", "  robodyn's own CPU time (s, graphs and sources, Python)", c_python, ""))
     rows.append(("build", "robodyn, all kernels, from cache (s)", t_load, ""))

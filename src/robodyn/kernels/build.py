@@ -31,6 +31,7 @@ import sys
 import sysconfig
 import tempfile
 import threading
+import time
 import warnings
 from functools import lru_cache
 from typing import Any, Callable, NamedTuple
@@ -1271,6 +1272,7 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
         # fixed relative file names, run inside the build folder: no path reaches the command line
         cmd = [*shlex.split(cc[0]), *flags, "-o", "kernel.so", "kernel.c", "-lm"]
         log.info("compiling kernel %s", fn_name)
+        t0 = time.perf_counter()
         try:
             proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=600, check=False)
         except (OSError, subprocess.SubprocessError) as exc:
@@ -1280,6 +1282,7 @@ def _compile_into(folder: Path, file: str, fn_name: str, src: str, cc: tuple[str
                 f"kernel {fn_name}: compilation failed ({cc[0]}): {proc.stderr.strip()[:2000]}"
             )
         blob = (Path(tmp) / "kernel.so").read_bytes()
+        log.info("kernel %s compiled in %.2f s", fn_name, time.perf_counter() - t0)
     path = _store(folder, file, blob, level)
     return (path, blob) if keep else path
 
