@@ -2,9 +2,13 @@
 
 The generated file holds the scalar code of one function (robodyn's, from its SX instruction
 list, :func:`robodyn.kernels.simd.scalar_source`; CasADi's generated code for an operation that
-generator does not know), the vector block code, plus a fixed batch driver
-(``rd_single``, ``rd_batch`` and the Python-object entries ``rd_py_call``, ``rd_py_batch``)
-written here for any number of inputs and outputs. Only identifiers chosen by robodyn appear in
+generator does not know), the vector block code, plus the kernel side of the driver: the sizes,
+the finiteness check of one sample and a table of entry points (``rd_kernel_table``). Plain C:
+no ``Python.h``, no threads. One shared driver (:func:`shim`, ``robodyn_shim_<hash>.so``,
+model-independent, cached beside the kernels) runs every kernel library through its table:
+single samples (``rd_t_single``), batches on persistent worker threads (``rd_t_batch``) and the
+Python-object entries (``rd_py_call_entry``, ``rd_py_batch_entry``), for any number of inputs
+and outputs. Only identifiers chosen by robodyn appear in
 the source and on the compiler command line; the cache key is a SHA-256 of the model's
 fingerprint, the sources that build graphs (:func:`code_sources`), the compiler's identity, the
 flags and the machine. Libraries are written to a temporary
@@ -667,8 +671,8 @@ def c_source(fn: ca.Function, *, extra_driver: str = "", level: str | None = Non
     puts a hash of it into the fingerprint (this module's hash does not cover it).
     ``level`` is the CPU level (:func:`robodyn.kernels.simd.cpu_level` by default): above the
     baseline, the source holds the block function ``rd_block`` of
-    :func:`robodyn.kernels.simd.block_source` (``RD_W`` samples per call), which ``rd_batch``
-    runs over whole blocks, the remainder on the scalar code. The level is written into
+    :func:`robodyn.kernels.simd.block_source` (``RD_W`` samples per call), which the shared
+    driver's ``rd_t_batch`` runs over whole blocks, the remainder on the scalar code. The level is written into
     the library (``rd_cpu_level``, checked before it is loaded).
 
     Raises
