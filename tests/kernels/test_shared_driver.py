@@ -147,3 +147,10 @@ def test_kernels_of_the_same_code_are_compiled_once(fresh_cache, caplog):
 def test_build_workers_must_be_a_positive_integer():
     with pytest.raises(rd.ArgumentError, match="workers must be a positive integer"):
         rd.dynamics(rd.models.pendulum()).build(workers=0)
+
+
+def test_an_empty_batch_through_the_ctypes_entry():
+    dyn = rd.dynamics(rd.models.planar_2r(), threads=2)
+    k = dyn.kernel("gravity")
+    assert k._batch(0, None, None, None, 2, None) == 0
+    assert dyn.gravity(np.empty((0, 2))).shape == (0, 2)

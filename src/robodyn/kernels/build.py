@@ -487,6 +487,7 @@ RD_EXPORT int rd_t_batch(const rd_table* t, long long n, const double* const* in
   int k, started[RD_MAX_THREADS], best = -1;
   long long n_chunks;
   if (!rd_t_accepts(t)) return RD_UNSUPPORTED;
+  if (n <= 0) return 0;  /* nothing to evaluate */
   if (n_threads < 1) n_threads = 1;
   if (n_threads > RD_MAX_THREADS) n_threads = RD_MAX_THREADS;
   if (n_threads > n) n_threads = (int)(n > 0 ? n : 1);
