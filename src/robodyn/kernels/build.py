@@ -340,10 +340,14 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
 static void rd_work(rd_job* job) {
   rd_shared* sh = job->sh;
   int T = sh->n_threads, k;
+  /* the caller's home range is the last one: the end of the arrays is what its core read or
+     wrote last (NumPy made the inputs there, or an earlier call went through them), so that is
+     what its cache holds; worker id j has range j - 1 */
+  int home = (job->id + T - 1) % T;
   long long done = 0;
   job->started = rd_now() - sh->t0;
   for (k = 0; k < T; ++k) {
-    int u = (job->id + k) % T;
+    int u = (home + k) % T;
     for (;;) {
       long long c = __atomic_fetch_add(&sh->next[u].v, 1, __ATOMIC_RELAXED), start, stop, bad = -1, seen;
       int status;
