@@ -107,8 +107,9 @@ def test_the_first_failing_sample_is_named_whatever_the_threads():
         qd[i, 0] = 1e300  # overflows in the velocity products: a non-finite result from finite inputs
     for threads in (1, 2, 3):
         dyn = rd.dynamics(robot, threads=threads)
-        with pytest.raises(rd.NumericalError, match=rf"in sample {min(bad)} of a batch of shape \({n},\)"):
-            dyn.inverse_dynamics(q, qd, tau)
+        for _ in range(10):  # whichever thread comes first (or alone: a worker may be kept off its core)
+            with pytest.raises(rd.NumericalError, match=rf"in sample {min(bad)} of a batch of shape \({n},\)"):
+                dyn.inverse_dynamics(q, qd, tau)
     qd[4_321, 0] = 0.0
     for threads in (1, 2, 3):
         with pytest.raises(rd.NumericalError, match=r"in sample 13000 of a batch"):

@@ -357,18 +357,19 @@ static void rd_work(rd_job* job) {
       if (start > __atomic_load_n(&sh->stop_at.v, __ATOMIC_RELAXED)) break;
       stop = start + sh->chunk < sh->n ? start + sh->chunk : sh->n;
       status = rd_range(sh, start, stop, &bad);
+      done += (status ? bad : stop) - start;
       if (status) {
-        /* samples after the smallest failure found by any thread need not be evaluated */
-        job->status = status; job->bad = bad;
+        /* samples after the smallest failure found by any thread need not be evaluated; those
+           before it must be, in every range: this thread goes on with the other ranges (a
+           worker may never come, the caller always does), the rest of this one lies beyond */
+        if (!job->status || bad < job->bad) { job->status = status; job->bad = bad; }
         seen = __atomic_load_n(&sh->stop_at.v, __ATOMIC_RELAXED);
         while (bad < seen && !__atomic_compare_exchange_n(&sh->stop_at.v, &seen, bad, 0, __ATOMIC_RELAXED,
                                                             __ATOMIC_RELAXED)) {}
-        goto out;
+        break;
       }
-      done += stop - start;
     }
   }
-out:
   if (sh->stream) sh->t->fence();  /* this thread's streamed rows visible before it reports */
   job->done = done;
   job->finished = rd_now() - sh->t0;
