@@ -11,13 +11,13 @@ from __future__ import annotations
 import collections
 import functools
 import hashlib
+import heapq
 import logging
 import os
 import threading
 import time
 import warnings
 import weakref
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import casadi as ca
@@ -251,6 +251,11 @@ class _KernelSet:
         """Build (compile or load from the cache) the named kernels, by default those of this
         object's methods, in parallel.
 
+        The graphs (Python, one at a time) are built on this thread while the compilers run:
+        each kernel goes to the ``workers`` compiling threads (default: the CPU count) as soon as
+        its graph exists, and a free thread takes the largest kernel waiting (the last one to
+        finish is then a small one, not a derivative kernel started when the others are done).
+
         Raises
         ------
         ArgumentError
@@ -260,19 +265,124 @@ class _KernelSet:
             names = tuple(nm for nm in self.kernel_names if self._registry[nm].group in self._groups)
         else:
             names = tuple(self._check_name(nm) for nm in names)
+        if workers is not None:
+            workers = check_threads(workers, name="workers")
         if self.backend == "compiled":
-            missing = [nm for nm in names if not _build.is_cached(f"rd_{nm}", self.fingerprint)]
+            missing = [nm for nm in names if nm not in self._kernels and not _build.is_cached(f"rd_{nm}", self.fingerprint)]
         else:
-            missing = list(names)
-        for nm in missing:  # graph construction is Python-bound: do it first, serially
-            self._flat_function(nm)
-        # the largest compilations first (longest processing time first): the last one to
-        # finish is then a small one, not a derivative kernel started when the others are done
-        size = {nm: self._flat_function(nm).n_instructions() for nm in missing}
-        order = sorted(names, key=lambda nm: -size.get(nm, 0))
-        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as ex:
-            list(ex.map(self.kernel, order))
+            missing = [nm for nm in names if nm not in self._kernels]
+        missing_set = set(missing)
+        ready = [nm for nm in names if nm not in missing_set]
+        # the graphs of the kernels that usually take longest to compile first (a hint: every
+        # order gives the same libraries), so that they do not start when the others are done
+        hint = {nm: k for k, nm in enumerate(_BUILD_FIRST)}
+        missing.sort(key=lambda nm: hint.get(nm, len(hint)))
+        shim_thread = None
+        if self.backend == "compiled" and missing:
+            # the shared driver compiles beside the first graphs (kernel() waits for it)
+            shim_thread = threading.Thread(target=_shim_or_nothing, name="robodyn-build-shim", daemon=True)
+            shim_thread.start()
+        waiting: list[tuple[int, int, str]] = []  # (-instructions, order, name): a heap
+        sources: dict[str, Any] = {}     # name -> its generated C (compiled libraries only)
+        followers: dict[str, list[str]] = {}  # content -> kernels of the same code, waiting for it
+        done_content: set[str] = set()   # contents compiled in this build
+        cond = threading.Condition()
+        state: dict[str, Any] = {"produced": False, "error": None}
+
+        def make(nm: str) -> None:
+            """The library of kernel ``nm`` from its generated source (then loaded by kernel())."""
+            src = sources.get(nm)
+            if src is not None:
+                try:
+                    _build.compile_source(src)
+                except _build._NoWritableFolder:
+                    pass  # kernel() falls back to CasADi's evaluator (one warning)
+            self.kernel(nm)
+
+        def compile_loop() -> None:
+            while True:
+                with cond:
+                    while not waiting and not state["produced"] and state["error"] is None:
+                        cond.wait()
+                    if state["error"] is not None or not waiting:
+                        return
+                    _, _, nm = heapq.heappop(waiting)
+                try:
+                    make(nm)
+                    src = sources.get(nm)
+                    if src is not None:  # then the kernels of the same code: their copies
+                        with cond:
+                            done_content.add(src.content)
+                            same = followers.pop(src.content, [])
+                        for other in same:
+                            make(other)
+                except BaseException as exc:  # noqa: BLE001 - re-raised on the calling thread
+                    with cond:
+                        if state["error"] is None:
+                            state["error"] = exc
+                        cond.notify_all()
+                    return
+
+        n_workers = min(workers or os.cpu_count() or 1, max(1, len(missing)))
+        threads = [threading.Thread(target=compile_loop, name=f"robodyn-build-{k}", daemon=True) for k in range(n_workers)]
+        for t in threads:
+            t.start()
+        try:
+            # graph construction and code generation are Python-bound: here, one at a time,
+            # while the compiler processes run
+            for order, nm in enumerate(missing):
+                fn = self._flat_function(nm)
+                src = None
+                if self.backend == "compiled":
+                    src = _build.kernel_source(f"rd_{nm}", self.fingerprint, lambda fn=fn: fn)
+                with cond:
+                    if state["error"] is not None:
+                        break
+                    if src is not None:
+                        sources[nm] = src
+                        if src.content in followers and src.content not in done_content:
+                            followers[src.content].append(nm)  # its code is being compiled: copied after
+                            continue
+                        if src.content not in done_content:
+                            followers[src.content] = []
+                    heapq.heappush(waiting, (-fn.n_instructions(), order, nm))
+                    cond.notify()
+        except BaseException as exc:  # noqa: BLE001
+            with cond:
+                if state["error"] is None:
+                    state["error"] = exc
+        finally:
+            with cond:
+                state["produced"] = True
+                cond.notify_all()
+            for t in threads:
+                t.join()
+        if shim_thread is not None:
+            shim_thread.join()
+        if state["error"] is not None:
+            raise state["error"]
+        for nm in missing:  # a follower left behind by a failed leader (not reached: errors raise)
+            if nm not in self._kernels:
+                self.kernel(nm)
+        for nm in ready:  # cached (or built already): loading is quick
+            self.kernel(nm)
         return self
+
+
+#: registry kernels whose compilation usually takes longest (Panda, compiler seconds: 1.0-1.6
+#: for the first four, 0.7-0.8 for the next three), built first by :meth:`_KernelSet.build`
+_BUILD_FIRST = (
+    "coriolis_matrix", "state_jacobians", "forward_dynamics_derivatives", "inverse_dynamics_derivatives",
+    "forward_dynamics", "velocity_state_equations", "momentum_state_equations",
+)
+
+
+def _shim_or_nothing() -> None:
+    """Build (or load) the shared driver; an error shows again where a kernel needs it."""
+    try:
+        _build.shim()
+    except KernelBuildError:
+        pass
 
 
 def make_kernel(
