@@ -1,8 +1,10 @@
 /* A test driver for one robodyn kernel's generated C, without Python: appended to the text of
    robodyn.kernels.build.c_source (the kernel, its vector block and the batch driver, compiled
    without RD_WITH_PYTHON) and built as a program for the target (aarch64 under qemu-user, or
-   the host). It drives the library's plain C entries rd_batch and rd_single, which it sees in
-   the same translation unit (with RD_NIN, rd_in_size, ... and the static block function).
+   the host), linked with robodyn's shared driver (robodyn.kernels.build.shim_source, compiled
+   without RD_WITH_PYTHON as a second translation unit). It drives the kernel through its entry
+   table, as robodyn does: rd_t_batch and rd_t_single of the shared driver on rd_kernel_table()
+   (RD_NIN, rd_in_size, ... it sees in the same translation unit as the kernel).
 
    usage: driver MODE IN OUT [THREADS] [STEPS]
    IN  holds int64 n, then for each input k: n * rd_in_size[k] doubles (sample after sample).
@@ -26,6 +28,13 @@
                    and each run's stop step (-1: none), as doubles.
    Exits 0 when all went well, 1 on a usage or I/O error (with a message on stderr). */
 #include <stdio.h>
+
+/* the shared driver's entries (its other translation unit) */
+int rd_t_batch(const rd_table* t, long long n, const double* const* in, const long long* stride,
+               double* const* out, int n_threads, long long* first_bad);
+int rd_t_single(const rd_table* t, const double* const* in, double* const* out);
+#define rd_batch(n, in, stride, out, threads, bad) rd_t_batch(rd_kernel_table(), n, in, stride, out, threads, bad)
+#define rd_single(in, out) rd_t_single(rd_kernel_table(), in, out)
 
 static void* rd_t_alloc(long long n) {
   void* p = malloc((size_t)(n > 0 ? n : 1) * sizeof(double) + 64);
@@ -51,7 +60,7 @@ static void rd_t_status(int status, long long bad) { double s[2]; s[0] = status;
 
 /* one rd_batch of n samples, input k at in[k] + i * stride[k]; writes status, first failing
    sample and outputs */
-static void rd_t_batch(long long n, const double* const* in, const long long* stride, int off_out, int threads) {
+static void rd_d_batch(long long n, const double* const* in, const long long* stride, int off_out, int threads) {
   void* mem[RD_NOUT];
   double* out[RD_NOUT];
   long long bad = -1;
@@ -102,10 +111,10 @@ int main(int argc, char** argv) {
     long long stride[RD_NIN];
     for (k = 0; k < RD_NIN; ++k) { in[k] = x[k]; stride[k] = rd_in_size[k]; }
     if (!strcmp(mode, "batch")) {
-      rd_t_batch(n, in, stride, 0, threads);
+      rd_d_batch(n, in, stride, 0, threads);
     } else {
       void* mem[RD_NIN];
-      for (j = 1; j <= n; ++j) rd_t_batch(j, in, stride, 0, 1);
+      for (j = 1; j <= n; ++j) rd_d_batch(j, in, stride, 0, 1);
       /* strided, misaligned inputs into misaligned outputs */
       for (k = 0; k < RD_NIN; ++k) {
         double* s;
@@ -116,12 +125,12 @@ int main(int argc, char** argv) {
         for (i = 0; i < n; ++i) memcpy(s + i * stride[k], x[k] + i * rd_in_size[k], sizeof(double) * rd_in_size[k]);
         in[k] = s;
       }
-      rd_t_batch(n, in, stride, 1, 1);
+      rd_d_batch(n, in, stride, 1, 1);
       for (k = 0; k < RD_NIN; ++k) { free(mem[k]); in[k] = x[k]; stride[k] = rd_in_size[k]; }
       /* input 0 broadcast */
       in[0] = x[0] + (n / 2) * rd_in_size[0];
       stride[0] = 0;
-      rd_t_batch(n, in, stride, 0, 1);
+      rd_d_batch(n, in, stride, 0, 1);
       /* single calls: the scalar path */
       for (i = 0; i < n; ++i) {
         const double* one_in[RD_NIN];

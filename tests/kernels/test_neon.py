@@ -78,10 +78,12 @@ class Program:
         self.folder = folder / f"{fn.name()}-{level}-{target}"
         self.folder.mkdir()
         (self.folder / "main.c").write_text(("#define RD_T_RK4 1\n" if extra_driver else "") + code + vector + driver + DRIVER)
+        # the shared driver, without Python (its level mark renamed: the program holds the kernel's)
+        (self.folder / "shim.c").write_text(build.shim_source().replace("rd_cpu_level", "rd_shim_cpu_level"))
         if cc is None:
             cc = [CROSS] if target == "aarch64" else shlex.split(build.compiler()[0])
         flags = _flags(len(code) + len(driver), level)
-        proc = subprocess.run([*cc, *flags, "-o", "main", "main.c", "-lm"], cwd=self.folder,
+        proc = subprocess.run([*cc, *flags, "-o", "main", "main.c", "shim.c", "-lm"], cwd=self.folder,
                               capture_output=True, text=True, timeout=600, check=False)
         assert proc.returncode == 0, f"{fn.name()} at {level} for {target} ({cc[0]}): {proc.stderr[:3000]}"
         self.exe = self.folder / "main"
