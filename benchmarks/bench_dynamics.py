@@ -493,6 +493,10 @@ def bandwidth_limits(folder: Path) -> dict[str, dict[str, float]]:
     return out
 
 
+#: timed calls in a row of one thread count, for the steady-state thread scaling
+STEADY_RUN = 4
+
+
 def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
                    algos=("inverse_dynamics", "mass_matrix", "forward_dynamics")) -> list[dict]:
     """2 threads against 1 for each kernel and batch size, ``out=`` preallocated, medians of
@@ -524,12 +528,27 @@ def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
                     if k == 1:
                         records.append(last_batch())
             t1, t2 = (statistics.median(t) for t in times)
+            # steady state: runs of consecutive calls of one thread count (the first of each run
+            # untimed), the runs interleaved in a random order. Alternating single calls (above)
+            # leave the arrays in the caller's core's cache after every 1-thread call, so the
+            # worker's half starts from the other core's cache; a user's repeated 2-thread calls
+            # keep each half in its own core's cache.
+            steady: list[list[float]] = [[], []]
+            for _ in range(max(3, repeats // 3)):
+                for k in random.sample((0, 1), 2):
+                    kern, out = (k1, o1) if k == 0 else (k2, o2)
+                    kern(*args, out=out)
+                    for _ in range(STEADY_RUN):
+                        t0 = time.perf_counter()
+                        kern(*args, out=out)
+                        steady[k].append(time.perf_counter() - t0)
+            s1, s2 = (statistics.median(t) for t in steady)
             records = [r for r in records if len(r) == 2]
             late = [r[1][0] for r in records if r[1][0] == r[1][0]]
             n_bytes = 8 * (sum(k1.in_size) + sum(k1.out_sizes))
             results.append({
                 "algo": algo, "n": n_batch, "one": t1 / n_batch, "two": t2 / n_batch, "ratio": t1 / t2,
-                "best_ratio": min(times[0]) / min(times[1]),
+                "best_ratio": min(times[0]) / min(times[1]), "steady_ratio": s1 / s2,
                 "bytes": n_bytes, "worker_start": statistics.median(late) if late else float("nan"),
                 "worker_share": statistics.median([r[1][2] / n_batch for r in records]) if records else float("nan"),
                 "worker_absent": sum(1 for r in records if r[1][0] != r[1][0]), "calls": len(records),
@@ -540,13 +559,14 @@ def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
 def print_threads(name: str, results: list[dict], bw: dict[str, dict[str, float]]) -> None:
     print(f"\n## {name}: thread scaling (2 threads / 1 thread, `out=` given, medians of interleaved calls, and the fastest 1-thread call over the fastest 2-thread call; load average "
           f"{os.getloadavg()[0]:.1f})\n")
-    print("| kernel | batch | 1 thread | 2 threads | ratio | ratio of the fastest calls | bytes per sample | "
-          "GB/s at 2 threads | worker started after (median) | worker's share | calls without the worker |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| kernel | batch | 1 thread | 2 threads | ratio | ratio of the fastest calls | ratio, runs of consecutive calls "
+          "(steady state) | bytes per sample | GB/s at 2 threads | worker started after (median) | worker's share | "
+          "calls without the worker |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         gbs = r["bytes"] / r["two"] / 1e9
         print(f"| {r['algo']} | {r['n']} | {fmt_time(r['one'])} | {fmt_time(r['two'])} | {r['ratio']:.2f}× | "
-              f"{r['best_ratio']:.2f}× | {r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
+              f"{r['best_ratio']:.2f}× | {r['steady_ratio']:.2f}× | {r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
               f"{r['worker_absent']}/{r['calls']} |")
     if bw:
         m, b = bw["memory"], bw["batch"]
