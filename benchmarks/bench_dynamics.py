@@ -98,8 +98,13 @@ def _include_dirs() -> list[str] | None:
     return [str(prefix), str(eigen[0])]
 
 
+#: ``-march=`` of the Pinocchio harness (``--pin-march``): ``native``, or e.g. ``x86-64-v3`` beside
+#: ``ROBODYN_CPU_LEVEL=x86-64-v3`` for the figures of an AVX2-only CPU
+PIN_MARCH = "native"
+
+
 def build_native(folder: Path) -> tuple[Path | None, str]:
-    """Compile the harness (-O3 -march=native); ``(binary, "")`` or ``(None, why not)``."""
+    """Compile the harness (-O3 -march=PIN_MARCH); ``(binary, "")`` or ``(None, why not)``."""
     cxx = shutil.which(os.environ.get("CXX", "c++"))
     inc = _include_dirs()
     if cxx is None or inc is None:
@@ -109,7 +114,7 @@ def build_native(folder: Path) -> tuple[Path | None, str]:
     # declarations: everything is compiled here, natively)
     defs = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
             "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
-    cmd = [cxx, "-O3", "-march=native", "-DNDEBUG", "-std=c++17", *defs, *(f"-I{d}" for d in inc), str(HARNESS), "-o", str(exe)]
+    cmd = [cxx, "-O3", f"-march={PIN_MARCH}", "-DNDEBUG", "-std=c++17", *defs, *(f"-I{d}" for d in inc), str(HARNESS), "-o", str(exe)]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         return None, "does not compile: " + (proc.stderr.strip().splitlines() or ["?"])[-1][:80]
@@ -304,7 +309,7 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
         native_algo = {"inverse_dynamics": "rnea", "mass_matrix": "crba", "forward_dynamics": "aba"}.get(algo)
         native_algo = native_algo or NATIVE_DERIVATIVES.get(algo)
         if native_algo is not None and files is not None:
-            cases.append(("Pinocchio C++ -O3 -march=native (one thread)",
+            cases.append((f"Pinocchio C++ -O3 -march={PIN_MARCH} (one thread)",
                           lambda a=native_algo: native_time(native, files, a), 1))
         if mj is not None and algo in ("inverse_dynamics", "forward_dynamics"):
             idx = slice(0, n)
@@ -330,7 +335,7 @@ def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path
         if mj is None and algo in ("inverse_dynamics", "forward_dynamics"):
             rows.append((algo, "MuJoCo", None, mj_note))
         if native_algo is not None and files is None:
-            rows.append((algo, "Pinocchio C++ -O3 -march=native", None, native_note or "not built"))
+            rows.append((algo, f"Pinocchio C++ -O3 -march={PIN_MARCH}", None, native_note or "not built"))
         if limits:
             n_ops, n_bytes = op_counts(dyn1.function(algo))
             flops_per_ns = 2 * limits["fma_per_ns"] * limits["lanes"]  # an FMA is two operations
@@ -595,7 +600,13 @@ def main(argv: list[str] | None = None) -> int:
                     help="threads: the machine's bandwidth and the thread scaling only (no peers); "
                          "build: the build from an empty cache only")
     ap.add_argument("--thread-repeats", type=int, default=21, help="repeats of the thread-scaling table")
+    ap.add_argument("--pin-march", default="native", help="-march= of the Pinocchio C++ harness (default native; "
+                    "x86-64-v3 with ROBODYN_CPU_LEVEL=x86-64-v3: both sides at an AVX2-only CPU's level)")
     args = ap.parse_args(argv)
+    global PIN_MARCH
+    if not all(c.isalnum() or c in "-_." for c in args.pin_march):
+        ap.error(f"--pin-march: not a -march value: {args.pin_march!r}")
+    PIN_MARCH = args.pin_march
     from robodyn.kernels.simd import cpu_level
 
     with tempfile.TemporaryDirectory() as tmp:
