@@ -44,8 +44,8 @@ import robodyn as rd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_dynamics import (  # noqa: E402
-    ROBOTS, build_native, erd, export_model, export_samples, fmt_time, interleaved_medians, native_check,
-    native_derivatives_check, native_time, op_counts, pin_setup,
+    ROBOTS, build_native, export_model, export_samples, fmt_time, interleaved_medians, load_robot, native_check,
+    native_derivatives_check, native_time, op_counts, pin_setup, samples,
 )
 
 KERNELS = {
@@ -74,8 +74,7 @@ def ad_dynamics(robot) -> rd.Dynamics:
 
 
 def _robot(name: str):
-    rel, tip, _ = ROBOTS[name]
-    return rd.Robot.from_urdf(erd(rel), tip=tip)
+    return load_robot(name)[1]
 
 
 def _one_call(name: str, kernel: str, method: str, n: int) -> None:
@@ -111,12 +110,9 @@ def instructions(name: str, kernel: str, method: str, n: int = 2000) -> float | 
 
 
 def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path | None, native_note: str):
-    rel, tip, lock = ROBOTS[name]
-    path = erd(rel)
-    robot = rd.Robot.from_urdf(path, tip=tip)
+    path, robot, lock = load_robot(name)
     n = robot.n
-    rng = np.random.default_rng(0)
-    Q, V, A = (rng.uniform(-1.0, 1.0, size=(n_batch, n)) for _ in range(3))
+    Q, V, A = samples(n_batch, n)
     dyn = rd.dynamics(robot, threads=1)
     dyn_ad = ad_dynamics(robot)
     dyn.build(tuple(KERNELS))

@@ -226,14 +226,25 @@ def mujoco_setup(path: Path, n: int):
     return mujoco, model, ""
 
 
-def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path | None = None, native_note: str = "",
-                limits: dict[str, float] | None = None) -> list[tuple[str, str, float | None, str]]:
+def load_robot(name: str):
+    """Robot ``name`` of :data:`ROBOTS`: ``(URDF path, robodyn robot, the joints Pinocchio locks)``."""
     rel, tip, lock = ROBOTS[name]
     path = erd(rel)
-    robot = rd.Robot.from_urdf(path, tip=tip)
-    n = robot.n
+    return path, rd.Robot.from_urdf(path, tip=tip), lock
+
+
+def samples(n_batch: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The benchmarks' three sample arrays ``(n_batch, n)`` (positions, velocities, and
+    accelerations or torques), uniform in [-1, 1], seed 0."""
     rng = np.random.default_rng(0)
-    Q, V, A = (rng.uniform(-1.0, 1.0, size=(n_batch, n)) for _ in range(3))
+    return tuple(rng.uniform(-1.0, 1.0, size=(n_batch, n)) for _ in range(3))
+
+
+def bench_robot(name: str, n_batch: int, n_loop: int, repeats: int, native: Path | None = None, native_note: str = "",
+                limits: dict[str, float] | None = None) -> list[tuple[str, str, float | None, str]]:
+    path, robot, lock = load_robot(name)
+    n = robot.n
+    Q, V, A = samples(n_batch, n)
     rows: list[tuple[str, str, float | None, str]] = []
 
     # build from an empty cache (the shared driver included), then load from it
@@ -616,7 +627,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{os.getloadavg()[0]:.1f}")
         if args.only == "build":
             for name in args.robots:
-                robot = rd.Robot.from_urdf(erd(ROBOTS[name][0]), tip=ROBOTS[name][1])
+                _, robot, _ = load_robot(name)
                 rows, _ = bench_build(robot)
                 print(f"\n## {name}: build (load average {os.getloadavg()[0]:.1f})\n")
                 for _, impl, t, _ in rows:
@@ -625,7 +636,7 @@ def main(argv: list[str] | None = None) -> int:
         bw = bandwidth_limits(Path(tmp))
         if args.only == "threads":
             for name in args.robots:
-                robot = rd.Robot.from_urdf(erd(ROBOTS[name][0]), tip=ROBOTS[name][1])
+                _, robot, _ = load_robot(name)
                 print_threads(name, thread_scaling(robot, repeats=args.thread_repeats), bw)
             return 0
         native, native_note = build_native(Path(tmp))
@@ -638,7 +649,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"# Pinocchio C++ and the machine limits: {native_note}")
         for name in args.robots:
             _print_robot(name, bench_robot(name, args.batch, args.loop, args.repeats, native, native_note, limits))
-            robot = rd.Robot.from_urdf(erd(ROBOTS[name][0]), tip=ROBOTS[name][1])
+            _, robot, _ = load_robot(name)
             print_threads(name, thread_scaling(robot, repeats=args.thread_repeats), bw)
     return 0
 
