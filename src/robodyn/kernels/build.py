@@ -49,7 +49,7 @@ from robodyn.kernels import simd as _simd
 __all__ = [
     "compiler", "cache_dir", "c_source", "code_sources", "code_version", "kernel_library", "compile_library", "find_library", "is_cached",
     "check_library", "library_name", "library_path", "record_path", "CFLAGS", "shim", "shim_name", "shim_source",
-    "last_batch", "KernelSource", "kernel_source", "compile_source",
+    "last_batch", "KernelSource", "kernel_source", "library_source", "compile_source", "level_mark",
 ]
 
 log = logging.getLogger(__name__)
@@ -693,6 +693,11 @@ def c_source(fn: ca.Function, *, extra_driver: str = "", level: str | None = Non
 _LEVEL_MARK = "robodyn-cpu-level:"  # + the level: a string in every library (rd_cpu_level)
 
 
+def level_mark(level: str) -> str:
+    """The C line that marks a library with its CPU level (checked before it is loaded)."""
+    return f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_LEVEL_MARK}{level}";\n'
+
+
 def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tuple[tuple[str, str], str]:
     """((the scalar code, the driver), the vector code between them) of :func:`c_source`."""
     if fn.n_in() < 1 or fn.n_out() < 1:
@@ -727,10 +732,7 @@ def _source_parts(fn: ca.Function, extra_driver: str, level: str | None) -> tupl
     simd = f"\n#define RD_W {lanes}\n#define RD_SIN_COS_RANGE {_simd.SIN_COS_RANGE!r}\n"
     if block is not None:
         simd += _simd.VECTOR_MATH + "\n" + block + "\n"
-    simd += (
-        f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_LEVEL_MARK}{level}";\n'
-        "CASADI_SYMBOL_EXPORT int rd_lanes(void) { return RD_W; }\n"
-    )
+    simd += level_mark(level) + "CASADI_SYMBOL_EXPORT int rd_lanes(void) { return RD_W; }\n"
     return (header + code, driver + extra_driver), simd
 
 
@@ -1213,19 +1215,31 @@ def kernel_source(
     name: str, fingerprint: str, make_function: Callable[[], ca.Function], *, extra_driver: str = ""
 ) -> KernelSource:
     """The C source of kernel ``name``'s library with its flags (:func:`compile_source`)."""
+    level = _simd.cpu_level()
+    fn = make_function()
+    (code, driver), simd = _source_parts(fn, extra_driver, level)
+    # -O1 for large kernels, judged by the scalar code
+    return _source_of(name, fingerprint, fn.name(), code + simd + driver, len(code) + len(driver), level)
+
+
+def library_source(name: str, fingerprint: str, src: str) -> KernelSource:
+    """A :class:`KernelSource` of C text that is no kernel of the registry (e.g. a CasADi
+    ``external``), for :func:`compile_source`: at this CPU level, with the kernels' flags, marked
+    with its level and cached like a kernel under ``name`` and ``fingerprint``."""
+    level = _simd.cpu_level()
+    src += level_mark(level)
+    return _source_of(name, fingerprint, name, src, len(src), level)
+
+
+def _source_of(name: str, fingerprint: str, fn_name: str, src: str, size: int, level: str) -> KernelSource:
     cc = compiler()
     if cc is None:
         raise KernelBuildError("no C compiler found (set CC or install gcc)")
-    level = _simd.cpu_level()
-    file = library_name(name, fingerprint)
-    fn = make_function()
-    (code, driver), simd = _source_parts(fn, extra_driver, level)
-    src = code + simd + driver
-    flags = tuple(_flags(len(code) + len(driver), level))  # -O1 for large kernels, judged by the scalar code
+    flags = tuple(_flags(size, level))
     content = hashlib.sha256(
-        "\0".join([src.replace(fn.name(), "\0FN\0"), " ".join(flags), cc[1], level, _machine_tag()]).encode()
+        "\0".join([src.replace(fn_name, "\0FN\0"), " ".join(flags), cc[1], level, _machine_tag()]).encode()
     ).hexdigest()
-    return KernelSource(name, file, fn.name(), src, flags, level, content)
+    return KernelSource(name, library_name(name, fingerprint), fn_name, src, flags, level, content)
 
 
 _by_content: "collections.OrderedDict[str, bytes]" = collections.OrderedDict()  # content -> library bytes

@@ -344,7 +344,6 @@ def _native(make: Any, name: str, fingerprint: str) -> ca.Function:
     compiler, no writable folder or an operation robodyn's code generator does not know."""
     from robodyn.errors import KernelBuildError
     from robodyn.kernels import build as _build
-    from robodyn.kernels import simd as _simd
 
     if _build.compiler() is None:
         return make()
@@ -355,9 +354,7 @@ def _native(make: Any, name: str, fingerprint: str) -> ca.Function:
             src = _external_source(fn)
             if src is None:
                 return fn
-            level = _simd.cpu_level()
-            path = _build._compile_into(_build._folders.write_folder(), _build.library_name(name, fingerprint), name,
-                                        src, _build.compiler(), _build._flags(len(src), level), level)
+            path = _build.compile_source(_build.library_source(name, fingerprint, src))
         return ca.external(name, str(path))
     except (KernelBuildError, OSError, RuntimeError) as exc:
         import logging
@@ -368,7 +365,6 @@ def _native(make: Any, name: str, fingerprint: str) -> ca.Function:
 
 def _external_source(fn: ca.Function) -> str | None:
     """C source of ``fn`` with CasADi's external entry points (robodyn's scalar code), or None."""
-    from robodyn.kernels import build as _build
     from robodyn.kernels import simd as _simd
 
     scalar = _simd.scalar_source(fn)
@@ -389,8 +385,7 @@ def _external_source(fn: ca.Function) -> str | None:
         cases_out=" ".join(f"case {k}: return {name}_sp_o{k};" for k in range(len(outs))),
         n_w=sum(s.size1() for s in ins + outs),
         in_sizes=", ".join(str(s.size1()) for s in ins), out_sizes=", ".join(str(s.size1()) for s in outs))
-    return "\n".join([_simd.SCALAR_MATH, scalar, entry,
-                      f'CASADI_SYMBOL_EXPORT const char rd_cpu_level[] = "{_build._LEVEL_MARK}{_simd.cpu_level()}";\n'])
+    return "\n".join([_simd.SCALAR_MATH, scalar, entry])
 
 
 def _segment_indices(n: int, nu: int, N: int, S: int) -> np.ndarray:
