@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import robodyn as rd
-from robodyn.kernels import build, simd
+from robodyn.kernels import build, evaluate, simd
 from robodyn.kernels.evaluate import Kernel
 
 pytestmark = pytest.mark.skipif(build.compiler() is None, reason="no C compiler")
@@ -381,14 +381,15 @@ def _batch_in_child(Q, V, A):
 
 @needs_vector
 def test_streamed_results_equal_the_scalar_path(monkeypatch, rng):
-    """Large results of wide rows are streamed to memory (non-temporal stores, staged per block):
-    here every batch streams, for batch sizes 1-17, misaligned and strided inputs, and into an
-    ``out=`` that is off the vector boundary by one double."""
+    """Large results of wide rows are streamed to memory (non-temporal stores of whole lines,
+    staged per block, a line's part at a block's end carried into the next): here every batch
+    streams, for batch sizes 1-17, misaligned and strided inputs, and into an ``out=`` that is
+    off the vector boundary by one double."""
     monkeypatch.setattr(build, "STREAM_BYTES", 0)
     monkeypatch.setattr(build, "STREAM_ROW", 1)
     fn = rd.dynamics(rd.models.planar_3r(), backend="casadi").function("inverse_dynamics_derivatives")
     (_, driver), vector = build._source_parts(fn, "", simd.cpu_level())
-    assert "#define RD_STREAM_BYTES 0LL" in driver and "rd_block_stream(" in vector
+    assert "#define RD_STREAM_BYTES 0LL" in driver and "#define RD_STREAM_ROW 1" in driver
     kernel = _kernel(fn, "test-simd-stream-1")
     _check_batches(kernel, rng)
     X = _inputs(kernel, 21, rng)
@@ -401,3 +402,39 @@ def test_streamed_results_equal_the_scalar_path(monkeypatch, rng):
     for k in range(kernel.n_out):
         want = np.stack([r[k] for r in ref])
         np.testing.assert_allclose(got[k], want, rtol=RTOL, atol=RTOL * np.abs(want).max())
+
+
+@needs_vector
+@pytest.mark.parametrize("threads", [1, 2])
+def test_streamed_rows_carry_partial_lines_and_touch_nothing_else(monkeypatch, rng, threads):
+    """Streamed results equal the plain stores' bit for bit over many blocks and chunks (a
+    line's part at the end of one block is completed by the next; the first and last lines of
+    a chunk are shared with other rows), whatever the offset of ``out=`` within a cache line;
+    a non-finite sample inside a chunk sends its block to the scalar path in the middle of the
+    stream; not one byte before or after the output arrays is written."""
+    fn = rd.dynamics(rd.models.planar_3r(), backend="casadi").function("inverse_dynamics_derivatives")
+    plain = _kernel(fn, "test-simd-stream-plain")
+    monkeypatch.setattr(build, "STREAM_BYTES", 0)
+    monkeypatch.setattr(build, "STREAM_ROW", 1)
+    streamed = _kernel(fn, "test-simd-stream-carry")
+    n = 2563  # 10 chunks of 256 samples (two threads share them), then a remainder of 3
+    assert n >= evaluate._PARALLEL_MIN
+    X = _inputs(plain, n, rng)
+    X[0][700] = np.nan  # inside the third chunk
+    plain.threads = streamed.threads = threads
+    want = plain(*X)
+    for offset in range(8):  # doubles from a 64-byte line boundary
+        bigs, outs = [], []
+        for size in plain.out_sizes:
+            raw = np.empty(n * size + 16)
+            shift = (-raw.ctypes.data // 8) % 8  # raw[shift] is on a line boundary
+            big = raw[shift:shift + n * size + 8]
+            big[:] = -7.25
+            bigs.append(big)
+            outs.append(big[offset:offset + n * size].reshape(n, size))
+        got = streamed(*X, out=outs)
+        for k in range(plain.n_out):
+            np.testing.assert_array_equal(got[k], want[k], err_msg=f"output {k}, offset {offset}")
+            assert not np.isfinite(got[k][700]).all()
+            rest = np.concatenate([bigs[k][:offset], bigs[k][offset + n * plain.out_sizes[k]:]])
+            assert np.all(rest == -7.25), f"bytes outside output {k} written (offset {offset})"

@@ -61,22 +61,20 @@ CFLAGS = ("-O2", "-pipe", "-fPIC", "-shared", "-pthread", "-fno-math-errno", "-s
 #: the layout of the table every kernel library exports (``rd_kernel_table``) and the shared
 #: driver reads; shared by both texts, so that they cannot disagree
 _TABLE = r"""
-#define RD_TABLE_ABI 1
+#define RD_TABLE_ABI 2
 typedef struct {
   int abi, n_in, n_out, lanes;
   const long long* in_size;   /* doubles per sample of each input */
   const long long* out_size;  /* ... and of each output */
   long long row;              /* doubles per sample of all outputs */
-  int stream;                 /* 1: block_stream may be used (wide rows, streaming stores exist) */
-  long long stream_bytes;     /* ... for batches whose results take at least this many bytes */
+  int wide;                   /* 1: wide rows (the driver may stream them) */
+  long long stream_bytes;     /* ... streamed in batches whose results take at least this many bytes */
   /* one sample on the scalar path: 0 evaluated; 1 the function failed; RD_NONFINITE (2) an
      output holds inf/NaN although every input of the sample is finite */
   int (*one)(const double* const* in, double* const* out);
   /* `lanes` samples (pointers ip[k * lanes + l], op[k * lanes + l]); 1 when every output is
      finite (else the block is evaluated again on the scalar path) */
   int (*block)(const double* const* ip, double* const* op);
-  int (*block_stream)(const double* const* ip, double* const* op);  /* streaming stores */
-  void (*fence)(void);        /* orders the streaming stores before later stores */
 } rd_table;
 """
 
@@ -149,15 +147,12 @@ static int rd_one(const double* const* in, double* const* out) {{
   }}
 }}
 """ + _TABLE.replace("{", "{{").replace("}", "}}") + r"""
-#if RD_W > 1
-static void rd_fence(void) {{ RD_STREAM_FENCE(); }}
-#endif
 static const rd_table rd_kernel = {{
-  RD_TABLE_ABI, RD_NIN, RD_NOUT, RD_W, rd_in_size, rd_out_size, {row},
+  RD_TABLE_ABI, RD_NIN, RD_NOUT, RD_W, rd_in_size, rd_out_size, {row}, {row} >= RD_STREAM_ROW, RD_STREAM_BYTES, rd_one,
 #if RD_W > 1
-  RD_STREAMING && {row} >= RD_STREAM_ROW, RD_STREAM_BYTES, rd_one, rd_block, rd_block_stream, rd_fence
+  rd_block
 #else
-  0, RD_STREAM_BYTES, rd_one, 0, 0, 0
+  0
 #endif
 }};
 
@@ -239,7 +234,7 @@ static void rd_lock(pthread_mutex_t* m) {
 RD_EXPORT int rd_t_accepts(const rd_table* t) {
   return t && t->abi == RD_TABLE_ABI && t->n_in >= 1 && t->n_in <= RD_MAX_IO && t->n_out >= 1
          && t->n_out <= RD_MAX_IO && t->lanes >= 1 && t->lanes <= RD_MAX_LANES && t->one
-         && (t->lanes == 1 || t->block) && (!t->stream || (t->block_stream && t->fence));
+         && (t->lanes == 1 || t->block);
 }
 
 /* One sample: in[n_in] inputs, out[n_out] outputs. Returns a status code. */
@@ -291,6 +286,57 @@ static int rd_sample(const rd_shared* sh, long long i) {
   return t->one(in, out);
 }
 
+/* Streaming stores (x86-64: SSE2's, in the baseline). A block's rows of one output are
+   consecutive in memory; they are staged in L1 at the offset of their destination within its
+   cache line, and every line the staged rows fill whole goes to memory with non-temporal
+   stores (no read of the line before it is written, no eviction of the caches' contents). The
+   part of a line at the end of a block stays staged until the next block has filled the line:
+   a line written in part with streaming stores, the rest much later, leaves the processor's
+   write-combining buffers half full and costs a read-modify-write in memory (measured on the
+   Panda's mass matrix at 4 lanes, 49 doubles per row: 190-230 ns per sample with each block
+   streamed on its own, 90-130 ns with this carry). Lines shared with rows outside the chunk
+   (its first and last) are written with plain stores. */
+#if defined(__x86_64__)
+#include <emmintrin.h>
+#define RD_STREAMING 1
+static void rd_stream_line(char* dst, const char* src) {
+  _mm_stream_pd((double*)dst, _mm_load_pd((const double*)src));
+  _mm_stream_pd((double*)(dst + 16), _mm_load_pd((const double*)(src + 16)));
+  _mm_stream_pd((double*)(dst + 32), _mm_load_pd((const double*)(src + 32)));
+  _mm_stream_pd((double*)(dst + 48), _mm_load_pd((const double*)(src + 48)));
+}
+static void rd_stream_fence(void) { _mm_sfence(); }
+#else
+#define RD_STREAMING 0
+static void rd_stream_line(char* dst, const char* src) { memcpy(dst, src, 64); }
+static void rd_stream_fence(void) {}
+#endif
+
+/* one output's staged rows: stage byte j belongs at address line + j (line: 64-byte aligned);
+   bytes [lo, hi) are staged and not yet written (hi < 64 between blocks) */
+typedef struct { char* stage; char* line; long long lo, hi; } rd_staged;
+
+/* writes the staged bytes that fill whole lines (streamed) or that cannot wait (flush: all) */
+static void rd_drain(rd_staged* s, int flush) {
+  long long whole = s->hi / 64 * 64, j;
+  for (j = 0; j < whole; j += 64) {
+    if (s->lo <= j) rd_stream_line(s->line + j, s->stage + j);
+    else if (s->lo < j + 64) memcpy(s->line + s->lo, s->stage + s->lo, (size_t)(j + 64 - s->lo));
+  }
+  if (flush) {
+    long long from = s->lo > whole ? s->lo : whole;
+    if (s->hi > from) memcpy(s->line + from, s->stage + from, (size_t)(s->hi - from));
+    s->line = 0;
+    return;
+  }
+  if (whole > 0) {  /* the partial last line moves to the front: the next block completes it */
+    memmove(s->stage, s->stage + whole, (size_t)(s->hi - whole));
+    s->line += whole;
+    s->lo = s->lo > whole ? s->lo - whole : 0;
+    s->hi -= whole;
+  }
+}
+
 /* samples [start, stop) of one chunk; the first failing sample in *bad, its status returned */
 static int rd_range(const rd_shared* sh, long long start, long long stop, long long* bad) {
   const rd_table* t = sh->t;
@@ -303,9 +349,19 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
     const double* ip[RD_MAX_IO * RD_MAX_LANES];
     double* op[RD_MAX_IO * RD_MAX_LANES];
     long long step_ip[RD_MAX_IO * RD_MAX_LANES], step_op[RD_MAX_IO * RD_MAX_LANES];
+    rd_staged staged[RD_MAX_IO];
+    char* area = 0;
     const int nip = nin * W, nop = nout * W;
-    int j;
-    int (*block)(const double* const*, double* const*) = sh->stream ? t->block_stream : t->block;
+    int j, stream = sh->stream;
+    if (stream) {  /* each output's stage: a partial line, one block's rows, the line they end in */
+      long long bytes = 0;
+      for (k = 0; k < nout; ++k) bytes += (W * t->out_size[k] * 8 + 191) / 64 * 64;
+      if (posix_memalign((void**)&area, 64, (size_t)bytes)) { area = 0; stream = 0; }
+      for (k = 0, bytes = 0; stream && k < nout; ++k) {
+        staged[k].stage = area + bytes; staged[k].line = 0;
+        bytes += (W * t->out_size[k] * 8 + 191) / 64 * 64;
+      }
+    }
     for (k = 0; k < nin; ++k)
       for (l = 0; l < W; ++l) {
         ip[k * W + l] = sh->in[k] + (i + l) * sh->stride[k];
@@ -317,17 +373,40 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
         step_op[k * W + l] = W * t->out_size[k];
       }
     for (; i + W <= stop; i += W) {
-      if (!block(ip, op)) {
-        if (sh->stream) t->fence();  /* the streamed rows before the scalar path's stores */
+      int ok;
+      if (stream) {
+        double* sp[RD_MAX_IO * RD_MAX_LANES];
+        for (k = 0; k < nout; ++k) {
+          rd_staged* s = &staged[k];
+          char* dst = (char*)op[k * W];
+          if (!s->line) {  /* a fresh stage: the rows begin at their offset within the line */
+            s->lo = s->hi = (long long)((unsigned long long)dst % 64);
+            s->line = dst - s->hi;
+          }
+          for (l = 0; l < W; ++l) sp[k * W + l] = (double*)(s->stage + s->hi) + l * t->out_size[k];
+        }
+        ok = t->block(ip, sp);
+        for (k = 0; k < nout; ++k) {
+          /* a failing block: the rows staged before it written (plain stores: less than a
+             line), its own evaluated again below, straight into their rows */
+          if (ok) staged[k].hi += W * t->out_size[k] * 8;
+          rd_drain(&staged[k], !ok);
+        }
+      } else
+        ok = t->block(ip, op);
+      if (!ok) {
         for (l = 0; l < W; ++l) {
           status = rd_sample(sh, i + l);
-          if (status) { *bad = i + l; return status; }
+          if (status) { *bad = i + l; free(area); return status; }
         }
       }
       /* the next block's pointers: flat loops (vectorised) */
       for (j = 0; j < nip; ++j) ip[j] += step_ip[j];
       for (j = 0; j < nop; ++j) op[j] += step_op[j];
     }
+    if (stream)
+      for (k = 0; k < nout; ++k) if (staged[k].line) rd_drain(&staged[k], 1);
+    free(area);
   }
   for (; i < stop; ++i) {  /* the remainder (all samples of a kernel without a block function) */
     status = rd_sample(sh, i);
@@ -370,7 +449,7 @@ static void rd_work(rd_job* job) {
       }
     }
   }
-  if (sh->stream) sh->t->fence();  /* this thread's streamed rows visible before it reports */
+  if (sh->stream) rd_stream_fence();  /* this thread's streamed rows visible before it reports */
   job->done = done;
   job->finished = rd_now() - sh->t0;
 }
@@ -499,7 +578,8 @@ RD_EXPORT int rd_t_batch(const rd_table* t, long long n, const double* const* in
   sh.t = t; sh.n = n; sh.stop_at.v = n; sh.in = in; sh.stride = stride; sh.out = out;
   /* large results (beyond the caches, not read again soon) of wide rows (a mass matrix, not a
      torque vector: for short rows the staging costs more than it saves) are streamed */
-  sh.stream = t->stream && n * t->row * 8 >= t->stream_bytes;
+  sh.stream = RD_STREAMING && t->lanes > 1 && t->wide && n * t->row * 8 >= t->stream_bytes;
+  for (k = 0; sh.stream && k < t->n_out; ++k) sh.stream = (unsigned long long)out[k] % 8 == 0;
   /* about 64 chunks per thread (the last chunk bounds the wait for the slowest thread), at
      least 256 samples (few claims), whole blocks */
   sh.chunk = n_threads == 1 ? n : n / (64 * n_threads);

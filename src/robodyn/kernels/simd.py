@@ -258,28 +258,6 @@ RD_INLINE rd_vd rd_vsin(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return s; 
 RD_INLINE rd_vd rd_vcos(rd_vd x) { rd_vd s, c; rd_vsincos(x, &s, &c); return c; }
 RD_INLINE rd_vd rd_vfabs(rd_vd x) { return (rd_vd)((rd_vi)x & 0x7fffffffffffffffLL); }
 
-/* n doubles from src to dst with non-temporal stores where dst is on a vector boundary: the
-   lines go to memory without being read first (no read for ownership) and without filling the
-   caches; the first and last doubles before and after the boundaries with plain stores.
-   RD_STREAM_FENCE() orders them before later stores (and other threads' reads) */
-#if defined(__x86_64__) && RD_W >= 4
-#define RD_STREAMING 1
-RD_INLINE void rd_stream(double* dst, const double* src, long long n) {
-  long long j = 0;
-  for (; j < n && (unsigned long long)(dst + j) % (RD_W * 8); ++j) dst[j] = src[j];
-  for (; j + RD_W <= n; j += RD_W) {
-    rd_vd v;
-    memcpy(&v, src + j, sizeof v);
-    __asm__("vmovntpd %1, %0" : "=m"(*(rd_vd*)(dst + j)) : "v"(v));
-  }
-  for (; j < n; ++j) dst[j] = src[j];
-}
-#define RD_STREAM_FENCE() __asm__ volatile("sfence" ::: "memory")
-#else
-#define RD_STREAMING 0
-RD_INLINE void rd_stream(double* dst, const double* src, long long n) { memcpy(dst, src, (size_t)n * 8); }
-#define RD_STREAM_FENCE() ((void)0)
-#endif
 """
 
 _OPS = {v: k for k, v in vars(ca).items() if k.startswith("OP_") and isinstance(v, int)}
@@ -699,7 +677,6 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: 
     n_total = out_off[-1]
     defs, calls, n_w = _pieces(stmts, chunk, name=name, vtype="rd_vd",
                                params="rd_vd* restrict vout, const double* const* ip", args="vout, ip")
-    sizes = [out_off[k + 1] - out_off[k] for k in range(len(out_off) - 1)]
     return "\n".join([
         f"/* {fn.name()}: {lanes} samples per call ({fn.n_instructions()} SX instructions, {len(calls)} pieces) */",
         *defs,
@@ -722,20 +699,6 @@ def block_source(fn: ca.Function, lanes: int, *, name: str = "rd_block", chunk: 
         f"  rd_vd vout[{max(1, n_total)}];",
         f"  int ok = {name}_eval(ip, vout);",
         f"  {name}_store(vout, op);",
-        "  return ok;",
-        "}",
-        # the same, the block's rows of each output (contiguous: consecutive samples) staged in a
-        # buffer and streamed out
-        f"static int {name}_stream(const double* const* ip, double* const* op) {{",
-        f"  rd_vd vout[{max(1, n_total)}];",
-        f"  rd_vd buf[{max(1, n_total)}];",
-        f"  double* bp[{len(sizes) * lanes}];",
-        f"  int l, ok = {name}_eval(ip, vout);",
-        *(f"  for (l = 0; l < RD_W; ++l) bp[{k * lanes} + l] = (double*)buf + {out_off[k] * lanes} + l * {sizes[k]};"
-          for k in range(len(sizes))),
-        f"  {name}_store(vout, bp);",
-        *(f"  rd_stream(op[{k * lanes}], (const double*)buf + {out_off[k] * lanes}, {sizes[k] * lanes});"
-          for k in range(len(sizes))),
         "  return ok;",
         "}",
     ])
