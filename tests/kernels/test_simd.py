@@ -13,6 +13,7 @@ import json
 import math
 import shutil
 import warnings
+import weakref
 
 import casadi as ca
 import numpy as np
@@ -268,6 +269,28 @@ def test_large_results_reuse_memory_that_nothing_references_and_never_overwrite_
     out = np.empty((n, 2, 2))
     assert dyn.mass_matrix(Q2, out=out) is out
     np.testing.assert_array_equal(out, kept)
+
+
+def test_reused_results_are_kept_per_batch_shape_for_the_last_few_shapes(rng):
+    """Alternating batch sizes (a benchmark's cases, a grid and its refinement) reuse memory for
+    each size; the least recently used shape beyond REUSE_SHAPES gives its buffers up."""
+    from robodyn.kernels.evaluate import REUSE_BYTES, REUSE_SHAPES
+
+    dyn = rd.dynamics(rd.models.planar_2r(), threads=1)
+    sizes = [REUSE_BYTES // (4 * 8) + 1 + k for k in range(REUSE_SHAPES + 1)]
+    Q = rng.uniform(-2, 2, (sizes[-1], 2))
+    first = {n: dyn.mass_matrix(Q[:n]).ctypes.data for n in sizes[:-1]}  # each dropped at once
+    oldest = weakref.ref(dyn.mass_matrix(Q[:sizes[0]]))  # the pool's buffer for sizes[0]
+    for n in sizes[:-1]:  # every shape kept: the same memory again
+        got = dyn.mass_matrix(Q[:n])
+        assert got.ctypes.data == first[n], n
+        np.testing.assert_allclose(got[-1], dyn.mass_matrix(Q[n - 1]), rtol=RTOL, atol=RTOL)
+        del got
+    assert oldest() is not None
+    dyn.mass_matrix(Q[:sizes[-1]])  # one shape more: the least recently used (sizes[0]) goes
+    assert oldest() is None  # its memory given back
+    held = [dyn.mass_matrix(Q[:n]) for n in sizes[1:-1]]  # the others stay
+    assert [h.ctypes.data for h in held] == [first[n] for n in sizes[1:-1]]
 
 
 # ---------------------------------------------------------------------------- SIMD across runs

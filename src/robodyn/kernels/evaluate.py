@@ -18,6 +18,7 @@ import operator
 import os
 import sys
 import threading
+from collections import OrderedDict
 from typing import Any, Sequence
 
 import casadi as ca
@@ -35,6 +36,10 @@ _PARALLEL_MIN = 2048  # batches smaller than this run on one thread
 #: results of at least this many bytes reuse the memory of an earlier result that nothing
 #: references any more (fresh memory of that size comes from mmap: a page fault per 4 KiB)
 REUSE_BYTES = 1 << 20
+#: batch shapes whose reusable results a kernel keeps (two buffers each, the least recently
+#: used shape dropped first): a loop that alternates a few batch sizes (a grid and its
+#: refinement, a benchmark's cases) reuses memory for each of them
+REUSE_SHAPES = 3
 
 
 def _free_refs() -> int:
@@ -139,7 +144,8 @@ class Kernel:
         self.backend = backend
         self.threads = default_threads() if threads is None else check_threads(threads)
         self._mapped: dict[int, ca.Function] = {}
-        self._pool: list[list[np.ndarray]] = [[] for _ in self.out_shapes]  # reusable large results
+        # reusable large results: per output, batch result shape -> up to two arrays (LRU order)
+        self._pool: list[OrderedDict[tuple[int, ...], list[np.ndarray]]] = [OrderedDict() for _ in self.out_shapes]
         self._pool_lock = threading.Lock()
         self._fast = None
         self._fast_batch = None
@@ -217,7 +223,8 @@ class Kernel:
         take the memory of an earlier result of this kernel that nothing references any more
         (no array, view or tuple holds it): its pages are mapped already, so a large batch does
         not page-fault on every call. A result still referenced is never reused; at most two
-        such buffers per output (of the last batch shape) are kept.
+        such buffers per output and batch shape are kept, for the last :data:`REUSE_SHAPES`
+        shapes.
 
         Raises
         ------
@@ -286,9 +293,14 @@ class Kernel:
         if math.prod(shape) * 8 < REUSE_BYTES:
             return np.empty(shape)
         with self._pool_lock:
-            shelf = self._pool[k]
-            if shelf and shelf[0].shape != shape:
-                shelf.clear()  # another batch shape: the old buffers go
+            shelves = self._pool[k]
+            shelf = shelves.get(shape)
+            if shelf is None:
+                shelf = shelves[shape] = []
+                while len(shelves) > REUSE_SHAPES:
+                    shelves.popitem(last=False)  # the least recently used shape's buffers go
+            else:
+                shelves.move_to_end(shape)
             for a in shelf:
                 if sys.getrefcount(a) <= _FREE_REFS:  # only the shelf holds it
                     return a
