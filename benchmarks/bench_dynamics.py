@@ -511,6 +511,9 @@ def bandwidth_limits(folder: Path) -> dict[str, dict[str, float]]:
 
 #: timed calls in a row of one thread count, for the steady-state thread scaling
 STEADY_RUN = 4
+#: seconds before each call of the "after a pause" column: longer than the workers stay awake
+#: (``build.SPIN_NS``), so each two-thread call starts by waking its worker from sleep
+PAUSE = 0.01
 
 
 def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
@@ -559,12 +562,28 @@ def thread_scaling(robot, sizes=(10_000, 100_000), repeats: int = 21,
                         kern(*args, out=out)
                         steady[k].append(time.perf_counter() - t0)
             s1, s2 = (statistics.median(t) for t in steady)
+            # after a pause: each call finds the worker asleep (a loop that does other work
+            # between its batches); the worker must be woken, and placed on the other core
+            paused: list[list[float]] = [[], []]
+            absent_after_pause = 0
+            for _ in range(max(5, repeats // 3)):
+                for k in random.sample((0, 1), 2):
+                    kern, out = (k1, o1) if k == 0 else (k2, o2)
+                    time.sleep(PAUSE)
+                    t0 = time.perf_counter()
+                    kern(*args, out=out)
+                    paused[k].append(time.perf_counter() - t0)
+                    if k == 1:
+                        rec = last_batch()
+                        absent_after_pause += len(rec) < 2 or rec[1][0] != rec[1][0]
+            p1, p2 = (statistics.median(t) for t in paused)
             records = [r for r in records if len(r) == 2]
             late = [r[1][0] for r in records if r[1][0] == r[1][0]]
             n_bytes = 8 * (sum(k1.in_size) + sum(k1.out_sizes))
             results.append({
                 "algo": algo, "n": n_batch, "one": t1 / n_batch, "two": t2 / n_batch, "ratio": t1 / t2,
-                "best_ratio": min(times[0]) / min(times[1]), "steady_ratio": s1 / s2,
+                "best_ratio": min(times[0]) / min(times[1]), "steady_ratio": s1 / s2, "paused_ratio": p1 / p2,
+                "paused_absent": absent_after_pause, "paused_calls": len(paused[1]),
                 "bytes": n_bytes, "worker_start": statistics.median(late) if late else float("nan"),
                 "worker_share": statistics.median([r[1][2] / n_batch for r in records]) if records else float("nan"),
                 "worker_absent": sum(1 for r in records if r[1][0] != r[1][0]), "calls": len(records),
@@ -576,13 +595,14 @@ def print_threads(name: str, results: list[dict], bw: dict[str, dict[str, float]
     print(f"\n## {name}: thread scaling (2 threads / 1 thread, `out=` given, medians of interleaved calls, and the fastest 1-thread call over the fastest 2-thread call; load average "
           f"{os.getloadavg()[0]:.1f})\n")
     print("| kernel | batch | 1 thread | 2 threads | ratio | ratio of the fastest calls | ratio, runs of consecutive calls "
-          "(steady state) | bytes per sample | GB/s at 2 threads | worker started after (median) | worker's share | "
+          f"(steady state) | ratio after a {PAUSE * 1e3:.0f} ms pause (worker woken from sleep; calls without it) | "
+          "bytes per sample | GB/s at 2 threads | worker started after (median) | worker's share | "
           "calls without the worker |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         gbs = r["bytes"] / r["two"] / 1e9
         print(f"| {r['algo']} | {r['n']} | {fmt_time(r['one'])} | {fmt_time(r['two'])} | {r['ratio']:.2f}× | "
-              f"{r['best_ratio']:.2f}× | {r['steady_ratio']:.2f}× | {r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
+              f"{r['best_ratio']:.2f}× | {r['steady_ratio']:.2f}× | {r['paused_ratio']:.2f}× ({r['paused_absent']}/{r['paused_calls']}) | {r['bytes']} | {gbs:.1f} | {r['worker_start'] * 1e6:.1f} µs | {r['worker_share']:.2f} | "
               f"{r['worker_absent']}/{r['calls']} |")
     if bw:
         m, b = bw["memory"], bw["batch"]

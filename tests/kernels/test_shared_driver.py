@@ -11,6 +11,9 @@ from __future__ import annotations
 import collections
 import ctypes
 import math
+import os
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -155,3 +158,36 @@ def test_an_empty_batch_through_the_ctypes_entry():
     k = dyn.kernel("gravity")
     assert k._batch(0, None, None, None, 2, None) == 0
     assert dyn.gravity(np.empty((0, 2))).shape == (0, 2)
+
+
+def _allowed(task: str) -> set[int]:
+    """The CPUs a thread of this process may run on (``/proc/self/task/<tid>/status``)."""
+    cpus: set[int] = set()
+    with open(f"/proc/self/task/{task}/status") as fh:
+        text = next(line for line in fh if line.startswith("Cpus_allowed_list:")).split(":")[1].strip()
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        cpus.update(range(int(lo), int(hi or lo) + 1))
+    return cpus
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task") or len(os.sched_getaffinity(0)) < 2,
+                    reason="needs Linux and two CPUs")
+def test_sleeping_workers_are_woken_off_the_callers_cpu(rng):
+    """A worker woken from sleep is kept off the CPU the caller runs on (Linux may queue a
+    woken thread on its waker's CPU, where it waits until the batch is over): its CPUs are the
+    caller's, without one. Whether the kernel honours that is the scheduler's; this is the
+    driver's part."""
+    dyn = rd.dynamics(rd.models.planar_2r(), threads=2)
+    Q = rng.uniform(-2, 2, (4 * rd.kernels.evaluate._PARALLEL_MIN, 2))
+    before = set(os.listdir("/proc/self/task"))
+    dyn.mass_matrix(Q)  # the pool's worker exists from here on (maybe started before this test)
+    mine = _allowed(str(threading.get_native_id()))
+    for pause in (0.02, 0.05, 0.2, 0.5):  # long enough for the worker to stop spinning and sleep
+        time.sleep(pause)
+        dyn.mass_matrix(Q)
+        steered = [t for t in os.listdir("/proc/self/task") if len(mine - _allowed(t)) == 1
+                   and _allowed(t) < mine]
+        if steered:
+            break
+    assert steered, f"no thread of the pool had its CPUs set (threads before: {len(before)})"

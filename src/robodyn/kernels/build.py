@@ -167,7 +167,11 @@ CASADI_SYMBOL_EXPORT const rd_table* rd_kernel_table(void) {{ return &rd_kernel;
 #: without ``Python.h`` and without this text: both cost compile time in every kernel.
 _SHIM = r"""
 /* ---- robodyn shared driver (fixed text) ---- */
+#if defined(__linux__)
+#define _GNU_SOURCE  /* POSIX 2008 and sched_getcpu, pthread_setaffinity_np (rd_pool_steer) */
+#else
 #define _POSIX_C_SOURCE 200809L
+#endif
 #ifdef RD_WITH_PYTHON
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -473,6 +477,7 @@ static int rd_pool_waiting = 0;    /* the caller waits on rd_pool_done */
 static rd_job* rd_pool_jobs = 0;
 static int rd_pool_forked = 0;
 static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id was started */
+static pthread_t rd_pool_thread[RD_MAX_THREADS];  /* worker id's thread */
 static long long rd_last[3 * RD_MAX_THREADS + 2]; /* the last batch: threads, n, then per thread started, finished, done */
 
 static void rd_pool_child(void) {  /* after fork: no workers in the child */
@@ -517,6 +522,22 @@ static void* rd_pool_main(void* p) {
   return 0;
 }
 
+/* Before sleeping workers are woken: a woken thread may be queued on the CPU of the thread that
+   woke it (Linux's wake-affine placement), where it waits until the caller has finished the
+   batch alone (on this virtual machine, 30 of 40 two-thread calls of 10^4 samples after a
+   10 ms pause ran without their worker). The workers' CPUs: the caller's, without the one it
+   runs on now (when that leaves any). */
+static void rd_pool_steer(void) {
+#if defined(__linux__)
+  cpu_set_t mask;
+  int cpu = sched_getcpu(), k;
+  if (cpu < 0 || cpu >= CPU_SETSIZE || pthread_getaffinity_np(pthread_self(), sizeof mask, &mask)) return;
+  CPU_CLR(cpu, &mask);
+  if (CPU_COUNT(&mask) == 0) return;
+  for (k = 1; k <= rd_pool_size; ++k) pthread_setaffinity_np(rd_pool_thread[k], sizeof mask, &mask);
+#endif
+}
+
 /* jobs[0] on this thread, jobs[1..n_threads-1] on the pool; 0 when the pool is busy */
 static int rd_pool_run(rd_job* jobs, int n_threads) {
   pthread_attr_t attr;
@@ -529,7 +550,7 @@ static int rd_pool_run(rd_job* jobs, int n_threads) {
     pthread_t th;
     rd_pool_born[rd_pool_size + 1] = rd_pool_gen;
     if (pthread_create(&th, &attr, rd_pool_main, (void*)(long long)(rd_pool_size + 1))) break;
-    ++rd_pool_size;
+    rd_pool_thread[++rd_pool_size] = th;
   }
   pthread_attr_destroy(&attr);
   /* a worker that could not be started: the others do its share (they take what is left) */
@@ -537,7 +558,7 @@ static int rd_pool_run(rd_job* jobs, int n_threads) {
   rd_pool_closed = 0;
   rd_pool_jobs = jobs;
   __atomic_store_n(&rd_pool_gen, rd_pool_gen + 1, __ATOMIC_RELEASE);
-  if (rd_pool_sleepers) pthread_cond_broadcast(&rd_pool_go);
+  if (rd_pool_sleepers) { rd_pool_steer(); pthread_cond_broadcast(&rd_pool_go); }
   pthread_mutex_unlock(&rd_pool_m);
   rd_work(&jobs[0]);  /* returns when no chunk is left to claim */
   rd_lock(&rd_pool_m);
