@@ -173,21 +173,28 @@ def _allowed(task: str) -> set[int]:
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task") or len(os.sched_getaffinity(0)) < 2,
                     reason="needs Linux and two CPUs")
-def test_sleeping_workers_are_woken_off_the_callers_cpu(rng):
-    """A worker woken from sleep is kept off the CPU the caller runs on (Linux may queue a
-    woken thread on its waker's CPU, where it waits until the batch is over): its CPUs are the
-    caller's, without one. Whether the kernel honours that is the scheduler's; this is the
-    driver's part."""
+def test_sleeping_workers_are_woken_off_the_callers_cpu_then_get_its_cpus_back(rng):
+    """A worker woken from sleep is first kept off the CPU the caller runs on (Linux may queue a
+    woken thread on its waker's CPU, where it waits until the batch is over), and once awake it
+    has the caller's CPUs again (so that it is not stuck on one CPU that the caller moves to).
+    Whether the scheduler honours that is its own; this is the driver's part."""
+    lib = build.shim()[0]
+    lib.rd_t_pool_steers.restype = ctypes.c_longlong
     dyn = rd.dynamics(rd.models.planar_2r(), threads=2)
     Q = rng.uniform(-2, 2, (4 * rd.kernels.evaluate._PARALLEL_MIN, 2))
-    before = set(os.listdir("/proc/self/task"))
     dyn.mass_matrix(Q)  # the pool's worker exists from here on (maybe started before this test)
     mine = _allowed(str(threading.get_native_id()))
+    before = lib.rd_t_pool_steers()
     for pause in (0.02, 0.05, 0.2, 0.5):  # long enough for the worker to stop spinning and sleep
         time.sleep(pause)
         dyn.mass_matrix(Q)
-        steered = [t for t in os.listdir("/proc/self/task") if len(mine - _allowed(t)) == 1
-                   and _allowed(t) < mine]
-        if steered:
+        if lib.rd_t_pool_steers() > before:
             break
-    assert steered, f"no thread of the pool had its CPUs set (threads before: {len(before)})"
+    assert lib.rd_t_pool_steers() > before, "no wake-up of a sleeping worker was steered"
+    deadline = time.monotonic() + 2.0
+    while time.monotonic() < deadline:  # the woken worker restores its CPUs at once
+        narrowed = [t for t in os.listdir("/proc/self/task") if _allowed(t) < mine]
+        if not narrowed:
+            break
+        time.sleep(0.01)
+    assert not narrowed, "a worker kept the narrowed CPUs after it woke"

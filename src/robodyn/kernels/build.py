@@ -478,6 +478,11 @@ static rd_job* rd_pool_jobs = 0;
 static int rd_pool_forked = 0;
 static long long rd_pool_born[RD_MAX_THREADS];  /* rd_pool_gen when worker id was started */
 static pthread_t rd_pool_thread[RD_MAX_THREADS];  /* worker id's thread */
+#if defined(__linux__)
+static cpu_set_t rd_pool_home;                    /* the caller's CPUs at the last rd_pool_steer */
+static int rd_pool_pinned[RD_MAX_THREADS];        /* worker id's CPUs narrowed by rd_pool_steer */
+#endif
+static long long rd_pool_steers = 0;              /* wake-ups steered so far (rd_t_pool_steers) */
 static long long rd_last[3 * RD_MAX_THREADS + 2]; /* the last batch: threads, n, then per thread started, finished, done */
 
 static void rd_pool_child(void) {  /* after fork: no workers in the child */
@@ -485,6 +490,9 @@ static void rd_pool_child(void) {  /* after fork: no workers in the child */
   pthread_cond_init(&rd_pool_go, 0); pthread_cond_init(&rd_pool_done, 0);
   rd_pool_size = 0; rd_pool_want = 0; rd_pool_busy = 0; rd_pool_closed = 1; rd_pool_sleepers = 0;
   rd_pool_waiting = 0;
+#if defined(__linux__)
+  memset(rd_pool_pinned, 0, sizeof rd_pool_pinned);
+#endif
 }
 
 static void* rd_pool_main(void* p) {
@@ -506,6 +514,17 @@ static void* rd_pool_main(void* p) {
       }
     }
     seen = rd_pool_gen;
+#if defined(__linux__)
+    if (rd_pool_pinned[id]) {
+      /* woken on another CPU than the caller's: the caller's CPUs again, so that the scheduler
+         may move it when the caller moves onto its CPU (it stays where it runs now) */
+      cpu_set_t home = rd_pool_home;
+      rd_pool_pinned[id] = 0;
+      pthread_mutex_unlock(&rd_pool_m);
+      pthread_setaffinity_np(pthread_self(), sizeof home, &home);
+      rd_lock(&rd_pool_m);
+    }
+#endif
     /* a worker woken after the caller has finished the batch stays out (the batch and its
        jobs may be gone): the caller never waits for a worker that another process keeps off
        the CPU and that would find no work left */
@@ -526,16 +545,29 @@ static void* rd_pool_main(void* p) {
    woke it (Linux's wake-affine placement), where it waits until the caller has finished the
    batch alone (on this virtual machine, 30 of 40 two-thread calls of 10^4 samples after a
    10 ms pause ran without their worker). The workers' CPUs: the caller's, without the one it
-   runs on now (when that leaves any). */
+   runs on now (when that leaves any), until each has woken (rd_pool_main gives it the caller's
+   CPUs back). Called with rd_pool_m held. */
 static void rd_pool_steer(void) {
 #if defined(__linux__)
   cpu_set_t mask;
   int cpu = sched_getcpu(), k;
   if (cpu < 0 || cpu >= CPU_SETSIZE || pthread_getaffinity_np(pthread_self(), sizeof mask, &mask)) return;
+  rd_pool_home = mask;
   CPU_CLR(cpu, &mask);
   if (CPU_COUNT(&mask) == 0) return;
-  for (k = 1; k <= rd_pool_size; ++k) pthread_setaffinity_np(rd_pool_thread[k], sizeof mask, &mask);
+  for (k = 1; k <= rd_pool_size; ++k)
+    rd_pool_pinned[k] = pthread_setaffinity_np(rd_pool_thread[k], sizeof mask, &mask) == 0;
+  ++rd_pool_steers;
 #endif
+}
+
+/* how many wake-ups of sleeping workers were steered off the caller's CPU (for the tests) */
+RD_EXPORT long long rd_t_pool_steers(void) {
+  long long n;
+  rd_lock(&rd_pool_m);
+  n = rd_pool_steers;
+  pthread_mutex_unlock(&rd_pool_m);
+  return n;
 }
 
 /* jobs[0] on this thread, jobs[1..n_threads-1] on the pool; 0 when the pool is busy */
