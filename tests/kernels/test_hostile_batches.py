@@ -95,6 +95,9 @@ def test_out_overlapping_an_input_gives_the_numbers_of_separate_arrays(rng):
     buf = np.concatenate([Q[0], [0.0]])
     got = dyn.inverse_dynamics(buf[:2], V[0], A[0], out=buf[1:])
     _close(got, _rows(dyn, "inverse_dynamics", [Q[:1], V[:1], A[:1]])[0][0])
+    slow = rd.dynamics(ROBOT, backend="casadi")
+    q = Q.copy()
+    _close(slow.inverse_dynamics(q, V, A, out=q), want)
     # the inputs are not changed through an out= that does not overlap them
     Q0 = Q.copy()
     dyn.inverse_dynamics(Q, V, A, out=np.empty((n, 2)))
@@ -118,6 +121,9 @@ def test_outputs_that_share_memory_are_refused(rng):
         k(Q, V, A, out=views)
     with pytest.raises(rd.ShapeError, match="share memory"):
         k(Q[0], V[0], A[0], out=(same[0], same[0], np.empty((2, 2))))
+    slow = rd.dynamics(ROBOT, backend="casadi").kernel("inverse_dynamics_derivatives")
+    with pytest.raises(rd.ShapeError, match=r"out\[0\] \(dtau_dq\) and out\[2\] \(M\) share memory"):
+        slow(Q, V, A, out=(same, np.empty((n, 2, 2)), same))
     # adjacent views of one buffer (no byte shared) are fine: the same numbers as fresh arrays
     buf = np.empty(3 * 4 * n)
     views = [buf[j * 4 * n:(j + 1) * 4 * n].reshape(n, 2, 2) for j in range(3)]

@@ -546,7 +546,9 @@ static void* rd_pool_main(void* p) {
    batch alone (on this virtual machine, 30 of 40 two-thread calls of 10^4 samples after a
    10 ms pause ran without their worker). The workers' CPUs: the caller's, without the one it
    runs on now (when that leaves any), until each has woken (rd_pool_main gives it the caller's
-   CPUs back). Called with rd_pool_m held. */
+   CPUs back); a caller allowed one CPU only gets its workers on that CPU (else they would keep
+   the CPUs an earlier steering or their creation gave them, outside the caller's mask: e.g. the
+   core a process left to a control loop after the pool had started). Called with rd_pool_m held. */
 static void rd_pool_steer(void) {
 #if defined(__linux__)
   cpu_set_t mask;
@@ -554,7 +556,13 @@ static void rd_pool_steer(void) {
   if (cpu < 0 || cpu >= CPU_SETSIZE || pthread_getaffinity_np(pthread_self(), sizeof mask, &mask)) return;
   rd_pool_home = mask;
   CPU_CLR(cpu, &mask);
-  if (CPU_COUNT(&mask) == 0) return;
+  if (CPU_COUNT(&mask) == 0) {  /* one CPU: the workers share it (nothing to give back on waking) */
+    for (k = 1; k <= rd_pool_size; ++k) {
+      pthread_setaffinity_np(rd_pool_thread[k], sizeof rd_pool_home, &rd_pool_home);
+      rd_pool_pinned[k] = 0;
+    }
+    return;
+  }
   for (k = 1; k <= rd_pool_size; ++k)
     rd_pool_pinned[k] = pthread_setaffinity_np(rd_pool_thread[k], sizeof mask, &mask) == 0;
   ++rd_pool_steers;
@@ -685,6 +693,19 @@ static int rd_buf(PyObject* o, Py_buffer* b, Py_ssize_t n, int out) {
   return 0;
 }
 
+/* 1 when the bytes of an output (buffers nin..n-1) meet those of an input or of another output
+   (all C-contiguous): the kernel would read inputs it has overwritten, or two outputs would hold
+   one's numbers; the general path copies such inputs and refuses such outputs */
+static int rd_overlap(const Py_buffer* b, int nin, int n) {
+  int i, j;
+  for (i = nin; i < n; ++i)
+    for (j = 0; j < i; ++j) {
+      const char *a0 = (const char*)b[i].buf, *a1 = a0 + b[i].len, *c0 = (const char*)b[j].buf, *c1 = c0 + b[j].len;
+      if (a0 < c1 && c0 < a1) return 1;
+    }
+  return 0;
+}
+
 /* kernel(in_1, ..., in_NIN, out_1, ..., out_NOUT) -> True when evaluated, False when the
    arguments need the general path (or the evaluation failed: the general path evaluates again
    and raises the error). Inputs: one sample each (1-d); outputs: one sample each. Called with
@@ -702,6 +723,7 @@ static PyObject* rd_py_call(PyObject* self, PyObject* const* args, Py_ssize_t na
     got = k + 1;
     if (is_out) out[k - nin] = (double*)b[k].buf; else in[k] = (const double*)b[k].buf;
   }
+  if (rd_overlap(b, nin, got)) goto done;
   status = t->one(in, out);
 done:
   for (k = 0; k < got; ++k) PyBuffer_Release(&b[k]);
@@ -740,6 +762,7 @@ static PyObject* rd_py_batch(PyObject* self, PyObject* const* args, Py_ssize_t n
     got = nin + k + 1;
     out[k] = (double*)b[nin + k].buf;
   }
+  if (rd_overlap(b, nin, got)) goto done;
   Py_BEGIN_ALLOW_THREADS
   status = rd_t_batch(t, n, in, stride, out, threads, &first_bad);
   Py_END_ALLOW_THREADS

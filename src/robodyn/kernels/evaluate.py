@@ -27,11 +27,14 @@ import numpy as np
 from robodyn.errors import ArgumentError, NumericalError, RobodynError, ShapeError
 from robodyn.graphs.registry import OVERFLOW
 
-__all__ = ["Kernel", "default_threads", "check_threads"]
+__all__ = ["Kernel", "default_threads", "check_threads", "MAX_THREADS"]
 
 log = logging.getLogger(__name__)
 
 _PARALLEL_MIN = 2048  # batches smaller than this run on one thread
+#: the most threads one batch runs on (the shared driver's RD_MAX_THREADS): a larger ``threads``
+#: runs on this many
+MAX_THREADS = 64
 
 #: results of at least this many bytes reuse the memory of an earlier result that nothing
 #: references any more (fresh memory of that size comes from mmap: a page fault per 4 KiB)
@@ -69,7 +72,8 @@ def check_threads(threads: object, *, name: str = "threads") -> int:
 
 
 def default_threads() -> int:
-    """Thread count for large batches: ``$ROBODYN_THREADS``, else the number of CPUs.
+    """Thread count for large batches: ``$ROBODYN_THREADS``, else the number of CPUs this
+    process may run on (its affinity mask: ``taskset``, a container's cpuset), else of the machine.
 
     Raises
     ------
@@ -85,6 +89,11 @@ def default_threads() -> int:
         if value < 1:
             raise ArgumentError(f"$ROBODYN_THREADS must be a positive integer (e.g. 2), got {env!r}")
         return value
+    if hasattr(os, "sched_getaffinity"):
+        try:
+            return max(1, len(os.sched_getaffinity(0)))
+        except OSError:  # pragma: no cover - an affinity the platform does not report
+            pass
     return os.cpu_count() or 1
 
 
@@ -106,7 +115,8 @@ class Kernel:
     libs : (ctypes.CDLL, ctypes.PyDLL), optional
         The compiled library (required for ``"compiled"``).
     threads : int, optional
-        Threads for large batches (default :func:`default_threads`).
+        Threads for large batches (default :func:`default_threads`); a batch runs on at most
+        :data:`MAX_THREADS`.
     result_type : type, optional
         NamedTuple class of the results of a kernel with several outputs (default: a tuple).
     nonfinite_cause : str, optional
@@ -258,6 +268,8 @@ class Kernel:
                 shapes = ", ".join(f"{nm}{a.shape}" for nm, a in zip(self.in_names, arrays))
                 raise ShapeError(f"{self.name}: batch axes do not broadcast: {shapes}") from None
         outs = self._outputs(out, () if batch_shape is None else batch_shape)
+        if out is not None and self.backend != "compiled":
+            self._separate([], outs)  # the casadi path reads copies of the inputs (DM)
         if batch_shape is None:
             self._eval_single(arrays, outs)
         else:
@@ -287,6 +299,21 @@ class Kernel:
                 raise ShapeError(f"{self.name}: {what} must be a writeable C-contiguous float64 array of shape {s}")
         return given
 
+    def _separate(self, arrays: list[np.ndarray], outs: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """``arrays`` (the inputs) with those that share memory with an output copied, as NumPy's
+        ufuncs do (the kernel would otherwise read inputs that it has overwritten: a sample's
+        result landing on a later sample's input); outputs that share memory with each other are
+        a :class:`robodyn.ShapeError`. (The compiled entries refuse both cases, in C, so this
+        runs only when they did, or when they cannot run.)"""
+        for i in range(len(outs)):
+            for j in range(i + 1, len(outs)):
+                if np.may_share_memory(outs[i], outs[j]):  # exact for C-contiguous arrays
+                    raise ShapeError(
+                        f"{self.name}: out[{i}] ({self.out_names[i]}) and out[{j}] ({self.out_names[j]}) share "
+                        f"memory: each output needs an array of its own"
+                    )
+        return [a.copy() if any(np.may_share_memory(a, o) for o in outs) else a for a in arrays]
+
     def _fresh(self, k: int, shape: tuple[int, ...]) -> np.ndarray:
         """A result array for output ``k``: for large ones the memory of an earlier result that
         nothing references any more (its pages are mapped already), else a new array."""
@@ -301,9 +328,19 @@ class Kernel:
                     shelves.popitem(last=False)  # the least recently used shape's buffers go
             else:
                 shelves.move_to_end(shape)
-            for a in shelf:
-                if sys.getrefcount(a) <= _FREE_REFS:  # only the shelf holds it
-                    return a
+            while True:
+                stale = None
+                for a in shelf:
+                    if sys.getrefcount(a) <= _FREE_REFS:  # only the shelf holds it
+                        # as it was made, unless its last holder reshaped it in place, gave it
+                        # another dtype or made it read-only: then it is dropped
+                        if a.shape == shape and a.dtype == np.float64 and a.flags.writeable and a.flags.c_contiguous:
+                            return a
+                        stale = id(a)
+                        break
+                if stale is None:
+                    break
+                shelf[:] = [b for b in shelf if id(b) != stale]
             a = np.empty(shape)
             if len(shelf) < 2:  # the current result and the previous one (x = f(x...) loops)
                 shelf.append(a)
@@ -314,6 +351,7 @@ class Kernel:
             ptrs = [np.ascontiguousarray(a) for a in arrays]
             if self._fast is not None and self._fast(*ptrs, *outs):
                 return
+            ptrs = self._separate(ptrs, outs)
             status = self._single(_pointers(ptrs), _pointers(outs))
             if status != _OK:
                 self._raise_failure(status, ptrs, outs, None, None)
@@ -343,9 +381,10 @@ class Kernel:
                 strides.append(size)
         outs2 = [o.reshape(n_samples, size) for o, size in zip(outs, self.out_sizes)]  # views
         if self.backend == "compiled":
-            threads = self.threads if n_samples >= _PARALLEL_MIN else 1
+            threads = min(self.threads, MAX_THREADS) if n_samples >= _PARALLEL_MIN else 1  # a C int
             if self._fast_batch is not None and self._fast_batch(*flat, *outs, n_samples, threads):
                 return
+            flat = self._separate(flat, outs)
             stride_arr = (ctypes.c_longlong * len(flat))(*strides)
             first_bad = ctypes.c_longlong(-1)
             status = self._batch(
