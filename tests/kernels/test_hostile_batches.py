@@ -160,6 +160,44 @@ def test_a_reused_result_buffer_changed_by_its_last_holder_is_not_handed_out():
         assert dyn.mass_matrix(Q).ctypes.data == ptr
 
 
+_TRACED_IMPORT_CHILD = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    def tracer(frame, event, arg):  # a debugger that shows the variables of robodyn's frames
+        if frame.f_code.co_filename.endswith("evaluate.py"):
+            frame.f_locals
+            return tracer
+        return None
+    sys.settrace(tracer)
+    import robodyn as rd
+    sys.settrace(None)
+    dyn = rd.dynamics(rd.models.planar_2r())
+    rng = np.random.default_rng(0)
+    Q1, Q2 = rng.uniform(-2, 2, (50_000, 2)), rng.uniform(-2, 2, (50_000, 2))
+    want = dyn.mass_matrix(Q1).copy()
+    M1 = dyn.mass_matrix(Q1)
+    M2 = dyn.mass_matrix(Q2)    # M1 is held: its memory must not be taken
+    sys.settrace(tracer)        # and the other way round: traced calls, a result dropped
+    del M2
+    M3 = dyn.mass_matrix(Q2)
+    sys.settrace(None)
+    print(json.dumps([bool(np.array_equal(M1, want)), M1.ctypes.data != M3.ctypes.data]))
+""")
+
+
+def test_a_held_result_is_not_reused_after_robodyn_was_imported_under_a_debugger():
+    """The reference count of a result that only the shelf holds used to be measured once, at
+    import: imported under a tracer that reads the frames' variables (a debugger stepping
+    through the import, a conditional breakpoint), that count was one too high, and every later
+    call handed out the memory of a result still held (M1 above became M2's numbers). Now it is
+    measured in each call, beside the buffers, and the smaller count is used."""
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    res = subprocess.run([sys.executable, "-c", _TRACED_IMPORT_CHILD], capture_output=True, text=True, timeout=120,
+                         env=env, check=False)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout.strip().splitlines()[-1]) == [True, True]
+
+
 def test_two_python_threads_never_share_a_live_result(rng):
     """Two Python threads call the same kernel at once with large results (reused buffers) and
     with ``out=``: every result is right and stays right while it is held."""

@@ -46,7 +46,12 @@ REUSE_SHAPES = 3
 
 
 def _free_refs() -> int:
-    """``sys.getrefcount`` of an array held only by a shelf, seen from the loop of ``_fresh``."""
+    """``sys.getrefcount`` of an array held only by a shelf, seen from the loop of ``_fresh``.
+
+    Measured once, at import; ``_fresh`` also measures it in each call on a probe of its shelf
+    (the same loop, so the same tracing) and takes the smaller: a count taken under a tracer
+    that reads the frame's variables (a debugger) is one too high, and a buffer the caller
+    still holds would pass for free."""
     shelf = [np.empty(1)]
     for a in shelf:
         return sys.getrefcount(a)
@@ -54,6 +59,13 @@ def _free_refs() -> int:
 
 
 _FREE_REFS = _free_refs()
+
+
+class _Probe:
+    """The first entry of each shelf of reusable results: held by the shelf only, never handed
+    out, its reference count in the loop of ``Kernel._fresh`` is that of a free buffer."""
+
+    __slots__ = ()
 
 # status codes of the compiled driver (rd_t_single, rd_t_batch of the shared driver; see
 # robodyn.kernels.build)
@@ -154,8 +166,9 @@ class Kernel:
         self.backend = backend
         self.threads = default_threads() if threads is None else check_threads(threads)
         self._mapped: dict[int, ca.Function] = {}
-        # reusable large results: per output, batch result shape -> up to two arrays (LRU order)
-        self._pool: list[OrderedDict[tuple[int, ...], list[np.ndarray]]] = [OrderedDict() for _ in self.out_shapes]
+        # reusable large results: per output, batch result shape -> [a _Probe, up to two arrays]
+        # (shapes in LRU order)
+        self._pool: list[OrderedDict[tuple[int, ...], list[Any]]] = [OrderedDict() for _ in self.out_shapes]
         self._pool_lock = threading.Lock()
         self._fast = None
         self._fast_batch = None
@@ -323,15 +336,19 @@ class Kernel:
             shelves = self._pool[k]
             shelf = shelves.get(shape)
             if shelf is None:
-                shelf = shelves[shape] = []
+                shelf = shelves[shape] = [_Probe()]
                 while len(shelves) > REUSE_SHAPES:
                     shelves.popitem(last=False)  # the least recently used shape's buffers go
             else:
                 shelves.move_to_end(shape)
             while True:
                 stale = None
+                free = -1
                 for a in shelf:
-                    if sys.getrefcount(a) <= _FREE_REFS:  # only the shelf holds it
+                    if free < 0:  # shelf[0], the probe: only the shelf holds it
+                        free = min(sys.getrefcount(a), _FREE_REFS)
+                        continue
+                    if sys.getrefcount(a) <= free:  # only the shelf holds it
                         # as it was made, unless its last holder reshaped it in place, gave it
                         # another dtype or made it read-only: then it is dropped
                         if a.shape == shape and a.dtype == np.float64 and a.flags.writeable and a.flags.c_contiguous:
@@ -342,7 +359,7 @@ class Kernel:
                     break
                 shelf[:] = [b for b in shelf if id(b) != stale]
             a = np.empty(shape)
-            if len(shelf) < 2:  # the current result and the previous one (x = f(x...) loops)
+            if len(shelf) < 3:  # the current result and the previous one (x = f(x...) loops)
                 shelf.append(a)
             return a
 
