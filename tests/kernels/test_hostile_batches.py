@@ -342,3 +342,31 @@ def test_workers_follow_a_caller_restricted_to_one_cpu():
     assert got["ok"]
     assert got["workers"] >= 1 and got["masks"] and all(m == "0" for m in got["masks"]), got
     assert got["s"] < 20, got  # 20 calls of 10^4 samples: milliseconds each, never a stall
+
+
+# ------------------------------------------------------------------ small thread stacks (defect: a crash)
+_SMALL_STACK_CHILD = textwrap.dedent("""
+    import json, threading
+    import numpy as np
+    import robodyn as rd
+    k = rd.dynamics(rd.models.planar_2r(), threads=2).kernel("inverse_dynamics_derivatives")
+    X = [np.random.default_rng(0).uniform(-2, 2, (5000, 2)) for _ in range(3)]
+    want = [w.copy() for w in k(*X)]
+    threading.stack_size(32 * 1024)   # Python's smallest thread stack
+    got = []
+    t = threading.Thread(target=lambda: got.append(k(*X)))
+    t.start(); t.join()
+    print(json.dumps(all(np.array_equal(a, b) for a, b in zip(got[0], want))))
+""")
+
+
+def test_a_batch_runs_on_the_smallest_thread_stack_python_allows():
+    """A batch called from a thread started with ``threading.stack_size(32 KiB)`` used to crash
+    the process (SIGSEGV): the driver's block loop kept 20 KiB of pointer arrays on the stack,
+    sized for the largest kernel it accepts (32 signals x 16 lanes), beside the vector code's
+    own frame. They are sized for the kernel now."""
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    res = subprocess.run([sys.executable, "-c", _SMALL_STACK_CHILD], capture_output=True, text=True, timeout=120,
+                         env=env, check=False)
+    assert res.returncode == 0, f"return code {res.returncode}: {res.stderr[-2000:]}"
+    assert json.loads(res.stdout.strip().splitlines()[-1]) is True

@@ -350,12 +350,15 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
   if (W > 1) {
     /* blocks of W samples in the vector code; a block with a non-finite output is evaluated
        again on the scalar path, which names the failing sample */
-    const double* ip[RD_MAX_IO * RD_MAX_LANES];
-    double* op[RD_MAX_IO * RD_MAX_LANES];
-    long long step_ip[RD_MAX_IO * RD_MAX_LANES], step_op[RD_MAX_IO * RD_MAX_LANES];
-    rd_staged staged[RD_MAX_IO];
-    char* area = 0;
+    /* sized for this kernel (C99 arrays of variable length), not for the largest one the
+       driver accepts (32 signals x 16 lanes: 20 KiB of stack, which with the vector code's own
+       frame overflowed a thread started with threading.stack_size(64 KiB)) */
     const int nip = nin * W, nop = nout * W;
+    const double* ip[nip];
+    double* op[nop];
+    long long step_ip[nip], step_op[nop];
+    rd_staged staged[nout];
+    char* area = 0;
     int j, stream = sh->stream;
     if (stream) {  /* each output's stage: a partial line, one block's rows, the line they end in */
       long long bytes = 0;
@@ -379,7 +382,7 @@ static int rd_range(const rd_shared* sh, long long start, long long stop, long l
     for (; i + W <= stop; i += W) {
       int ok;
       if (stream) {
-        double* sp[RD_MAX_IO * RD_MAX_LANES];
+        double* sp[nop];
         for (k = 0; k < nout; ++k) {
           rd_staged* s = &staged[k];
           char* dst = (char*)op[k * W];
