@@ -67,6 +67,7 @@ class _Probe:
 
     __slots__ = ()
 
+
 # status codes of the compiled driver (rd_t_single, rd_t_batch of the shared driver; see
 # robodyn.kernels.build)
 _OK, _FAILED, _NONFINITE = 0, 1, 2
@@ -242,7 +243,7 @@ class Kernel:
         arrays, each of shape ``batch + output shape``. ``out`` takes a preallocated result: one
         writeable C-contiguous float64 array, or for several outputs a sequence of such arrays
         (one per output, in order — e.g. an earlier result), filled and returned: the
-        zero-copy path. Without ``out``, a result of 1 MiB or more (:data:`REUSE_BYTES`) may
+        zero-copy path (an input that shares memory with ``out`` is read from a copy of it). Without ``out``, a result of 1 MiB or more (:data:`REUSE_BYTES`) may
         take the memory of an earlier result of this kernel that nothing references any more
         (no array, view or tuple holds it): its pages are mapped already, so a large batch does
         not page-fault on every call. A result still referenced is never reused; at most two
@@ -253,7 +254,7 @@ class Kernel:
         ------
         ShapeError
             An argument is not an array of real numbers of the right shape, or the batch axes
-            do not broadcast, or ``out`` does not fit.
+            do not broadcast, or ``out`` does not fit, or two of its arrays share memory.
         NumericalError
             The result of a sample holds inf/NaN although all its inputs are finite (the first
             such sample of a batch is named, with its inputs).
@@ -359,7 +360,7 @@ class Kernel:
                     break
                 shelf[:] = [b for b in shelf if id(b) != stale]
             a = np.empty(shape)
-            if len(shelf) < 3:  # the current result and the previous one (x = f(x...) loops)
+            if len(shelf) < 3:  # the probe, the current result and the previous one (x = f(x...) loops)
                 shelf.append(a)
             return a
 
