@@ -176,7 +176,7 @@ def cartesian_dynamics(dyn: Any, q: Any, qd: Any, task: Any = "position", *, row
     ------
     ArgumentError
         More task rows than joints (choose ``rows``), an unknown task, a named task without
-        kinematics, a malformed task map or ``rows``.
+        kinematics, a malformed task map or ``rows``, NaN or infinite ``q`` or ``qd``.
     NumericalError
         J is singular at a sample: the message gives σ_min and the threshold.
     ShapeError
@@ -202,6 +202,11 @@ def cartesian_dynamics(dyn: Any, q: Any, qd: Any, task: Any = "position", *, row
     n = dyn.terms.dims.n
     q = real_array("q", q, n, where=where)
     qd = real_array("qd", qd, n, where=where)
+    for name, arr in (("q", q), ("qd", qd)):
+        if not np.all(np.isfinite(arr)):
+            bad = np.unravel_index(int(np.argmax(~np.isfinite(arr))), arr.shape)
+            raise ArgumentError(f"{where}: {name} holds {arr[bad]} at index {bad}; joint positions and "
+                                "velocities must be finite")
     q, qd = np.broadcast_arrays(q, qd)
     J, Jdot = _jacobians(dyn, task, q, qd, rows)
     m = J.shape[-2]

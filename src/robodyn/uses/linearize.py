@@ -363,7 +363,8 @@ def linearize_along(dyn: Any, traj: Any, q: Any = None, qd: Any = None, qdd: Any
     Raises
     ------
     ArgumentError
-        Both a trajectory object and arrays, or neither; a motion no input produces.
+        Both a trajectory object and arrays, or neither; a motion no input produces; NaN or
+        infinite samples; times that are not finite and strictly increasing; no sample.
     ShapeError
         Arrays of inconsistent shapes.
     """
@@ -388,10 +389,19 @@ def linearize_along(dyn: Any, traj: Any, q: Any = None, qd: Any = None, qdd: Any
     if t.ndim != 1:
         raise ShapeError(f"{where}: t must have shape (N,), got {t.shape}")
     N = t.shape[0]
+    if N == 0:
+        raise ArgumentError(f"{where}: the motion must have at least one sample, got t of shape (0,)")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
+        raise ArgumentError(f"{where}: t must be finite and strictly increasing (s), got {t[:8].tolist()}"
+                            + (" ..." if N > 8 else ""))
     q, qd, qdd = (real_array(nm, a, n, where=where) for nm, a in zip(("q", "qd", "qdd"), (q, qd, qdd)))
     for nm, a in zip(("q", "qd", "qdd"), (q, qd, qdd)):
         if a.shape != (N, n):
             raise ShapeError(f"{where}: {nm} must have shape (N, n) = ({N}, {n}) like t, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            k, j = np.unravel_index(int(np.argmax(~np.isfinite(a))), a.shape)
+            raise ArgumentError(f"{where}: {nm} holds {a[k, j]} at sample {k} (t = {t[k]:g} s), joint {j + 1}; "
+                                "the motion must be finite")
     tau = dyn.inverse_dynamics(q, qd, qdd)
     Bu = input_map(dyn)
     u = tau @ Bu

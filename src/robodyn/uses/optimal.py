@@ -653,6 +653,13 @@ def optimal_motion(
             ((substeps, "substeps", 1),) if substeps is not None else ()):
         if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < low:
             raise ArgumentError(f"{what} must be an integer >= {low}, got {val!r}")
+    if (isinstance(tol, (bool, np.bool_)) or not isinstance(tol, (int, float, np.integer, np.floating))
+            or not (math.isfinite(tol) and tol > 0)):
+        raise ArgumentError(f"tol (IPOPT's tolerance) must be a positive finite number, got {tol!r}")
+    from robodyn.extensions.base import check_smoothing
+
+    if smoothing is None or check_smoothing(smoothing) is None:  # checked even where no friction uses it
+        raise ArgumentError(f"smoothing must be a positive finite number (rad/s or m/s), got {smoothing!r}")
     dyn, n, nu, elastic = _model_parts(dyn, smoothing)
     q0 = _vector(q0, nu if elastic is not None else n, "q0")
     qf = _vector(qf, nu if elastic is not None else n, "qf")

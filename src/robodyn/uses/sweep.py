@@ -403,7 +403,15 @@ def _robot_for(model: Any, p: Mapping[str, Any]) -> Any:
                                     "motor_inertia and ratio")
             robot = robot.with_motors(inertia, ratio)
         else:
-            robot = robot.replace(motors=dataclasses.replace(mo, inertia=inertia, ratio=ratio))
+            changes = {"inertia": inertia, "ratio": ratio}
+            if "ratio" in names and not np.array_equal(ratio, mo.ratio):
+                # B_m = Γᵀ diag(I_m) Γ: the ratios act through Γ, which is diag(n_r) when uncoupled
+                if not np.array_equal(mo.coupling, np.diag(mo.ratio)):
+                    raise ArgumentError(f"ratio: robot {robot.name!r} has a coupled transmission Γ, which the "
+                                        "reduction ratios do not determine; vary motor_inertia, or build the "
+                                        "robots with with_motors(..., coupling=Γ) yourself")
+                changes["coupling"] = np.diag(ratio)
+            robot = robot.replace(motors=dataclasses.replace(mo, **changes))
     if "payload" in names and p["payload"] != 0.0:
         robot = robot.with_payload(p["payload"])
     return robot

@@ -83,6 +83,8 @@ def _endpoints(q0: Any, qf: Any) -> tuple[np.ndarray, np.ndarray]:
         a, b = np.broadcast_arrays(a, b)
     except ValueError:
         raise ShapeError(f"q0 and qf must have the same (or broadcastable) shapes (..., n), got {a.shape} and {b.shape}") from None
+    if a.shape[-1] == 0:
+        raise ShapeError(f"q0 and qf must have at least one joint (shape (..., n), n >= 1), got {a.shape}")
     return a.copy(), b.copy()
 
 
