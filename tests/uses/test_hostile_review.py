@@ -468,3 +468,52 @@ def test_optimal_motion_refuses_bad_solver_options(dyn2r, option, value):
     negative ``smoothing`` was accepted (and used as tanh(q̇/ε) on a robot with Coulomb friction)."""
     with pytest.raises(rd.ArgumentError, match=option):
         rd.optimal_motion(dyn2r, [0.0, 0.0], [0.5, 0.5], tau_max=[60.0, 25.0], grid=4, refine=False, **{option: value})
+
+
+@pytest.mark.parametrize("path,limits", [
+    ("cubic", dict(tau_max=[50.0, 50.0])),                       # `robodyn scale planar_2r`'s TOPP
+    ("cubic", dict(qdd_max=[20.0, 20.0])),
+    ("two waypoints", dict(tau_max=[50.0, 50.0])),
+])
+def test_topp_motion_keeps_its_limits_between_the_grid_points(dyn2r, path, limits):
+    """Defect: the limits were imposed at each stage's first grid point only (collocation), with
+    the stage's s̈ held up to the next point. Where the path starts with q' = 0 (the cubic that
+    `robodyn scale` parameterizes) the torque row at s = 0 does not bound s̈ at all: the first
+    stage got s̈ = 109 (∝ 1/Δs) and the returned motion needed 3.0× the torque limit, at 200 stages
+    and still 2.85× at 3200 — no convergence. On the two-waypoint path the excess was 47 % at 200
+    stages. Now the limits hold at both ends of every stage (TOPP-RA's "interpolation" scheme)."""
+    if path == "cubic":
+        path = rd.trajectories.cubic([-math.pi / 2, 0.0], [0.0, math.pi / 2], 0.5)
+    else:
+        path = np.array([[-math.pi / 2, 0.0], [0.0, math.pi / 2]])
+    res = rd.time_optimal_scaling(dyn2r, path, grid=200, **limits)
+    tr = res.trajectory
+    t = np.linspace(0.0, res.duration, 20001)
+    q, qd, qdd = tr.evaluate(t), tr.evaluate(t, 1), tr.evaluate(t, 2)
+    if "tau_max" in limits:
+        ratio = np.abs(dyn2r.inverse_dynamics(q, qd, qdd)) / np.asarray(limits["tau_max"])
+    else:
+        ratio = np.abs(qdd) / np.asarray(limits["qdd_max"])
+    assert ratio.max() <= 1.001
+    assert ratio.max() >= 1.0 - 1e-6  # and still time-optimal: some limit is reached
+
+
+def test_topp_equals_toppra_with_the_same_discretization():
+    toppra = pytest.importorskip("toppra")
+    from toppra import algorithm as ta_algo
+    from toppra import constraint as ta_con
+    from toppra.constraint import DiscretizationType
+
+    from tests.uses.test_topp import _Path
+
+    dyn = rd.dynamics(rd.models.planar_2r())
+    path = rd.trajectories.cubic([-math.pi / 2, 0.0], [0.0, math.pi / 2], 0.5)
+    L, A = np.array([50.0, 50.0]), np.array([40.0, 60.0])
+    res = rd.time_optimal_scaling(dyn, path, grid=100, tau_max=L, qdd_max=A)
+    toppra.setup_logging("WARNING")
+    scheme = DiscretizationType.Interpolation
+    cons = [ta_con.JointTorqueConstraint(lambda q, v, a: dyn.inverse_dynamics(q, v, a), np.stack([-L, L], 1),
+                                         np.zeros(2), discretization_scheme=scheme),
+            ta_con.JointAccelerationConstraint(np.stack([-A, A], 1), discretization_scheme=scheme)]
+    ref = ta_algo.TOPPRA(cons, _Path(path), gridpoints=res.s, solver_wrapper="seidel").compute_trajectory(0, 0)
+    assert res.duration == pytest.approx(ref.duration, rel=1e-7)
