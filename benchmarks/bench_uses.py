@@ -66,8 +66,9 @@ def topp_vs_toppra(repeats: int) -> list[str]:
         def path_interval(self):
             return np.array([0.0, path.duration])
 
+    # the same discrete problem: limits at both ends of every stage (robodyn's scheme)
     tc = constraint.JointTorqueConstraint(lambda q, v, a: dyn.inverse_dynamics(q, v, a), np.stack([-L, L], 1),
-                                          np.zeros(2))
+                                          np.zeros(2), discretization_scheme=constraint.DiscretizationType.Interpolation)
     lines = ["| grid | robodyn | TOPP-RA | TOPP-RA / robodyn | durations (robodyn, TOPP-RA) |", "|---|---|---|---|---|"]
     for N in (100, 1600):
         grid = np.linspace(0.0, path.duration, N + 1)

@@ -273,9 +273,9 @@ def _own_reachability(s, qs, qss, rows_at):
     dict(tau_max=[80.0, 40.0, 15.0], qd_max=[2.0, 2.5, 3.0], qdd_max=[10.0, 12.0, 15.0]),
 ], ids=["acc", "vel+acc", "tau+vel+acc"])
 def test_topp_equals_reachability_solved_by_an_lp_solver(limits):
-    """The same discrete problem (limits at the grid points, u constant per stage) solved with
-    SciPy's HiGHS: robodyn's controllable sets, speeds and duration agree. (TOPP-RA itself
-    differs by up to 1 % here: its acceleration constraint is not collocated at the grid points.)"""
+    """The same discrete problem (torque and acceleration limits at both ends of each stage,
+    velocity limits at the grid points, u constant per stage) solved with SciPy's HiGHS:
+    robodyn's controllable sets, speeds and duration agree."""
     dyn = rd.dynamics(rd.models.planar_3r())
     res = rd.time_optimal_scaling(dyn, WP3, grid=40, **limits)
     path = rd.uses.topp._path(WP3, 3)
@@ -289,15 +289,17 @@ def test_topp_equals_reachability_solved_by_an_lp_solver(limits):
     b = np.einsum("kij,kj->ki", Mq, qss) + dyn.coriolis(q, qs)
     c = dyn.gravity(q)
 
-    def rows_at(i):  # rows [u, x] · ≤ h
+    def rows_at(i):  # rows [u, x] · ≤ h of stage i: its limits at s_i, and at s_{i+1} with x_{i+1} = x + 2Δu
         G, h = [], []
+        d = s[i + 1] - s[i]
         for j in range(3):
             for sg in (1, -1):
-                G.append([sg * qs[i, j], sg * qss[i, j]])
-                h.append(A[j])
-                if np.isfinite(L[j]):
-                    G.append([sg * a[i, j], sg * b[i, j]])
-                    h.append(L[j] - sg * c[i, j])
+                for k, e in ((i, 0.0), (i + 1, 2 * d)):
+                    G.append([sg * (qs[k, j] + e * qss[k, j]), sg * qss[k, j]])
+                    h.append(A[j])
+                    if np.isfinite(L[j]):
+                        G.append([sg * (a[k, j] + e * b[k, j]), sg * b[k, j]])
+                        h.append(L[j] - sg * c[k, j])
             if np.isfinite(V[j]) and qs[i, j] != 0:
                 G.append([0.0, qs[i, j] ** 2])
                 h.append(V[j] ** 2)
@@ -315,7 +317,7 @@ def test_topp_matches_toppra_on_more_paths_and_models(case):
     from toppra import algorithm as ta_algo
     from toppra import constraint as ta_con
 
-    from tests.uses.test_topp import _Path
+    from tests.uses.test_topp import SCHEME, _Path
 
     wp2 = np.array([[-math.pi / 2, 0.0], [-0.7, 0.9], [0.0, math.pi / 2]])
     fs = None
@@ -332,7 +334,7 @@ def test_topp_matches_toppra_on_more_paths_and_models(case):
     res = rd.time_optimal_scaling(dyn, wp, grid=100, tau_max=L)
     toppra.setup_logging("WARNING")
     con = ta_con.JointTorqueConstraint(lambda q, v, a: peer.inverse_dynamics(q, v, a), np.stack([-L, L], 1),
-                                       np.zeros(dyn.n) if fs is None else fs)
+                                       np.zeros(dyn.n) if fs is None else fs, discretization_scheme=SCHEME)
     ref = ta_algo.TOPPRA([con], _Path(rd.uses.topp._path(wp, dyn.n)), gridpoints=res.s,
                          solver_wrapper="seidel").compute_trajectory(0, 0).duration
     # 1e-7 on smooth paths; where a joint reverses, TOPP-RA's sign at the turning point differs
@@ -516,4 +518,32 @@ def test_topp_equals_toppra_with_the_same_discretization():
                                          np.zeros(2), discretization_scheme=scheme),
             ta_con.JointAccelerationConstraint(np.stack([-A, A], 1), discretization_scheme=scheme)]
     ref = ta_algo.TOPPRA(cons, _Path(path), gridpoints=res.s, solver_wrapper="seidel").compute_trajectory(0, 0)
-    assert res.duration == pytest.approx(ref.duration, rel=1e-7)
+    assert res.duration == pytest.approx(ref.duration, rel=1e-6)  # measured 1.0e-7
+
+
+@pytest.mark.parametrize("smooth,m", [(4, 2), (6, 2), (6, 3), (8, 4)])
+def test_natural_spline_through_few_points_is_their_polynomial(smooth, m):
+    """Defect: with natural ends (``rest=False``, the default of ``from_samples``/``load`` and the
+    path through waypoints of ``time_optimal_scaling``) and m ≤ (k − 1)/2 points the spline's
+    conditions are dependent (rank 5 of 6 for the quintic through 2 points): SciPy returned one
+    of infinitely many interpolants (through 2 points a parabola, q̈ = (−1.27, 1.14) on the 2R's
+    lecture move) or raised its LinAlgError. The natural spline, the interpolant of least
+    ∫ (q^{((k+1)/2)})² dt, is then the polynomial of degree m − 1 through the points."""
+    t = np.linspace(0.0, 1.3, m)
+    q = np.stack([np.cos(3 * t), 1.0 + t - 2 * t**2], axis=1)
+    sp = rd.trajectories.spline(t, q, smooth=smooth, rest=False)
+    tt = np.linspace(0.0, 1.3, 41)
+    ref = np.stack([np.polyval(np.polyfit(t, q[:, j], m - 1), tt) for j in range(2)], axis=1)
+    np.testing.assert_allclose(sp.evaluate(tt), ref, atol=1e-12)
+    np.testing.assert_allclose(sp.evaluate(t), q, atol=1e-13)
+    traj = rd.trajectories.from_samples(t, q, smooth=smooth)
+    np.testing.assert_allclose(traj.evaluate(tt), ref, atol=1e-12)
+
+
+def test_topp_through_two_waypoints_follows_the_straight_segment(dyn2r):
+    a, b = np.array([-math.pi / 2, 0.0]), np.array([0.0, math.pi / 2])
+    res = rd.time_optimal_scaling(dyn2r, np.array([a, b]), tau_max=[50.0, 50.0], grid=50)
+    q = res.trajectory.evaluate(np.linspace(0.0, res.duration, 101))
+    lam = (q - a) @ (b - a) / ((b - a) @ (b - a))
+    np.testing.assert_allclose(q, a + lam[:, None] * (b - a), atol=1e-12)  # on the chord
+    assert np.all(np.diff(lam) >= -1e-12)

@@ -11,6 +11,10 @@ from robodyn.uses.topp import time_optimal_scaling
 toppra = pytest.importorskip("toppra")
 from toppra import algorithm as ta_algo  # noqa: E402
 from toppra import constraint as ta_con  # noqa: E402
+from toppra.constraint import DiscretizationType  # noqa: E402
+
+#: robodyn imposes torque and acceleration limits at both ends of every stage: TOPP-RA's scheme
+SCHEME = DiscretizationType.Interpolation
 
 WAYPOINTS = np.array([[-np.pi / 2, 0.0], [-0.7, 0.9], [0.0, np.pi / 2]])
 
@@ -44,13 +48,13 @@ def _toppra_time(dyn, path, grid, tau_max=None, qd_max=None, qdd_max=None):
     if tau_max is not None:
         L = np.asarray(tau_max, float)
         cons.append(ta_con.JointTorqueConstraint(lambda q, v, a: dyn.inverse_dynamics(q, v, a),
-                                                 np.stack([-L, L], 1), np.zeros(dyn.n)))
+                                                 np.stack([-L, L], 1), np.zeros(dyn.n), discretization_scheme=SCHEME))
     if qd_max is not None:
         V = np.asarray(qd_max, float)
         cons.append(ta_con.JointVelocityConstraint(np.stack([-V, V], 1)))
     if qdd_max is not None:
         A = np.asarray(qdd_max, float)
-        cons.append(ta_con.JointAccelerationConstraint(np.stack([-A, A], 1)))
+        cons.append(ta_con.JointAccelerationConstraint(np.stack([-A, A], 1), discretization_scheme=SCHEME))
     inst = ta_algo.TOPPRA(cons, _Path(path), gridpoints=grid, solver_wrapper="seidel")
     return inst.compute_trajectory(0, 0).duration
 
@@ -85,8 +89,11 @@ def test_the_motion_follows_the_path_from_rest_to_rest_within_the_limits(dyn):
     assert np.all(np.abs(tau) <= L * (1 + 1e-9))
     fine = rd.inverse_dynamics_along(dyn, traj.with_grid(samples=4001), tau_max=L)
     assert np.all(fine.peak() <= L * 1.02)
-    # some joint is at its limit at every stage (time-optimal: bang-bang in torque)
-    slack = np.min(1 - np.abs(tau) / L, axis=1)
+    # some joint is at its limit at every stage, at its start or its end (time-optimal: bang-bang)
+    ends = path.evaluate(res.s[1:], 1) * res.sdd[:, None] + path.evaluate(res.s[1:], 2) * res.sd[1:, None] ** 2
+    tau_end = dyn.inverse_dynamics(path.evaluate(res.s[1:]), path.evaluate(res.s[1:], 1) * res.sd[1:, None], ends)
+    assert np.all(np.abs(tau_end) <= L * (1 + 1e-9))
+    slack = np.minimum(np.min(1 - np.abs(tau) / L, axis=1), np.min(1 - np.abs(tau_end) / L, axis=1))
     assert np.median(slack) < 1e-6
     # faster than the best uniform scaling of any parameterization is not a claim; but of the
     # straight-time parameterization of the same path, the time-optimal one is not slower

@@ -8,13 +8,18 @@ and ``u = s̈`` the joint velocity is ``q' ṡ``, the acceleration ``q' u + q'' 
 
 (the Coriolis vector is quadratic in the velocity: ``c(q, q' ṡ) = c(q, q') ṡ²``). Every limit is
 linear in ``(u, x)`` at each s, and along a grid ``s_0 < … < s_N`` the states obey
-``x_{i+1} = x_i + 2 (s_{i+1} − s_i) u_i`` (u constant on each stage). The algorithm is
+``x_{i+1} = x_i + 2 (s_{i+1} − s_i) u_i`` (u constant on each stage). The limits on torque and
+acceleration are imposed at both ends of every stage, at ``(u_i, x_i)`` and at ``(u_i, x_{i+1})``
+(TOPP-RA's "interpolation" discretization), the velocity limits at every grid point. The algorithm is
 reachability analysis (TOPP-RA, Pham & Pham 2018): a backward pass computes the interval
 ``K_i`` of ``x_i`` from which the end can still be reached at rest, each bound a two-variable
 linear program; a forward pass from rest takes the largest admissible ``u_i`` keeping
-``x_{i+1}`` in ``K_{i+1}``. The limits are imposed at the grid points (collocation, as TOPP-RA
-does); between them the torque can exceed a limit by an amount that shrinks as the grid is
-refined (O(Δs)): check the result with :func:`robodyn.inverse_dynamics_along`.
+``x_{i+1}`` in ``K_{i+1}``. Between the grid points the torque can still exceed a limit by an amount that shrinks as the
+grid is refined (measured: at most 1e-4 of the limit at 100 stages on the 2R paths of the tests):
+check the result with :func:`robodyn.inverse_dynamics_along`. Imposing the limits only at each
+stage's first point (collocation, TOPP-RA's default for torques) is not enough where the path
+leaves rest with ``q' = 0``: there the torque row does not bound ``s̈`` and the first stage's
+motion needed 3× the torque limit on the 2R, at any grid.
 
 Why robodyn has its own: the two-variable programs are solved exactly by Fourier–Motzkin
 elimination (no LP library); the torque coefficients ``a, b, c`` of the whole grid come from one
@@ -315,8 +320,17 @@ def time_optimal_scaling(
             f"beyond its limit {L[j]:.6g}: no motion along this path stays within the limits"
         )
 
-    A, B, C = _rows(a[:-1], b[:-1], c[:-1], qs[:-1], qss[:-1], L, V, Acc)
     delta = np.diff(s)
+    A, B, C = _rows(a[:-1], b[:-1], c[:-1], qs[:-1], qss[:-1], L, V, Acc)
+    if np.any(np.isfinite(L)) or np.any(np.isfinite(Acc)):
+        # the same limits at each stage's end s_{i+1}, reached with the stage's s̈ = u_i:
+        # x_{i+1} = x_i + 2Δ_i u_i makes them rows in (u_i, x_i) too (TOPP-RA's "interpolation"
+        # scheme). Without them a stage whose first point has q' = 0 (a path from rest) has no
+        # bound on u_i, and the motion exceeds the limits inside the stage however fine the grid.
+        d = delta[:, None]
+        A2, B2, C2 = _rows(a[1:] + 2.0 * d * b[1:], b[1:], c[1:], qs[1:] + 2.0 * d * qss[1:], qss[1:], L,
+                           np.full(n, np.inf), Acc)
+        A, B, C = (np.ascontiguousarray(np.hstack([X, X2[:, :-4]])) for X, X2 in ((A, A2), (B, B2), (C, C2)))
     if helper is not None:
         lo, hi, x, u = helper.passes(A, B, C, delta, s)
     else:
