@@ -606,7 +606,9 @@ def spline(
         elastic-joint inverse dynamics wants).
     rest : bool
         ``True``: the derivatives 1 … (k − 1)/2 are zero at both ends (starts and stops at rest);
-        ``False``: the spline's natural end conditions (those derivatives (k+1)/2 … k − 1 zero).
+        ``False``: the spline's natural end conditions (those derivatives (k+1)/2 … k − 1 zero;
+        through m ≤ (k − 1)/2 points these are dependent, and the natural spline is the
+        polynomial of degree m − 1 through the points: the straight line through two).
     samples : int, optional
     """
     tt = _real_array(t, "t")
@@ -621,6 +623,11 @@ def spline(
     m_end = (k - 1) // 2
     y = np.moveaxis(qq, -2, 0)  # (m, ..., n)
     zero = np.zeros(y.shape[1:])
+    if not rest and tt.size <= m_end:
+        # natural ends through m ≤ (k − 1)/2 points: the end conditions are dependent (the
+        # collocation system is singular) and the natural spline — the interpolant of least
+        # ∫ (q^{(m_end+1)})² dt — is the polynomial of degree m − 1 through the points
+        return Trajectory(_interpolating_polynomial(tt, y, k), samples=samples)
     orders = range(1, m_end + 1) if rest else range(m_end + 1, k)
     bc = ([(d, zero) for d in orders],) * 2
     bspl = make_interp_spline(tt, y, k=k, bc_type=bc)
@@ -629,6 +636,32 @@ def spline(
     x = np.unique(bspl.t[k:-k])
     c = np.stack([bspl(x[:-1], nu=k - i) / math.factorial(k - i) for i in range(k + 1)])
     return Trajectory(PPoly(c, x, extrapolate=False), samples=samples)
+
+
+def _interpolating_polynomial(t: np.ndarray, y: np.ndarray, k: int) -> PPoly:
+    """The polynomial of degree ``m − 1`` through ``y`` ``(m, ..., n)`` at the ``m`` times ``t``, as
+    a PPoly of order ``k + 1`` with pieces between the times (Taylor coefficients at each left end)."""
+    m = t.size
+    # Newton's divided differences, then the Taylor coefficients at each piece's left end
+    coef = [np.array(y[i], dtype=float) for i in range(m)]
+    for j in range(1, m):
+        for i in range(m - 1, j - 1, -1):
+            coef[i] = (coef[i] - coef[i - 1]) / (t[i] - t[i - j])
+    c = np.zeros((k + 1, m - 1) + y.shape[1:])
+    for p, x0 in enumerate(t[:-1]):
+        # p(x0 + h) by Horner in h: start from the highest Newton coefficient
+        poly = [coef[m - 1]]  # coefficients in h, lowest power first
+        for i in range(m - 2, -1, -1):
+            shift = x0 - t[i]  # (x − t_i) = h + shift
+            new = [np.zeros_like(coef[0]) for _ in range(len(poly) + 1)]
+            for d, v in enumerate(poly):
+                new[d + 1] = new[d + 1] + v
+                new[d] = new[d] + shift * v
+            new[0] = new[0] + coef[i]
+            poly = new
+        for d, v in enumerate(poly):
+            c[k - d, p] = v
+    return PPoly(c, t.astype(float), extrapolate=False)
 
 
 def from_samples(t: Any, q: Any, *, smooth: int = 4, rest: bool = False) -> Trajectory:
