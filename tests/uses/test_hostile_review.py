@@ -49,6 +49,12 @@ def _jac(f, x, h=1e-6):
     return np.stack([(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(len(x))], axis=1)
 
 
+def _casadi(robot):
+    """CasADi's evaluator: the same graphs as the compiled kernels, nothing to compile (the
+    tests of a model variant used once stay fast from an empty kernel cache)."""
+    return rd.dynamics(robot, backend="casadi")
+
+
 @pytest.fixture(scope="module")
 def dyn2r():
     return rd.dynamics(rd.models.planar_2r())
@@ -63,9 +69,9 @@ FV = (0.7, 0.3)
 @pytest.mark.parametrize("robot", [
     rd.models.planar_2r(),
     rd.models.planar_2r().with_motors(**MOTORS),
-    rd.models.planar_2r().with_motors(**MOTORS, model="complete", rotor_mass=[0.5, 0.3],
-                                      rotor_transverse_inertia=[0.002, 0.001]),
-    rd.models.pr(),
+    pytest.param(rd.models.planar_2r().with_motors(**MOTORS, model="complete", rotor_mass=[0.5, 0.3],
+                                                   rotor_transverse_inertia=[0.002, 0.001]), marks=pytest.mark.slow),
+    pytest.param(rd.models.pr(), marks=pytest.mark.slow),
 ], ids=["2r", "2r-motors", "2r-complete-rotors", "pr"])
 def test_free_motion_keeps_T_plus_U_and_runs_backwards_to_its_start(robot):
     dyn = rd.dynamics(robot)
@@ -90,13 +96,13 @@ def test_free_motion_keeps_T_plus_U_and_runs_backwards_to_its_start(robot):
 
 
 def test_viscous_friction_dissipates_exactly_the_power_qd_Fv_qd():
-    Fv = np.array(FV)
-    dyn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=Fv))
+    Fv = np.array(FV)  # with the motors too: E = ½ q̇ᵀ (M + B_m) q̇ + U
+    dyn = rd.dynamics(rd.models.planar_2r().with_friction(viscous=Fv).with_motors(**MOTORS))
     run = rd.simulate(dyn, [0.3, 0.2], [0.5, -0.5], 2.0)
     from scipy.integrate import cumulative_trapezoid
 
     lost = cumulative_trapezoid(np.einsum("ni,i,ni->n", run.qd, Fv, run.qd), run.t, initial=0.0)
-    assert lost[-1] > 10.0  # a real loss
+    assert lost[-1] > 5.0  # a real loss (8.8 J of 13 J)
     np.testing.assert_allclose(run.energy - run.energy[0], -lost, atol=1e-4)  # trapezoid's O(dt²)
 
 
@@ -121,8 +127,8 @@ def test_computed_torques_played_open_loop_reproduce_the_trajectory(robot, name)
 
 
 # ---------------------------------------------------------------------------- linearization
-@pytest.mark.parametrize("friction,motors", [(False, False), (True, False), (True, True)],
-                         ids=["rigid", "viscous", "viscous+motors"])
+@pytest.mark.parametrize("friction,motors", [(False, False), pytest.param(True, False, marks=pytest.mark.slow),
+                                             (True, True)], ids=["rigid", "viscous", "viscous+motors"])
 def test_linearization_is_the_central_difference_of_the_hand_written_state_equations(friction, motors):
     robot = rd.models.planar_2r()
     Fv, Bm = (FV if friction else (0.0, 0.0)), (BM if motors else (0.0, 0.0))
@@ -130,7 +136,7 @@ def test_linearization_is_the_central_difference_of_the_hand_written_state_equat
         robot = robot.with_friction(viscous=FV)
     if motors:
         robot = robot.with_motors(**MOTORS)
-    dyn = rd.dynamics(robot)
+    dyn = _casadi(robot)
     for q_e in ([-math.pi / 2, 0.0], [math.pi / 2, 0.0], [0.3, 0.7]):
         q_e = np.array(q_e)
         u_e = _g(q_e)
@@ -167,7 +173,7 @@ def test_2r_eigenvalues_are_the_closed_form_modes(dyn2r):
 
 def test_pendulum_eigenvalues_with_viscous_damping_are_the_closed_form_roots():
     m, lc, I, b = 2.0, 0.5, 0.03, 0.4
-    dyn = rd.dynamics(rd.models.pendulum(m=m, l=0.8, lc=lc, I=I).with_friction(viscous=[b]))
+    dyn = _casadi(rd.models.pendulum(m=m, l=0.8, lc=lc, I=I).with_friction(viscous=[b]))
     J = I + m * lc**2
     lam = np.sort_complex(np.roots([J, b, m * 9.81 * lc]))  # J s² + b s + m g lc = 0
     lin = rd.linearize(dyn, [-math.pi / 2])
@@ -194,12 +200,12 @@ def test_momentum_form_is_hamiltons_equations_by_central_differences(dyn2r):
 # ---------------------------------------------------------------------------- task space
 @pytest.mark.parametrize("robot,rows", [
     (rd.models.planar_2r(), (1,)),                       # redundant: 1 row, 2 joints
-    (rd.models.planar_3r(), (0, 1)),                     # redundant: 2 rows, 3 joints
+    pytest.param(rd.models.planar_3r(), (0, 1), marks=pytest.mark.slow),  # redundant: 2 rows, 3 joints
     (rd.models.planar_2r().with_motors(**MOTORS), (0, 1)),  # square, rotor inertia in M
 ], ids=["2r-height", "3r-xy", "2r-xy-motors"])
 def test_operational_space_inertia_is_its_definition_and_maps_forces_to_accelerations(robot, rows):
     rng = np.random.default_rng(0)
-    dyn = rd.dynamics(robot)
+    dyn = _casadi(robot)
     q, qd = rng.uniform(-1, 1, robot.n), rng.uniform(-1, 1, robot.n)
     cm = rd.cartesian_dynamics(dyn, q, qd, "position", rows=rows)
     J, M = cm.J, dyn.mass_matrix(q)
@@ -276,7 +282,7 @@ def test_topp_equals_reachability_solved_by_an_lp_solver(limits):
     """The same discrete problem (torque and acceleration limits at both ends of each stage,
     velocity limits at the grid points, u constant per stage) solved with SciPy's HiGHS:
     robodyn's controllable sets, speeds and duration agree."""
-    dyn = rd.dynamics(rd.models.planar_3r())
+    dyn = _casadi(rd.models.planar_3r())
     res = rd.time_optimal_scaling(dyn, WP3, grid=40, **limits)
     path = rd.uses.topp._path(WP3, 3)
     s = res.s
@@ -329,7 +335,7 @@ def test_topp_matches_toppra_on_more_paths_and_models(case):
         fs = np.array([2.0, 1.0])
         robot, L = rd.models.planar_2r().with_friction(coulomb=fs), np.array([40.0, 15.0])
         wp = wp2 if case == "2r-coulomb" else np.array([[-math.pi / 2, 0.0], [-0.7, 0.9], [-1.2, 0.3], [0.0, math.pi / 2]])
-    dyn = rd.dynamics(robot)
+    dyn = _casadi(robot)
     peer = dyn if fs is None else rd.dynamics(rd.models.planar_2r())  # TOPP-RA adds the Coulomb term itself
     res = rd.time_optimal_scaling(dyn, wp, grid=100, tau_max=L)
     toppra.setup_logging("WARNING")
@@ -374,7 +380,7 @@ def test_k_min_equals_a_bisection_on_new_inverse_dynamics(case):
         L = np.array([60.0, 25.0])
     elif case == "one-limit":
         L = np.array([np.inf, 10.0])
-    dyn = rd.dynamics(r2)
+    dyn = _casadi(r2) if case in ("viscous+asymmetric-coulomb", "motors") else rd.dynamics(r2)
     ts = rd.min_time_scaling(dyn, traj, tau_max=L)
     k = _bisection(dyn, traj, L)
     assert ts.k == pytest.approx(k, rel=1e-11)
