@@ -553,3 +553,31 @@ def test_topp_through_two_waypoints_follows_the_straight_segment(dyn2r):
     lam = (q - a) @ (b - a) / ((b - a) @ (b - a))
     np.testing.assert_allclose(q, a + lam[:, None] * (b - a), atol=1e-12)  # on the chord
     assert np.all(np.diff(lam) >= -1e-12)
+
+
+@pytest.mark.slow
+def test_topp_on_the_ur5_with_its_urdf_limits_matches_toppra_and_keeps_them():
+    toppra = pytest.importorskip("toppra")
+    from toppra import algorithm as ta_algo
+    from toppra import constraint as ta_con
+
+    from tests._peers import erd
+    from tests.uses.test_topp import SCHEME, _Path
+
+    ur5 = rd.Robot.from_urdf(erd("ur_description/urdf/ur5_robot.urdf"))
+    dyn = rd.dynamics(ur5)
+    L, V = ur5.limits.tau_max, ur5.limits.qd_max  # the defaults: 150/28 N·m, 3.15-3.2 rad/s
+    wp = np.array([np.zeros(6), [0.8, -0.5, 0.6, 0.4, 0.3, 0.2], [0.2, -1.0, 1.2, -0.3, 0.6, 0.0]])
+    res = rd.time_optimal_scaling(dyn, wp, grid=100)
+    toppra.setup_logging("WARNING")
+    cons = [ta_con.JointTorqueConstraint(lambda q, v, a: dyn.inverse_dynamics(q, v, a), np.stack([-L, L], 1),
+                                         np.zeros(6), discretization_scheme=SCHEME),
+            ta_con.JointVelocityConstraint(np.stack([-V, V], 1))]
+    ref = ta_algo.TOPPRA(cons, _Path(rd.uses.topp._path(wp, 6)), gridpoints=res.s,
+                         solver_wrapper="seidel").compute_trajectory(0, 0).duration
+    assert res.duration == pytest.approx(ref, rel=1e-7)  # measured 3.5e-9
+    t = np.linspace(0.0, res.duration, 20001)
+    tr = res.trajectory
+    tau = dyn.inverse_dynamics(tr.evaluate(t), tr.evaluate(t, 1), tr.evaluate(t, 2))
+    assert (np.abs(tau) / L).max() <= 1.0 + 1e-4       # measured 2.1e-5
+    assert (np.abs(tr.evaluate(t, 1)) / V).max() <= 1.002  # at the grid points only: measured 0.07 % between
