@@ -164,7 +164,7 @@ def test_methods_agree(pend):
             assert other.stats.njev[0] >= 1 and other.stats.nlu[0] >= 1
         if method != "euler":
             assert other.stats.nfev[0] > 0
-    # the symplectic Euler keeps the energy bounded (no secular drift), explicit error O(dt)
+    # on the pendulum (constant M) the semi-implicit Euler is symplectic: energy bounded (no secular drift)
     eu = rd.simulate(pend, q0, qd0, 20.0, dt=1e-3, method="euler")
     assert np.max(np.abs(eu.energy - eu.energy[0])) < 1e-2 * abs(eu.energy[0])
 

@@ -185,7 +185,8 @@ def step_function(sm: StateModel, law: str, method: str, name: str = "rd_step") 
 
     RK4: ``k1 = f(x, w0)``, ``k2 = f(x + dt/2 k1, w½)``, ``k3 = f(x + dt/2 k2, w½)``,
     ``k4 = f(x + dt k3, w1)``, ``x⁺ = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` (``w0 = w½ = w1 = w``
-    unless the step holds three reference samples). Semi-implicit (symplectic) Euler:
+    unless the step holds three reference samples). Semi-implicit Euler (symplectic only for a
+    constant M: in q, q̇ it is not, when M depends on q):
     ``q̇⁺ = q̇ + dt q̈(q, q̇)``, ``q⁺ = q + dt q̇⁺``, ``z⁺ = z + dt ż(q̇, z)``.
     """
     if method not in METHODS:

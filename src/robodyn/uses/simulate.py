@@ -278,8 +278,9 @@ def simulate(
         Step, s (default 1 ms): the integration step of ``"rk4"``/``"euler"``, the output grid of
         the adaptive methods.
     method : {"rk4", "euler", "rk45", "dop853", "radau", "bdf"}, optional
-        ``"rk4"`` (classical Runge–Kutta) and ``"euler"`` (semi-implicit, symplectic: ``q̇⁺ = q̇ +
-        dt q̈``, ``q⁺ = q + dt q̇⁺``) run compiled; the others are ``scipy.integrate.solve_ivp``
+        ``"rk4"`` (classical Runge–Kutta) and ``"euler"`` (semi-implicit: ``q̇⁺ = q̇ +
+        dt q̈``, ``q⁺ = q + dt q̇⁺``; symplectic only where M(q) is constant: on the 2R its energy
+        error grows with time) run compiled; the others are ``scipy.integrate.solve_ivp``
         (``"radau"``, ``"bdf"`` with the exact Jacobian of the closed loop, except for a Python
         controller, whose Jacobian SciPy estimates by finite differences); batches loop over runs.
     rtol, atol : float, optional
