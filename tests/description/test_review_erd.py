@@ -201,3 +201,218 @@ def test_chains_match_pinocchio(relative, tip, lock, base, n, rng):
     assert robot.n == n
     assert compare_with_pinocchio(path, robot, rng) == 2
     yaml_round_trip(robot)
+
+
+# ---------------------------------------------------------------------------- hostile files
+LIM = '<limit lower="-3" upper="3" effort="5" velocity="2"/>'
+
+
+def _inertial(mass, diag=(0.1, 0.2, 0.25), off=(0.01, 0.02, 0.03), xyz="0.1 0.2 0.3", rpy="0 0 0"):
+    return (f'<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="{mass}"/><inertia ixx="{diag[0]}" '
+            f'iyy="{diag[1]}" izz="{diag[2]}" ixy="{off[0]}" ixz="{off[1]}" iyz="{off[2]}"/></inertial>')
+
+
+def _joint(name, jtype, parent, child, xyz="0 0 0", rpy="0 0 0", axis="0 0 1", extra=LIM):
+    return (f'<joint name="{name}" type="{jtype}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>{extra}</joint>')
+
+
+def three_link(*, axis1="0 0 1", rpy1="0 0 0", inertial_rpy="0 0 0", j2="revolute", extra=""):
+    """base → j1 → l1 → j2 → l2 → j3 → l3, every joint off the axes, inertias off-diagonal."""
+    return (
+        '<?xml version="1.0"?>\n<robot name="hostile">'
+        '<link name="base"/>'
+        f'<link name="l1">{_inertial(1.0, rpy=inertial_rpy)}</link>'
+        f'<link name="l2">{_inertial(2.0, diag=(0.3, 0.2, 0.4), xyz="0.3 0 0.1", rpy="0.2 0.1 -0.3")}</link>'
+        f'<link name="l3">{_inertial(0.7, diag=(0.02, 0.03, 0.04), off=(0.001, 0, -0.002), xyz="0 0.1 0")}</link>'
+        + _joint("j1", "revolute", "base", "l1", rpy=rpy1, axis=axis1)
+        + _joint("j2", j2, "l1", "l2", xyz="1 0.2 0", rpy="0.3 -0.2 0.1", axis="1 1 0")
+        + _joint("j3", "revolute", "l2", "l3", xyz="0.5 0 0.2", rpy="-1 0.4 2", axis="0 -3 4")
+        + extra + "</robot>"
+    )
+
+
+def pin_of_text(text, tmp_path, robot):
+    path = tmp_path / "hostile.urdf"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("kwargs", [
+    {},  # axes of norms √2 and 5 (j2, j3)
+    {"axis1": "0 0 2"},
+    {"axis1": "1e-5 2e-5 -3e-5"},  # tiny but normalisable
+    {"rpy1": "0.3 1.5707963267948966 0.7"},  # gimbal lock: pitch exactly π/2
+    {"rpy1": "0.3 1.5707963257948966 0.7"},  # 1e-9 below it
+    {"rpy1": "0.3 -1.5707963267948966 0.7"},
+    {"inertial_rpy": "0.5 -0.4 2.0"},  # inertia given in a rotated inertial frame
+    {"inertial_rpy": "0.3 1.5707963267948966 0.7"},
+    {"j2": "continuous"},  # continuous joints carry limits that are ignored for the position
+    {"j2": "prismatic"},
+])
+def test_hostile_geometry_matches_pinocchio(kwargs, tmp_path, rng):
+    text = three_link(**kwargs)
+    path = pin_of_text(text, tmp_path, None)
+    robot = rd.Robot.from_urdf(path)
+    assert robot.n == 3
+    for j in robot.joints:
+        assert abs(np.linalg.norm(j.axis) - 1.0) < 1e-15
+    assert compare_with_pinocchio(path, robot, rng) == 2
+
+
+def test_continuous_joint_limits_keep_velocity_and_effort_only():
+    r = rd.Robot.from_urdf(three_link(j2="continuous"))
+    j = r.joints[1]
+    assert (j.q_min, j.q_max, j.qd_max, j.tau_max) == (-np.inf, np.inf, 2.0, 5.0)
+
+
+@pytest.mark.parametrize("jtype", ["floating", "planar"])
+def test_floating_and_planar_joints_off_the_chain_are_held_at_their_neutral_pose(jtype, tmp_path, rng):
+    side = ('<link name="side">' + _inertial(1.5, xyz="0.2 -0.1 0.4") + "</link>"
+            + _joint("js", jtype, "l2", "side", xyz="0.1 0.3 -0.2", rpy="0.4 0.5 0.6", extra=""))
+    path = pin_of_text(three_link(extra=side), tmp_path, None)
+    robot = rd.Robot.from_urdf(path, tip="l3")
+    assert [(lj.name, lj.type, lj.value, lj.merged_into, lj.mass) for lj in robot.locked] == [
+        ("js", jtype, 0.0, "l2", 1.5)]
+    assert compare_with_pinocchio(path, robot, rng) == 2
+    with pytest.raises(DescriptionError, match=rf"^{re.escape(str(path))}: joint 'js': {jtype} joints are not "
+                       r"supported$"):
+        rd.Robot.from_urdf(path, tip="side")
+    with pytest.raises(DescriptionError, match=rf"^{re.escape(str(path))}: lock: joint 'js' is a {jtype} joint: it "
+                       r"is locked at its neutral pose and takes no value$"):
+        rd.Robot.from_urdf(path, tip="l3", lock={"js": 0.0})
+
+
+@pytest.mark.parametrize("inertial, message", [
+    (_inertial(0.0), "zero mass with a non-zero inertia tensor"),
+    (_inertial(-1.0), "mass must not be negative, got -1 kg"),
+    (_inertial(1.0, diag=(0.1, 0.1, 0.5), off=(0, 0, 0)), "principal moments 0.1, 0.1, 0.5 violate the triangle "
+     "inequality"),
+    # the same tensor written in a rotated inertial frame: the check does not depend on the frame
+    (_inertial(1.0, diag=(0.1, 0.1, 0.5), off=(0, 0, 0), rpy="0.3 0.2 0.1"), "principal moments 0.1, 0.1, 0.5 "
+     "violate the triangle inequality"),
+    (_inertial(1.0, diag=(0.1, 0.1, 0.1), off=(0.2, 0, 0)), r"inertia tensor is not positive semi-definite "
+     r"(smallest eigenvalue -0.1)"),
+    (_inertial(float("nan")), "inertial: mass value: 'nan' is NaN or infinite"),
+])
+def test_impossible_inertial_data_names_the_file_and_link(inertial, message, tmp_path):
+    text = three_link().replace(_inertial(0.7, diag=(0.02, 0.03, 0.04), off=(0.001, 0, -0.002), xyz="0 0.1 0"),
+                                inertial)
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    with pytest.raises(DescriptionError, match=f"^{re.escape(str(path))}: link 'l3': {re.escape(message)}$"):
+        rd.Robot.from_urdf(path)
+
+
+@pytest.mark.parametrize("extra, message", [
+    ('<link name="l1"/>', "duplicate link name 'l1'"),
+    ('<link name="x"/>' + _joint("j1", "fixed", "l3", "x"), "duplicate joint name 'j1'"),
+    ('<link name="x"/>' + _joint("jx", "fixed", "l3", "x") + _joint("jy", "fixed", "l2", "x"),
+     "link 'x' has two parents (joints 'jx' and 'jy')"),
+])
+def test_duplicate_names_are_refused(extra, message):
+    with pytest.raises(DescriptionError, match=f"^URDF: {re.escape(message)}$"):
+        rd.Robot.from_urdf(three_link(extra=extra))
+
+
+#: names with quotes, braces, newlines, C comment and preprocessor markers, shell syntax; each
+#: holds the marker "Zq7" so that its absence from the generated C can be checked
+HOSTILE = [f"Zq7{s}" for s in ('a"b', "a'b", "a{b}", "a\nb", "*/ x /*", "/* x", "// x", "a\\b", "$(touch /tmp/rd-x)",
+                               "`id`; x", "\n#define N 0", "%s%n", "\u2028", "\t}\n")]
+
+
+def test_hostile_names_are_data_only_and_never_reach_generated_c(rng):
+    from xml.sax.saxutils import quoteattr
+
+    from robodyn.kernels import build
+
+    names = HOSTILE[:3]
+    text = three_link()
+    for old, new in zip(("j1", "l1", "l2"), names):
+        text = text.replace(f'"{old}"', quoteattr(new))
+    text = text.replace('"hostile"', quoteattr("\n".join(HOSTILE)))
+    r = rd.Robot.from_urdf(text)
+    assert r.joint_names == (names[0], "j2", "j3") and r.link_names == (names[1], names[2], "l3")
+    assert r.name == "\n".join(HOSTILE)
+    for i, s in enumerate(HOSTILE):  # every name, one at a time, as joint and link names
+        t = three_link().replace('"j3"', quoteattr(s)).replace('"l3"', quoteattr(s + "_link"))
+        r = rd.Robot.from_urdf(t)
+        assert r.joint_names[2] == s and r.link_names[2] == s + "_link"
+    # the C the kernels compile from holds no name (generated without compiling it)
+    r = rd.Robot.from_urdf(text)
+    dyn = rd.dynamics(r, backend="casadi")
+    if build.compiler() is None:
+        pytest.skip("no C compiler: kernel_source needs one")
+    src = build.kernel_source("rd_mass_matrix", dyn.fingerprint, lambda: dyn._flat_function("mass_matrix")).src
+    assert "Zq7" not in src
+
+
+# ---------------------------------------------------------------------------- mimic joints
+def mimic_text(follower_extra='<mimic joint="j2" multiplier="2" offset="0.1"/>'):
+    """base → j1 → l1 → j2 → l2 → j3 (mimics j2) → l3."""
+    return three_link().replace(
+        _joint("j3", "revolute", "l2", "l3", xyz="0.5 0 0.2", rpy="-1 0.4 2", axis="0 -3 4"),
+        _joint("j3", "revolute", "l2", "l3", xyz="0.5 0 0.2", rpy="-1 0.4 2", axis="0 -3 4",
+               extra=LIM + follower_extra))
+
+
+@pytest.mark.parametrize("tip", ["l3", "l2"])
+@pytest.mark.parametrize("value", [0.1, 0.5])
+def test_a_mimic_joint_cannot_be_held_while_its_leader_moves(tip, value):
+    """Locking the follower j3 while its leader j2 stays in the model dropped the coupling
+    q3 = 2 q2 + 0.1 without a word (the model held j3 fixed at 0.5 while j2 moved); it must be
+    refused like a follower off the chain (test_urdf.py test_mimic_of_a_model_joint_is_refused)."""
+    with pytest.raises(DescriptionError, match=r"^URDF: lock: joint 'j3' mimics joint 'j2' of the model \(multiplier "
+                       r"2, offset 0\.1\), so it moves with it and cannot be held at " + re.escape(f"{value:g}") +
+                       r" \(lock 'j2' too, or choose a chain without 'j3'\)$"):
+        rd.Robot.from_urdf(mimic_text(), tip=tip, lock={"j3": value})
+
+
+def test_a_mimic_joint_locked_with_its_leader_follows_the_law(tmp_path, rng):
+    path = tmp_path / "mimic.urdf"
+    path.write_text(mimic_text())
+    r = rd.Robot.from_urdf(path, lock={"j2": 0.2, "j3": 0.5})
+    assert r.joint_names == ("j1",) and [(lj.name, lj.value) for lj in r.locked] == [("j2", 0.2), ("j3", 0.5)]
+    assert compare_with_pinocchio(path, r, rng) == 2
+    with pytest.raises(DescriptionError, match=r"so its value is 0\.5, not 0\.4$"):
+        rd.Robot.from_urdf(path, lock={"j2": 0.2, "j3": 0.4})
+
+
+def test_a_mimic_joint_of_the_chain_names_its_leader_and_the_way_out():
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'j3': mimic joints are not supported \(it follows "
+                       r"joint 'j2': lock 'j3' and 'j2', or choose a chain without 'j3'\)$"):
+        rd.Robot.from_urdf(mimic_text())
+    # a leader off the chain: locking the follower alone, at the value its leader gives it, is enough
+    text = mimic_text('<mimic joint="jx" multiplier="-1" offset="0.25"/>').replace(
+        "</robot>", '<link name="x"/>' + _joint("jx", "prismatic", "l1", "x") + "</robot>")
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'j3': mimic joints are not supported \(it follows "
+                       r"joint 'jx': lock 'j3', or choose a chain without 'j3'\)$"):
+        rd.Robot.from_urdf(text, tip="l3")
+    r = rd.Robot.from_urdf(text, tip="l3", lock={"j3": 0.25})
+    assert r.joint_names == ("j1", "j2")
+
+
+def test_a_mimic_of_a_missing_joint_on_the_chain(tmp_path, rng):
+    """As off the chain: an error naming the missing leader, or with strict=False a warning and
+    an ordinary joint (as Pinocchio reads it; example-robot-data's alex_psyonic_hands.urdf has
+    such mimics in its fingers)."""
+    path = tmp_path / "mimic.urdf"
+    path.write_text(mimic_text('<mimic joint="nope"/>'))
+    with pytest.raises(DescriptionError, match=rf"^{re.escape(str(path))}: joint 'j3': mimics joint 'nope', which "
+                       r"does not exist$"):
+        rd.Robot.from_urdf(path)
+    with pytest.warns(DescriptionWarning, match=r"joint 'j3': mimics joint 'nope', which does not exist \(the mimic "
+                      r"is ignored: strict=False\)$"):
+        r = rd.Robot.from_urdf(path, strict=False)
+    assert r.joint_names == ("j1", "j2", "j3")
+    assert compare_with_pinocchio(path, r, rng) == 2
+
+
+def test_alex_fingers_with_missing_mimic_leaders_load_leniently(rng):
+    path = erd_path("alex_description/urdf/alex_psyonic_hands.urdf")
+    with pytest.raises(DescriptionError, match=r": joint 'Left_index_q2': mimics joint 'index_q1', which does not "
+                       r"exist$"):
+        rd.Robot.from_urdf(path, tip="Left_index_anchor", lock={"Left_index_q1": 0.0})
+    robot, _ = load_chain(path, "Left_index_anchor")
+    assert robot.joint_names[-2:] == ("Left_index_q1", "Left_index_q2")
+    assert compare_with_pinocchio(path, robot, rng) == 2
