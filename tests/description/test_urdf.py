@@ -351,7 +351,8 @@ BAD = [
     (two_link(j1=joint("j1", "fixed", "base", "l1"), j2=joint("j2", "fixed", "l1", "l2")),
      r"no moving joint between base 'base' and tip 'base'"),
     (two_link(j2=joint("j2", "revolute", "l1", "l2", extra='<mimic joint="j1"/>')),
-     r"joint 'j2': mimic joints are not supported"),
+     r"joint 'j2': mimic joints are not supported \(it follows joint 'j1': lock 'j2' and 'j1', or choose a chain "
+     r"without 'j2'\)"),
     (two_link(j1=joint("j1", "floating", "base", "l1")), r"joint 'j1': floating joints are not supported"),
     (two_link(j1=joint("j1", "planar", "base", "l1")), r"joint 'j1': planar joints are not supported"),
 ]

@@ -584,6 +584,13 @@ def _lock_values(P: _Parser, joints: dict[str, _Joint], moving: set[str], lock: 
             value_of(name)
     for name, v in given.items():
         J = joints[name]
+        if J.mimic is not None and J.mimic[0] in moving:
+            # holding the follower while its leader moves would drop the coupling
+            raise P.error(
+                f"lock: joint {name!r} mimics joint {J.mimic[0]!r} of the model (multiplier {J.mimic[1]:g}, "
+                f"offset {J.mimic[2]:g}), so it moves with it and cannot be held at {v:g} (lock "
+                f"{J.mimic[0]!r} too, or choose a chain without {name!r})"
+            )
         if J.mimic is not None and J.mimic[0] in values:
             law = J.mimic[1] * values[J.mimic[0]] + J.mimic[2]
             if abs(law - v) > 1e-12 * max(1.0, abs(law)):
@@ -747,11 +754,24 @@ def read_urdf(
     chain.reverse()
     moving = [J for J in chain if J.type != "fixed" and J.name not in lock]
     moving_names = {J.name for J in moving}
-    for J in moving:
+    for k, J in enumerate(moving):
         if J.type in ("floating", "planar"):
             raise P.error(f"joint {J.name!r}: {J.type} joints are not supported")
-        if J.mimic is not None:
-            raise P.error(f"joint {J.name!r}: mimic joints are not supported")
+        if J.mimic is None:
+            continue
+        leader = J.mimic[0]
+        if leader not in joints:  # as off the chain: an error, or the mimic ignored (strict=False)
+            msg = f"joint {J.name!r}: mimics joint {leader!r}, which does not exist"
+            if strict:
+                raise P.error(msg)
+            warn_description(f"{P.src}: {msg} (the mimic is ignored: strict=False)")
+            moving[k] = joints[J.name] = dataclasses.replace(J, mimic=None)
+            continue
+        also = f" and {leader!r}" if leader in {M.name for M in moving} else ""
+        raise P.error(
+            f"joint {J.name!r}: mimic joints are not supported (it follows joint {leader!r}: lock "
+            f"{J.name!r}{also}, or choose a chain without {J.name!r})"
+        )
     if not moving:
         raise P.error(f"no moving joint between base {base!r} and tip {tip!r}")
     values = _lock_values(P, joints, moving_names, lock, strict)
