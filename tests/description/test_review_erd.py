@@ -134,6 +134,8 @@ def sweep_file(relative, *, second_pass=True):
     except Exception:  # noqa: BLE001 - Pinocchio refuses the file: nothing to compare with
         pytest.skip("Pinocchio does not load this file")
     joints, leaves = _tree(path)
+    if not any(j[0] in _MOVABLE for j in joints.values()):
+        pytest.skip("no movable joint (a rigid body)")
     rng = np.random.default_rng(0)
     seen: set[tuple[str, ...]] = set()
     chains, refused = 0, []
