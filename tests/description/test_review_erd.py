@@ -418,3 +418,28 @@ def test_alex_fingers_with_missing_mimic_leaders_load_leniently(rng):
     robot, _ = load_chain(path, "Left_index_anchor")
     assert robot.joint_names[-2:] == ("Left_index_q1", "Left_index_q2")
     assert compare_with_pinocchio(path, robot, rng) == 2
+
+
+# ---------------------------------------------------------------------------- numbers
+@pytest.mark.parametrize("value", ["1_0", "1_000.5", "\u0661", "\uff11", "\u0b67.5", "1e4_0"])
+def test_urdf_numbers_are_ascii_decimals(value):
+    """Python's float() reads "1_0" as 10 and Unicode digits ("١", "１") as numbers; urdfdom reads
+    none of them (Pinocchio loaded "1_0" as a mass of 0 kg): robodyn accepted a number that no other
+    URDF reader sees. Now refused, naming the link and the field."""
+    text = three_link().replace('<mass value="2.0"/>', f'<mass value="{value}"/>')
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': inertial: mass value: .* is not a number$"):
+        rd.Robot.from_urdf(text)
+    text = three_link().replace('xyz="1 0.2 0"', f'xyz="1 {value} 0"')
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'j2': origin xyz: .* is not a number$"):
+        rd.Robot.from_urdf(text)
+
+
+@pytest.mark.parametrize("value, number", [("2", 2.0), ("+2", 2.0), ("2.", 2.0), (".5", 0.5), ("5E-1", 0.5),
+                                           ("-2e-0", None), ("  2.0  ", 2.0), ("2e+0", 2.0), ("0002", 2.0)])
+def test_urdf_numbers_in_every_decimal_form(value, number):
+    text = three_link().replace('<mass value="2.0"/>', f'<mass value="{value}"/>')
+    if number is None:  # read, and refused for what it is
+        with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': mass must not be negative, got -2 kg$"):
+            rd.Robot.from_urdf(text)
+    else:
+        assert rd.Robot.from_urdf(text).bodies[1].mass == number
