@@ -421,16 +421,17 @@ def test_alex_fingers_with_missing_mimic_leaders_load_leniently(rng):
 
 
 # ---------------------------------------------------------------------------- numbers
-@pytest.mark.parametrize("value", ["1_0", "1_000.5", "\u0661", "\uff11", "\u0b67.5", "1e4_0"])
+@pytest.mark.parametrize("value", ["1_0", "1_000.5", "\u0661", "\uff11", "\u0b67.5", "1e1_0"])
 def test_urdf_numbers_are_ascii_decimals(value):
     """Python's float() reads "1_0" as 10 and Unicode digits ("١", "１") as numbers; urdfdom reads
     none of them (Pinocchio loaded "1_0" as a mass of 0 kg): robodyn accepted a number that no other
     URDF reader sees. Now refused, naming the link and the field."""
     text = three_link().replace('<mass value="2.0"/>', f'<mass value="{value}"/>')
-    with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': inertial: mass value: .* is not a number$"):
+    advice = r" is not a number \(write ASCII decimal digits, e\.g\. 1\.5e-3\)$"
+    with pytest.raises(DescriptionError, match=r"^URDF: link 'l2': inertial: mass value: .*" + advice):
         rd.Robot.from_urdf(text)
     text = three_link().replace('xyz="1 0.2 0"', f'xyz="1 {value} 0"')
-    with pytest.raises(DescriptionError, match=r"^URDF: joint 'j2': origin xyz: .* is not a number$"):
+    with pytest.raises(DescriptionError, match=r"^URDF: joint 'j2': origin xyz: .*" + advice):
         rd.Robot.from_urdf(text)
 
 

@@ -29,6 +29,8 @@ _KNOWN_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "pla
 #: largest accepted magnitude of an origin coordinate, m (larger values are a units error or
 #: garbage, and would overflow when composed)
 MAX_LENGTH = 1e6
+#: a number as URDF readers (urdfdom) read it: ASCII decimal digits, an optional exponent
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 #: smallest accepted norm of a joint axis before it is normalised
 _MIN_AXIS_NORM = 1e-9
 
@@ -118,6 +120,8 @@ class _Parser:
                 raise self.error(f"{where}: {s!r} is not a number") from None
             if not math.isfinite(v):
                 raise self.error(f"{where}: {s!r} is NaN or infinite")
+            if not _DECIMAL.match(s):  # float() also reads "1_0" (10) and non-ASCII digits
+                raise self.error(f"{where}: {short_repr(s)} is not a number (write ASCII decimal digits, e.g. 1.5e-3)")
             out.append(v)
         return tuple(out)
 
