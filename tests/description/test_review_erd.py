@@ -444,3 +444,31 @@ def test_urdf_numbers_in_every_decimal_form(value, number):
             rd.Robot.from_urdf(text)
     else:
         assert rd.Robot.from_urdf(text).bodies[1].mass == number
+
+
+# ---------------------------------------------------------------------------- YAML round trips
+YAML_NAMES = ["yes", "null", "~", "1e3", "- x", "a: b", "#c", "\n", '"q"', "'", "{x}", "[x]", "*a", "&a", "!t",
+              "%x", "@x", "`x", "|", ">", " lead", "trail ", "\t", "\r\n", "\u2028", "\u2029", "\x85", "a\x85b",
+              "é\x85", "\ufeff", "Gelenk ä", "関節"]
+
+
+@pytest.mark.parametrize("name", YAML_NAMES)
+def test_yaml_keeps_every_name(name):
+    """PyYAML writes U+0085 (NEL) unescaped in a single-quoted scalar, where YAML reads it as a
+    line break folded into a space: a joint named "a\\x85b" came back as "a b"."""
+    r = rd.Robot(name=name, joints=(rd.Joint(name, "R", np.array([0.0, 0.0, 1.0]), np.eye(4)),),
+                 bodies=(rd.Body(1.0, np.array([1.0, 0.0, 0.0]), np.eye(3) * 0.1),), link_names=(name + "L",),
+                 tip_name=name + "T", base_name=name + "B")
+    back = rd.robot_from_yaml(robot_to_yaml(r))
+    assert (back.name, back.joint_names, back.link_names, back.tip_name, back.base_name) == (
+        name, (name,), (name + "L",), name + "T", name + "B")
+    assert _same(back, r)
+
+
+def test_yaml_keeps_readable_unicode():
+    """Names that YAML can hold as they are stay readable (not escaped) in the file."""
+    name = "Gelenkarm ä 関節"
+    r = rd.Robot(name=name, joints=(rd.Joint(name, "R", np.array([0.0, 0.0, 1.0]), np.eye(4)),),
+                 bodies=(rd.Body(1.0, np.array([1.0, 0.0, 0.0]), np.eye(3) * 0.1),))
+    text = robot_to_yaml(r)
+    assert text.count(name) == 2 and rd.robot_from_yaml(text).joint_names == (name,)
