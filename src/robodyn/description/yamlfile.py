@@ -776,7 +776,12 @@ def robot_to_yaml(robot: Any) -> str:
                 doc["friction"][k] = _fl(getattr(fr, k))
     if elastic is not None:
         doc["elastic"] = elastic
-    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
+    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
+    if yaml.safe_load(text) != doc:
+        # PyYAML writes some characters unescaped where YAML reads them otherwise (U+0085 in a
+        # single-quoted name becomes a line break, folded into a space): escape every non-ASCII one
+        text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, allow_unicode=False, width=100)
+    return text
 
 
 def save_yaml(robot: Any, path: str | os.PathLike[str]) -> None:
