@@ -472,3 +472,36 @@ def test_yaml_keeps_readable_unicode():
                  bodies=(rd.Body(1.0, np.array([1.0, 0.0, 0.0]), np.eye(3) * 0.1),))
     text = robot_to_yaml(r)
     assert text.count(name) == 2 and rd.robot_from_yaml(text).joint_names == (name,)
+
+
+# ---------------------------------------------------------------------------- small bodies
+@pytest.mark.parametrize("diag, message", [
+    ((-5e-10, 1e-9, 1e-9), "inertia tensor is not positive semi-definite (smallest eigenvalue -5e-10)"),
+    ((1e-10, 1e-10, 9e-10), "principal moments 1e-10, 1e-10, 9e-10 violate the triangle inequality"),
+    ((2e-7, 3e-7, 6e-7), "principal moments 2e-07, 3e-07, 6e-07 violate the triangle inequality"),
+])
+def test_impossible_inertias_of_small_bodies_are_refused(diag, message):
+    """The tolerance of the inertia checks was 1e-9 kg·m² for every tensor below 1 kg·m²: a 1 g
+    link with a principal moment of -5e-10 kg·m² passed strict=True. It is now relative below
+    1e-3 kg·m² (1e-6 of the largest entry, above a 1e-15 kg·m² floor for round-off residue as in
+    icub.urdf's 1e-20 tensors)."""
+    text = three_link().replace(_inertial(0.7, diag=(0.02, 0.03, 0.04), off=(0.001, 0, -0.002), xyz="0 0.1 0"),
+                                _inertial(0.001, diag=diag, off=(0, 0, 0), xyz="0.1 0.1 0"))
+    with pytest.raises(DescriptionError, match=f"^URDF: link 'l3': {re.escape(message)}$"):
+        rd.Robot.from_urdf(text)
+    with pytest.warns(DescriptionWarning, match=re.escape(message) + r" \(accepted: strict=False\)$"):
+        rd.Robot.from_urdf(text, strict=False)
+
+
+@pytest.mark.parametrize("diag", [
+    (1e-9, 2e-9, 3e-9),  # a thin plate: a + b = c
+    (1.23457e-7, 2.34568e-7, 3.58025e-7),  # the plate written with 6 digits: a + b < c by 1e-12
+    (-1e-21, 2e-21, 3e-21),  # round-off residue far below any body
+    (0.1, 0.2, 0.3 + 5e-10),  # large tensors keep the 1e-9 kg·m² tolerance
+])
+def test_small_and_rounded_inertias_are_accepted(diag):
+    text = three_link().replace(_inertial(0.7, diag=(0.02, 0.03, 0.04), off=(0.001, 0, -0.002), xyz="0 0.1 0"),
+                                _inertial(0.001, diag=diag, off=(0, 0, 0), xyz="0.1 0.1 0"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DescriptionWarning)
+        assert rd.Robot.from_urdf(text).bodies[2].mass == 0.001
