@@ -15,6 +15,10 @@ from robodyn.errors import DescriptionError, DescriptionWarning, user_stacklevel
 __all__ = ["is_quiet", "check_inertia", "inertia_problem", "warn_description", "quiet_validation", "check_finite", "check_rotation", "check_transform"]
 
 _TOL = 1e-9
+#: the inertia checks' tolerance for tensors below 1e-3 kg·m²: relative to the largest entry,
+#: above an absolute floor, kg·m², for round-off residue (published tensors of 1e-20 kg·m²)
+_SMALL_REL = 1e-6
+_RESIDUE = 1e-15
 #: largest accepted magnitude of a translation or centre-of-mass coordinate, m
 MAX_LENGTH = 1e6
 #: most moving joints of one model (a serial chain's kernels grow with n²: beyond this, graphs
@@ -71,10 +75,13 @@ def inertia_problem(mass: float, inertia: Any) -> tuple[str, str] | None:
         eig = np.sort(np.diag(I))  # principal axes already: no eigensolver (large files)
     else:
         eig = np.linalg.eigvalsh(0.5 * (I + I.T) / scale) * scale  # scaled: no overflow
-    if eig[0] < -_TOL * scale:
+    # 1e-9 kg·m², or for small tensors 1e-6 of their largest entry (6-digit data) above a floor
+    # for round-off residue: a 1 g link's impossible 1e-9 kg·m² moments are not within tolerance
+    tol = min(_TOL * scale, _SMALL_REL * big + _RESIDUE)
+    if eig[0] < -tol:
         return "physical", f"inertia tensor is not positive semi-definite (smallest eigenvalue {eig[0]:.6g})"
     a, b, c = eig
-    if a + b < c - _TOL * scale:
+    if a + b < c - tol:
         return "physical", f"principal moments {a:.6g}, {b:.6g}, {c:.6g} violate the triangle inequality"
     return None
 
