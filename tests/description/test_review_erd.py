@@ -505,3 +505,16 @@ def test_small_and_rounded_inertias_are_accepted(diag):
     with warnings.catch_warnings():
         warnings.simplefilter("error", DescriptionWarning)
         assert rd.Robot.from_urdf(text).bodies[2].mass == 0.001
+
+
+def test_yaml_keeps_the_base_and_tip_names_of_a_dh_robot():
+    """A DH robot is written as its DH table, which had no place for the base and tip names:
+    ``replace(tip_name="flange")`` came back as "tool" (and base "floor" as "base")."""
+    r = rd.models.planar_2r().replace(tip_name="flange", base_name="floor")
+    text = robot_to_yaml(r)
+    back = rd.robot_from_yaml(text)
+    assert back.dh is not None and (back.tip_name, back.base_name) == ("flange", "floor")
+    assert _same(back, r) and robot_to_yaml(back) == text
+    assert "tip_name" not in robot_to_yaml(rd.models.planar_2r())  # the defaults are not written
+    with pytest.raises(DescriptionError, match=r"^YAML: dh: field 'tip_name' must be a string, got 3$"):
+        rd.robot_from_yaml(text.replace("tip_name: flange", "tip_name: 3"))
