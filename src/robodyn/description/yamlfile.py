@@ -27,7 +27,7 @@ _ELASTIC_KEYS = ("stiffness", "motor_inertia", "damping", "name")
 _MOTOR_KEYS = ("inertia", "ratio", "coupling", "model", "rotor_mass", "rotor_transverse_inertia", "rotor_frames")
 _FRICTION_KEYS = ("viscous", "coulomb", "static", "stribeck_velocity")
 _LUGRE_KEYS = ("sigma0", "sigma1")  # with ``model: lugre``
-_DH_KEYS = ("convention", "links", "tool", "tip_pose")
+_DH_KEYS = ("convention", "links", "tool", "tip_pose", "base_name", "tip_name")
 _DH_LINK_KEYS = (
     "a", "alpha", "d", "theta", "joint", "offset", "mass", "com", "inertia",
     "q_min", "q_max", "qd_max", "tau_max", "name",
@@ -548,6 +548,8 @@ def _dh_robot(rd: _Reader, v: Any, name: str, gravity: np.ndarray, strict: bool)
             tool = rd.pose(t, "dh.tool")
     with quiet_validation():  # the rows were checked (and warned about) above
         record = read_dh(links, convention=convention, gravity=gravity, name=name, T_tip=tool, strict=strict)
+    names = {f: rd.string(dh[f], "dh", f) for f in ("base_name", "tip_name") if dh.get(f) is not None}
+    record = dataclasses.replace(record, **names)
     if dh.get("tip_pose") is not None:
         if tool is not None:
             raise rd.error("dh", "give either 'tool' or 'tip_pose', not both")
@@ -658,6 +660,10 @@ def _dh_doc(robot: Any) -> dict[str, Any] | None:
             d.pop("name", None)
         rows.append(d)
     block: dict[str, Any] = {"convention": robot.dh_convention, "links": rows}
+    defaults = RobotRecord(name="", joints=(), bodies=())  # the names read_dh gives
+    for f in ("base_name", "tip_name"):
+        if getattr(robot, f) != getattr(defaults, f):
+            block[f] = getattr(robot, f)
     try:
         with quiet_validation():
             rebuilt = read_dh(robot.dh, convention=robot.dh_convention, gravity=robot.gravity, name=robot.name,
