@@ -39,8 +39,10 @@ pin = pytest.importorskip("pinocchio")
 _ROOT = _erd_root()
 _FILES = sorted(str(p.relative_to(_ROOT)) for p in _ROOT.rglob("*.urdf")) if _ROOT is not None else []
 _MOVABLE = ("revolute", "continuous", "prismatic")
-#: a chain whose mimic joint follows a joint of the model: robodyn's error names the lock to add
+#: a mimic joint that follows a joint of the model (off the chain), or a mimic joint of the chain:
+#: robodyn's error names the locks that remove it
 _LOCK_HINT = re.compile(r"\(lock '([^']+)'")
+_CHAIN_MIMIC = re.compile(r"\(it follows joint '([^']+)': lock '([^']+)'(?: and '([^']+)')?, or choose")
 TOL = 1e-9
 
 
@@ -66,20 +68,46 @@ def _tree(path):
     return joints, leaves
 
 
+def _mimic_laws(path):
+    """{follower: (leader, multiplier, offset)} and {joint: (lower, upper)} from the XML."""
+    laws, limits = {}, {}
+    for j in ET.parse(path).getroot().findall("joint"):
+        m, lim = j.find("mimic"), j.find("limit")
+        if m is not None:
+            laws[j.get("name")] = (m.get("joint"), float(m.get("multiplier", "1")), float(m.get("offset", "0")))
+        bounded = lim is not None and j.get("type") in ("revolute", "prismatic")
+        limits[j.get("name")] = (float(lim.get("lower", "-inf")) if bounded else -np.inf,
+                                 float(lim.get("upper", "inf")) if bounded else np.inf)
+    return laws, limits
+
+
 def load_chain(path, tip, **kwargs):
-    """robodyn's chain root → ``tip`` (``strict=False``), following the lock hints of mimic
-    errors; None when robodyn refuses the chain (the reason is checked by the caller)."""
+    """robodyn's chain root → ``tip`` (``strict=False``), following the locks that robodyn's
+    mimic errors name: a leader of the model at 0 (clipped into its limits), a mimic joint of
+    the chain at the value its leader gives it; (robot, lock), or robodyn's error."""
     lock = dict(kwargs.pop("lock", {}))
-    for _ in range(10):
+    laws = limits = None
+    for _ in range(20):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", DescriptionWarning)
                 return rd.Robot.from_urdf(path, tip=tip, lock=lock, strict=False, **kwargs), lock
         except DescriptionError as exc:
-            m = _LOCK_HINT.search(str(exc))
-            if m is None or m.group(1) in lock:
+            msg = str(exc)
+            m = _LOCK_HINT.search(msg)
+            if m is not None and m.group(1) not in lock:
+                lock[m.group(1)] = 0.0
+                continue
+            m = _CHAIN_MIMIC.search(msg)
+            if m is None or m.group(2) in lock:
                 raise
-            lock[m.group(1)] = 0.0
+            if laws is None:
+                laws, limits = _mimic_laws(path)
+            leader, follower = m.group(1), m.group(2)
+            if leader not in lock:  # the leader held where robodyn holds a joint by default
+                lock[leader] = float(np.clip(0.0, *limits[leader]))
+            _, mult, off = laws[follower]
+            lock[follower] = mult * lock[leader] + off
     raise AssertionError("lock hints do not converge")
 
 
@@ -148,7 +176,7 @@ def sweep_file(relative, *, second_pass=True):
             # mimic joint of the chain itself (with a leader that is another joint of the file)
             assert msg.startswith(f"{path}: "), msg
             assert re.search(rf"no moving joint between base '[^']+' and tip '{re.escape(tip)}'$", msg) or \
-                re.search(r": joint '[^']+': mimic joints are not supported \(it follows joint '[^']+'", msg), msg
+                re.search(r": lock: joint '[^']+': value \S+ is outside the joint's limits", msg), msg
             refused.append(msg)
             continue
         key = robot.joint_names
