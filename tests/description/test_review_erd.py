@@ -212,15 +212,20 @@ def test_every_chain_of_every_erd_urdf_matches_pinocchio(relative):
     sweep_file(relative)
 
 
-# the default run: robots that tests/consistency/test_pinocchio.py does not check (a continuous
-# double pendulum, a quadruped leg below a locked hip, a gripper chain whose mimic joints follow
-# a locked joint, an arm of a humanoid with its base in the torso)
+# the default run: robots that tests/consistency/test_pinocchio.py does not check: a double
+# pendulum of continuous joints (Pinocchio's (cos, sin) configuration), a quadruped leg with the
+# other legs locked, the Talos arm with its base one link up (the joint above locked at 0.2 rad,
+# gravity rotated), Baxter's left arm with the head and the right arm locked away from 0, and a
+# Tiago Pro finger behind two mimic joints (the torso lifted by 0.1 m)
 FAST = [
     ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", None, {}, None, 2),
     ("solo_description/robots/solo12.urdf", "FL_FOOT", {}, None, 3),
     ("talos_data/robots/talos_left_arm.urdf", "gripper_left_motor_double_link",
      {"arm_left_2_joint": 0.2}, "arm_left_2_link", 6),
     ("baxter_description/urdf/baxter.urdf", "left_hand_camera_link", {"head_pan": 0.4, "right_s0": -0.5}, None, 7),
+    # a finger behind two mimic joints: its leader and both followers locked as robodyn's errors say
+    ("tiago_pro_description/robots/tiago_pro.urdf", "gripper_left_fingertip_left_link", {"torso_lift_joint": 0.1},
+     None, 7),
 ]
 
 
