@@ -81,6 +81,24 @@ def _mimic_laws(path):
     return laws, limits
 
 
+def check_lock_values(path, robot, lock):
+    """Every locked joint at the value the URDF and ``lock`` give it, worked out here from the
+    XML: the value asked for, the mimic law of its leader's value, or 0 clipped into its limits
+    (Pinocchio's reduced model is built at robodyn's values, so they are checked on their own)."""
+    laws, limits = _mimic_laws(path)
+
+    def value(name):
+        if name in lock:
+            return lock[name]
+        if name in laws and laws[name][0] in limits:
+            leader, mult, off = laws[name]
+            return mult * value(leader) + off
+        return float(np.clip(0.0, *limits[name]))
+
+    for lj in robot.locked:
+        assert lj.value == pytest.approx(value(lj.name), abs=1e-15), (path, lj.name)
+
+
 def load_chain(path, tip, **kwargs):
     """robodyn's chain root → ``tip`` (``strict=False``), following the locks that robodyn's
     mimic errors name: a leader of the model at 0 (clipped into its limits), a mimic joint of
@@ -180,6 +198,7 @@ def sweep_file(relative, *, second_pass=True):
             refused.append(msg)
             continue
         key = robot.joint_names
+        check_lock_values(path, robot, lock)
         compare_with_pinocchio(path, robot, rng, dynamics=key not in seen)
         seen.add(key)
         yaml_round_trip(robot)
@@ -197,7 +216,8 @@ def sweep_file(relative, *, second_pass=True):
             _, _, lo, hi, _ = joints[robot.joint_names[0]]
             lock2[robot.joint_names[0]] = float(rng.uniform(lo, hi))
             base = joints[robot.joint_names[1]][4]
-        r2, _ = load_chain(path, tip, base=base, lock=lock2)
+        r2, lock2 = load_chain(path, tip, base=base, lock=lock2)
+        check_lock_values(path, r2, lock2)
         compare_with_pinocchio(path, r2, rng, states=1)
         yaml_round_trip(r2)
     assert chains, refused[:5]
@@ -219,7 +239,7 @@ def test_every_chain_of_every_erd_urdf_matches_pinocchio(relative):
 # Tiago Pro finger behind two mimic joints (the torso lifted by 0.1 m)
 FAST = [
     ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", None, {}, None, 2),
-    ("solo_description/robots/solo12.urdf", "FL_FOOT", {}, None, 3),
+    ("a1_description/urdf/a1.urdf", "FL_foot", {}, None, 3),  # the other calves held at their upper limit
     ("talos_data/robots/talos_left_arm.urdf", "gripper_left_motor_double_link",
      {"arm_left_2_joint": 0.2}, "arm_left_2_link", 6),
     ("baxter_description/urdf/baxter.urdf", "left_hand_camera_link", {"head_pan": 0.4, "right_s0": -0.5}, None, 7),
@@ -232,8 +252,9 @@ FAST = [
 @pytest.mark.parametrize("relative, tip, lock, base, n", FAST, ids=[c[0].split("/")[-1] for c in FAST])
 def test_chains_match_pinocchio(relative, tip, lock, base, n, rng):
     path = erd_path(relative)
-    robot, _ = load_chain(path, tip, lock=lock, base=base)
+    robot, lock = load_chain(path, tip, lock=lock, base=base)
     assert robot.n == n
+    check_lock_values(path, robot, lock)
     assert compare_with_pinocchio(path, robot, rng) == 2
     yaml_round_trip(robot)
 
