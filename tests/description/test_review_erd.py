@@ -572,3 +572,34 @@ def test_yaml_keeps_the_base_and_tip_names_of_a_dh_robot():
     assert "tip_name" not in robot_to_yaml(rd.models.planar_2r())  # the defaults are not written
     with pytest.raises(DescriptionError, match=r"^YAML: dh: field 'tip_name' must be a string, got 3$"):
         rd.robot_from_yaml(text.replace("tip_name: flange", "tip_name: 3"))
+
+
+# ---------------------------------------------------------------------------- limits and axes of models
+YAML_ONE = """name: x
+joints:
+  - name: a
+    type: R
+    link: {mass: 1.0, com: [0.3, 0.1, 0], inertia: [0.1, 0.2, 0.25]}
+    limits: LIMITS
+"""
+
+
+@pytest.mark.parametrize("limits, message", [
+    ("{q_max: -.inf}", "q_max -inf leaves no position (q_min -inf)"),
+    ("{q_min: .inf}", "q_min inf leaves no position (q_max inf)"),
+])
+def test_an_empty_position_range_is_a_description_error(limits, message):
+    """``q_max: -.inf`` passed the limit checks (-inf > -inf is false) and broke the model's
+    mass check with a bare OverflowError ("Range exceeds valid bounds")."""
+    with pytest.raises(DescriptionError, match=r"^YAML: robot 'x', joint 'a': " + re.escape(message) + "$"):
+        rd.robot_from_yaml(YAML_ONE.replace("LIMITS", limits))
+    with pytest.raises(DescriptionError, match=r"^robot 'dh_robot', joint 'joint1': " + re.escape(message) + "$"):
+        kw = {"q_max": -np.inf} if "q_max: -" in limits else {"q_min": np.inf}
+        rd.Robot.from_dh([rd.DHLink(a=1.0, alpha=0.0, mass=1.0, com=[0.5, 0, 0], inertia=[0.1, 0.1, 0.1], **kw)])
+
+
+def test_a_non_unit_axis_error_shows_plain_numbers():
+    with pytest.raises(DescriptionError, match=r"^robot 'x', joint 'j': axis must be a unit vector, got "
+                       r"\[0\.0, 0\.0, 2\.0\]$"):
+        rd.Robot(name="x", joints=(rd.Joint("j", "R", np.array([0.0, 0.0, 2.0]), np.eye(4)),),
+                 bodies=(rd.Body(1.0, np.array([1.0, 0.0, 0.0]), np.eye(3) * 0.1),))
