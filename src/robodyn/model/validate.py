@@ -79,12 +79,16 @@ def validate_robot(robot: Any) -> None:
         check_transform(j.placement, f"{where}: the placement")
         _check_length(j.placement[:3, 3], f"{where}: placement translation")
         if abs(float(np.linalg.norm(j.axis)) - 1.0) > 1e-9:
-            raise DescriptionError(f"{where}: axis must be a unit vector, got {list(j.axis)}")
+            raise DescriptionError(f"{where}: axis must be a unit vector, got {[float(x) for x in j.axis]}")
         for f in ("q_min", "q_max", "qd_max", "tau_max"):
             if math.isnan(getattr(j, f)):
                 raise DescriptionError(f"{where}: limit {f} is NaN")
         if j.q_min > j.q_max:
             raise DescriptionError(f"{where}: q_min {j.q_min:g} is greater than q_max {j.q_max:g}")
+        if j.q_max == -math.inf:
+            raise DescriptionError(f"{where}: q_max -inf leaves no position (q_min {j.q_min:g})")
+        if j.q_min == math.inf:
+            raise DescriptionError(f"{where}: q_min inf leaves no position (q_max {j.q_max:g})")
         if j.qd_max <= 0 or j.tau_max <= 0:
             raise DescriptionError(f"{where}: qd_max and tau_max must be positive")
         lname = robot.link_names[i]
