@@ -4,13 +4,15 @@ URDF, and hostile files.
 The sweep takes every URDF of example-robot-data that Pinocchio loads and every leaf link of its
 tree as a tip (base: the root), loads the chain with robodyn (the published inertias as they are:
 ``strict=False``, as Pinocchio reads them; a mimic joint that would move with the chain is
-followed by the lock robodyn's error offers), and compares inverse dynamics, the mass matrix,
-forward dynamics and the tip pose with Pinocchio's reduced model (every joint robodyn does not
-keep, locked at robodyn's lock value: tests/_peers.py ``pin_reduced_model``), 1e-9 relative. A
-second pass of each chain locks every joint off the chain at a random value within its limits
-and takes the base one joint up the chain (the joint above it locked too, gravity rotated into
-the base). Chains of the same joints (tips that differ by fixed links) are compared once for the
-dynamics and each for its tip pose. The sweep is slow (about 2 min); a few chains of robots that
+locked as robodyn's error says), and compares inverse dynamics, the mass matrix, forward
+dynamics and the tip pose with Pinocchio's reduced model (every joint robodyn does not keep,
+locked at robodyn's lock value: tests/_peers.py ``pin_reduced_model``; the lock values are
+checked on their own against the XML), 1e-9 relative. A
+second pass of each chain locks every joint off the chain at a random value within its limits,
+takes the base one joint up the chain (the joint above it locked too, gravity rotated into the
+base) and the tip one joint down (the last joint locked, its subtree merged into the new last
+body). Chains of the same joints (tips that differ by fixed links) are compared once for the
+dynamics and each for its tip pose. The sweep is slow (about 2.5 min on one core); a few chains of robots that
 tests/consistency/test_pinocchio.py does not check run by default. Every chain also goes through
 robodyn's YAML and back, bit for bit.
 
@@ -205,7 +207,8 @@ def sweep_file(relative, *, second_pass=True):
         chains += 1
         if not second_pass:
             continue
-        # the second pass: random locks off the chain, the base one joint up
+        # the second pass: random locks off the chain, the base one joint up, the tip one joint
+        # down (the joint beyond it locked, its subtree merged into the new last body)
         lock2 = dict(lock)
         for lj in robot.locked:
             jtype, mimic, lo, hi, _ = joints[lj.name]
@@ -216,7 +219,11 @@ def sweep_file(relative, *, second_pass=True):
             _, _, lo, hi, _ = joints[robot.joint_names[0]]
             lock2[robot.joint_names[0]] = float(rng.uniform(lo, hi))
             base = joints[robot.joint_names[1]][4]
-        r2, lock2 = load_chain(path, tip, base=base, lock=lock2)
+        tip2 = tip
+        if robot.n >= 4 and not joints[robot.joint_names[-1]][1]:
+            _, _, lo, hi, tip2 = joints[robot.joint_names[-1]]
+            lock2[robot.joint_names[-1]] = float(rng.uniform(lo, hi))
+        r2, lock2 = load_chain(path, tip2, base=base, lock=lock2)
         check_lock_values(path, r2, lock2)
         compare_with_pinocchio(path, r2, rng, states=1)
         yaml_round_trip(r2)
