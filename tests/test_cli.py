@@ -98,6 +98,14 @@ def test_lock_friction_lenient_on_urdf(tmp_path, capsys):
         main(["show", str(p), "--lock", "jf"])
     assert info.value.code == 2
     assert "argument --lock: expected JOINT=VALUE, got 'jf'" in capsys.readouterr().err
+    # the value as every CLI number: decimal digits, pi, + - * /; not Python's 1_0 (10), nor nan
+    for bad in ("jf=1_0", "jf=0x1", "jf=nan", "jf=inf"):
+        with pytest.raises(SystemExit) as info:
+            main(["show", str(p), "--lock", bad])
+        assert info.value.code == 2
+        assert f"is not a number (numbers, pi, + - * / allowed) (in {bad!r})" in capsys.readouterr().err
+    assert main(["show", str(p), "--tip", "l1", "--lenient", "--lock", "jf=0.1/2"]) == 0
+    assert "at 0.05 m" in capsys.readouterr().out
 
 
 def test_version_and_verbose_after_the_command(capsys):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 from typing import Any
 
 
@@ -35,9 +36,9 @@ def _lock_item(text: str) -> tuple[str, float]:
     if not sep or not name:
         raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {text!r}")
     try:
-        return name, float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{value!r} is not a number (in {text!r})") from None
+        return name, _number(value)
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{exc} (in {text!r})") from None
 
 
 def load_model(args: argparse.Namespace) -> Any:
@@ -95,6 +96,9 @@ def _looks_like_urdf(model: str) -> bool:
 
 
 # ---------------------------------------------------------------------------- numbers and outputs
+_DECIMAL = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+
+
 def _number(text: str) -> float:
     """A number written as a user would: ``0.5``, ``-pi/2``, ``3*pi/4``, ``1e-3`` — parsed from
     its syntax tree (numbers, ``pi``, + − × / and parentheses only; nothing is evaluated as code)."""
@@ -106,6 +110,9 @@ def _number(text: str) -> float:
 
     def ev(node: ast.AST) -> float:
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            # decimal digits only: Python would also read 1_0 (10), 0x10 (16), 0o7, 0b1
+            if not _DECIMAL.match(ast.get_source_segment(text, node) or ""):
+                raise ValueError
             return float(node.value)
         if isinstance(node, ast.Name) and node.id == "pi":
             return math.pi
