@@ -116,7 +116,7 @@ def test_parallelogram_M_and_g_from_the_loop_closure():
 @pytest.mark.parametrize("name", ["I1", "I2", "I3", "I4"])
 def test_parallelogram_refuses_a_negative_moment_of_inertia(name):
     # I1 = -5 made M(q) indefinite (eigenvalue -4.34 at q = (0.1, 1)) without a word
-    with pytest.raises(rd.DescriptionError, match=rf"model 'parallelogram': parameter {name!r} .*must not be negative"):
+    with pytest.raises(rd.DescriptionError, match=rf"model 'parallelogram': parameter {name!r}, a moment of inertia.*must not be negative, got -5"):
         parallelogram(**{name: -5.0})
     parallelogram(**{name: 0.0})  # a point mass is fine
 
@@ -149,9 +149,9 @@ def test_a_well_conditioned_small_scale_coupling_is_not_called_singular():
 
 
 def test_a_numerically_singular_coupling_is_refused():
-    # cond(Γ) ≈ 4e13: Γ⁻ᵀ (the motor-side kernels) loses every digit; the det test let it pass
+    # cond(Γ) ≈ 4e13: Γ⁻ᵀ (the motor-side kernels) keeps ~3 digits; still refused by the condition test
     with pytest.raises(rd.DescriptionError, match=r"motor coupling matrix is singular"):
-        rd.models.planar_2r().with_motors(1e-4, [100.0, 100.0], coupling=[[100.0, 100.0], [100.0, 100.0 + 1e-9]])
+        rd.models.planar_2r().with_motors(1e-4, [100.0, 100.0], coupling=[[100.0, 100.0], [100.0, 100.0 + 1e-11]])
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -69,9 +69,18 @@ class StaticFriction(JointSpaceTerm):
         self.viscous, self.coulomb, self.static, self.stribeck_velocity = (
             np.array(a, dtype=float) for a in (viscous, coulomb, static, stribeck_velocity)
         )
+        if self.viscous.ndim != 1:
+            raise ArgumentError(f"StaticFriction: viscous must have shape (n,), got {self.viscous.shape}")
         self.n = self.viscous.shape[0]
         if self.coulomb.ndim == 1:
             self.coulomb = np.stack([self.coulomb, self.coulomb], axis=1)
+        # every coefficient per joint: joint i of each array is read up to n, so a longer array
+        # would be cut silently and a shorter one fail only when the graph is built
+        for name, a, shape in (("coulomb", self.coulomb, (self.n, 2)), ("static", self.static, (self.n,)),
+                               ("stribeck_velocity", self.stribeck_velocity, (self.n,))):
+            if a.shape != shape:
+                raise ArgumentError(f"StaticFriction: {name} must have shape {shape} (n = {self.n} joints), "
+                                    f"got {a.shape}")
         for a in (self.viscous, self.coulomb, self.static, self.stribeck_velocity):
             a.flags.writeable = False
 

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from robodyn.errors import ArgumentError
 from robodyn.extensions.base import JointSpaceTerm
 
 __all__ = ["RotorInertia"]
@@ -50,7 +51,12 @@ class RotorInertia(JointSpaceTerm):
     def __init__(self, inertia: Any, coupling: Any, *, in_bodies: bool = False) -> None:
         self.rotor_inertia = np.array(inertia, dtype=float)
         self.coupling = np.array(coupling, dtype=float)
-        self.n = self.coupling.shape[0]
+        self.n = self.coupling.shape[0] if self.coupling.ndim == 2 else 0
+        if self.coupling.shape != (self.n, self.n) or self.n == 0:
+            raise ArgumentError(f"RotorInertia: coupling must be a square (n, n) matrix, got shape {self.coupling.shape}")
+        if self.rotor_inertia.shape != (self.n,):
+            raise ArgumentError(f"RotorInertia: inertia must have shape ({self.n},), one rotor per row of the "
+                                f"coupling, got {self.rotor_inertia.shape}")
         self.in_bodies = bool(in_bodies)
         self.rotor_inertia.flags.writeable = False
         self.coupling.flags.writeable = False

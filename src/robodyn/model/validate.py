@@ -131,7 +131,10 @@ def _check_motors(m: Any, n: int, where: str) -> None:
     if np.any(ratio == 0):
         raise DescriptionError(f"{where}: motor ratio: must not be zero, got {ratio.tolist()}")
     G = _per_joint_values(m.coupling, n, f"{where}: motor coupling", shape=(n, n))
-    if abs(np.linalg.det(G)) < 1e-12 * max(1.0, float(np.abs(G).max())) ** n:
+    # the condition number, not det(Γ), which scales with Γⁿ (Γ = 1e-5 I was called singular and a
+    # Γ of condition 4e13 was not): Γ⁻ᵀ maps joint torques to motor torques
+    cond = np.linalg.cond(G)
+    if not cond < 1e12:
         raise DescriptionError(f"{where}: motor coupling matrix is singular")
     rotor_fields = ("rotor_mass", "rotor_transverse_inertia", "rotor_frames")
     if m.model == "simplified":

@@ -47,8 +47,8 @@ def parallelogram(**params: Any) -> LagrangianSystem:
     Raises
     ------
     DescriptionError
-        An unknown parameter, a value that is not a finite number, or one the system refuses
-        (a mass that is not positive).
+        An unknown parameter, a value that is not a finite number, a negative moment of inertia
+        ``I1..I4``, or one the system refuses (a mass that is not positive).
 
     Notes
     -----
@@ -90,6 +90,10 @@ def parallelogram(**params: Any) -> LagrangianSystem:
             x = math.nan
         if isinstance(v, (bool, str, bytes)) or not math.isfinite(x):
             raise DescriptionError(f"model 'parallelogram': parameter {k!r} must be a finite number, got {v!r}")
+        if k.startswith("I") and x < 0.0:  # a negative moment about the CoM made M(q) indefinite
+            raise DescriptionError(
+                f"model 'parallelogram': parameter {k!r}, a moment of inertia about the CoM (kg·m²), "
+                f"must not be negative, got {x:g}")
         numbers[k] = sp.Rational(repr(x))
     sym = {k: sp.Symbol(k, real=True) for k in PARALLELOGRAM_DEFAULTS}
     val = {k: numbers.get(k, sym[k]) for k in sym}
