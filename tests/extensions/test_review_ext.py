@@ -140,6 +140,21 @@ def test_energy_lost_equals_the_friction_work():
     assert np.all(np.linalg.eigvalsh(M) > 0)
 
 
+def test_complete_rotors_on_a_prismatic_joint_equal_the_closed_form():
+    """PR arm, rotor 1 on the base behind a screw (rad/m), rotor 2 carried by the sliding link 1
+    (which does not turn): T adds ½ I_m1 n_1² q̇1² + ½ m_r2 q̇1² + ½ I_m2 n_2² q̇2², U adds m_r2 g0 q1."""
+    r = rd.models.pr()
+    I_m, n_r, m_r = np.array([1e-5, 2e-4]), np.array([1200.0, -40.0]), np.array([0.4, 0.9])
+    rc = r.with_motors(I_m, n_r, model="complete", rotor_mass=m_r, rotor_transverse_inertia=[1e-5, 1.5e-4])
+    d0, dc = rd.dynamics(r, backend="casadi"), rd.dynamics(rc, backend="casadi")
+    q, qd = np.array([0.3, -0.7]), np.array([0.5, 1.2])
+    close(dc.mass_matrix(q) - d0.mass_matrix(q), np.diag([I_m[0] * n_r[0] ** 2 + m_r[1], I_m[1] * n_r[1] ** 2]))
+    close(dc.gravity(q) - d0.gravity(q), [m_r[1] * 9.81, 0.0])
+    close(dc.coriolis(q, qd), d0.coriolis(q, qd))
+    # motor side: Γ⁻ᵀ (M + B) Γ⁻¹ has I_m on the diagonal plus the link terms / n_r²
+    close(np.diag(dc.motor_mass_matrix(q)), np.diag(dc.mass_matrix(q)) / n_r**2)
+
+
 # ---------------------------------------------------------------- hostile transmissions
 def test_a_well_conditioned_small_scale_coupling_is_not_called_singular():
     # det(Γ) = 1e-15 for Γ = 1e-5 I (3x3), cond(Γ) = 1: the scale-dependent det test refused it
@@ -206,3 +221,31 @@ def test_terms_refuse_mismatched_shapes(build, message):
     # silently dropped, a missing static level raised IndexError only when the graph was built
     with pytest.raises(rd.ArgumentError, match=message):
         build()
+
+
+# ---------------------------------------------------------------- LuGre: energy balance and its invariant set
+def _lugre_pendulum():
+    return rd.models.pendulum().with_friction(model="lugre", coulomb=0.3, static=0.5, stribeck_velocity=0.1,
+                                              sigma0=1e3, sigma1=3.0, viscous=0.05)
+
+
+def test_lugre_energy_lost_equals_the_friction_work_and_z_stays_bounded():
+    dyn = rd.dynamics(_lugre_pendulum(), backend="casadi")
+    res = rd.simulate(dyn, [1.0], [0.0], 1.0, dt=1e-4)
+    E = res.kinetic_energy + res.potential_energy
+    power = (res.qd * dyn.friction_torque(res.qd, res.z)).sum(-1)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(res.t))])
+    assert E[0] - E[-1] > 1.0
+    np.testing.assert_allclose(E[0] - E, work, atol=1e-6 * (E[0] - E[-1]))
+    # the exact flow keeps |z| <= F_S/σ0 (Canudas de Wit et al. 1995)
+    assert np.abs(res.z).max() <= 0.5 / 1e3
+
+
+def test_a_step_too_long_for_the_bristles_is_an_error_not_a_wrong_run():
+    """RK4 at the default dt = 1 ms ran to the end with |z| = 0.22 rad, 440 times F_S/σ0, and lost
+    13.4 J of energy where the accurate run (dt = 0.1 ms, radau, rk45: all agree) loses 2.72 J."""
+    dyn = rd.dynamics(_lugre_pendulum(), backend="casadi")
+    with pytest.raises(rd.SimulationError, match=r"simulate \(rk4\): the run left the LuGre bound "
+                       r"\|z\| <= max\(\|z0\|, F_S/σ0\) = 0\.0005 of joint 1 .*use a smaller dt") as info:
+        rd.simulate(dyn, [1.0], [0.0], 2.0)
+    assert info.value.result is not None and np.abs(info.value.result.z).max() <= 1.01 * 0.5e-3

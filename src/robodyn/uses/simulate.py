@@ -448,6 +448,8 @@ def simulate(
     wall = _time.perf_counter() - t0
     stats = SolverStats(method, dt, n_steps, B, compiled, tuple(nfev), tuple(njev), tuple(nlu), wall)
 
+    if fail is None:
+        fail = _bristle_bound_failure(dyn, X, x0, n, n_z)
     if fail is not None:
         k_good, run, why = fail
         cut = tuple(a[:, :k_good + 1] for a in X) if isinstance(X, tuple) else X[:, :k_good + 1]
@@ -461,6 +463,31 @@ def simulate(
             result=partial, time=t_bad, run=(at if batch else None),
         )
     return _result(dyn, sk, t, X, TAU, batch, stats)
+
+
+def _bristle_bound_failure(dyn: Any, X: Any, x0: np.ndarray, n: int, n_z: int) -> tuple[int, int, str] | None:
+    """The first sample that leaves the LuGre invariant set, as ``(last good sample, run, why)``.
+
+    The exact bristle flow keeps ``|z_i| ≤ max(|z_i(0)|, F_S,i/σ0,i)`` (``d(z²)/dt < 0`` wherever
+    ``|z| > g(q̇)/σ0``, Canudas de Wit et al. 1995); an explicit step too long for the stiff
+    ``ż`` (rate ``σ0 |q̇| / g``) leaves it while staying finite: a wrong run, not a slow one.
+    """
+    robot = getattr(dyn, "robot", None)
+    fr = getattr(robot, "friction", None)
+    if n_z == 0 or fr is None or fr.model != "lugre":
+        return None
+    Z = X[2] if isinstance(X, tuple) else X[..., 2 * n:]
+    bound = np.maximum(np.abs(x0[:, 2 * n:]), np.asarray(fr.static) / np.asarray(fr.sigma0))  # (B, n_z)
+    out = np.abs(Z) > 1.01 * bound[:, None, :]
+    if not out.any():
+        return None
+    runs, ks = np.nonzero(out.any(axis=2))
+    i = int(np.argmin(ks))
+    k, run = int(ks[i]), int(runs[i])
+    j = int(np.argmax(out[run, k]))
+    return (k - 1, run, f"left the LuGre bound |z| <= max(|z0|, F_S/σ0) = {bound[run, j]:.3g} of joint {j + 1} "
+            f"(|z| = {abs(float(Z[run, k, j])):.3g}): the step is too long for the stiff bristle dynamics "
+            "(rate σ0 |q̇| / g(q̇)); use a smaller dt or method='radau' or 'bdf'")
 
 
 def _step_kernels(dyn: Any, law: str) -> StepKernels:
