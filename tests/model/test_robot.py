@@ -45,6 +45,9 @@ def test_with_gravity_and_zero_gravity(robot, rng):
         (lambda r: r.with_motors(-1.0, 10), "robot 'planar_2r': motor inertia: must not be negative, got [-1.0, -1.0]"),
         (lambda r: r.with_motors(1e-4, 0), "robot 'planar_2r': motor ratio: must not be zero, got [0.0, 0.0]"),
         (lambda r: r.with_motors(1e-4, 10, coupling=np.ones((2, 2))), "robot 'planar_2r': motor coupling matrix is singular"),
+        (lambda r: r.with_motors(1e-4, [10, 5], coupling=[[10, 0], [3, 6]]),
+         "robot 'planar_2r': motor ratio of joint 2 is 5 but the coupling Γ (θ_m = Γ q) has 6 on its diagonal: "
+         "the dynamics use Γ, so give ratio = diag(Γ)"),
         (lambda r: r.with_motors(float("nan"), 10), "robot 'planar_2r': motor inertia: contains NaN or an infinite number"),
         (lambda r: r.with_friction(viscous=[1, 2, 3]), "robot 'planar_2r': friction viscous: expected a number or 2 numbers (one per joint), got shape (3,)"),
         (lambda r: r.with_friction(coulomb=-0.1),

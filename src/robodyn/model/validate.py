@@ -136,6 +136,14 @@ def _check_motors(m: Any, n: int, where: str) -> None:
     cond = np.linalg.cond(G)
     if not cond < 1e12:
         raise DescriptionError(f"{where}: motor coupling matrix is singular")
+    # the dynamics use Γ alone: ratios that are not its diagonal would be shown, saved and swept
+    # as the robot's while every number came from Γ
+    diag = np.diag(G)
+    if not np.allclose(ratio, diag, rtol=1e-12, atol=0.0):
+        i = int(np.argmax(~np.isclose(ratio, diag, rtol=1e-12, atol=0.0)))
+        raise DescriptionError(
+            f"{where}: motor ratio of joint {i + 1} is {ratio[i]:g} but the coupling Γ (θ_m = Γ q) has "
+            f"{diag[i]:g} on its diagonal: the dynamics use Γ, so give ratio = diag(Γ)")
     rotor_fields = ("rotor_mass", "rotor_transverse_inertia", "rotor_frames")
     if m.model == "simplified":
         given = [f for f in rotor_fields if getattr(m, f) is not None]
