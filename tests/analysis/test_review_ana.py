@@ -1,0 +1,69 @@
+"""Review of the analysis: claims of rd.bounds, inertia_map and the structure report checked
+against fresh numbers (each test was a failing repro of a silently wrong claim before its fix)."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import robodyn as rd
+from robodyn.analysis import bounds, inertia_map
+from robodyn.errors import ArgumentError
+
+
+def _polar():
+    """A point mass in polar coordinates (r, θ): M = diag(m, m r²) grows without bound in r."""
+    r, th = sp.symbols("q1 q2", real=True)
+    return rd.LagrangianSystem([r, th], [dict(mass=2.0, com=(r * sp.cos(th), r * sp.sin(th)))],
+                               gravity=(0, -9.81), name="polar")
+
+
+def test_bounds_of_a_system_with_a_length_coordinate_are_not_claimed_constant():
+    # before: r sampled as an angle over [-pi, pi], k1 = 2 pi^2 = 19.7 claimed as a constant bound
+    # ("k2 = k3 = k5 = k7 = 0") while ||M(r = 5)|| = 50
+    sysm = _polar()
+    b = bounds(sysm, n_samples=300, refine=1, backend="casadi")
+    dyn = rd.dynamics(sysm, backend="casadi")
+    assert b.growth and b.r_max > 0
+    assert np.all(b.q_box[0] == (-rd.PRISMATIC_RANGE, rd.PRISMATIC_RANGE))   # r: a length
+    assert np.all(b.q_box[1] == (-np.pi, np.pi))                            # θ: an angle
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(b.q_box[:, 0], b.q_box[:, 1], (2000, 2))
+    Q = np.vstack([Q, [[5.0, 0.3], [-10.0, 1.0], [10.0, -3.0]]])
+    r = np.linalg.norm(Q, axis=1)
+    lmax = np.linalg.eigvalsh(np.asarray(dyn.mass_matrix(Q)))[:, -1]
+    assert np.all(lmax <= b.k1 + b.k2 * r + b.k3 * r ** 2 + 1e-9 * lmax)
+    assert "envelope" in str(b) and "revolute joints" not in str(b)
+
+
+def test_bounds_of_a_periodic_system_stay_constant():
+    # the pendulum-like system: its coordinate is an angle (M, g 2π-periodic), constant bounds
+    q1 = sp.Symbol("q1", real=True)
+    pend = rd.LagrangianSystem([q1], [dict(mass=1.0, com=(0.5 * sp.cos(q1), 0.5 * sp.sin(q1)), angle=q1)],
+                               gravity=(0, -9.81))
+    b = bounds(pend, n_samples=50, refine=1, backend="casadi")
+    assert not b.growth and b.k6 == pytest.approx(9.81 * 0.5, rel=1e-9)
+
+
+@pytest.mark.parametrize("fn", [bounds, inertia_map])
+def test_q_range_pair_without_unbounded_prismatic_joint_is_refused(fn):
+    # before: q_range=(lo, hi) on an all-revolute robot was accepted and ignored
+    with pytest.raises(ArgumentError, match=re.escape(
+            f"{fn.__name__}: q_range=(lo, hi) sets the range of unbounded prismatic joints, and planar_2r has none; "
+            "give an (n, 2) array (here (2, 2)) to set every joint's range")):
+        fn(rd.models.planar_2r(), q_range=(-0.1, 0.1), backend="casadi")
+
+
+def test_structure_of_a_small_robot_is_not_reported_diagonal():
+    # before: the numeric structure test of a raw model used absolute tolerances (1e-10, 1e-9), so a
+    # 1 cm / mg-scale arm (M ~ 3e-10 kg m^2) came out "M diagonal, M constant"
+    small = rd.models.planar_2r(m1=3e-6, m2=1.5e-6, l1=1e-2, l2=8e-3, lc1=5e-3, lc2=4e-3, I1=2.5e-11, I2=8e-12)
+    st = rd.symbolic(small, simplify=False, params="numeric").structure()
+    ref = rd.symbolic(rd.models.planar_2r(), simplify=False, params="numeric").structure()
+    assert not st.exact
+    assert st.summary() == ref.summary()
+    assert [e.label for e in st.entries()] == [e.label for e in ref.entries()]
+    assert not st.M_diagonal and not st.M_constant and st.entry("m12").depends_on == ("q2",)
