@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 import robodyn as rd
-from robodyn.analysis import bounds, inertia_map
+from robodyn.analysis import PRISMATIC_RANGE, bounds, inertia_map
 from robodyn.errors import ArgumentError
 
 
@@ -25,14 +25,14 @@ def test_bounds_of_a_system_with_a_length_coordinate_are_not_claimed_constant():
     # before: r sampled as an angle over [-pi, pi], k1 = 2 pi^2 = 19.7 claimed as a constant bound
     # ("k2 = k3 = k5 = k7 = 0") while ||M(r = 5)|| = 50
     sysm = _polar()
-    b = bounds(sysm, n_samples=300, refine=1, backend="casadi")
+    b = bounds(sysm, n_samples=500, backend="casadi")
     dyn = rd.dynamics(sysm, backend="casadi")
     assert b.growth and b.r_max > 0
-    assert np.all(b.q_box[0] == (-rd.PRISMATIC_RANGE, rd.PRISMATIC_RANGE))   # r: a length
+    assert np.all(b.q_box[0] == (-PRISMATIC_RANGE, PRISMATIC_RANGE))   # r: a length
     assert np.all(b.q_box[1] == (-np.pi, np.pi))                            # θ: an angle
     rng = np.random.default_rng(5)
     Q = rng.uniform(b.q_box[:, 0], b.q_box[:, 1], (2000, 2))
-    Q = np.vstack([Q, [[5.0, 0.3], [-10.0, 1.0], [10.0, -3.0]]])
+    Q = np.vstack([Q, [[5.0, 0.3], [-10.0, 0.0], [10.0, 0.0], [10.0, -np.pi]]])
     r = np.linalg.norm(Q, axis=1)
     lmax = np.linalg.eigvalsh(np.asarray(dyn.mass_matrix(Q)))[:, -1]
     assert np.all(lmax <= b.k1 + b.k2 * r + b.k3 * r ** 2 + 1e-9 * lmax)

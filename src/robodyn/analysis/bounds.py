@@ -11,7 +11,8 @@ The numbers come from ``rd.dynamics(model)`` (compiled kernels, or CasADi's eval
 batch-first ``mass_matrix``, ``coriolis_matrix`` and ``gravity``.
 
 Method: global sampling (seeded, uniform in the joint box: revolute joints over their limits or
-[−π, π], prismatic joints over their limits, a system's coordinates over [−π, π]), then local
+[−π, π], prismatic joints over their limits, a system's coordinates over [−π, π] when M and g
+are 2π-periodic in them (angles), else like unbounded prismatic joints), then local
 refinement (``scipy.optimize.minimize``, L-BFGS-B within the box) from the best samples.
 
 Unbounded prismatic joints are sampled over ``q_range`` (default ±``PRISMATIC_RANGE`` = ±10 m)
@@ -176,13 +177,15 @@ def bounds(
     model : Robot, LagrangianSystem, SymbolicModel or Dynamics
         The model; its numbers come from ``rd.dynamics(model, backend=backend)`` (for a
         system or symbolic model: the kernels of its closed form). A ``Dynamics`` (the result
-        of ``rd.dynamics``) is used as it is. Coordinates of systems are sampled as angles.
+        of ``rd.dynamics``) is used as it is. Coordinates of systems in which M and g are
+        2π-periodic are sampled as angles, the others (lengths) like unbounded prismatic joints.
     n_samples : int
         Global samples of q (and of unit q̇ for k4), at least 1.
     seed : int
         Seed of ``numpy.random.default_rng``, a non-negative integer.
     q_range : (lo, hi) or (n, 2) array, optional
-        Sampling range of prismatic joints without finite limits (m; default
+        Sampling range of prismatic joints without finite limits (and of a system's non-angle
+        coordinates; refused when there is none) (m; default
         ``(-PRISMATIC_RANGE, PRISMATIC_RANGE)`` = ±10 m); revolute joints default to
         ``(-π, π)``. An ``(n, 2)`` array sets every joint's range. The growth terms hold on
         the samples of this box (``Bounds.q_box``, up to ``‖q‖ = Bounds.r_max``), not beyond.

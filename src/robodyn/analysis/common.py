@@ -37,7 +37,8 @@ class Evaluator:
     n : int
         Number of coordinates.
     joint_types : tuple of str
-        ``"R"``/``"P"`` per coordinate (``"R"`` for a system's coordinates: angles).
+        ``"R"``/``"P"`` per coordinate; a system's coordinate is ``"R"`` (an angle) when M and g
+        are 2π-periodic in it, else ``"P"`` (sampled like an unbounded prismatic joint).
     limits : Limits or None
         The robot's joint limits (None for systems).
     name : str
@@ -108,10 +109,30 @@ def evaluator(model: Any, *, dynamics: Any = None, backend: str | None = None, w
     # a symbolic model derived from a robot keeps the robot's joints and limits
     source = model if isinstance(model, Robot) else getattr(model, "source", None)
     robot = source if isinstance(source, Robot) and source.n == n else None
-    types = tuple(robot.joint_types) if robot is not None else ("R",) * n
+    types = tuple(robot.joint_types) if robot is not None else _coordinate_kinds(dyn, n)
     return Evaluator(dyn, n, types, robot.limits if robot is not None else None,
                      str(getattr(model, "name", None) or "model"), str(getattr(dyn, "backend", "given")),
                      isinstance(model, Robot))
+
+
+def _coordinate_kinds(dyn: Any, n: int, *, points: int = 3, seed: int = 0) -> tuple[str, ...]:
+    """``"R"`` for each coordinate in which M and g are 2π-periodic (an angle: [-π, π] covers
+    it), ``"P"`` for the others (a length or another unbounded coordinate, sampled and bounded
+    like an unbounded prismatic joint). Sampling every coordinate of a system as an angle had
+    the bounds claim constants for M = diag(m, m r²) of polar coordinates."""
+    rng = np.random.default_rng(seed)
+    Q0 = rng.uniform(-math.pi, math.pi, (points, n))
+    Q = np.concatenate([Q0] + [Q0 + 2 * math.pi * np.eye(n)[i] for i in range(n)])
+    M = np.asarray(dyn.mass_matrix(Q), dtype=float).reshape(n + 1, points, n * n)
+    G = np.asarray(dyn.gravity(Q), dtype=float).reshape(n + 1, points, n)
+    kinds = []
+    for i in range(n):
+        same = True
+        for V in (M, G):
+            scale = float(np.max(np.abs(V[[0, i + 1]])))
+            same &= bool(np.all(np.abs(V[i + 1] - V[0]) <= 1e-9 * scale))
+        kinds.append("R" if same else "P")
+    return tuple(kinds)
 
 
 def joint_box(ev: Evaluator, q_range: Any, *, who: str) -> tuple[np.ndarray, np.ndarray]:
@@ -124,7 +145,8 @@ def joint_box(ev: Evaluator, q_range: Any, *, who: str) -> tuple[np.ndarray, np.
     Raises
     ------
     ArgumentError
-        A malformed ``q_range`` (wrong shape, not finite, ``lo > hi``).
+        A malformed ``q_range`` (wrong shape, not finite, ``lo > hi``), or ``(lo, hi)`` for a
+        model without unbounded prismatic joints (it would be ignored).
     """
     n = ev.n
     box = np.zeros((n, 2))
@@ -147,6 +169,9 @@ def joint_box(ev: Evaluator, q_range: Any, *, who: str) -> tuple[np.ndarray, np.
     except (TypeError, ValueError):
         raise ArgumentError(f"{who}: q_range must be {expect}, got {short_repr(q_range)}") from None
     if qr.shape == (2,):
+        if not unbounded_p.any():
+            raise ArgumentError(f"{who}: q_range=(lo, hi) sets the range of unbounded prismatic joints, and {ev.name} "
+                                f"has none; give an (n, 2) array (here ({n}, 2)) to set every joint's range")
         box[unbounded_p] = qr
     elif qr.shape == (n, 2):
         box = qr.copy()

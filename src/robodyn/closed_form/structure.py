@@ -149,11 +149,17 @@ class _Probe:
                 y[j] += d[j]
                 self.moved[j, k] = np.asarray(f(y), float).ravel()
         self.n = n
+        self.scale = np.zeros(self.base.shape[1])
+
+    def set_group(self, idx: list[int]) -> None:
+        """Tolerances relative to the largest value of a group of entries (M, c or g): absolute
+        ones called the entries of a small (mm, mg) robot zero or constant."""
+        self.scale[idx] = max(float(np.max(np.abs(self.base[:, idx]))), float(np.max(np.abs(self.moved[:, :, idx]))))
 
     def info(self, idx: int, name: str) -> EntryInfo:
         b = self.base[:, idx]
-        scale = max(1.0, float(np.max(np.abs(b))))
-        if np.all(np.abs(b) < 1e-10) and np.all(np.abs(self.moved[:, :, idx]) < 1e-10):
+        scale = self.scale[idx]
+        if np.all(np.abs(b) <= 1e-10 * scale) and np.all(np.abs(self.moved[:, :, idx]) <= 1e-10 * scale):
             return EntryInfo(name, "zero")
         changed = [j for j in range(2 * self.n)
                    if np.any(np.abs(self.moved[j, :, idx] - b) > 1e-9 * scale)]
@@ -194,6 +200,9 @@ def structure(sym: Any) -> Structure:
         names += [f"c{i + 1}" for i in range(n)] + [f"g{i + 1}" for i in range(n)]
         exprs += list(sym.c) + list(sym.g)
         probe = _Probe(sym, exprs)
+        nm = n * (n + 1) // 2
+        for group in (range(nm), range(nm, nm + n), range(nm + n, nm + 2 * n)):
+            probe.set_group(list(group))
         index = {nm: k for k, nm in enumerate(names)}
         info = lambda name, e: probe.info(index[name], name)  # noqa: E731
     M = [[None] * n for _ in range(n)]
