@@ -67,3 +67,33 @@ def test_structure_of_a_small_robot_is_not_reported_diagonal():
     assert st.summary() == ref.summary()
     assert [e.label for e in st.entries()] == [e.label for e in ref.entries()]
     assert not st.M_diagonal and not st.M_constant and st.entry("m12").depends_on == ("q2",)
+
+
+def test_bounds_refuses_a_sample_count_it_cannot_hold():
+    # before: n_samples=10**9 died in numpy with a raw MemoryError (and 10**8 ran for many minutes)
+    from robodyn.analysis.bounds import MAX_SAMPLE_ENTRIES
+
+    with pytest.raises(ArgumentError, match=re.escape(
+            f"bounds: n_samples=1,000,000,000 for 2 joints is 4,000,000,000 matrix entries, more than "
+            f"{MAX_SAMPLE_ENTRIES:,}; use at most {MAX_SAMPLE_ENTRIES // 4:,} samples")):
+        bounds(rd.models.planar_2r(), n_samples=10 ** 9, backend="casadi")
+
+
+def test_parallelogram_condition_holds_off_the_default_numbers_and_fails_when_broken():
+    # right before the review, kept: l1 lc4 m4 = l2 lc3 m3 makes M diagonal and constant and c = 0 at
+    # random parameter values (not only the built-in ones, which satisfy it), and breaking it breaks them
+    par = rd.symbolic(rd.models.parallelogram())
+    res = rd.structural_conditions(par, "M_diagonal")
+    applied = res.apply()
+    rng = np.random.default_rng(3)
+    vals = {p: float(rng.uniform(0.5, 2.0)) for p in applied.params}
+    Q, QD = rng.uniform(-4, 4, (40, 2)), rng.normal(size=(40, 2))
+    num = applied.numeric(vals)
+    M = np.asarray(num.mass_matrix(Q))
+    assert np.abs(M[:, 0, 1]).max() < 1e-12 and np.abs(M - M[0]).max() < 1e-12
+    assert np.abs(np.asarray(num.coriolis(Q, QD))).max() < 1e-12
+    (lc3,) = res.substitution()
+    broken = dict(vals)
+    broken[lc3] = 1.1 * float(sp.sympify(res.substitution()[lc3]).subs(vals))
+    M2 = np.asarray(par.numeric(broken).mass_matrix(Q))
+    assert np.abs(M2[:, 0, 1]).max() > 1e-2 and np.abs(M2 - M2[0]).max() > 1e-2

@@ -38,8 +38,13 @@ from typing import Any, Callable
 import numpy as np
 
 from robodyn.analysis.common import PRISMATIC_RANGE, check_count, check_seed, evaluator, joint_box
+from robodyn.errors import ArgumentError
 
-__all__ = ["Bounds", "bounds", "PRISMATIC_RANGE"]
+__all__ = ["Bounds", "bounds", "PRISMATIC_RANGE", "MAX_SAMPLE_ENTRIES"]
+
+#: largest ``n_samples * n * n`` (entries of the sampled M and S arrays, 8 bytes each): more is
+#: refused instead of running out of memory or for hours
+MAX_SAMPLE_ENTRIES = 50_000_000
 
 log = logging.getLogger(__name__)
 
@@ -207,7 +212,7 @@ def bounds(
     Raises
     ------
     ArgumentError
-        ``n_samples`` < 1, ``refine`` < 0, a negative or non-integer ``seed``, a malformed
+        ``n_samples`` < 1 or ``n_samples·n²`` > :data:`MAX_SAMPLE_ENTRIES`, ``refine`` < 0, a negative or non-integer ``seed``, a malformed
         ``q_range``, a ``model`` that is not a model, a ``dynamics`` object without the three
         methods, ``backend`` together with ``dynamics``, or a ``backend`` that is not allowed.
 
@@ -225,6 +230,9 @@ def bounds(
     t0 = time.perf_counter()
     ev = evaluator(model, dynamics=dynamics, backend=backend, who=who)
     dyn, n = ev.dyn, ev.n
+    if n_samples * n * n > MAX_SAMPLE_ENTRIES:
+        raise ArgumentError(f"{who}: n_samples={n_samples:,} for {n} joints is {n_samples * n * n:,} matrix entries, "
+                            f"more than {MAX_SAMPLE_ENTRIES:,}; use at most {MAX_SAMPLE_ENTRIES // (n * n):,} samples")
     box, unbounded_p = joint_box(ev, q_range, who=who)
     growth = bool(unbounded_p.any())
     rng = np.random.default_rng(seed)
