@@ -97,3 +97,13 @@ def test_parallelogram_condition_holds_off_the_default_numbers_and_fails_when_br
     broken[lc3] = 1.1 * float(sp.sympify(res.substitution()[lc3]).subs(vals))
     M2 = np.asarray(par.numeric(broken).mass_matrix(Q))
     assert np.abs(M2[:, 0, 1]).max() > 1e-2 and np.abs(M2 - M2[0]).max() > 1e-2
+
+
+def test_numeric_properties_of_a_small_robot_do_not_call_the_other_factorization_skew():
+    # before: the numeric checks of a raw model used an absolute 1e-8, so on a 1 cm, mg arm every
+    # residual passed and Mdot - 2S' (S' not Christoffel) was reported skew-symmetric
+    small = rd.models.planar_2r(m1=3e-6, m2=1.5e-6, l1=1e-2, l2=8e-3, lc1=5e-3, lc2=4e-3, I1=2.5e-11, I2=8e-12)
+    for robot in (small, rd.models.planar_2r()):
+        r = rd.symbolic(robot, simplify=False, params="numeric").check_properties(n_samples=20)
+        assert r.symmetric and r.positive_definite_numeric and r.skew_symmetric and r.alternative_valid
+        assert r.alternative_skew is False
