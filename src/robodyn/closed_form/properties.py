@@ -92,18 +92,26 @@ def _numeric_properties(sym: Any, n_samples: int, seed: int) -> PropertiesReport
     q, qd, M, S, c = t.q, t.qd, t.M, t.S, t.c
     Mdot = ca.reshape(ca.jtimes(ca.vec(M), q, qd), n, n)
     Sp = Mdot - 0.5 * ca.jacobian(ca.mtimes(M, qd), q).T
-    f = ca.Function("props", [q, qd], [M, Mdot - 2 * S, Mdot - 2 * Sp, ca.mtimes(S, qd) - c, ca.mtimes(Sp, qd) - c])
+    f = ca.Function("props", [q, qd], [M, Mdot, Mdot - 2 * S, Mdot - 2 * Sp, ca.mtimes(S, qd) - c,
+                                       ca.mtimes(Sp, qd) - c, c])
     rng = np.random.default_rng(seed)
     sym_err = skew_err = alt_skew = valid = alt_valid = 0.0
     mins = []
+
+    def rel(err: np.ndarray, scale: float) -> float:
+        # residuals relative to the size of the terms: absolute tolerances passed every check of
+        # a small (cm, mg) robot, calling Mdot - 2S' skew-symmetric
+        e = float(np.abs(err).max())
+        return e / scale if scale > 0 else (0.0 if e == 0 else np.inf)
+
     for _ in range(n_samples):
-        A, W, W2, r1, r2 = (np.asarray(x, float) for x in f(rng.uniform(-np.pi, np.pi, n), rng.normal(size=n)))
-        sym_err = max(sym_err, float(np.abs(A - A.T).max()))
+        A, D, W, W2, r1, r2, cv = (np.asarray(x, float) for x in f(rng.uniform(-np.pi, np.pi, n), rng.normal(size=n)))
+        sym_err = max(sym_err, rel(A - A.T, float(np.abs(A).max())))
         mins.append(np.linalg.eigvalsh(0.5 * (A + A.T))[0])
-        skew_err = max(skew_err, float(np.abs(W + W.T).max()))
-        alt_skew = max(alt_skew, float(np.abs(W2 + W2.T).max()))
-        valid = max(valid, float(np.abs(r1).max()))
-        alt_valid = max(alt_valid, float(np.abs(r2).max()))
+        skew_err = max(skew_err, rel(W + W.T, float(np.abs(D).max())))
+        alt_skew = max(alt_skew, rel(W2 + W2.T, float(np.abs(D).max())))
+        valid = max(valid, rel(r1, float(np.abs(cv).max())))
+        alt_valid = max(alt_valid, rel(r2, float(np.abs(cv).max())))
     tol = 1e-8
     return PropertiesReport(sym.name, sym_err < tol, [], min(mins) > 0, float(min(mins)), skew_err < tol,
                             None, alt_valid < tol, alt_skew < tol, None, [], None, n_samples)
