@@ -107,3 +107,14 @@ def test_numeric_properties_of_a_small_robot_do_not_call_the_other_factorization
         r = rd.symbolic(robot, simplify=False, params="numeric").check_properties(n_samples=20)
         assert r.symmetric and r.positive_definite_numeric and r.skew_symmetric and r.alternative_valid
         assert r.alternative_skew is False
+
+
+@pytest.mark.parametrize("lo, hi, box", [(0.0, np.inf, (0.0, 10.0)), (-np.inf, 2.0, (-10.0, 2.0)),
+                                         (20.0, np.inf, (20.0, 40.0)), (-np.inf, -15.0, (-35.0, -15.0))])
+def test_half_bounded_prismatic_joint_is_sampled_within_its_limit(lo, hi, box):
+    # before: q >= 0 was sampled over [-10, 10], and attaining configurations reported at q < 0
+    robot = rd.models.pr(q_min=(lo, -np.inf), q_max=(hi, np.inf))
+    b = bounds(robot, n_samples=50, refine=1, backend="casadi")
+    assert b.growth and tuple(b.q_box[0]) == box
+    for q in (b.q_k0, b.q_k1, b.q_k4, b.q_k6):
+        assert lo <= q[0] <= hi

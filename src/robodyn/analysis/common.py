@@ -139,7 +139,8 @@ def joint_box(ev: Evaluator, q_range: Any, *, who: str) -> tuple[np.ndarray, np.
     """The sampled joint box ``(n, 2)`` and the mask of unbounded prismatic joints ``(n,)``.
 
     Revolute joints span their limits or ``[-π, π]``; prismatic joints their limits, or
-    ``±PRISMATIC_RANGE`` when unbounded. ``q_range`` = ``(lo, hi)`` replaces the range of the
+    ``±PRISMATIC_RANGE`` when unbounded (cut at a finite limit on one side: ``q ≥ 0`` gives
+    ``[0, R]``; a limit beyond ``R`` gives ``[lo, lo + 2R]`` or ``[hi − 2R, hi]``). ``q_range`` = ``(lo, hi)`` replaces the range of the
     unbounded prismatic joints, an ``(n, 2)`` array the whole box.
 
     Raises
@@ -159,8 +160,14 @@ def joint_box(ev: Evaluator, q_range: Any, *, who: str) -> tuple[np.ndarray, np.
         elif ev.joint_types[i] == "R":
             box[i] = (-math.pi, math.pi)
         else:
+            # unbounded: ±PRISMATIC_RANGE, but never past a finite limit on one side (the box
+            # held configurations outside the joint range, and reported attaining ones there)
             unbounded_p[i] = True
-            box[i] = (-PRISMATIC_RANGE, PRISMATIC_RANGE)
+            a = lo if math.isfinite(lo) else -PRISMATIC_RANGE
+            b = hi if math.isfinite(hi) else PRISMATIC_RANGE
+            if a >= b:
+                a, b = (lo, lo + 2 * PRISMATIC_RANGE) if math.isfinite(lo) else (hi - 2 * PRISMATIC_RANGE, hi)
+            box[i] = (a, b)
     if q_range is None:
         return box, unbounded_p
     expect = f"(lo, hi) or shape ({n}, 2)"
