@@ -11,7 +11,8 @@ The numbers come from ``rd.dynamics(model)`` (compiled kernels, or CasADi's eval
 batch-first ``mass_matrix``, ``coriolis_matrix`` and ``gravity``.
 
 Method: global sampling (seeded, uniform in the joint box: revolute joints over their limits or
-[−π, π], prismatic joints over their limits, a system's coordinates over [−π, π]), then local
+[−π, π], prismatic joints over their limits, a system's coordinates over [−π, π] when M and g
+are 2π-periodic in them (angles), else like unbounded prismatic joints), then local
 refinement (``scipy.optimize.minimize``, L-BFGS-B within the box) from the best samples.
 
 Unbounded prismatic joints are sampled over ``q_range`` (default ±``PRISMATIC_RANGE`` = ±10 m)
@@ -37,8 +38,13 @@ from typing import Any, Callable
 import numpy as np
 
 from robodyn.analysis.common import PRISMATIC_RANGE, check_count, check_seed, evaluator, joint_box
+from robodyn.errors import ArgumentError
 
-__all__ = ["Bounds", "bounds", "PRISMATIC_RANGE"]
+__all__ = ["Bounds", "bounds", "PRISMATIC_RANGE", "MAX_SAMPLE_ENTRIES"]
+
+#: largest ``n_samples * n * n`` (entries of the sampled M and S arrays, 8 bytes each): more is
+#: refused instead of running out of memory or for hours
+MAX_SAMPLE_ENTRIES = 50_000_000
 
 log = logging.getLogger(__name__)
 
@@ -176,13 +182,15 @@ def bounds(
     model : Robot, LagrangianSystem, SymbolicModel or Dynamics
         The model; its numbers come from ``rd.dynamics(model, backend=backend)`` (for a
         system or symbolic model: the kernels of its closed form). A ``Dynamics`` (the result
-        of ``rd.dynamics``) is used as it is. Coordinates of systems are sampled as angles.
+        of ``rd.dynamics``) is used as it is. Coordinates of systems in which M and g are
+        2π-periodic are sampled as angles, the others (lengths) like unbounded prismatic joints.
     n_samples : int
         Global samples of q (and of unit q̇ for k4), at least 1.
     seed : int
         Seed of ``numpy.random.default_rng``, a non-negative integer.
     q_range : (lo, hi) or (n, 2) array, optional
-        Sampling range of prismatic joints without finite limits (m; default
+        Sampling range of prismatic joints without finite limits (and of a system's non-angle
+        coordinates; refused when there is none) (m; default
         ``(-PRISMATIC_RANGE, PRISMATIC_RANGE)`` = ±10 m); revolute joints default to
         ``(-π, π)``. An ``(n, 2)`` array sets every joint's range. The growth terms hold on
         the samples of this box (``Bounds.q_box``, up to ``‖q‖ = Bounds.r_max``), not beyond.
@@ -204,7 +212,7 @@ def bounds(
     Raises
     ------
     ArgumentError
-        ``n_samples`` < 1, ``refine`` < 0, a negative or non-integer ``seed``, a malformed
+        ``n_samples`` < 1 or ``n_samples·n²`` > :data:`MAX_SAMPLE_ENTRIES`, ``refine`` < 0, a negative or non-integer ``seed``, a malformed
         ``q_range``, a ``model`` that is not a model, a ``dynamics`` object without the three
         methods, ``backend`` together with ``dynamics``, or a ``backend`` that is not allowed.
 
@@ -222,6 +230,9 @@ def bounds(
     t0 = time.perf_counter()
     ev = evaluator(model, dynamics=dynamics, backend=backend, who=who)
     dyn, n = ev.dyn, ev.n
+    if n_samples * n * n > MAX_SAMPLE_ENTRIES:
+        raise ArgumentError(f"{who}: n_samples={n_samples:,} for {n} joints is {n_samples * n * n:,} matrix entries, "
+                            f"more than {MAX_SAMPLE_ENTRIES:,}; use at most {MAX_SAMPLE_ENTRIES // (n * n):,} samples")
     box, unbounded_p = joint_box(ev, q_range, who=who)
     growth = bool(unbounded_p.any())
     rng = np.random.default_rng(seed)
