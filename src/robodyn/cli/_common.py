@@ -227,7 +227,11 @@ def output_folder(args: argparse.Namespace) -> Any:
     """The ``--out`` folder, created (a clear error when it cannot be), or ``None``."""
     if getattr(args, "out", None) is None:
         return None
+    from robodyn.errors import ArgumentError
     from robodyn.report.document import check_folder
+
+    if not str(args.out).strip():  # '' would silently be the current folder
+        raise ArgumentError("--out: empty folder name (give a folder, e.g. --out results)")
 
     return check_folder(args.out)
 

@@ -61,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
         cls = rd.controllers.PD if args.controller == "pd" else rd.controllers.PDGravity
         controller = cls(kp, kd, q_ref=target)
     steps = args.t_final / args.dt
+    if not np.isfinite(steps):
+        raise ArgumentError(f"simulate: --t-final / --dt = {args.t_final:g} s / {args.dt:g} s is too many steps "
+                            "(t_final / dt overflows)")
     if abs(steps - round(steps)) > 1e-9 * steps:
         raise ArgumentError(f"simulate: --t-final ({args.t_final:g} s) must be a whole multiple of --dt ({args.dt:g} s)")
     r = rd.simulate(dyn, q0, qd0, args.t_final, controller=controller, dt=args.dt, method=args.method,

@@ -335,7 +335,10 @@ def simulate(
     method = method.lower()
     t_final = _scalar(t_final, "t_final")
     dt = _scalar(dt, "dt")
-    n_steps = int(round(t_final / dt))
+    ratio = t_final / dt
+    if not math.isfinite(ratio) or ratio > 2.0 ** 53:  # no step count a float can hold exactly
+        raise ArgumentError(f"simulate: t_final / dt = {t_final!r} s / {dt!r} s is too many steps to take")
+    n_steps = int(round(ratio))
     if n_steps < 1 or abs(n_steps * dt - t_final) > 1e-9 * t_final:
         raise ArgumentError(f"simulate: t_final = {t_final!r} s must be a whole multiple (>= 1) of dt = {dt!r} s")
     if method in FIXED:
@@ -368,7 +371,11 @@ def simulate(
             f"{getattr(dyn.model, 'name', '')!r} has n = {n} coordinates and {n_u} inputs (give torque= or a "
             "Python controller(t, q, qd) -> tau)"
         )
-    t = np.arange(n_steps + 1) * dt
+    try:
+        t = np.arange(n_steps + 1) * dt
+    except (ValueError, MemoryError):  # e.g. 1e12 steps: the samples do not fit in memory
+        raise ArgumentError(f"simulate: t_final / dt = {n_steps} steps: too many samples to hold in memory "
+                            f"(t_final = {t_final!r} s, dt = {dt!r} s)") from None
     t[-1] = t_final
 
     q0a = _states(q0, n, "q0")

@@ -76,6 +76,7 @@ another job is refused, never mixed in).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import itertools
@@ -528,12 +529,26 @@ def run_chunk(job: SweepJob, chunk: Sequence[tuple[int, str, dict[str, Any]]]) -
                 row.update(run_point(job, point))
             row["error"] = None
         except Exception as exc:  # noqa: BLE001 - a failed point is a row, never the end of the sweep
+            if _from_interrupt(exc):  # Ctrl-C inside a C extension (CasADi: SystemError): no error row
+                raise KeyboardInterrupt from exc
             row["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         row["wall_time"] = time.perf_counter() - t0
         row["point_id"] = pid
         row["job_id"] = job_id
         rows.append(row)
     return rows
+
+
+def _from_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised while a KeyboardInterrupt was pending (its cause or context)."""
+    seen = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
 
 
 # ------------------------------------------------------------------------------------- the table
@@ -620,7 +635,11 @@ class _Store:
         if other:
             raise ArgumentError(f"sweep: {str(self.path)!r} holds results of another job (job_id {other[0]}, this "
                                 f"job is {job_id}); give another output file or remove it")
-        self._file: Any = None
+        try:  # before any point runs: a journal that cannot be written is an error now, not after work
+            self._file: Any = open(self.journal, "a", encoding="utf-8")
+        except OSError as exc:
+            raise ArgumentError(f"sweep: cannot write the journal {str(self.journal)!r} of {str(out)!r}: "
+                                f"{exc.strerror or exc}") from None
 
     def _read_table(self) -> list[dict[str, Any]]:
         import pandas as pd
@@ -645,12 +664,16 @@ class _Store:
 
     def _read_journal(self) -> list[dict[str, Any]]:
         rows = []
-        with open(self.journal, encoding="utf-8") as f:
-            for line in f:
-                try:
-                    rows.append(json.loads(line))
-                except json.JSONDecodeError:  # a line cut short by a crash: that point runs again
-                    break
+        try:
+            with open(self.journal, encoding="utf-8") as f:
+                for line in f:
+                    try:
+                        rows.append(json.loads(line))
+                    except json.JSONDecodeError:  # a line cut short by a crash: that point runs again
+                        break
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ArgumentError(f"sweep: cannot resume from the journal {str(self.journal)!r} of "
+                                f"{str(self.path)!r}: {getattr(exc, 'strerror', None) or exc}") from None
         return rows
 
     def done(self) -> set[str]:
@@ -669,6 +692,9 @@ class _Store:
         if self._file is not None:
             self._file.close()
             self._file = None
+            with contextlib.suppress(OSError):  # opened early, nothing written: leave no file behind
+                if self.journal.stat().st_size == 0:
+                    self.journal.unlink()
 
     def finish(self, table: Any) -> None:
         self.close()
@@ -881,11 +907,20 @@ def load_sweep_spec(path: Any) -> SweepSpec:
 
     from robodyn.models._load import load
 
+    from robodyn.description.load import read_file
+    from robodyn.errors import DescriptionError
+
     path = Path(path)
+    try:  # a regular file of bounded size, never a device or FIFO read without end
+        raw = read_file(path, "sweep spec (YAML)")
+    except DescriptionError as exc:
+        raise ArgumentError(f"sweep spec {str(path)!r}: cannot read it: {exc}") from None
     try:
-        spec = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ArgumentError(f"sweep spec {str(path)!r}: cannot read it: {exc.strerror or exc}") from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ArgumentError(f"sweep spec {str(path)!r}: not a UTF-8 text file (byte {exc.start})") from None
+    try:
+        spec = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ArgumentError(f"sweep spec {str(path)!r}: malformed YAML: {' '.join(str(exc).split())}") from None
     where = f"sweep spec {str(path)!r}"
@@ -937,9 +972,13 @@ def _spaced(values: Any, where: str) -> Any:
     if isinstance(values, dict):
         if set(values) != {"start", "stop", "num"}:
             raise ArgumentError(f"{where}: expected a list of values or {{start, stop, num}}")
+        num = values["num"]
+        if isinstance(num, float) and num.is_integer():
+            num = int(num)
+        if isinstance(num, bool) or not isinstance(num, int):  # 2.7 or true are no count of points
+            raise ArgumentError(f"{where}: num must be a whole number of points, got {short_repr(num)}")
         try:
-            num = int(values["num"])
             return np.linspace(float(values["start"]), float(values["stop"]), num).tolist()
         except (TypeError, ValueError):
-            raise ArgumentError(f"{where}: start, stop must be numbers and num an integer") from None
+            raise ArgumentError(f"{where}: start, stop must be numbers and num an integer >= 0") from None
     return values

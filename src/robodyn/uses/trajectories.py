@@ -406,12 +406,18 @@ def _hermite(q0: np.ndarray, qf: np.ndarray, T: float, ends0: list[np.ndarray], 
     deg = 2 * m - 1
     # rows: d^j/dt^j of Σ a_i t^i at t = 0 and t = T
     A = np.zeros((2 * m, 2 * m))
-    for j in range(m):
-        for i in range(j, 2 * m):
-            A[j, i] = math.factorial(i) / math.factorial(i - j) * (0.0 ** (i - j) if i > j else 1.0)
-            A[m + j, i] = math.factorial(i) / math.factorial(i - j) * T ** (i - j)
     rhs = np.stack([*ends0, *endsf])  # (2m, ..., n)
-    a = np.linalg.solve(A, rhs.reshape(2 * m, -1)).reshape(rhs.shape)  # power-basis coefficients
+    try:
+        for j in range(m):
+            for i in range(j, 2 * m):
+                A[j, i] = math.factorial(i) / math.factorial(i - j) * (0.0 ** (i - j) if i > j else 1.0)
+                A[m + j, i] = math.factorial(i) / math.factorial(i - j) * T ** (i - j)
+        a = np.linalg.solve(A, rhs.reshape(2 * m, -1)).reshape(rhs.shape)  # power-basis coefficients
+    except (OverflowError, np.linalg.LinAlgError):
+        a = None
+    if a is None or not np.all(np.isfinite(a)):  # T**k under- or overflows a float
+        raise ArgumentError(f"trajectory: T = {T!r} s is out of the range a degree-{deg} polynomial in t can be "
+                            "computed on (its powers of T under- or overflow)")
     c = a[::-1][:, None]  # PPoly: highest power first, one piece
     if c.shape[0] != deg + 1:  # pragma: no cover - by construction
         raise ArgumentError("internal: wrong polynomial degree")
