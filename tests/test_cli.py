@@ -131,3 +131,12 @@ def test_show_does_not_import_sympy():
     code = "import sys; from robodyn.cli.main import main; main(['show', 'pendulum']); print('sympy' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.stdout.strip().endswith("False")
+
+
+def test_out_folder_errors_name_the_command(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for cmd in (["simulate", "planar_2r", "--t-final", "0.01"], ["linearize", "planar_2r"]):
+        assert main([*cmd, "--out", str(blocker / "sub")]) == 1
+        err = capsys.readouterr().err
+        assert err.startswith(f"ArgumentError: {cmd[0]} --out: cannot create the folder '{blocker / 'sub'}'"), err

@@ -233,7 +233,7 @@ def output_folder(args: argparse.Namespace) -> Any:
     if not str(args.out).strip():  # '' would silently be the current folder
         raise ArgumentError("--out: empty folder name (give a folder, e.g. --out results)")
 
-    return check_folder(args.out)
+    return check_folder(args.out, what=f"{getattr(args, 'command', None) or 'robodyn'} --out")
 
 
 def fmt_vector(a: Any) -> str:

@@ -307,8 +307,9 @@ class Section:
         return self.add(Figure(png, caption))
 
 
-def check_folder(folder: str | Path) -> Path:
-    """``folder`` as a :class:`~pathlib.Path`, created if missing (with its parents).
+def check_folder(folder: str | Path, *, what: str = "report") -> Path:
+    """``folder`` as a :class:`~pathlib.Path`, created if missing (with its parents); ``what``
+    begins the error message (the command or option that asked for it).
 
     Raises
     ------
@@ -319,7 +320,7 @@ def check_folder(folder: str | Path) -> Path:
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ArgumentError(f"report: cannot create the folder {str(path)!r}: {exc.strerror or exc}") from None
+        raise ArgumentError(f"{what}: cannot create the folder {str(path)!r}: {exc.strerror or exc}") from None
     return path
 
 
