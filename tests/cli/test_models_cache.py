@@ -78,3 +78,9 @@ def test_show_json_gives_the_models_data(capsys):
     assert main(["show", "flexible_joint", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["kind"] == "elastic" and len(data["stiffness"]) == 1
+
+
+def test_bench_refuses_a_batch_beyond_the_memory(capsys):
+    assert main(["bench", "planar_2r", "--batch", str(10**12)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("ArgumentError: bench: --batch 1000000000000: the samples and results take ") and "use at most" in err

@@ -59,6 +59,19 @@ def run(args: argparse.Namespace) -> int:
     spec_inputs = {"inverse_dynamics": 3, "mass_matrix": 1, "forward_dynamics": 3, "gravity": 1,
                    "inverse_dynamics_derivatives": 3}
     sizes = [dyn1._registry[k].input_sizes_for(dyn1.terms.dims) for k in names]
+    # the batch's arrays (inputs, one result per thread count) must fit in memory: beyond it
+    # NumPy's MemoryError, or worse, swapping
+    per_sample = max(8 * (sum(insz[: spec_inputs[k]]) + 2 * sum(dyn1.kernel(k).out_sizes)) for k, insz in zip(names, sizes))
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        memory = None
+    if memory and args.batch * per_sample > memory // 2:
+        from robodyn.errors import ArgumentError
+
+        raise ArgumentError(f"bench: --batch {args.batch}: the samples and results take {args.batch * per_sample / 2**30:.3g} GiB, "
+                            f"more than half of this machine's memory ({memory / 2**30:.3g} GiB); use at most "
+                            f"{memory // 2 // per_sample} samples")
     rows = []
     for name, insz in zip(names, sizes):
         big = [rng.uniform(-1.0, 1.0, size=(args.batch, s)) for s in insz[: spec_inputs[name]]]
