@@ -23,6 +23,7 @@ __all__ = [
     "AccuracyWarning",
     "short_repr",
     "user_stacklevel",
+    "from_interrupt",
 ]
 
 
@@ -201,3 +202,16 @@ def short_repr(value: Any, limit: int = SHORT) -> str:
 
 
 # ---------------------------------------------------------------------------- strings and paths
+
+
+def from_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised while a KeyboardInterrupt was pending (its cause or context):
+    Ctrl-C inside a C extension (CasADi) can come back as another exception, e.g. SystemError."""
+    seen = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False

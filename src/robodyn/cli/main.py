@@ -15,7 +15,7 @@ import sys
 import warnings
 from typing import Any, Sequence
 
-from robodyn.errors import RobodynError
+from robodyn.errors import RobodynError, from_interrupt
 
 # sub-command modules, in the order shown by --help
 COMMANDS = ("tour", "models", "show", "derive", "analyze", "simulate", "linearize", "scale", "optimize", "report",
@@ -80,25 +80,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     except Exception as exc:  # noqa: BLE001 - the one top-level handler: one line, exit 1
-        if _from_interrupt(exc):  # Ctrl-C inside a C extension comes back as e.g. SystemError
+        if from_interrupt(exc):  # Ctrl-C inside a C extension comes back as e.g. SystemError
             return 130
         if args.verbose and not isinstance(exc, RobodynError):
             raise  # -v shows the traceback of unexpected errors
         message = _printable(" ".join(str(exc).split()) or repr(exc))
         print(f"{type(exc).__name__}: {message}", file=sys.stderr)
         return 1
-
-
-def _from_interrupt(exc: BaseException) -> bool:
-    """Whether ``exc`` was raised while a KeyboardInterrupt was pending (its cause or context)."""
-    seen = set()
-    e: BaseException | None = exc
-    while e is not None and id(e) not in seen:
-        if isinstance(e, KeyboardInterrupt):
-            return True
-        seen.add(id(e))
-        e = e.__cause__ or e.__context__
-    return False
 
 
 def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,

@@ -93,7 +93,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from robodyn.errors import ArgumentError, RobodynError, ShapeError, short_repr
+from robodyn.errors import ArgumentError, RobodynError, ShapeError, from_interrupt, short_repr
 
 __all__ = ["sweep", "SweepJob", "SweepSpec", "load_sweep_spec", "JOBS", "sweep_parameters"]
 
@@ -529,7 +529,7 @@ def run_chunk(job: SweepJob, chunk: Sequence[tuple[int, str, dict[str, Any]]]) -
                 row.update(run_point(job, point))
             row["error"] = None
         except Exception as exc:  # noqa: BLE001 - a failed point is a row, never the end of the sweep
-            if _from_interrupt(exc):  # Ctrl-C inside a C extension (CasADi: SystemError): no error row
+            if from_interrupt(exc):  # Ctrl-C inside a C extension (CasADi: SystemError): no error row
                 raise KeyboardInterrupt from exc
             row["error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         row["wall_time"] = time.perf_counter() - t0
@@ -537,18 +537,6 @@ def run_chunk(job: SweepJob, chunk: Sequence[tuple[int, str, dict[str, Any]]]) -
         row["job_id"] = job_id
         rows.append(row)
     return rows
-
-
-def _from_interrupt(exc: BaseException) -> bool:
-    """Whether ``exc`` was raised while a KeyboardInterrupt was pending (its cause or context)."""
-    seen = set()
-    e: BaseException | None = exc
-    while e is not None and id(e) not in seen:
-        if isinstance(e, KeyboardInterrupt):
-            return True
-        seen.add(id(e))
-        e = e.__cause__ or e.__context__
-    return False
 
 
 # ------------------------------------------------------------------------------------- the table
