@@ -120,3 +120,19 @@ def test_write_errors_are_robodyn_errors(tmp_path):
         sample_report().write(blocker / "sub")
     with pytest.raises(ArgumentError, match="report: cannot create the folder '.*file': File exists"):
         sample_report().write(blocker)
+
+
+def test_control_characters_of_names_are_written_as_escapes():
+    """A name with ESC (a terminal sequence) or a bidirectional override reaches the HTML and
+    Markdown as visible escapes; newlines and tabs stay."""
+    from robodyn.report.document import Paragraph, Preformatted, Report, Table
+
+    name = "joint\x1b[31m\u202eevil"
+    report = Report("r")
+    section = report.section("s")
+    section.add(Paragraph(f"a {name}\nb"))
+    section.add(Preformatted(f"{name}\tx"))
+    section.add(Table(["joint"], [[name]]))
+    for text in (report.html(), report.markdown()):
+        assert "\x1b" not in text and "\u202e" not in text
+        assert "\\x1b" in text and "\\u202e" in text

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple, Sequence, Union
@@ -18,9 +19,19 @@ from typing import Any, Mapping, NamedTuple, Sequence, Union
 from robodyn.errors import ArgumentError, short_repr
 
 __all__ = ["Report", "Section", "Paragraph", "Preformatted", "Table", "Formula", "Figure", "Block",
-           "ReportFiles", "format_number", "check_folder", "image_format"]
+           "ReportFiles", "format_number", "check_folder", "image_format", "visible"]
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+_HIDDEN = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def visible(text: str) -> str:
+    """``text`` with control characters (but newline and tab) and the bidirectional overrides
+    written as escapes (``\\x1b``, ``\\u202e``): names and values from a user's files reach a
+    report's HTML and Markdown as text, never as terminal sequences or reordered lines."""
+    return _HIDDEN.sub(lambda m: repr(m.group())[1:-1], text)
 
 
 def _text(value: Any, what: str) -> str:

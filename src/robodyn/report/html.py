@@ -12,7 +12,7 @@ import html as _html
 import re
 from typing import Any
 
-from robodyn.report.document import Figure, Formula, Paragraph, Preformatted, Table
+from robodyn.report.document import Figure, Formula, Paragraph, Preformatted, Table, visible
 
 __all__ = ["to_html", "formula_mathml", "mathml_name"]
 
@@ -75,7 +75,7 @@ def formula_mathml(f: Formula) -> str:
 
 
 def _esc(s: str) -> str:
-    return _html.escape(s, quote=True)
+    return _html.escape(visible(s), quote=True)
 
 
 def _table(t: Table) -> str:

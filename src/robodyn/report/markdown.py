@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from typing import Any, Sequence
 
-from robodyn.report.document import Figure, Formula, Paragraph, Preformatted, Table
+from robodyn.report.document import Figure, Formula, Paragraph, Preformatted, Table, visible
 
 __all__ = ["to_markdown", "escape"]
 
@@ -19,7 +19,7 @@ _SPECIAL = re.compile(r"([\\`*_\[\]<>|#$])")
 
 def escape(text: str) -> str:
     """``text`` with Markdown's special characters backslash-escaped (shown literally)."""
-    return _SPECIAL.sub(r"\\\1", text)
+    return _SPECIAL.sub(r"\\\1", visible(text))
 
 
 def _table(t: Table) -> str:
@@ -36,10 +36,11 @@ def _block(b: Any, link: str | None = None) -> str:
     if isinstance(b, Paragraph):
         return "  \n".join(escape(line) for line in b.text.split("\n"))
     if isinstance(b, Preformatted):
+        text = visible(b.text)
         fence = "```"
-        while fence in b.text:
+        while fence in text:
             fence += "`"
-        return f"{fence}text\n{b.text}\n{fence}"
+        return f"{fence}text\n{text}\n{fence}"
     if isinstance(b, Table):
         return _table(b)
     if isinstance(b, Formula):
