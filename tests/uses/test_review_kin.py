@@ -310,3 +310,52 @@ def test_kinematics_shapes_and_non_finite_input(puma):
     T, J = puma.fk(q), puma.jacobian(q)
     assert np.isnan(T[:3, 3]).all() and np.isnan(J[:3, :3]).any(axis=0).all()
     assert np.isfinite(puma.link_poses(q)[:2]).all() and np.isnan(puma.link_poses(q)[2:, :3]).any()
+
+
+def test_dh_conventions_with_prismatic_joints_offsets_and_a_tool_against_the_product(rng):
+    """fk and link_poses of standard and modified (Craig) DH chains R P R P R with offsets and a
+    tool T_tip, against the product of elementary transforms written out here."""
+    def Rz(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+    def Rx(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
+
+    def Tr(x=0.0, z=0.0):
+        T = np.eye(4)
+        T[0, 3], T[2, 3] = x, z
+        return T
+
+    rows = []
+    for i in range(5):
+        kind = "P" if i in (1, 3) else "R"
+        rows.append(dict(a=rng.uniform(-0.5, 0.5), alpha=rng.uniform(-3, 3), d=0.0 if kind == "P" else rng.uniform(-0.3, 0.3),
+                         theta=rng.uniform(-3, 3) if kind == "P" else 0.0, offset=rng.uniform(-0.5, 0.5), joint=kind))
+    T_tip = Rz(0.3) @ Tr(x=0.1) @ Rx(-0.6) @ Tr(z=0.05)
+    for convention in ("standard", "modified"):
+        links = [rd.DHLink(**r, mass=1.0, com=[0.01, 0.02, 0.03], inertia=[0.01, 0.01, 0.01]) for r in rows]
+        kin = rd.kinematics(rd.Robot.from_dh(links, convention=convention, T_tip=T_tip), backend="casadi")
+        q = rng.uniform(-1, 1, 5)
+        T, frames = np.eye(4), []
+        for qi, r in zip(q, rows):
+            theta = r["theta"] + (qi + r["offset"] if r["joint"] == "R" else 0.0)
+            d = r["d"] + (qi + r["offset"] if r["joint"] == "P" else 0.0)
+            A = (Rz(theta) @ Tr(z=d) @ Tr(x=r["a"]) @ Rx(r["alpha"]) if convention == "standard"
+                 else Rx(r["alpha"]) @ Tr(x=r["a"]) @ Rz(theta) @ Tr(z=d))
+            T = T @ A
+            frames.append(T)
+        close(kin.link_poses(q), np.array(frames), 1e-12)
+        close(kin.fk(q), frames[-1] @ T_tip, 1e-12)
+        close(kin.jacobian(q), fd_jacobian(kin.fk, q), 1e-8)
+
+
+def test_an_empty_task_map_is_refused():
+    """Defect: a task map with no output rows ended in NumPy's IndexError from the SVD."""
+    import casadi as ca
+
+    dyn = rd.dynamics(rd.models.planar_2r(), backend="casadi")
+    qs = ca.SX.sym("q", 2)
+    with pytest.raises(rd.ArgumentError, match=r"cartesian_dynamics: the task map 'empty' has no output rows"):
+        rd.cartesian_dynamics(dyn, [0.3, 1.0], [0.0, 0.0], ca.Function("empty", [qs], [ca.SX(0, 1)]))
