@@ -45,6 +45,8 @@ def task_map_derivatives(task_map: ca.Function, n: int) -> ca.Function:
     m_rows, m_cols = task_map.size_out(0)
     if m_cols != 1 and m_rows != 1:
         raise ValueError(f"the task map's output must be a vector, got shape {task_map.size_out(0)}")
+    if m_rows * m_cols == 0:
+        raise ValueError(f"the task map {task_map.name()!r} has no output rows (shape {task_map.size_out(0)})")
     q = SX.sym("q", n)
     qd = SX.sym("qd", n)
     try:
