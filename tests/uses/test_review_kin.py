@@ -359,3 +359,26 @@ def test_an_empty_task_map_is_refused():
     qs = ca.SX.sym("q", 2)
     with pytest.raises(rd.ArgumentError, match=r"cartesian_dynamics: the task map 'empty' has no output rows"):
         rd.cartesian_dynamics(dyn, [0.3, 1.0], [0.0, 0.0], ca.Function("empty", [qs], [ca.SX(0, 1)]))
+
+
+def test_task_force_torques_are_gauss_least_constraint_not_least_acceleration(panda, rng):
+    """τ = Jᵀ F of F = Λ ẍ + μ + p̄ is, among all torques τ + Nᵀ τ0 giving the same ẍ, the one
+    of least τᵀ M⁻¹ τ, and its q̈ deviates from the free motion's M-orthogonally to the null
+    space (Gauss); it is NOT the q̈ of least ½ q̈ᵀ M q̈ (the docstring said so before)."""
+    q, qd = rng.uniform(-1.5, 1.5, 7), rng.uniform(-1.5, 1.5, 7)
+    cm = rd.cartesian_dynamics(panda, q, qd, "pose")
+    M, J = panda.mass_matrix(q), cm.J
+    xdd = rng.normal(size=6)
+    tau = J.T @ cm.force(xdd)
+    qdd = panda.forward_dynamics(q, qd, tau)
+    close(J @ qdd + cm.Jdot @ qd, xdd, 1e-9)
+    norm = lambda t: t @ np.linalg.solve(M, t)  # noqa: E731
+    for _ in range(3):
+        other = tau + cm.N.T @ rng.normal(size=7)
+        close(J @ panda.forward_dynamics(q, qd, other) + cm.Jdot @ qd, xdd, 1e-9)
+        assert norm(other) > norm(tau)
+    free = panda.forward_dynamics(q, qd, np.zeros(7))
+    close((qdd - free) @ M @ cm.N, np.zeros(7), 1e-9)
+    b = xdd - cm.Jdot @ qd
+    least = np.linalg.solve(M, J.T) @ np.linalg.solve(J @ np.linalg.solve(M, J.T), b)
+    assert np.abs(least - qdd).max() > 1e-3

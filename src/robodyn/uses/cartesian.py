@@ -92,7 +92,9 @@ class CartesianModel:
     def force(self, xdd: Any) -> np.ndarray:
         """Task forces ``F = M_p ẍ + c_p + g_p`` ``(..., m)`` for task accelerations ``xdd``
         ``(..., m)``; ``Jᵀ F`` are the joint torques that produce them (for a redundant robot
-        the ones of least kinetic-energy-weighted acceleration)."""
+        the ones of least ``τᵀ M⁻¹ τ`` among ``Jᵀ F + Nᵀ τ₀``: their q̈ deviates from the free
+        motion's least in the kinetic-energy metric, Gauss's principle; it is not the q̈ of
+        least ``q̈ᵀ M q̈``)."""
         xdd = real_array("xdd", xdd, self.M_p.shape[-1], where="CartesianModel.force")
         return np.einsum("...ij,...j->...i", self.M_p, xdd) + self.c_p + self.g_p
 
