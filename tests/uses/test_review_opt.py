@@ -192,3 +192,14 @@ def test_the_two_linearizations_are_similar_matrices(dyn2r):
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(Am)), np.sort_complex(np.linalg.eigvals(Av)),
                                rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(Av, rd.linearize(dyn2r, qe).A, rtol=1e-6, atol=1e-6)
+
+
+def test_a_minimum_time_at_the_end_of_its_search_box_is_refused(slider, monkeypatch):
+    """T is searched in 1e-3 to 100 times the start's duration: an optimum at an end of that box is
+    the box's, not the problem's (a start 2000x too long made the box's lower end, 2 s, the answer)."""
+    from robodyn.uses import optimal as mod
+
+    monkeypatch.setattr(mod, "_scaled_duration", lambda *args: 2000.0)
+    with pytest.raises(rd.SolverError, match="T_at_its_search_bound"):
+        rd.optimal_motion(slider, [0.0], [D_SLIDE], objective="time", tau_max=U_SLIDE, grid=6, substeps=2,
+                          refine=False)

@@ -63,6 +63,8 @@ _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _EARLY_ITER = 300  #: iterations of a barrier strategy before the next one is tried (the last one has max_iter)
 #: open-loop deviation of the first grid beyond which its refinement is skipped (rad, rad/s or m, m/s)
 _HOPELESS = 1.0
+#: the search box of T in minimum time, in units of the start's duration (an optimum at either end is refused)
+_T_BOX = (1e-3, 100.0)
 #: largest open-loop deviation (rad or m) of a returned motion before it warns (AccuracyWarning)
 OPEN_LOOP_TOL = 1e-3
 
@@ -517,8 +519,8 @@ def _solve(
         b[1][0], b[1][-1] = 0.0, 0.0
     if objective == "time":
         w0.append([T0 / Tref])
-        lb.append([1e-3])
-        ub.append([100.0])
+        lb.append([_T_BOX[0]])
+        ub.append([_T_BOX[1]])
     args = {"x0": np.concatenate([np.ravel(a) for a in w0]), "p": p, "lbg": 0.0, "ubg": 0.0,
             "lbx": np.concatenate([np.ravel(a) for a in lb]), "ubx": np.concatenate([np.ravel(a) for a in ub])}
     iters = 0
@@ -553,6 +555,9 @@ def _solve(
            "lam_x": np.asarray(r["lam_x"], float).ravel(), "lam_g": np.asarray(r["lam_g"], float).ravel()}
     out["E"] = Tf / N * float(np.sum(U**2))
     ok = bool(stats.get("success", False)) and status in _CONVERGED
+    if ok and objective == "time" and not (_T_BOX[0] * (1 + 1e-4) < z[-1] < _T_BOX[1] * (1 - 1e-4)):
+        # T at an end of its search box is the box's answer, not the problem's
+        status, ok = f"T_at_its_search_bound ({Tf:.6g} s, {z[-1]:g} times the start's {Tref:.6g} s)", False
     return out, status, iters, ok and math.isfinite(Tf) and bool(np.all(np.isfinite(z)))
 
 
@@ -671,6 +676,9 @@ def optimal_motion(
         T = float(T)
     elif T is not None:
         raise ArgumentError("optimal_motion: T is the result of objective='time'; give it only for 'energy'")
+    elif np.array_equal(q0, qf):
+        raise ArgumentError(f"optimal_motion: the start equals the goal ({q0.tolist()}): the minimum time is 0, "
+                            "there is no motion to optimize")
     if elastic is None:
         L = torque_limits(dyn, tau_max)
     else:  # the N motor torques: no default bound
@@ -864,4 +872,7 @@ def _scaled_duration(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, L: 
     with np.errstate(divide="ignore", invalid="ignore"):
         Tv = float(np.max(np.where(np.isfinite(V), 1.5 * np.abs(xf - x0) / V, 0.0)))
     # the cubic's path may be infeasible where another is not: then a plain start of 1 s
-    return max(s.k, Tv, 1e-2) if s.feasible else max(1.0, Tv)
+    # (no floor for a feasible cubic: T's search box is 1e-3 to 100 times this start, and a floor
+    # made the box's lower end the answer of a tiny motion: 1e-5 s for a 1e-12 m step of 1.4e-6 s)
+    T = max(s.k, Tv) if s.feasible else max(1.0, Tv)
+    return T if T > 0.0 else 1e-2
