@@ -839,15 +839,67 @@ def time_energy_front(
     """The time–energy Pareto front: the minimum time, then the minimum energy for longer
     durations (default: ``count`` durations from 1.1 to 3 times the minimum time).
 
-    Returns the motions in order of duration (the first is the minimum-time one); each point
-    is optimal in energy for its T, and energy decreases with T along the front.
+    Parameters
+    ----------
+    dyn, q0, qf, tau_max, **options
+        As for :func:`optimal_motion` (``tau_max`` in N·m or N).
+    durations : array_like, optional
+        Durations for the minimum-energy motions, s, each longer than the minimum time (in any
+        order: they are sorted).
+    count : int
+        Number of default durations (≥ 1) when ``durations`` is not given.
+
+    Returns
+    -------
+    list of OptimalMotion
+        In order of duration, the first the minimum-time one; each point is optimal in energy for
+        its T and energy falls strictly with T. A duration whose minimum energy is not below that
+        of a shorter point on the front is dominated (holding against gravity at the start or the
+        goal costs energy the longer the motion lasts) and is left out, with a ``UserWarning``
+        naming it.
+
+    Raises
+    ------
+    ArgumentError
+        ``count`` not an integer ≥ 1; ``durations`` empty, not finite or not longer than the
+        minimum time.
     """
+    if durations is None and (isinstance(count, (bool, np.bool_)) or not isinstance(count, (int, np.integer))
+                              or count < 1):
+        raise ArgumentError(f"time_energy_front: count must be an integer >= 1, got {count!r}")
+    if durations is not None:
+        try:
+            D = np.array(durations, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ArgumentError(f"time_energy_front: durations must be numbers of seconds, got "
+                                f"{short_repr(durations)}") from None
+        if D.size == 0 or not np.all(np.isfinite(D)) or not np.all(D > 0.0):
+            raise ArgumentError(f"time_energy_front: durations must be positive finite seconds, got {short_repr(D.tolist())}")
     fastest = optimal_motion(dyn, q0, qf, objective="time", tau_max=tau_max, **options)
     if durations is None:
-        durations = fastest.T * np.linspace(1.1, 3.0, max(int(count), 1))
+        D = fastest.T * np.linspace(1.1, 3.0, int(count))
+    D = np.sort(D)
+    if D[0] <= fastest.T:
+        raise ArgumentError(f"time_energy_front: durations must be longer than the minimum time "
+                            f"{fastest.T:.6g} s, got {D[0]:.6g} s")
     out = [fastest]
-    for T in np.asarray(durations, float):
-        out.append(optimal_motion(dyn, q0, qf, objective="energy", T=float(T), tau_max=tau_max, **options))
+    dominated = []
+    for T in D:
+        m = optimal_motion(dyn, q0, qf, objective="energy", T=float(T), tau_max=tau_max, **options)
+        if m.energy < out[-1].energy:
+            out.append(m)
+        else:
+            dominated.append((float(T), m.energy))
+    if dominated:
+        import warnings
+
+        from robodyn.errors import user_stacklevel
+
+        warnings.warn(
+            "time_energy_front: left out as dominated (no less energy than a shorter motion on the front; "
+            "holding against gravity costs energy over time): "
+            + ", ".join(f"T = {T:.6g} s with {E:.6g} N²·m²·s" for T, E in dominated),
+            UserWarning, stacklevel=user_stacklevel())
     return out
 
 
