@@ -676,15 +676,15 @@ def optimal_motion(
         T = float(T)
     elif T is not None:
         raise ArgumentError("optimal_motion: T is the result of objective='time'; give it only for 'energy'")
-    elif np.array_equal(q0, qf):
-        raise ArgumentError(f"optimal_motion: the start equals the goal ({q0.tolist()}): the minimum time is 0, "
-                            "there is no motion to optimize")
     if elastic is None:
         L = torque_limits(dyn, tau_max)
     else:  # the N motor torques: no default bound
         L = np.full(nu, np.inf) if tau_max is None else positive_limits(tau_max, nu, "tau_max", "N·m or N")
     if objective == "time" and not np.all(np.isfinite(L)):
         raise ArgumentError("optimal_motion: minimum time needs a finite torque bound on every input; give tau_max")
+    if objective == "time" and np.array_equal(q0, qf):
+        raise ArgumentError(f"optimal_motion: the start equals the goal ({q0.tolist()}): the minimum time is 0, "
+                            "there is no motion to optimize")
     robot = dyn.robot if elastic is None else elastic.robot
     if qd_max is None:
         V = np.full(n, np.inf) if robot is None else np.asarray(robot.limits.qd_max, float)
