@@ -63,6 +63,8 @@ _CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _EARLY_ITER = 300  #: iterations of a barrier strategy before the next one is tried (the last one has max_iter)
 #: open-loop deviation of the first grid beyond which its refinement is skipped (rad, rad/s or m, m/s)
 _HOPELESS = 1.0
+#: the search box of T in minimum time, in units of the start's duration (an optimum at either end is refused)
+_T_BOX = (1e-3, 100.0)
 #: largest open-loop deviation (rad or m) of a returned motion before it warns (AccuracyWarning)
 OPEN_LOOP_TOL = 1e-3
 
@@ -517,8 +519,8 @@ def _solve(
         b[1][0], b[1][-1] = 0.0, 0.0
     if objective == "time":
         w0.append([T0 / Tref])
-        lb.append([1e-3])
-        ub.append([100.0])
+        lb.append([_T_BOX[0]])
+        ub.append([_T_BOX[1]])
     args = {"x0": np.concatenate([np.ravel(a) for a in w0]), "p": p, "lbg": 0.0, "ubg": 0.0,
             "lbx": np.concatenate([np.ravel(a) for a in lb]), "ubx": np.concatenate([np.ravel(a) for a in ub])}
     iters = 0
@@ -553,6 +555,9 @@ def _solve(
            "lam_x": np.asarray(r["lam_x"], float).ravel(), "lam_g": np.asarray(r["lam_g"], float).ravel()}
     out["E"] = Tf / N * float(np.sum(U**2))
     ok = bool(stats.get("success", False)) and status in _CONVERGED
+    if ok and objective == "time" and not (_T_BOX[0] * (1 + 1e-4) < z[-1] < _T_BOX[1] * (1 - 1e-4)):
+        # T at an end of its search box is the box's answer, not the problem's
+        status, ok = f"T_at_its_search_bound ({Tf:.6g} s, {z[-1]:g} times the start's {Tref:.6g} s)", False
     return out, status, iters, ok and math.isfinite(Tf) and bool(np.all(np.isfinite(z)))
 
 
@@ -677,6 +682,9 @@ def optimal_motion(
         L = np.full(nu, np.inf) if tau_max is None else positive_limits(tau_max, nu, "tau_max", "N·m or N")
     if objective == "time" and not np.all(np.isfinite(L)):
         raise ArgumentError("optimal_motion: minimum time needs a finite torque bound on every input; give tau_max")
+    if objective == "time" and np.array_equal(q0, qf):
+        raise ArgumentError(f"optimal_motion: the start equals the goal ({q0.tolist()}): the minimum time is 0, "
+                            "there is no motion to optimize")
     robot = dyn.robot if elastic is None else elastic.robot
     if qd_max is None:
         V = np.full(n, np.inf) if robot is None else np.asarray(robot.limits.qd_max, float)
@@ -831,15 +839,67 @@ def time_energy_front(
     """The time–energy Pareto front: the minimum time, then the minimum energy for longer
     durations (default: ``count`` durations from 1.1 to 3 times the minimum time).
 
-    Returns the motions in order of duration (the first is the minimum-time one); each point
-    is optimal in energy for its T, and energy decreases with T along the front.
+    Parameters
+    ----------
+    dyn, q0, qf, tau_max, **options
+        As for :func:`optimal_motion` (``tau_max`` in N·m or N).
+    durations : array_like, optional
+        Durations for the minimum-energy motions, s, each longer than the minimum time (in any
+        order: they are sorted).
+    count : int
+        Number of default durations (≥ 1) when ``durations`` is not given.
+
+    Returns
+    -------
+    list of OptimalMotion
+        In order of duration, the first the minimum-time one; each point is optimal in energy for
+        its T and energy falls strictly with T. A duration whose minimum energy is not below that
+        of a shorter point on the front is dominated (holding against gravity at the start or the
+        goal costs energy the longer the motion lasts) and is left out, with a ``UserWarning``
+        naming it.
+
+    Raises
+    ------
+    ArgumentError
+        ``count`` not an integer ≥ 1; ``durations`` empty, not finite or not longer than the
+        minimum time.
     """
+    if durations is None and (isinstance(count, (bool, np.bool_)) or not isinstance(count, (int, np.integer))
+                              or count < 1):
+        raise ArgumentError(f"time_energy_front: count must be an integer >= 1, got {count!r}")
+    if durations is not None:
+        try:
+            D = np.array(durations, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ArgumentError(f"time_energy_front: durations must be numbers of seconds, got "
+                                f"{short_repr(durations)}") from None
+        if D.size == 0 or not np.all(np.isfinite(D)) or not np.all(D > 0.0):
+            raise ArgumentError(f"time_energy_front: durations must be positive finite seconds, got {short_repr(D.tolist())}")
     fastest = optimal_motion(dyn, q0, qf, objective="time", tau_max=tau_max, **options)
     if durations is None:
-        durations = fastest.T * np.linspace(1.1, 3.0, max(int(count), 1))
+        D = fastest.T * np.linspace(1.1, 3.0, int(count))
+    D = np.sort(D)
+    if D[0] <= fastest.T:
+        raise ArgumentError(f"time_energy_front: durations must be longer than the minimum time "
+                            f"{fastest.T:.6g} s, got {D[0]:.6g} s")
     out = [fastest]
-    for T in np.asarray(durations, float):
-        out.append(optimal_motion(dyn, q0, qf, objective="energy", T=float(T), tau_max=tau_max, **options))
+    dominated = []
+    for T in D:
+        m = optimal_motion(dyn, q0, qf, objective="energy", T=float(T), tau_max=tau_max, **options)
+        if m.energy < out[-1].energy:
+            out.append(m)
+        else:
+            dominated.append((float(T), m.energy))
+    if dominated:
+        import warnings
+
+        from robodyn.errors import user_stacklevel
+
+        warnings.warn(
+            "time_energy_front: left out as dominated (no less energy than a shorter motion on the front; "
+            "holding against gravity costs energy over time): "
+            + ", ".join(f"T = {T:.6g} s with {E:.6g} N²·m²·s" for T, E in dominated),
+            UserWarning, stacklevel=user_stacklevel())
     return out
 
 
@@ -864,4 +924,7 @@ def _scaled_duration(dyn: Any, elastic: Any, x0: np.ndarray, xf: np.ndarray, L: 
     with np.errstate(divide="ignore", invalid="ignore"):
         Tv = float(np.max(np.where(np.isfinite(V), 1.5 * np.abs(xf - x0) / V, 0.0)))
     # the cubic's path may be infeasible where another is not: then a plain start of 1 s
-    return max(s.k, Tv, 1e-2) if s.feasible else max(1.0, Tv)
+    # (no floor for a feasible cubic: T's search box is 1e-3 to 100 times this start, and a floor
+    # made the box's lower end the answer of a tiny motion: 1e-5 s for a 1e-12 m step of 1.4e-6 s)
+    T = max(s.k, Tv) if s.feasible else max(1.0, Tv)
+    return T if T > 0.0 else 1e-2
