@@ -737,9 +737,19 @@ def _adaptive(sk: StepKernels, scipy_method: str, law: str, kind: Any, controlle
                             return jac_k(x, w_of(tt, x, seg_w), P)
 
                     options = {} if jac is None else {"jac": jac}
+                    # a non-finite derivative at the segment's first state: SciPy's first step
+                    # would be NaN (RK45/DOP853 then loop forever) or its LU refuses the matrix
+                    if not np.isfinite(fun(float(t[a]), X[r, a])).all():
+                        raise _Stop(a, r, trouble[-1] if trouble else "turned non-finite (inf or NaN state)")
                     with np.errstate(all="ignore"):  # a blow-up is reported as a SimulationError
-                        sol = solve_ivp(fun, (t[a], t[b]), X[r, a], method=scipy_method, t_eval=t[a:b + 1],
-                                        rtol=rtol, atol=atol, **options)
+                        try:
+                            sol = solve_ivp(fun, (t[a], t[b]), X[r, a], method=scipy_method, t_eval=t[a:b + 1],
+                                            rtol=rtol, atol=atol, **options)
+                        except ValueError:  # BDF's and Radau's LU of a matrix with inf/NaN
+                            if not trouble:
+                                raise
+                            # SciPy returns nothing: the segment's samples are lost, the run stops at its start
+                            raise _Stop(a, r, trouble[-1]) from None
                     nfev[r] += sol.nfev
                     njev[r] += sol.njev
                     nlu[r] += sol.nlu

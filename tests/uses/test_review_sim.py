@@ -1,0 +1,36 @@
+"""A hostile review of rd.simulate and its controllers: a Python controller whose torque is not
+finite must end every method with a SimulationError (not a stall, not SciPy's raw ValueError)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import robodyn as rd
+from robodyn.errors import SimulationError
+
+
+@pytest.fixture(scope="module")
+def pend():
+    return rd.dynamics(rd.models.pendulum())
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler", "rk45", "dop853", "radau", "bdf"])
+def test_a_controller_that_gives_nan_at_the_start_raises(pend, method):
+    """rk45/dop853 looped forever (SciPy's first step from a NaN derivative is NaN) and
+    radau/bdf ended in SciPy's 'array must not contain infs or NaNs'."""
+    with pytest.raises(SimulationError, match=r"the run got a non-finite torque from the controller at t = 0\.001 s") as info:
+        rd.simulate(pend, [0.1], [0.0], 0.01, method=method, controller=lambda t, q, qd: np.full_like(q, np.nan))
+    assert info.value.result.q.shape == (1, 1) and info.value.result.q[0, 0] == 0.1
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler", "rk45", "dop853", "radau", "bdf"])
+def test_a_controller_that_turns_nan_mid_run_raises(pend, method):
+    """bdf ended in SciPy's raw ValueError."""
+    ctrl = lambda t, q, qd: np.full_like(q, np.nan) if t > 0.0055 else -q  # noqa: E731
+    with pytest.raises(SimulationError, match="non-finite torque from the controller") as info:
+        rd.simulate(pend, [0.1], [0.0], 0.01, method=method, controller=ctrl)
+    res = info.value.result
+    assert np.isfinite(res.q).all() and res.t[-1] <= 0.006 + 1e-12
+    good = rd.simulate(pend, [0.1], [0.0], 0.006, method=method, controller=lambda t, q, qd: -q)
+    np.testing.assert_allclose(res.q[:, 0], good.q[:len(res.t), 0], rtol=0, atol=1e-9)
