@@ -34,3 +34,34 @@ def test_a_controller_that_turns_nan_mid_run_raises(pend, method):
     assert np.isfinite(res.q).all() and res.t[-1] <= 0.006 + 1e-12
     good = rd.simulate(pend, [0.1], [0.0], 0.006, method=method, controller=lambda t, q, qd: -q)
     np.testing.assert_allclose(res.q[:, 0], good.q[:len(res.t), 0], rtol=0, atol=1e-9)
+
+
+def test_a_long_compiled_run_can_be_interrupted_without_a_progress_bar(pend, monkeypatch):
+    """Ctrl-C reaches Python only between calls of the compiled loop: with ``progress=False`` a
+    run was one call over all its steps (a 10⁸-step run could not be stopped for minutes). It is
+    now split into bounded chunks whatever the bar, and the result is the same bit for bit."""
+    from robodyn.uses import simulate as sim
+
+    ref = rd.simulate(pend, [0.3], [0.0], 2.0, progress=True)  # chunked by the bar
+    sk = sim._step_kernels(pend, "input")
+    calls = []
+    real = type(sk).rollout
+
+    def counting(self, *args, **kwargs):
+        calls.append(args[7] - args[6])  # k_stop − k_start
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(type(sk), "rollout", counting)
+    res = rd.simulate(pend, [0.3], [0.0], 2.0, progress=False)
+    assert len(calls) >= sim._CHUNKS and sum(calls) == 2000 and max(calls) <= -(-2000 // sim._CHUNKS)
+    np.testing.assert_array_equal(res.q, ref.q)
+    np.testing.assert_array_equal(res.tau, ref.tau)
+    # a KeyboardInterrupt raised between two chunks ends the run (it is not swallowed)
+    def interrupting(self, *args, **kwargs):
+        if args[6] > 0:
+            raise KeyboardInterrupt
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(type(sk), "rollout", interrupting)
+    with pytest.raises(KeyboardInterrupt):
+        rd.simulate(pend, [0.3], [0.0], 2.0, progress=False)

@@ -32,6 +32,9 @@ RTOL, ATOL = 1e-8, 1e-10
 #: a compiled run shows progress when it has at least this many steps × runs
 _PROGRESS_MIN = 200_000
 _CHUNKS = 50
+#: a compiled call takes at most this many steps × runs (or 1/_CHUNKS of the run): Ctrl-C and the
+#: progress bar are seen only between calls
+_CHUNK_WORK = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -563,7 +566,7 @@ def _fixed_compiled(sk: StepKernels, method: str, x0: np.ndarray, W: np.ndarray,
     Q[:, 0], QD[:, 0], Z[:, 0] = x0[:, :n], x0[:, n:2 * n], x0[:, 2 * n:]
     done = np.full(B, -1, dtype=np.int64)
     sk.loop_kernel(method)  # built before the clock of the progress bar starts
-    chunk = n_steps if show is False else max(1, -(-n_steps // _CHUNKS))
+    chunk = max(1, min(-(-n_steps // _CHUNKS), _CHUNK_WORK // B))  # with or without a bar: Ctrl-C
     with _bar(show, n_steps, f"simulate ({method})") as bar:
         k = 0
         while k < n_steps:
