@@ -65,3 +65,21 @@ def test_a_long_compiled_run_can_be_interrupted_without_a_progress_bar(pend, mon
     monkeypatch.setattr(type(sk), "rollout", interrupting)
     with pytest.raises(KeyboardInterrupt):
         rd.simulate(pend, [0.3], [0.0], 2.0, progress=False)
+
+
+def test_gains_too_stiff_for_an_explicit_step_are_refused():
+    """A saturated PD with K_d = 1e4 N·m·s/rad on a 1 kg·m² pendulum at dt = 1 ms (h λ = 10, past
+    RK4's 2.78) stayed finite and was wrong: q(1 s) = −0.0048 rad with RK4 and −0.0082 with
+    Euler (500 torque sign changes) against −0.00048 with Radau."""
+    import dataclasses
+
+    robot = rd.models.pendulum()
+    robot = robot.replace(joints=tuple(dataclasses.replace(j, tau_max=20.0) for j in robot.joints))
+    dyn = rd.dynamics(robot)
+    stiff = rd.controllers.PD(10.0, 1e4, q_ref=[0.5])
+    for method in ("rk4", "euler"):
+        with pytest.raises(rd.ArgumentError, match=r"too long for the closed loop.*method='radau'"):
+            rd.simulate(dyn, [0.0], [0.0], 0.1, method=method, controller=stiff)
+    ok = rd.simulate(dyn, [0.0], [0.0], 0.1, method="rk4", dt=1e-4, controller=stiff)
+    ref = rd.simulate(dyn, [0.0], [0.0], 0.1, method="radau", dt=1e-4, controller=stiff)
+    np.testing.assert_allclose(ok.q, ref.q, atol=1e-7)

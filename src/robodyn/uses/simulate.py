@@ -431,6 +431,8 @@ def simulate(
             W = np.broadcast_to(W, batch + W.shape[-2:]).reshape((B,) + W.shape[-2:])
         W = np.ascontiguousarray(W)
     P = np.ascontiguousarray(np.concatenate(P))
+    if isinstance(controller, Controller) and method in FIXED:
+        _check_explicit_step(dyn, law, gains, x0[:, :n], dt, method)
     show = _progress_wanted(progress, B * n_steps)
 
     if method in FIXED and kind is None:
@@ -473,6 +475,41 @@ def simulate(
             result=partial, time=t_bad, run=(at if batch else None),
         )
     return _result(dyn, sk, t, X, TAU, batch, stats)
+
+
+#: |h λ| of the fastest closed-loop mode an explicit step keeps stable (RK4: its stability region
+#: reaches 2.78 on the negative real axis; semi-implicit Euler: 2 for a damped mode)
+_STABLE_H_LAMBDA = {"rk4": 2.78, "euler": 2.0}
+
+
+def _check_explicit_step(dyn: Any, law: str, gains: dict, q0: np.ndarray, dt: float, method: str) -> None:
+    """Refuse a fixed step too long for the linear part of a built-in controller's closed loop.
+
+    The loop ``ẍ = −M⁻¹(K_p e + K_d ė)`` (computed torque: ``ë = −K_p e − K_d ė``) at the initial
+    states; beyond the method's stability limit an unsaturated run blows up (a SimulationError)
+    but a saturated one stays finite and chatters: a wrong run, not a failed one. Checked at
+    ``q0`` only (M(q) changes along the motion).
+    """
+    n = q0.shape[1]
+    kp, kd = np.diag(gains["kp"]), np.diag(gains["kd"])
+    if law == "computed_torque":
+        Minv = np.eye(n)[None]
+    else:
+        Minv = np.linalg.inv(dyn.mass_matrix(q0).reshape(-1, n, n))
+    A = np.zeros((Minv.shape[0], 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -Minv @ kp
+    A[:, n:, n:] = -Minv @ kd
+    lam = np.max(np.abs(np.linalg.eigvals(A)), axis=1)  # (B,)
+    r = int(np.argmax(lam))
+    limit = _STABLE_H_LAMBDA[method]
+    if lam[r] * dt > limit:
+        raise ArgumentError(
+            f"simulate ({method}): dt = {dt:g} s is too long for the closed loop of {type(dyn.model).__name__}"
+            f" under these gains: its fastest mode at q0 (run {r}) has |λ| = {lam[r]:.4g} 1/s, and {method} "
+            f"is stable for dt |λ| <= {limit:g}, dt <= {limit / lam[r]:.3g} s (a saturated run would chatter, "
+            "finite and wrong); take a smaller dt or method='radau' or 'bdf'"
+        )
 
 
 def _bristle_bound_failure(dyn: Any, X: Any, x0: np.ndarray, n: int, n_z: int) -> tuple[int, int, str] | None:
