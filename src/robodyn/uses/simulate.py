@@ -32,6 +32,9 @@ RTOL, ATOL = 1e-8, 1e-10
 #: a compiled run shows progress when it has at least this many steps × runs
 _PROGRESS_MIN = 200_000
 _CHUNKS = 50
+#: a compiled call takes at most this many steps × runs (or 1/_CHUNKS of the run): Ctrl-C and the
+#: progress bar are seen only between calls
+_CHUNK_WORK = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -428,6 +431,8 @@ def simulate(
             W = np.broadcast_to(W, batch + W.shape[-2:]).reshape((B,) + W.shape[-2:])
         W = np.ascontiguousarray(W)
     P = np.ascontiguousarray(np.concatenate(P))
+    if isinstance(controller, Controller) and method in FIXED:
+        _check_explicit_step(dyn, law, gains, x0[:, :n], dt, method)
     show = _progress_wanted(progress, B * n_steps)
 
     if method in FIXED and kind is None:
@@ -470,6 +475,41 @@ def simulate(
             result=partial, time=t_bad, run=(at if batch else None),
         )
     return _result(dyn, sk, t, X, TAU, batch, stats)
+
+
+#: |h λ| of the fastest closed-loop mode an explicit step keeps stable (RK4: its stability region
+#: reaches 2.78 on the negative real axis; semi-implicit Euler: 2 for a damped mode)
+_STABLE_H_LAMBDA = {"rk4": 2.78, "euler": 2.0}
+
+
+def _check_explicit_step(dyn: Any, law: str, gains: dict, q0: np.ndarray, dt: float, method: str) -> None:
+    """Refuse a fixed step too long for the linear part of a built-in controller's closed loop.
+
+    The loop ``ẍ = −M⁻¹(K_p e + K_d ė)`` (computed torque: ``ë = −K_p e − K_d ė``) at the initial
+    states; beyond the method's stability limit an unsaturated run blows up (a SimulationError)
+    but a saturated one stays finite and chatters: a wrong run, not a failed one. Checked at
+    ``q0`` only (M(q) changes along the motion).
+    """
+    n = q0.shape[1]
+    kp, kd = np.diag(gains["kp"]), np.diag(gains["kd"])
+    if law == "computed_torque":
+        Minv = np.eye(n)[None]
+    else:
+        Minv = np.linalg.inv(dyn.mass_matrix(q0).reshape(-1, n, n))
+    A = np.zeros((Minv.shape[0], 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -Minv @ kp
+    A[:, n:, n:] = -Minv @ kd
+    lam = np.max(np.abs(np.linalg.eigvals(A)), axis=1)  # (B,)
+    r = int(np.argmax(lam))
+    limit = _STABLE_H_LAMBDA[method]
+    if lam[r] * dt > limit:
+        raise ArgumentError(
+            f"simulate ({method}): dt = {dt:g} s is too long for the closed loop of {type(dyn.model).__name__}"
+            f" under these gains: its fastest mode at q0 (run {r}) has |λ| = {lam[r]:.4g} 1/s, and {method} "
+            f"is stable for dt |λ| <= {limit:g}, dt <= {limit / lam[r]:.3g} s (a saturated run would chatter, "
+            "finite and wrong); take a smaller dt or method='radau' or 'bdf'"
+        )
 
 
 def _bristle_bound_failure(dyn: Any, X: Any, x0: np.ndarray, n: int, n_z: int) -> tuple[int, int, str] | None:
@@ -563,7 +603,7 @@ def _fixed_compiled(sk: StepKernels, method: str, x0: np.ndarray, W: np.ndarray,
     Q[:, 0], QD[:, 0], Z[:, 0] = x0[:, :n], x0[:, n:2 * n], x0[:, 2 * n:]
     done = np.full(B, -1, dtype=np.int64)
     sk.loop_kernel(method)  # built before the clock of the progress bar starts
-    chunk = n_steps if show is False else max(1, -(-n_steps // _CHUNKS))
+    chunk = max(1, min(-(-n_steps // _CHUNKS), _CHUNK_WORK // B))  # with or without a bar: Ctrl-C
     with _bar(show, n_steps, f"simulate ({method})") as bar:
         k = 0
         while k < n_steps:
@@ -737,9 +777,19 @@ def _adaptive(sk: StepKernels, scipy_method: str, law: str, kind: Any, controlle
                             return jac_k(x, w_of(tt, x, seg_w), P)
 
                     options = {} if jac is None else {"jac": jac}
+                    # a non-finite derivative at the segment's first state: SciPy's first step
+                    # would be NaN (RK45/DOP853 then loop forever) or its LU refuses the matrix
+                    if not np.isfinite(fun(float(t[a]), X[r, a])).all():
+                        raise _Stop(a, r, trouble[-1] if trouble else "turned non-finite (inf or NaN state)")
                     with np.errstate(all="ignore"):  # a blow-up is reported as a SimulationError
-                        sol = solve_ivp(fun, (t[a], t[b]), X[r, a], method=scipy_method, t_eval=t[a:b + 1],
-                                        rtol=rtol, atol=atol, **options)
+                        try:
+                            sol = solve_ivp(fun, (t[a], t[b]), X[r, a], method=scipy_method, t_eval=t[a:b + 1],
+                                            rtol=rtol, atol=atol, **options)
+                        except ValueError:  # BDF's and Radau's LU of a matrix with inf/NaN
+                            if not trouble:
+                                raise
+                            # SciPy returns nothing: the segment's samples are lost, the run stops at its start
+                            raise _Stop(a, r, trouble[-1]) from None
                     nfev[r] += sol.nfev
                     njev[r] += sol.njev
                     nlu[r] += sol.nlu
