@@ -143,7 +143,7 @@ def test_ctrl_c_in_a_sweep_exits_130_quietly_and_keeps_the_journal(tmp_path):
     spec = tmp_path / "slow.yaml"
     # compiled kernels: CasADi's evaluator may swallow a SIGINT (see the test below and the report)
     spec.write_text("robot: pendulum\njob: simulate\nparameters: {t_final: 0.5, dt: 0.001}\n"
-                    "grid: {payload: {start: 0.0, stop: 1.0, num: 400}}\n")
+                    "grid: {payload: {start: 0.0, stop: 1.0, num: 4000}}\n")
     out = tmp_path / "slow.csv"
     proc = subprocess.Popen([sys.executable, "-m", "robodyn.cli.main", "sweep", str(spec), "--scheduler", "serial",
                              "--no-progress", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
