@@ -35,6 +35,7 @@ import pytest
 
 import robodyn as rd
 from robodyn.kernels import build, simd
+from tests.kernels.test_simd import sin_cos_arguments
 
 RTOL = 1e-13
 DRIVER = (Path(__file__).parent / "neon_driver.c").read_text()
@@ -330,13 +331,7 @@ def _libm(prog: Program, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @needs_toolchain
 def test_neon_sin_cos_are_within_one_ulp_of_the_aarch64_libm_over_1e4_rad(sincos, rng):
-    x = np.concatenate([
-        rng.uniform(-1e4, 1e4, 40_000),
-        rng.uniform(-4.0, 4.0, 20_000),
-        # near multiples of π/2 (cancellation in the reduction), and tiny arguments
-        (np.arange(-6000, 6000) * (np.pi / 2)) * (1 + rng.uniform(-1e-15, 1e-15, 12_000)),
-        rng.uniform(-1e-8, 1e-8, 1000), [0.0, -0.0, 5e-324, np.pi / 4, -np.pi / 4, 1e4, -1e4],
-    ])
+    x = sin_cos_arguments(rng)
     raw = sincos.run("batch", [x[:, None]])
     assert sincos.lanes == 2 and raw[:2].tolist() == [0, -1]
     s, c, s2, c3 = raw[2:].reshape(4, -1)  # outputs one after the other, each (n, 1)

@@ -56,14 +56,20 @@ def test_the_library_has_the_vector_lanes_of_the_cpu_level(sincos):
     assert sincos._libs[0].rd_lanes() == simd.LANES[simd.cpu_level()]
 
 
-def test_vector_sin_cos_are_within_one_ulp_of_libm_over_1e4_rad(sincos, rng):
-    x = np.concatenate([
+def sin_cos_arguments(rng) -> np.ndarray:
+    """The arguments the vector sin/cos is checked at (here against the host's libm, in
+    test_neon against the aarch64 one): ±1e4 rad, ±4 rad, near multiples of π/2, tiny ones."""
+    return np.concatenate([
         rng.uniform(-1e4, 1e4, 40_000),
         rng.uniform(-4.0, 4.0, 20_000),
         # near multiples of π/2 (cancellation in the reduction), and tiny arguments
         (np.arange(-6000, 6000) * (np.pi / 2)) * (1 + rng.uniform(-1e-15, 1e-15, 12_000)),
         rng.uniform(-1e-8, 1e-8, 1000), [0.0, -0.0, 5e-324, np.pi / 4, -np.pi / 4, 1e4, -1e4],
     ])
+
+
+def test_vector_sin_cos_are_within_one_ulp_of_libm_over_1e4_rad(sincos, rng):
+    x = sin_cos_arguments(rng)
     s, c, s2, c3 = sincos(x[:, None])
     ref = [np.array([f(v) for v in arg]) for f, arg in ((math.sin, x), (math.cos, x), (math.sin, 2 * x), (math.cos, 3 * x))]
     for got, want in zip((s, c, s2, c3), ref):
